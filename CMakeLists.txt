@@ -1,0 +1,64 @@
+cmake_minimum_required(VERSION 3.25)
+project(turnstyle VERSION 0.1.0 LANGUAGES C CXX)
+
+set(TURNSTYLE_TOP_LEVEL ${PROJECT_IS_TOP_LEVEL})
+option(TURNSTYLE_BUILD_TESTS "Build the doctest suites" ${TURNSTYLE_TOP_LEVEL})
+option(TURNSTYLE_BUILD_TOOLS "Build the turnstyle CLI and benchmarks" ${TURNSTYLE_TOP_LEVEL})
+option(TURNSTYLE_BUILD_IO "Build turnstyle::io (tinygltf, Draco)" ON)
+option(TURNSTYLE_BUILD_BRIDGE "Build turnstyle::bridge (libusb)" ON)
+option(TURNSTYLE_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+option(TURNSTYLE_WARNINGS_AS_ERRORS "Treat warnings as errors" OFF)
+option(TURNSTYLE_NATIVE "Optimize for this machine (-march=native); off for portable builds" OFF)
+set(TURNSTYLE_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+# Project-wide flags for our own targets only (third-party code is compiled without them).
+add_library(turnstyle_flags INTERFACE)
+target_compile_options(turnstyle_flags INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${TURNSTYLE_WARNINGS_AS_ERRORS}>:-Werror>
+  $<$<BOOL:${TURNSTYLE_NATIVE}>:-march=native>
+  # g++ 12 reports false -Wrestrict positives inside std::string concatenation (GCC PR 105329).
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
+if(TURNSTYLE_SANITIZE)
+  target_compile_options(turnstyle_flags INTERFACE -fsanitize=${TURNSTYLE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(turnstyle_flags INTERFACE -fsanitize=${TURNSTYLE_SANITIZE})
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
+add_subdirectory(lib)
+if(TURNSTYLE_BUILD_IO)
+  add_subdirectory(adapters)
+endif()
+if(TURNSTYLE_BUILD_BRIDGE AND TURNSTYLE_BUILD_IO)
+  add_subdirectory(firmware_bridge)
+endif()
+if(TURNSTYLE_BUILD_TOOLS AND TURNSTYLE_BUILD_IO)
+  add_subdirectory(tools)
+endif()
+if(TURNSTYLE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Package config so that a host project can find_package(turnstyle CONFIG).
+install(EXPORT turnstyleTargets NAMESPACE turnstyle:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/turnstyle)
+configure_package_config_file(cmake/turnstyleConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/turnstyleConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/turnstyle)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/turnstyleConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/turnstyleConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/turnstyleConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/turnstyle)

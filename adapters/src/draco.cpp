@@ -1,0 +1,305 @@
+#include "turnstyle/io/draco.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <new>
+#include <string>
+
+#include <draco/compression/decode.h>
+#include <draco/compression/encode.h>
+#include <draco/core/decoder_buffer.h>
+#include <draco/mesh/mesh.h>
+
+#if defined(__unix__) || defined(__APPLE__)
+#define TURNSTYLE_HAVE_FORK 1
+#include <poll.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#endif
+
+namespace turnstyle::io {
+namespace {
+
+/// The decode itself, in whatever process runs it. Catches everything Draco may throw.
+Result<DracoMesh> decode_here(std::span<const std::uint8_t> bytes, const Limits& limits, int position_id) noexcept {
+  try {
+    draco::DecoderBuffer buffer;
+    buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
+    if (!type.ok()) return Status(ErrorCode::kParseError, std::string("Draco: ") + type.status().error_msg());
+    if (type.value() == draco::POINT_CLOUD) {
+      return Status(ErrorCode::kUnsupported, "Draco: the bitstream is a point cloud (no faces), not a mesh");
+    }
+    if (type.value() != draco::TRIANGULAR_MESH) return Status(ErrorCode::kUnsupported, "Draco: unknown geometry type");
+    draco::Decoder decoder;
+    auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+    if (!decoded.ok()) return Status(ErrorCode::kParseError, std::string("Draco: ") + decoded.status().error_msg());
+    const draco::Mesh& dm = *decoded.value();
+    const draco::PointAttribute* pos =
+        position_id >= 0 ? dm.GetAttributeByUniqueId(static_cast<std::uint32_t>(position_id))
+                         : dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+    if (pos == nullptr) return Status(ErrorCode::kParseError, "Draco: mesh has no POSITION attribute");
+    if (pos->num_components() != 3) return Status(ErrorCode::kParseError, "Draco: POSITION does not have 3 components");
+    TS_RETURN_IF_ERROR(check_limit("Draco position count", pos->size(), limits.max_vertices));
+    TS_RETURN_IF_ERROR(check_limit("Draco face count", dm.num_faces(), limits.max_faces));
+    DracoMesh out;
+    out.points = dm.num_points();
+    out.mesh.positions.resize(static_cast<Eigen::Index>(pos->size()), 3);
+    for (std::size_t i = 0; i < pos->size(); ++i) {
+      float v[3];
+      if (!pos->ConvertValue<float>(draco::AttributeValueIndex(static_cast<std::uint32_t>(i)), 3, v)) {
+        return Status(ErrorCode::kParseError, "Draco: cannot convert POSITION value " + std::to_string(i));
+      }
+      for (int d = 0; d < 3; ++d) out.mesh.positions(static_cast<Eigen::Index>(i), d) = v[d];
+    }
+    out.mesh.triangles.resize(dm.num_faces(), 3);
+    for (draco::FaceIndex f(0); f < dm.num_faces(); ++f) {
+      const auto& face = dm.face(f);
+      for (int k = 0; k < 3; ++k) {
+        if (face[k].value() >= dm.num_points()) return Status(ErrorCode::kParseError, "Draco: face index out of range");
+        out.mesh.triangles(f.value(), k) = static_cast<std::int32_t>(pos->mapped_index(face[k]).value());
+      }
+    }
+    return out;
+  } catch (const std::bad_alloc&) {
+    return Status(ErrorCode::kLimitExceeded, "Draco: decoder ran out of its memory bound");
+  } catch (const std::exception& e) {
+    return Status(ErrorCode::kParseError, std::string("Draco: decoder threw: ") + e.what());
+  } catch (...) {
+    return Status(ErrorCode::kParseError, "Draco: decoder threw an unknown exception");
+  }
+}
+
+#if TURNSTYLE_HAVE_FORK
+// Worker protocol on the pipe: a fixed header, the message, positions as float32 triples,
+// triangles as int32 triples.
+struct WireHeader {
+  std::uint64_t magic;
+  std::int64_t code;
+  std::uint64_t message_bytes;
+  std::uint64_t values;
+  std::uint64_t faces;
+  std::int64_t points;
+};
+constexpr std::uint64_t kWireMagic = 0x5453'4452'4357'4b31ULL;  // "TSDRCWK1"
+
+bool write_all(int fd, const void* data, std::size_t n) {
+  const auto* p = static_cast<const std::uint8_t*>(data);
+  while (n > 0) {
+    const ssize_t w = ::write(fd, p, n);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return false;
+    p += w;
+    n -= static_cast<std::size_t>(w);
+  }
+  return true;
+}
+
+/// Reads exactly n bytes before `deadline`; false on EOF, error or timeout (timed_out set).
+bool read_all(int fd, void* data, std::size_t n, std::chrono::steady_clock::time_point deadline, bool& timed_out) {
+  auto* p = static_cast<std::uint8_t*>(data);
+  while (n > 0) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) {
+      timed_out = true;
+      return false;
+    }
+    pollfd pfd{fd, POLLIN, 0};
+    const int ready = ::poll(&pfd, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready < 0) return false;
+    if (ready == 0) continue;
+    const ssize_t r = ::read(fd, p, n);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return false;
+    p += r;
+    n -= static_cast<std::size_t>(r);
+  }
+  return true;
+}
+
+std::size_t current_address_space() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (!f) return 0;
+  unsigned long pages = 0;
+  const int got = std::fscanf(f, "%lu", &pages);
+  std::fclose(f);
+  return got == 1 ? pages * static_cast<std::size_t>(::sysconf(_SC_PAGESIZE)) : 0;
+}
+
+[[noreturn]] void worker_main(int fd, std::span<const std::uint8_t> bytes, const Limits& limits, int position_id,
+                              std::size_t memory_bound) {
+  ::signal(SIGPIPE, SIG_IGN);
+  const std::size_t base = current_address_space();
+  rlimit lim{};
+  if (base > 0 && ::getrlimit(RLIMIT_AS, &lim) == 0) {
+    const rlim_t want = static_cast<rlim_t>(base + memory_bound);
+    lim.rlim_cur = std::min<rlim_t>(want, lim.rlim_max);
+    ::setrlimit(RLIMIT_AS, &lim);
+  }
+  Result<DracoMesh> r = decode_here(bytes, limits, position_id);
+  WireHeader h{kWireMagic, 0, 0, 0, 0, 0};
+  std::string message;
+  if (!r.ok()) {
+    h.code = static_cast<std::int64_t>(r.status().code());
+    message = r.status().message().substr(0, 1024);
+    h.message_bytes = message.size();
+  } else {
+    h.values = static_cast<std::uint64_t>(r->mesh.num_vertices());
+    h.faces = static_cast<std::uint64_t>(r->mesh.num_faces());
+    h.points = r->points;
+  }
+  bool ok = write_all(fd, &h, sizeof h) && write_all(fd, message.data(), message.size());
+  if (ok && r.ok()) {
+    std::vector<float> xyz(3 * h.values);
+    for (std::size_t i = 0; i < h.values; ++i) {
+      for (int d = 0; d < 3; ++d) xyz[3 * i + d] = static_cast<float>(r->mesh.positions(static_cast<Eigen::Index>(i), d));
+    }
+    std::vector<std::int32_t> tri(3 * h.faces);
+    for (std::size_t f = 0; f < h.faces; ++f) {
+      for (int k = 0; k < 3; ++k) tri[3 * f + k] = r->mesh.triangles(static_cast<Eigen::Index>(f), k);
+    }
+    ok = write_all(fd, xyz.data(), xyz.size() * sizeof(float)) && write_all(fd, tri.data(), tri.size() * 4);
+  }
+  ::close(fd);
+  ::_exit(ok ? 0 : 3);
+}
+
+Result<DracoMesh> decode_in_worker(std::span<const std::uint8_t> bytes, const Limits& limits, int position_id) {
+  int fds[2];
+  if (::pipe(fds) != 0) return Status(ErrorCode::kIoError, "Draco: cannot create a pipe for the decoder worker");
+  const std::size_t bound = draco_memory_bound(bytes.size(), limits);
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return Status(ErrorCode::kIoError, "Draco: cannot fork the decoder worker");
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    worker_main(fds[1], bytes, limits, position_id, bound);
+  }
+  ::close(fds[1]);
+  const int fd = fds[0];
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(limits.decode_timeout_ms);
+  bool timed_out = false;
+  Result<DracoMesh> result = Status(ErrorCode::kInternal, "Draco: worker gave no answer");
+  WireHeader h{};
+  if (read_all(fd, &h, sizeof h, deadline, timed_out) && h.magic == kWireMagic) {
+    if (h.code != 0) {
+      std::string message(std::min<std::uint64_t>(h.message_bytes, 1024), '\0');
+      read_all(fd, message.data(), message.size(), deadline, timed_out);
+      result = Status(static_cast<ErrorCode>(std::clamp<std::int64_t>(h.code, 1, 13)), message);
+    } else if (h.values > limits.max_vertices || h.faces > limits.max_faces) {
+      result = Status(ErrorCode::kLimitExceeded, "Draco: worker reported counts beyond Limits");
+    } else {
+      DracoMesh out;
+      out.points = h.points;
+      std::vector<float> xyz(3 * h.values);
+      std::vector<std::int32_t> tri(3 * h.faces);
+      if (read_all(fd, xyz.data(), xyz.size() * sizeof(float), deadline, timed_out) &&
+          read_all(fd, tri.data(), tri.size() * 4, deadline, timed_out)) {
+        out.mesh.positions.resize(static_cast<Eigen::Index>(h.values), 3);
+        out.mesh.triangles.resize(static_cast<Eigen::Index>(h.faces), 3);
+        for (std::size_t i = 0; i < h.values; ++i) {
+          for (int d = 0; d < 3; ++d) out.mesh.positions(static_cast<Eigen::Index>(i), d) = xyz[3 * i + d];
+        }
+        for (std::size_t f = 0; f < h.faces; ++f) {
+          for (int k = 0; k < 3; ++k) out.mesh.triangles(static_cast<Eigen::Index>(f), k) = tri[3 * f + k];
+        }
+        result = std::move(out);
+      }
+    }
+  }
+  ::close(fd);
+  if (timed_out) ::kill(pid, SIGKILL);
+  int wstatus = 0;
+  while (::waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
+  }
+  if (timed_out) {
+    return Status(ErrorCode::kTimeout,
+                  "Draco: decode exceeded its deadline of " + std::to_string(limits.decode_timeout_ms) + " ms");
+  }
+  if (WIFSIGNALED(wstatus)) {
+    return Status(ErrorCode::kLimitExceeded,
+                  "Draco: decoder worker died with signal " + std::to_string(WTERMSIG(wstatus)) +
+                      " (hostile input or memory bound of " + std::to_string(bound >> 20) + " MiB exceeded)");
+  }
+  return result;
+}
+#endif
+
+}  // namespace
+
+std::size_t draco_memory_bound(std::size_t input_bytes, const Limits& limits) {
+  const std::size_t base = std::size_t{96} << 20;
+  const std::size_t per_byte = 256;
+  const std::size_t scaled = input_bytes > (SIZE_MAX - base) / per_byte ? SIZE_MAX : base + per_byte * input_bytes;
+  return std::min(scaled, limits.max_decode_memory_bytes);
+}
+
+Result<DracoMesh> decode_draco(std::span<const std::uint8_t> bytes, const ReadOptions& options, int position_attribute_id) {
+  TS_RETURN_IF_ERROR(check_limit("Draco input bytes", bytes.size(), options.limits.max_input_bytes));
+  if (bytes.size() < 5 || std::memcmp(bytes.data(), "DRACO", 5) != 0) {
+    return Status(ErrorCode::kParseError, "Draco: missing 'DRACO' magic");
+  }
+#if TURNSTYLE_HAVE_FORK
+  if (options.draco_isolation == DracoIsolation::kWorkerProcess) {
+    return decode_in_worker(bytes, options.limits, position_attribute_id);
+  }
+#endif
+  return decode_here(bytes, options.limits, position_attribute_id);
+}
+
+Result<ImportedMesh> read_draco(std::span<const std::uint8_t> bytes, const ReadOptions& options) {
+  TS_ASSIGN_OR_RETURN(DracoMesh d, decode_draco(bytes, options));
+  ImportedMesh out;
+  out.mesh = std::move(d.mesh);
+  out.report.format = MeshFormat::kDraco;
+  out.report.source_points = d.points;
+  return out;
+}
+
+Result<std::vector<std::uint8_t>> encode_draco(const Mesh& mesh, const WriteOptions& options) {
+  TS_RETURN_IF_ERROR(check_mesh(mesh));
+  if (options.draco_position_bits < 1 || options.draco_position_bits > 30) {
+    return Status(ErrorCode::kInvalidArgument, "Draco: position quantization must be 1…30 bits");
+  }
+  try {
+    draco::Mesh dm;
+    const auto n = static_cast<std::uint32_t>(mesh.num_vertices());
+    dm.set_num_points(n);
+    draco::GeometryAttribute ga;
+    ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_FLOAT32, false, sizeof(float) * 3, 0);
+    const int att_id = dm.AddAttribute(ga, true, n);
+    draco::PointAttribute* att = dm.attribute(att_id);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const float v[3] = {static_cast<float>(mesh.positions(i, 0)), static_cast<float>(mesh.positions(i, 1)),
+                          static_cast<float>(mesh.positions(i, 2))};
+      att->SetAttributeValue(draco::AttributeValueIndex(i), v);
+    }
+    for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+      dm.AddFace({draco::PointIndex(static_cast<std::uint32_t>(mesh.triangles(f, 0))),
+                  draco::PointIndex(static_cast<std::uint32_t>(mesh.triangles(f, 1))),
+                  draco::PointIndex(static_cast<std::uint32_t>(mesh.triangles(f, 2)))});
+    }
+    draco::Encoder encoder;
+    encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, options.draco_position_bits);
+    encoder.SetEncodingMethod(options.draco_edgebreaker ? draco::MESH_EDGEBREAKER_ENCODING
+                                                        : draco::MESH_SEQUENTIAL_ENCODING);
+    draco::EncoderBuffer buffer;
+    const draco::Status s = encoder.EncodeMeshToBuffer(dm, &buffer);
+    if (!s.ok()) return Status(ErrorCode::kInternal, std::string("Draco encoder: ") + s.error_msg());
+    return std::vector<std::uint8_t>(buffer.data(), buffer.data() + buffer.size());
+  } catch (const std::bad_alloc&) {
+    return Status(ErrorCode::kLimitExceeded, "Draco encoder: out of memory");
+  }
+}
+
+}  // namespace turnstyle::io

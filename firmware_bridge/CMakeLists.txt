@@ -1,0 +1,16 @@
+# turnstyle::bridge — wire protocol, transports and session loop (libusb).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+
+add_library(turnstyle_bridge STATIC src/bridge.cpp)
+add_library(turnstyle::bridge ALIAS turnstyle_bridge)
+set_target_properties(turnstyle_bridge PROPERTIES EXPORT_NAME bridge)
+target_include_directories(turnstyle_bridge PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(turnstyle_bridge
+  PUBLIC turnstyle_io
+  PRIVATE PkgConfig::LIBUSB $<BUILD_INTERFACE:turnstyle_flags>)
+
+install(TARGETS turnstyle_bridge EXPORT turnstyleTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/turnstyle DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

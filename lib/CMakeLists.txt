@@ -1,0 +1,31 @@
+# turnstyle::core — Eigen and Spectra only (Spectra privately, in .cpp files).
+find_package(Spectra REQUIRED)
+
+add_library(turnstyle STATIC
+  src/face_classes.cpp
+  src/mesh.cpp
+  src/normalize.cpp
+  src/random.cpp
+  src/repair.cpp
+  src/status.cpp
+  src/synthetic.cpp
+  src/topology.cpp
+  src/validate.cpp
+  src/version.cpp
+)
+add_library(turnstyle::core ALIAS turnstyle)
+set_target_properties(turnstyle PROPERTIES EXPORT_NAME core)
+target_include_directories(turnstyle PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(turnstyle
+  PUBLIC Eigen3::Eigen Threads::Threads
+  PRIVATE $<BUILD_INTERFACE:Spectra::Spectra> $<BUILD_INTERFACE:turnstyle_flags>)
+target_compile_definitions(turnstyle PRIVATE TURNSTYLE_VERSION_STRING="${PROJECT_VERSION}")
+# Sanitizer link flags must reach consumers of the static library inside this build.
+if(TURNSTYLE_SANITIZE)
+  target_link_options(turnstyle INTERFACE $<BUILD_INTERFACE:-fsanitize=${TURNSTYLE_SANITIZE}>)
+endif()
+
+install(TARGETS turnstyle EXPORT turnstyleTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/turnstyle DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

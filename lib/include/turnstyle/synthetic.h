@@ -1,0 +1,76 @@
+// Synthetic meshes with known answers, shared by tests, benchmarks and `turnstyle synth`.
+// Every generator is deterministic: the same arguments (and seed) give the same mesh.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "turnstyle/mesh.h"
+
+namespace turnstyle::synth {
+
+/// Icosahedron subdivided `level` times (4^level × 20 faces), projected to the sphere.
+Mesh icosphere(int level, double radius = 1.0);
+
+/// Torus of revolution about z: major radius R, minor r, nu × nv quads split in two.
+Mesh uv_torus(double major_radius, double minor_radius, int nu, int nv);
+
+/// Closed orientable surface of genus `genus` (0 … 8): a rounded slab with `genus` holes in a
+/// row, extracted from its signed distance by marching tetrahedra and smoothed onto the
+/// isosurface. `cell` is the grid spacing (slab thickness 0.5, hole pitch 1).
+Mesh genus_surface(int genus, double cell = 0.05);
+
+/// A profile point in the (radius, height) half-plane.
+struct ProfilePoint {
+  double radius;
+  double height;
+};
+
+/// Surface of revolution about z of a profile polyline from bottom to top, resampled to
+/// `profile_samples` points by arc length (0 keeps the given points). An end with radius 0
+/// becomes a pole; an end with radius > 0 is capped by a flat disc when `capped`.
+Mesh revolution_surface(const std::vector<ProfilePoint>& profile, int angular_samples,
+                        int profile_samples = 0, bool capped = true);
+
+/// Capped cylinder about z of radius r and height h, from z = 0 to z = h.
+Mesh cylinder(double radius, double height, int angular_samples, int height_samples);
+
+/// Capsule about z: a cylinder of radius r and length h with hemispherical ends.
+Mesh capsule(double radius, double height, int angular_samples, int height_samples);
+
+/// Flat a × b rectangle in the z = 0 plane, [0,a]×[0,b], nx × ny quads, with boundary.
+Mesh rectangle(double a, double b, int nx, int ny);
+
+/// A "tentacles" body: a unit sphere (icosphere of `level`) pushed out radially along k
+/// directions into smooth protrusions of the given lengths. Tip i is the vertex of largest
+/// radius along directions()[i].
+struct Tentacles {
+  Mesh mesh;
+  std::vector<Eigen::Vector3d> directions;  ///< unit, one per protrusion
+  std::vector<std::int32_t> tips;           ///< vertex at the end of each protrusion
+};
+Tentacles tentacles(const std::vector<double>& lengths, int level = 5, std::uint64_t seed = 1,
+                    double width = 0.25);
+
+/// Adds independent Gaussian noise of standard deviation `sigma` to every coordinate.
+Mesh add_vertex_noise(const Mesh& mesh, double sigma, std::uint64_t seed);
+
+/// A similarity transform x ↦ s·R·x + t.
+struct Similarity {
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  double scale = 1.0;
+  Eigen::Vector3d apply(const Eigen::Vector3d& x) const { return scale * (rotation * x) + translation; }
+};
+
+/// A random rotation (uniform on SO(3)), translation in [-t, t]³ and scale in [s_lo, s_hi].
+Similarity random_similarity(std::uint64_t seed, double max_translation = 10.0,
+                             double min_scale = 0.5, double max_scale = 2.0);
+
+/// Applies `transform` to every vertex.
+Mesh transform_mesh(const Mesh& mesh, const Similarity& transform);
+
+}  // namespace turnstyle::synth

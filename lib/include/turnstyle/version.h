@@ -1,0 +1,9 @@
+// Library version.
+#pragma once
+
+namespace turnstyle {
+
+/// "MAJOR.MINOR.PATCH" of the library that was linked.
+const char* version_string() noexcept;
+
+}  // namespace turnstyle

@@ -1,0 +1,261 @@
+#include "turnstyle/repair.h"
+
+#include <cmath>
+#include <queue>
+#include <unordered_map>
+
+#include "face_classes.h"
+#include "turnstyle/topology.h"
+
+namespace turnstyle {
+namespace {
+
+struct CellHash {
+  std::size_t operator()(const std::array<std::int64_t, 3>& c) const noexcept {
+    return static_cast<std::size_t>(c[0] * 73856093LL ^ c[1] * 19349663LL ^ c[2] * 83492791LL);
+  }
+};
+
+/// Representative vertex for every vertex: the first earlier vertex within `tol` (exact
+/// coordinate equality when tol == 0). Grid hashing with cell = tol, 27 neighbouring cells.
+std::vector<std::int32_t> weld_representatives(const Positions& p, double tol) {
+  const std::int64_t n = p.rows();
+  std::vector<std::int32_t> rep(static_cast<std::size_t>(n));
+  const double cell = tol > 0.0 ? tol : 1.0;
+  std::unordered_map<std::array<std::int64_t, 3>, std::vector<std::int32_t>, CellHash> grid;
+  grid.reserve(static_cast<std::size_t>(n));
+  for (std::int64_t i = 0; i < n; ++i) {
+    rep[i] = static_cast<std::int32_t>(i);
+    const Eigen::Vector3d x = p.row(i);
+    if (!x.allFinite()) continue;
+    std::array<std::int64_t, 3> key;
+    for (int d = 0; d < 3; ++d) key[d] = static_cast<std::int64_t>(std::floor(x(d) / cell));
+    bool found = false;
+    const int reach = tol > 0.0 ? 1 : 0;
+    for (int dx = -reach; dx <= reach && !found; ++dx) {
+      for (int dy = -reach; dy <= reach && !found; ++dy) {
+        for (int dz = -reach; dz <= reach && !found; ++dz) {
+          auto it = grid.find({key[0] + dx, key[1] + dy, key[2] + dz});
+          if (it == grid.end()) continue;
+          for (std::int32_t j : it->second) {
+            const bool close = tol > 0.0 ? (p.row(j) - p.row(i)).norm() <= tol
+                                         : (p.row(j).array() == p.row(i).array()).all();
+            if (close) {
+              rep[i] = j;
+              found = true;
+              break;
+            }
+          }
+        }
+      }
+    }
+    if (!found) grid[key].push_back(static_cast<std::int32_t>(i));
+  }
+  return rep;
+}
+
+Triangles select_faces(const Triangles& t, const std::vector<std::uint8_t>& keep) {
+  std::int64_t count = 0;
+  for (auto k : keep) count += k;
+  Triangles out(count, 3);
+  std::int64_t j = 0;
+  for (std::int64_t f = 0; f < t.rows(); ++f) {
+    if (keep[f]) out.row(j++) = t.row(f);
+  }
+  return out;
+}
+
+/// Signed volume of the faces of one component (positive when oriented outward).
+double signed_volume(const Mesh& mesh, const std::vector<std::int32_t>& faces) {
+  double v = 0.0;
+  for (auto f : faces) {
+    const Eigen::Vector3d a = mesh.positions.row(mesh.triangles(f, 0));
+    const Eigen::Vector3d b = mesh.positions.row(mesh.triangles(f, 1));
+    const Eigen::Vector3d c = mesh.positions.row(mesh.triangles(f, 2));
+    v += a.dot(b.cross(c)) / 6.0;
+  }
+  return v;
+}
+
+}  // namespace
+
+std::vector<std::string> RepairReport::actions() const {
+  std::vector<std::string> out;
+  auto add = [&](std::int64_t n, const char* what) {
+    if (n > 0) out.push_back(std::string(what) + " " + std::to_string(n));
+  };
+  add(invalid_faces_dropped, "dropped invalid faces (index out of range or non-finite vertex):");
+  add(vertices_welded, "welded vertices:");
+  add(degenerate_faces_dropped, "dropped degenerate faces:");
+  add(duplicate_faces_dropped, "dropped duplicate faces:");
+  add(faces_flipped, "flipped faces to a consistent orientation:");
+  add(non_orientable_components, "left non-orientable components as they are:");
+  add(components_dropped, "dropped components other than the largest:");
+  add(unreferenced_vertices_dropped, "dropped unreferenced vertices:");
+  return out;
+}
+
+Result<RepairedMesh> repair_mesh(const Mesh& input, const RepairOptions& options) {
+  using detail::FaceClass;
+  RepairedMesh out;
+  Mesh mesh = input;
+  RepairReport& rep = out.report;
+  const std::int64_t n = mesh.num_vertices();
+
+  // 1. Invalid faces.
+  if (options.drop_invalid_faces) {
+    const auto classes = detail::classify_faces(mesh);
+    std::vector<std::uint8_t> keep(classes.size(), 1);
+    for (std::size_t f = 0; f < classes.size(); ++f) {
+      if (classes[f] == FaceClass::kOutOfRange || classes[f] == FaceClass::kNonFinite) {
+        keep[f] = 0;
+        ++rep.invalid_faces_dropped;
+      }
+    }
+    if (rep.invalid_faces_dropped) mesh.triangles = select_faces(mesh.triangles, keep);
+  } else {
+    TS_RETURN_IF_ERROR(check_mesh(mesh, Limits{}).with_context("repair without dropping invalid faces"));
+  }
+
+  // 2. Weld.
+  std::vector<std::int32_t> representative;
+  if (options.weld_tolerance >= 0.0) {
+    representative = weld_representatives(mesh.positions, options.weld_tolerance);
+    for (std::int64_t i = 0; i < n; ++i) rep.vertices_welded += representative[i] != i;
+    for (std::int64_t f = 0; f < mesh.num_faces(); ++f) {
+      for (int k = 0; k < 3; ++k) mesh.triangles(f, k) = representative[mesh.triangles(f, k)];
+    }
+  }
+
+  // 3. Degenerate and duplicate faces (welding can create both).
+  if (options.drop_degenerate_faces || options.drop_duplicate_faces) {
+    const auto classes = detail::classify_faces(mesh);
+    std::vector<std::uint8_t> keep(classes.size(), 1);
+    for (std::size_t f = 0; f < classes.size(); ++f) {
+      const bool degenerate = classes[f] == FaceClass::kRepeatedIndex || classes[f] == FaceClass::kZeroArea;
+      if (degenerate && options.drop_degenerate_faces) {
+        keep[f] = 0;
+        ++rep.degenerate_faces_dropped;
+      } else if (classes[f] == FaceClass::kDuplicate && options.drop_duplicate_faces) {
+        keep[f] = 0;
+        ++rep.duplicate_faces_dropped;
+      }
+    }
+    mesh.triangles = select_faces(mesh.triangles, keep);
+  }
+  if (mesh.num_faces() == 0) {
+    return Status(ErrorCode::kDegenerateInput, "repair left no faces: every face was invalid or degenerate");
+  }
+
+  // 4. Consistent orientation per component; closed components end up facing outward.
+  const VertexComponents comps = vertex_components(n, mesh.triangles);
+  if (options.orient_consistently) {
+    const EdgeIncidence inc = edge_incidence(mesh.triangles);
+    const std::int64_t m = mesh.num_faces();
+    std::vector<std::int8_t> flip(static_cast<std::size_t>(m), -1);
+    for (std::int64_t seed = 0; seed < m; ++seed) {
+      if (flip[seed] >= 0) continue;
+      std::vector<std::int32_t> visited{static_cast<std::int32_t>(seed)};
+      bool orientable = true;
+      bool closed = true;
+      flip[seed] = 0;
+      std::queue<std::int32_t> queue;
+      queue.push(static_cast<std::int32_t>(seed));
+      while (!queue.empty()) {
+        const std::int32_t f = queue.front();
+        queue.pop();
+        for (int k = 0; k < 3; ++k) {
+          const std::int32_t e = inc.face_edges[3 * static_cast<std::size_t>(f) + k];
+          if (inc.valence(e) != 2) {
+            closed = false;
+            continue;
+          }
+          const auto o = inc.offsets[e];
+          const std::int32_t g = inc.faces[o] == f ? inc.faces[o + 1] : inc.faces[o];
+          const std::int8_t want =
+              static_cast<std::int8_t>(flip[f] ^ (inc.forward[o] == inc.forward[o + 1] ? 1 : 0));
+          if (flip[g] < 0) {
+            flip[g] = want;
+            visited.push_back(g);
+            queue.push(g);
+          } else if (flip[g] != want) {
+            orientable = false;
+          }
+        }
+      }
+      if (!orientable) {
+        ++rep.non_orientable_components;
+        for (auto f : visited) flip[f] = 0;
+        continue;
+      }
+      std::int64_t flipped = 0;
+      for (auto f : visited) flipped += flip[f];
+      bool invert = 2 * flipped > static_cast<std::int64_t>(visited.size());
+      if (closed) {
+        Mesh oriented = mesh;
+        for (auto f : visited) {
+          if (flip[f]) std::swap(oriented.triangles(f, 1), oriented.triangles(f, 2));
+        }
+        invert = signed_volume(oriented, visited) < 0.0;
+      }
+      for (auto f : visited) {
+        if (invert) flip[f] = static_cast<std::int8_t>(1 - flip[f]);
+        if (flip[f]) {
+          std::swap(mesh.triangles(f, 1), mesh.triangles(f, 2));
+          ++rep.faces_flipped;
+        }
+      }
+    }
+  }
+
+  // 5. Largest component by face count.
+  if (options.keep_largest_component && comps.count > 1) {
+    std::vector<std::int64_t> faces_per(static_cast<std::size_t>(comps.count), 0);
+    for (std::int64_t f = 0; f < mesh.num_faces(); ++f) ++faces_per[comps.component[mesh.triangles(f, 0)]];
+    std::int32_t best = 0;
+    for (std::int32_t c = 1; c < comps.count; ++c) {
+      if (faces_per[c] > faces_per[best]) best = c;
+    }
+    std::vector<std::uint8_t> keep(static_cast<std::size_t>(mesh.num_faces()), 1);
+    for (std::int64_t f = 0; f < mesh.num_faces(); ++f) {
+      if (comps.component[mesh.triangles(f, 0)] != best) {
+        keep[f] = 0;
+        ++rep.faces_in_dropped_components;
+      }
+    }
+    rep.components_dropped = comps.count - 1;
+    mesh.triangles = select_faces(mesh.triangles, keep);
+  }
+
+  // 6. Unreferenced vertices.
+  out.vertex_map.resize(static_cast<std::size_t>(n));
+  if (options.drop_unreferenced_vertices) {
+    std::vector<std::uint8_t> used(static_cast<std::size_t>(n), 0);
+    for (std::int64_t f = 0; f < mesh.num_faces(); ++f) {
+      for (int k = 0; k < 3; ++k) used[mesh.triangles(f, k)] = 1;
+    }
+    std::int32_t next = 0;
+    for (std::int64_t i = 0; i < n; ++i) out.vertex_map[i] = used[i] ? next++ : -1;
+    rep.unreferenced_vertices_dropped = n - next;
+    Positions kept(next, 3);
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (out.vertex_map[i] >= 0) kept.row(out.vertex_map[i]) = mesh.positions.row(i);
+    }
+    mesh.positions = std::move(kept);
+    for (std::int64_t f = 0; f < mesh.num_faces(); ++f) {
+      for (int k = 0; k < 3; ++k) mesh.triangles(f, k) = out.vertex_map[mesh.triangles(f, k)];
+    }
+  } else {
+    for (std::int64_t i = 0; i < n; ++i) out.vertex_map[i] = static_cast<std::int32_t>(i);
+  }
+  // Welded vertices map to their representative's new index.
+  if (!representative.empty()) {
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (representative[i] != i) out.vertex_map[i] = out.vertex_map[representative[i]];
+    }
+  }
+  out.mesh = std::move(mesh);
+  return out;
+}
+
+}  // namespace turnstyle

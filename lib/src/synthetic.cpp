@@ -1,0 +1,384 @@
+#include "turnstyle/synthetic.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <numbers>
+#include <unordered_map>
+
+#include "turnstyle/random.h"
+
+namespace turnstyle::synth {
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+constexpr double kPi = std::numbers::pi;
+
+Mesh make_mesh(const std::vector<Vec3>& v, const std::vector<std::array<std::int32_t, 3>>& f) {
+  Mesh m;
+  m.positions.resize(static_cast<Eigen::Index>(v.size()), 3);
+  for (std::size_t i = 0; i < v.size(); ++i) m.positions.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
+  m.triangles.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    for (int k = 0; k < 3; ++k) m.triangles(static_cast<Eigen::Index>(i), k) = f[i][k];
+  }
+  return m;
+}
+
+std::vector<ProfilePoint> resample_profile(const std::vector<ProfilePoint>& p, int count) {
+  std::vector<double> s(p.size(), 0.0);
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    s[i] = s[i - 1] + std::hypot(p[i].radius - p[i - 1].radius, p[i].height - p[i - 1].height);
+  }
+  std::vector<ProfilePoint> out;
+  std::size_t seg = 0;
+  for (int i = 0; i < count; ++i) {
+    const double t = s.back() * i / (count - 1);
+    while (seg + 2 < p.size() && s[seg + 1] < t) ++seg;
+    const double len = s[seg + 1] - s[seg];
+    const double u = len > 0 ? std::clamp((t - s[seg]) / len, 0.0, 1.0) : 0.0;
+    out.push_back({p[seg].radius + u * (p[seg + 1].radius - p[seg].radius),
+                   p[seg].height + u * (p[seg + 1].height - p[seg].height)});
+  }
+  return out;
+}
+
+// Signed distance of the genus-g slab: rounded rectangle minus g discs, extruded, rounded.
+double genus_slab_sdf(const Vec3& p, int genus) {
+  const double hole_r = 0.3, corner_r = 0.3, half_thick = 0.25, round = 0.1;
+  const double ax = genus * 0.5 + 0.15 + (genus == 0 ? 0.5 : 0.0), ay = 0.65;
+  const double qx = std::abs(p.x()) - (ax - corner_r), qy = std::abs(p.y()) - (ay - corner_r);
+  double d2 = std::hypot(std::max(qx, 0.0), std::max(qy, 0.0)) + std::min(std::max(qx, qy), 0.0) - corner_r;
+  for (int i = 0; i < genus; ++i) {
+    const double cx = i - (genus - 1) / 2.0;
+    d2 = std::max(d2, -(std::hypot(p.x() - cx, p.y()) - hole_r));
+  }
+  const double wx = d2 + round, wz = std::abs(p.z()) - (half_thick - round);
+  return std::min(std::max(wx, wz), 0.0) + std::hypot(std::max(wx, 0.0), std::max(wz, 0.0)) - round;
+}
+
+/// Marching tetrahedra (Kuhn subdivision of each cube, so neighbouring cells agree) of the
+/// zero set of `sdf` over the box [lo, hi], then `smooth_iterations` rounds of umbrella
+/// smoothing, each followed by Newton projection back onto the zero set.
+Mesh marching_tetrahedra(const std::function<double(const Vec3&)>& sdf, const Vec3& lo, const Vec3& hi,
+                         double cell, int smooth_iterations) {
+  const int nx = static_cast<int>(std::ceil((hi.x() - lo.x()) / cell)) + 1;
+  const int ny = static_cast<int>(std::ceil((hi.y() - lo.y()) / cell)) + 1;
+  const int nz = static_cast<int>(std::ceil((hi.z() - lo.z()) / cell)) + 1;
+  auto gid = [&](int i, int j, int k) { return (static_cast<std::int64_t>(k) * ny + j) * nx + i; };
+  auto gpos = [&](std::int64_t g) {
+    const std::int64_t i = g % nx, j = (g / nx) % ny, k = g / (static_cast<std::int64_t>(nx) * ny);
+    return Vec3(lo.x() + i * cell, lo.y() + j * cell, lo.z() + k * cell);
+  };
+  std::vector<double> value(static_cast<std::size_t>(nx) * ny * nz);
+  for (int k = 0; k < nz; ++k) {
+    for (int j = 0; j < ny; ++j) {
+      for (int i = 0; i < nx; ++i) {
+        double v = sdf(gpos(gid(i, j, k)));
+        if (std::abs(v) < 1e-9 * cell) v = 1e-9 * cell;  // no grid point exactly on the surface
+        value[gid(i, j, k)] = v;
+      }
+    }
+  }
+  std::vector<Vec3> verts;
+  std::vector<std::array<std::int32_t, 3>> faces;
+  std::unordered_map<std::uint64_t, std::int32_t> edge_vertex;
+  auto edge_point = [&](std::int64_t a, std::int64_t b) {
+    if (a > b) std::swap(a, b);
+    const std::uint64_t key = static_cast<std::uint64_t>(a) * 0x100000000ULL + static_cast<std::uint64_t>(b);
+    auto it = edge_vertex.find(key);
+    if (it != edge_vertex.end()) return it->second;
+    const double t = value[a] / (value[a] - value[b]);
+    verts.push_back(gpos(a) + t * (gpos(b) - gpos(a)));
+    return edge_vertex[key] = static_cast<std::int32_t>(verts.size() - 1);
+  };
+  auto emit = [&](std::int32_t p, std::int32_t q, std::int32_t r, const Vec3& outward) {
+    const Vec3 n = (verts[q] - verts[p]).cross(verts[r] - verts[p]);
+    if (n.dot(outward) < 0) std::swap(q, r);
+    faces.push_back({p, q, r});
+  };
+  static constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 3, 2, 7}, {0, 2, 6, 7},
+                                      {0, 6, 4, 7}, {0, 4, 5, 7}, {0, 5, 1, 7}};
+  for (int k = 0; k + 1 < nz; ++k) {
+    for (int j = 0; j + 1 < ny; ++j) {
+      for (int i = 0; i + 1 < nx; ++i) {
+        std::int64_t c[8];
+        for (int b = 0; b < 8; ++b) c[b] = gid(i + (b & 1), j + ((b >> 1) & 1), k + ((b >> 2) & 1));
+        for (const auto& tet : kTets) {
+          std::int64_t in[4], out[4];
+          int n_in = 0, n_out = 0;
+          for (int t = 0; t < 4; ++t) {
+            const std::int64_t g = c[tet[t]];
+            if (value[g] < 0) in[n_in++] = g; else out[n_out++] = g;
+          }
+          if (n_in == 0 || n_out == 0) continue;
+          Vec3 dir = Vec3::Zero();
+          for (int t = 0; t < n_out; ++t) dir += gpos(out[t]) / n_out;
+          for (int t = 0; t < n_in; ++t) dir -= gpos(in[t]) / n_in;
+          if (n_in == 1) {
+            emit(edge_point(in[0], out[0]), edge_point(in[0], out[1]), edge_point(in[0], out[2]), dir);
+          } else if (n_out == 1) {
+            emit(edge_point(out[0], in[0]), edge_point(out[0], in[1]), edge_point(out[0], in[2]), dir);
+          } else {
+            const std::int32_t ac = edge_point(in[0], out[0]), ad = edge_point(in[0], out[1]);
+            const std::int32_t bd = edge_point(in[1], out[1]), bc = edge_point(in[1], out[0]);
+            emit(ac, ad, bd, dir);
+            emit(ac, bd, bc, dir);
+          }
+        }
+      }
+    }
+  }
+  // Umbrella smoothing with projection onto the isosurface.
+  std::vector<std::vector<std::int32_t>> nbr(verts.size());
+  for (const auto& f : faces) {
+    for (int e = 0; e < 3; ++e) {
+      nbr[f[e]].push_back(f[(e + 1) % 3]);
+      nbr[f[(e + 1) % 3]].push_back(f[e]);
+    }
+  }
+  for (auto& list : nbr) {
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+  }
+  const double h = cell * 1e-3;
+  for (int it = 0; it < smooth_iterations; ++it) {
+    std::vector<Vec3> next(verts.size());
+    for (std::size_t v = 0; v < verts.size(); ++v) {
+      Vec3 avg = Vec3::Zero();
+      for (auto w : nbr[v]) avg += verts[w];
+      Vec3 p = nbr[v].empty() ? verts[v] : Vec3(avg / static_cast<double>(nbr[v].size()));
+      for (int newton = 0; newton < 4; ++newton) {
+        const double f = sdf(p);
+        const Vec3 g((sdf(p + Vec3(h, 0, 0)) - sdf(p - Vec3(h, 0, 0))) / (2 * h),
+                     (sdf(p + Vec3(0, h, 0)) - sdf(p - Vec3(0, h, 0))) / (2 * h),
+                     (sdf(p + Vec3(0, 0, h)) - sdf(p - Vec3(0, 0, h))) / (2 * h));
+        const double g2 = g.squaredNorm();
+        if (g2 < 1e-12) break;
+        p -= f * g / g2;
+      }
+      next[v] = p;
+    }
+    verts.swap(next);
+  }
+  return make_mesh(verts, faces);
+}
+
+}  // namespace
+
+Mesh icosphere(int level, double radius) {
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                         {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  for (auto& p : v) p.normalize();
+  std::vector<std::array<std::int32_t, 3>> f = {
+      {0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+      {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+      {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  for (int l = 0; l < level; ++l) {
+    std::map<std::pair<std::int32_t, std::int32_t>, std::int32_t> mid;
+    auto midpoint = [&](std::int32_t a, std::int32_t b) {
+      const auto key = std::minmax(a, b);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      v.push_back((v[a] + v[b]).normalized());
+      return mid[key] = static_cast<std::int32_t>(v.size() - 1);
+    };
+    std::vector<std::array<std::int32_t, 3>> next;
+    next.reserve(f.size() * 4);
+    for (const auto& tri : f) {
+      const std::int32_t a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
+      next.push_back({tri[0], a, c});
+      next.push_back({tri[1], b, a});
+      next.push_back({tri[2], c, b});
+      next.push_back({a, b, c});
+    }
+    f.swap(next);
+  }
+  for (auto& p : v) p *= radius;
+  return make_mesh(v, f);
+}
+
+Mesh uv_torus(double major_radius, double minor_radius, int nu, int nv) {
+  std::vector<Vec3> v;
+  std::vector<std::array<std::int32_t, 3>> f;
+  for (int i = 0; i < nu; ++i) {
+    const double u = 2 * kPi * i / nu;
+    for (int j = 0; j < nv; ++j) {
+      const double w = 2 * kPi * j / nv;
+      const double rho = major_radius + minor_radius * std::cos(w);
+      v.emplace_back(rho * std::cos(u), rho * std::sin(u), minor_radius * std::sin(w));
+    }
+  }
+  auto id = [&](int i, int j) { return static_cast<std::int32_t>((i % nu) * nv + (j % nv)); };
+  for (int i = 0; i < nu; ++i) {
+    for (int j = 0; j < nv; ++j) {
+      f.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      f.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  }
+  return make_mesh(v, f);
+}
+
+Mesh genus_surface(int genus, double cell) {
+  genus = std::clamp(genus, 0, 8);
+  const double ax = genus * 0.5 + 0.15 + (genus == 0 ? 0.5 : 0.0) + 2 * cell;
+  const Vec3 lo(-ax, -0.65 - 2 * cell, -0.25 - 2 * cell), hi(ax, 0.65 + 2 * cell, 0.25 + 2 * cell);
+  return marching_tetrahedra([genus](const Vec3& p) { return genus_slab_sdf(p, genus); }, lo, hi, cell, 6);
+}
+
+Mesh revolution_surface(const std::vector<ProfilePoint>& profile_in, int angular_samples,
+                        int profile_samples, bool capped) {
+  if (profile_in.size() < 2 || angular_samples < 3) return {};
+  const std::vector<ProfilePoint> profile =
+      profile_samples >= 2 ? resample_profile(profile_in, profile_samples) : profile_in;
+  const double eps = 1e-12;
+  std::vector<Vec3> v;
+  std::vector<std::array<std::int32_t, 3>> f;
+  const int n = angular_samples;
+  // ring[i] = first vertex of ring i, or -(pole index + 1) for a pole.
+  std::vector<std::int32_t> ring(profile.size());
+  for (std::size_t i = 0; i < profile.size(); ++i) {
+    const bool end = i == 0 || i + 1 == profile.size();
+    if (end && profile[i].radius <= eps) {
+      v.emplace_back(0, 0, profile[i].height);
+      ring[i] = -static_cast<std::int32_t>(v.size());
+      continue;
+    }
+    const double r = std::max(profile[i].radius, eps);
+    ring[i] = static_cast<std::int32_t>(v.size());
+    for (int j = 0; j < n; ++j) {
+      const double a = 2 * kPi * j / n;
+      v.emplace_back(r * std::cos(a), r * std::sin(a), profile[i].height);
+    }
+  }
+  auto at = [&](std::size_t i, int j) { return ring[i] + (j % n); };
+  for (std::size_t i = 0; i + 1 < profile.size(); ++i) {
+    const bool pole_lo = ring[i] < 0, pole_hi = ring[i + 1] < 0;
+    for (int j = 0; j < n; ++j) {
+      if (pole_lo && pole_hi) break;
+      if (pole_lo) {
+        f.push_back({-ring[i] - 1, at(i + 1, j + 1), at(i + 1, j)});
+      } else if (pole_hi) {
+        f.push_back({at(i, j), at(i, j + 1), -ring[i + 1] - 1});
+      } else {
+        f.push_back({at(i, j), at(i, j + 1), at(i + 1, j + 1)});
+        f.push_back({at(i, j), at(i + 1, j + 1), at(i + 1, j)});
+      }
+    }
+  }
+  if (capped) {
+    if (ring.front() >= 0) {
+      v.emplace_back(0, 0, profile.front().height);
+      const auto c = static_cast<std::int32_t>(v.size() - 1);
+      for (int j = 0; j < n; ++j) f.push_back({c, at(0, j + 1), at(0, j)});
+    }
+    if (ring.back() >= 0) {
+      v.emplace_back(0, 0, profile.back().height);
+      const auto c = static_cast<std::int32_t>(v.size() - 1);
+      const std::size_t last = profile.size() - 1;
+      for (int j = 0; j < n; ++j) f.push_back({c, at(last, j), at(last, j + 1)});
+    }
+  }
+  return make_mesh(v, f);
+}
+
+Mesh cylinder(double radius, double height, int angular_samples, int height_samples) {
+  std::vector<ProfilePoint> p;
+  for (int i = 0; i <= std::max(1, height_samples); ++i) p.push_back({radius, height * i / std::max(1, height_samples)});
+  return revolution_surface(p, angular_samples, 0, true);
+}
+
+Mesh capsule(double radius, double height, int angular_samples, int height_samples) {
+  std::vector<ProfilePoint> p;
+  const int cap = std::max(2, angular_samples / 4);
+  for (int i = 0; i <= cap; ++i) {
+    const double a = -kPi / 2 + (kPi / 2) * i / cap;
+    p.push_back({radius * std::cos(a), radius * std::sin(a)});
+  }
+  for (int i = 1; i < std::max(1, height_samples); ++i) p.push_back({radius, height * i / height_samples});
+  for (int i = 0; i <= cap; ++i) {
+    const double a = (kPi / 2) * i / cap;
+    p.push_back({radius * std::cos(a), height + radius * std::sin(a)});
+  }
+  p.front().radius = 0.0;
+  p.back().radius = 0.0;
+  return revolution_surface(p, angular_samples, 0, false);
+}
+
+Mesh rectangle(double a, double b, int nx, int ny) {
+  std::vector<Vec3> v;
+  std::vector<std::array<std::int32_t, 3>> f;
+  for (int j = 0; j <= ny; ++j) {
+    for (int i = 0; i <= nx; ++i) v.emplace_back(a * i / nx, b * j / ny, 0.0);
+  }
+  auto id = [&](int i, int j) { return static_cast<std::int32_t>(j * (nx + 1) + i); };
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      f.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      f.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  }
+  return make_mesh(v, f);
+}
+
+Tentacles tentacles(const std::vector<double>& lengths, int level, std::uint64_t seed, double width) {
+  Tentacles out;
+  out.mesh = icosphere(level, 1.0);
+  const int k = static_cast<int>(lengths.size());
+  // Well-spread directions: a Fibonacci lattice on the sphere, randomly rotated.
+  const Eigen::Matrix3d R = random_similarity(seed, 0.0, 1.0, 1.0).rotation;
+  const double golden = kPi * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < k; ++i) {
+    const double z = k == 1 ? 1.0 : 1.0 - 2.0 * (i + 0.5) / k;
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    out.directions.push_back(R * Vec3(r * std::cos(golden * i), r * std::sin(golden * i), z));
+  }
+  for (Eigen::Index v = 0; v < out.mesh.num_vertices(); ++v) {
+    const Vec3 x = out.mesh.positions.row(v).transpose().normalized();
+    double radius = 1.0;
+    for (int i = 0; i < k; ++i) {
+      const double angle = std::acos(std::clamp(x.dot(out.directions[i]), -1.0, 1.0));
+      radius += lengths[i] * std::exp(-(angle / width) * (angle / width));
+    }
+    out.mesh.positions.row(v) = (radius * x).transpose();
+  }
+  for (int i = 0; i < k; ++i) {
+    Eigen::Index best = 0;
+    (out.mesh.positions * out.directions[i]).maxCoeff(&best);
+    out.tips.push_back(static_cast<std::int32_t>(best));
+  }
+  return out;
+}
+
+Mesh add_vertex_noise(const Mesh& mesh, double sigma, std::uint64_t seed) {
+  Rng rng(seed);
+  Mesh out = mesh;
+  for (Eigen::Index i = 0; i < out.positions.rows(); ++i) {
+    for (int d = 0; d < 3; ++d) out.positions(i, d) += sigma * rng.normal();
+  }
+  return out;
+}
+
+Similarity random_similarity(std::uint64_t seed, double max_translation, double min_scale, double max_scale) {
+  Rng rng(seed);
+  Eigen::Quaterniond q(rng.normal(), rng.normal(), rng.normal(), rng.normal());
+  q.normalize();
+  Similarity s;
+  s.rotation = q.toRotationMatrix();
+  for (int d = 0; d < 3; ++d) s.translation(d) = rng.uniform(-max_translation, max_translation);
+  s.scale = rng.uniform(min_scale, max_scale);
+  return s;
+}
+
+Mesh transform_mesh(const Mesh& mesh, const Similarity& transform) {
+  Mesh out = mesh;
+  for (Eigen::Index i = 0; i < out.positions.rows(); ++i) {
+    out.positions.row(i) = transform.apply(mesh.positions.row(i).transpose()).transpose();
+  }
+  return out;
+}
+
+}  // namespace turnstyle::synth

@@ -1,0 +1,47 @@
+find_package(doctest REQUIRED)
+include(doctest)
+
+# Data paths reach the tests as compile definitions, never through the working directory.
+set(TURNSTYLE_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Third-party test data (shared/data)")
+set(TURNSTYLE_TEST_DEFS
+  TURNSTYLE_FIXTURES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
+  TURNSTYLE_MALFORMED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/malformed"
+  TURNSTYLE_SHARED_DATA_DIR="${TURNSTYLE_SHARED_DATA}")
+
+function(turnstyle_test name)
+  add_executable(${name} ${ARGN} support/doctest_main.cpp)
+  target_link_libraries(${name} PRIVATE turnstyle_io turnstyle doctest::doctest turnstyle_flags)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE ${TURNSTYLE_TEST_DEFS})
+  doctest_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1")
+endfunction()
+
+turnstyle_test(test_mesh lib/test_mesh.cpp)
+turnstyle_test(test_validate lib/test_validate.cpp)
+turnstyle_test(test_repair lib/test_repair.cpp)
+turnstyle_test(test_normalize lib/test_normalize.cpp)
+turnstyle_test(test_synthetic lib/test_synthetic.cpp)
+#turnstyle_test(test_roundtrip io/test_roundtrip.cpp)
+#turnstyle_test(test_third_party io/test_third_party.cpp)
+#turnstyle_test(test_malformed io/test_malformed.cpp)
+#turnstyle_test(test_gltf_security io/test_gltf_security.cpp)
+
+# House rule: no core public header includes an adapter, bridge or solver dependency.
+add_test(NAME public_headers_are_dependency_free
+  COMMAND ${CMAKE_COMMAND} -DHEADER_DIR=${PROJECT_SOURCE_DIR}/lib/include -P ${PROJECT_SOURCE_DIR}/cmake/check_public_headers.cmake)
+
+# The CLI: exit codes and one-line errors.
+if(TARGET turnstyle_cli)
+  add_test(NAME cli_help COMMAND turnstyle_cli --help)
+  add_test(NAME cli_info_builtin COMMAND turnstyle_cli info synth:genus2 --json)
+  set_tests_properties(cli_info_builtin PROPERTIES PASS_REGULAR_EXPRESSION "\"genus\": 2")
+  add_test(NAME cli_info_missing_file COMMAND turnstyle_cli info /nonexistent/file.glb)
+  set_tests_properties(cli_info_missing_file PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME cli_unknown_command COMMAND turnstyle_cli frobnicate)
+  set_tests_properties(cli_unknown_command PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME cli_demo COMMAND turnstyle_cli demo --quiet)
+endif()
+
+if(TURNSTYLE_BUILD_FUZZERS OR TRUE)
+  add_subdirectory(fuzz)
+endif()

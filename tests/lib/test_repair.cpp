@@ -1,0 +1,141 @@
+#include <doctest/doctest.h>
+
+#include "support/meshes.h"
+#include "turnstyle/random.h"
+#include "turnstyle/repair.h"
+#include "turnstyle/synthetic.h"
+#include "turnstyle/validate.h"
+
+using namespace turnstyle;
+
+namespace {
+double signed_volume(const Mesh& m) {
+  double v = 0;
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    const Eigen::Vector3d a = m.positions.row(m.triangles(f, 0)), b = m.positions.row(m.triangles(f, 1)),
+                          c = m.positions.row(m.triangles(f, 2));
+    v += a.dot(b.cross(c)) / 6;
+  }
+  return v;
+}
+
+/// Splits every vertex into one copy per incident face, as a scanner's triangle soup would.
+Mesh soup(const Mesh& m) {
+  Mesh s;
+  s.positions.resize(3 * m.num_faces(), 3);
+  s.triangles.resize(m.num_faces(), 3);
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      s.positions.row(3 * f + k) = m.positions.row(m.triangles(f, k));
+      s.triangles(f, k) = static_cast<int>(3 * f + k);
+    }
+  }
+  return s;
+}
+}  // namespace
+
+TEST_CASE("welding a triangle soup restores a closed genus-0 sphere") {
+  const Mesh sphere = synth::icosphere(2);
+  const Mesh s = soup(sphere);
+  CHECK(validate_mesh(s).components.size() == static_cast<std::size_t>(sphere.num_faces()));
+  auto r = repair_mesh(s);
+  REQUIRE(r.ok());
+  CHECK(r->report.vertices_welded == 3 * sphere.num_faces() - sphere.num_vertices());
+  CHECK(r->mesh.num_vertices() == sphere.num_vertices());
+  const auto report = validate_mesh(r->mesh);
+  CHECK(report.clean());
+  CHECK(report.components[0].genus == 0);
+  // vertex_map sends every soup corner to the vertex at its position.
+  for (Eigen::Index i = 0; i < s.num_vertices(); ++i) {
+    REQUIRE(r->vertex_map[i] >= 0);
+    CHECK((r->mesh.positions.row(r->vertex_map[i]) - s.positions.row(i)).norm() == 0.0);
+  }
+}
+
+TEST_CASE("weld tolerance joins near-coincident vertices only when asked") {
+  Mesh s = soup(synth::icosphere(1));
+  s = synth::add_vertex_noise(s, 1e-7, 3);
+  RepairOptions exact;
+  auto r0 = repair_mesh(s, exact);
+  REQUIRE(r0.ok());
+  CHECK(r0->report.vertices_welded == 0);
+  RepairOptions loose;
+  loose.weld_tolerance = 1e-5;
+  auto r1 = repair_mesh(s, loose);
+  REQUIRE(r1.ok());
+  CHECK(r1->mesh.num_vertices() == 42);
+  CHECK(validate_mesh(r1->mesh).components[0].genus == 0);
+}
+
+TEST_CASE("orientation repair makes faces consistent and closed surfaces face outward") {
+  Mesh m = synth::icosphere(3);
+  Rng rng(5);
+  int flipped = 0;
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    if (rng.uniform() < 0.3) {
+      std::swap(m.triangles(f, 1), m.triangles(f, 2));
+      ++flipped;
+    }
+  }
+  CHECK(validate_mesh(m).inconsistent_edges.count > 0);
+  auto r = repair_mesh(m);
+  REQUIRE(r.ok());
+  CHECK(r->report.faces_flipped == flipped);
+  CHECK(validate_mesh(r->mesh).inconsistent_edges.count == 0);
+  CHECK(signed_volume(r->mesh) > 0);
+
+  // An inside-out sphere is turned outward.
+  Mesh inverted = synth::icosphere(2);
+  inverted.triangles.col(1).swap(inverted.triangles.col(2));
+  auto r2 = repair_mesh(inverted);
+  REQUIRE(r2.ok());
+  CHECK(r2->report.faces_flipped == inverted.num_faces());
+  CHECK(signed_volume(r2->mesh) > 0);
+}
+
+TEST_CASE("a non-orientable strip is reported and left alone") {
+  auto r = repair_mesh(test::mobius());
+  REQUIRE(r.ok());
+  CHECK(r->report.non_orientable_components == 1);
+  CHECK(r->report.faces_flipped == 0);
+}
+
+TEST_CASE("degenerate, duplicate and invalid faces are dropped and counted; unreferenced vertices too") {
+  Mesh m = synth::icosphere(1);
+  const auto f = m.num_faces();
+  const auto n = m.num_vertices();
+  m.positions.conservativeResize(n + 2, 3);
+  m.positions.row(n) << 9, 9, 9;
+  m.positions.row(n + 1) << NAN, 0, 0;
+  m.triangles.conservativeResize(f + 4, 3);
+  m.triangles.row(f) = m.triangles.row(0);
+  m.triangles.row(f + 1) << 1, 1, 2;
+  m.triangles.row(f + 2) << 0, 1, static_cast<int>(n + 1);
+  m.triangles.row(f + 3) << 0, 1, 99;
+  auto r = repair_mesh(m);
+  REQUIRE(r.ok());
+  CHECK(r->report.invalid_faces_dropped == 2);
+  CHECK(r->report.duplicate_faces_dropped == 1);
+  CHECK(r->report.degenerate_faces_dropped == 1);
+  CHECK(r->report.unreferenced_vertices_dropped == 2);
+  CHECK(r->vertex_map[n] == -1);
+  CHECK(validate_mesh(r->mesh).clean());
+  CHECK(r->report.actions().size() == 4);
+}
+
+TEST_CASE("keep_largest_component drops the rest") {
+  const Mesh m = concatenate(synth::icosphere(1), synth::transform_mesh(synth::icosphere(3), {Eigen::Matrix3d::Identity(), Eigen::Vector3d(5, 0, 0), 1.0}));
+  RepairOptions o;
+  o.keep_largest_component = true;
+  auto r = repair_mesh(m, o);
+  REQUIRE(r.ok());
+  CHECK(r->report.components_dropped == 1);
+  CHECK(r->mesh.num_faces() == synth::icosphere(3).num_faces());
+}
+
+TEST_CASE("repair of a mesh with no usable face is an error") {
+  const Mesh m = test::make({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, {{0, 1, 2}, {0, 0, 1}});
+  const auto r = repair_mesh(m);
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.status().code() == ErrorCode::kDegenerateInput);
+}

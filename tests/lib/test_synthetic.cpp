@@ -1,0 +1,76 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "turnstyle/synthetic.h"
+#include "turnstyle/validate.h"
+
+using namespace turnstyle;
+
+TEST_CASE("icosphere counts and radius") {
+  for (int level = 0; level <= 4; ++level) {
+    const Mesh s = synth::icosphere(level, 1.5);
+    const auto p = 1 << (2 * level);
+    CHECK(s.num_vertices() == 10 * p + 2);
+    CHECK(s.num_faces() == 20 * p);
+    CHECK(s.positions.rowwise().norm().minCoeff() == doctest::Approx(1.5));
+  }
+}
+
+TEST_CASE("every generator gives a clean manifold with the expected topology") {
+  struct Case {
+    const char* name;
+    Mesh mesh;
+    int genus;
+    int loops;
+  };
+  const Case cases[] = {
+      {"torus", synth::uv_torus(2, 0.5, 32, 12), 1, 0},
+      {"genus1", synth::genus_surface(1, 0.06), 1, 0},
+      {"genus4", synth::genus_surface(4, 0.06), 4, 0},
+      {"cylinder", synth::cylinder(1, 2, 24, 6), 0, 0},
+      {"capsule", synth::capsule(0.5, 1, 24, 6), 0, 0},
+      {"open tube", synth::revolution_surface({{1, 0}, {0.5, 1}, {1, 2}}, 20, 30, false), 0, 2},
+      {"vase", synth::revolution_surface({{0, 0}, {1, 0}, {1.2, 1}, {0.6, 2}, {0, 2.2}}, 32, 40), 0, 0},
+      {"rectangle", synth::rectangle(1, 1, 5, 5), 0, 1},
+      {"tentacles", synth::tentacles({1, 2}, 3, 1).mesh, 0, 0},
+  };
+  for (const auto& c : cases) {
+    CAPTURE(c.name);
+    const auto r = validate_mesh(c.mesh);
+    CHECK(r.clean());
+    REQUIRE(r.components.size() == 1);
+    CHECK(r.components[0].genus == c.genus);
+    CHECK(r.boundary_loops == c.loops);
+  }
+}
+
+TEST_CASE("marching-tetrahedra surfaces lie on their isosurface and are well shaped") {
+  const Mesh g = synth::genus_surface(2, 0.05);
+  // The slab is 0.5 thick: every vertex is within that slab, and no triangle is a sliver.
+  CHECK(g.positions.col(2).cwiseAbs().maxCoeff() == doctest::Approx(0.25).epsilon(0.02));
+  const auto areas = face_areas(g);
+  CHECK(areas.minCoeff() > 1e-4 * areas.mean());
+}
+
+TEST_CASE("generators are deterministic, noise and similarity depend on the seed") {
+  const auto a = synth::tentacles({1, 1.5, 2}, 3, 7), b = synth::tentacles({1, 1.5, 2}, 3, 7);
+  CHECK(a.mesh.positions == b.mesh.positions);
+  const Mesh s = synth::icosphere(2);
+  CHECK(synth::add_vertex_noise(s, 0.01, 1).positions == synth::add_vertex_noise(s, 0.01, 1).positions);
+  CHECK(synth::add_vertex_noise(s, 0.01, 1).positions != synth::add_vertex_noise(s, 0.01, 2).positions);
+  const auto t = synth::random_similarity(4);
+  CHECK((t.rotation.transpose() * t.rotation - Eigen::Matrix3d::Identity()).norm() < 1e-12);
+  CHECK(t.rotation.determinant() == doctest::Approx(1.0));
+  CHECK(t.scale >= 0.5);
+  CHECK(t.scale <= 2.0);
+}
+
+TEST_CASE("tentacle tips are the farthest vertices along their directions, ordered by length") {
+  const auto t = synth::tentacles({0.5, 1.0, 1.5, 2.0}, 4, 3);
+  REQUIRE(t.tips.size() == 4);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const double r = t.mesh.positions.row(t.tips[i]).norm();
+    CHECK(r == doctest::Approx(1.0 + 0.5 * (i + 1)).epsilon(0.03));
+  }
+}

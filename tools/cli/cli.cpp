@@ -1,0 +1,93 @@
+#include "cli.h"
+
+#include <algorithm>
+#include <iostream>
+
+#include "turnstyle/io/mesh_io.h"
+#include "turnstyle/synthetic.h"
+
+namespace turnstyle::cli {
+
+bool Args::has(const std::string& flag) const {
+  return std::any_of(flags.begin(), flags.end(), [&](const auto& f) { return f.first == flag; });
+}
+
+std::optional<std::string> Args::value(const std::string& flag) const {
+  for (const auto& f : flags) {
+    if (f.first == flag) return f.second;
+  }
+  return std::nullopt;
+}
+
+Result<Args> parse_args(const std::vector<std::string>& argv, const std::vector<std::string>& with_value,
+                        const std::vector<std::string>& switches) {
+  Args a;
+  for (std::size_t i = 0; i < argv.size(); ++i) {
+    const std::string& s = argv[i];
+    if (s.size() > 1 && s[0] == '-' && s != "-") {
+      if (std::find(with_value.begin(), with_value.end(), s) != with_value.end()) {
+        if (i + 1 >= argv.size()) return Status(ErrorCode::kInvalidArgument, s + " needs a value");
+        a.flags.emplace_back(s, argv[++i]);
+      } else if (std::find(switches.begin(), switches.end(), s) != switches.end()) {
+        a.flags.emplace_back(s, "");
+      } else {
+        return Status(ErrorCode::kInvalidArgument, "unknown option " + s);
+      }
+    } else {
+      a.positional.push_back(s);
+    }
+  }
+  return a;
+}
+
+std::vector<std::string> synthetic_names() {
+  return {"icosphere", "torus", "genus2", "genus3", "tentacles", "capsule", "rectangle", "broken"};
+}
+
+Result<io::ImportedMesh> load_mesh(const std::string& spec, const io::ReadOptions& options) {
+  if (spec.rfind("synth:", 0) != 0) return io::read_mesh(spec, options);
+  const std::string name = spec.substr(6);
+  io::ImportedMesh m;
+  if (name == "icosphere") m.mesh = synth::icosphere(4);
+  else if (name == "torus") m.mesh = synth::uv_torus(1.0, 0.35, 64, 24);
+  else if (name == "genus2") m.mesh = synth::genus_surface(2, 0.05);
+  else if (name == "genus3") m.mesh = synth::genus_surface(3, 0.05);
+  else if (name == "tentacles") m.mesh = synth::tentacles({0.6, 1.0, 1.4, 1.8, 2.2}, 5, 7).mesh;
+  else if (name == "capsule") m.mesh = synth::capsule(0.5, 2.0, 48, 24);
+  else if (name == "rectangle") m.mesh = synth::rectangle(2.0, 1.0, 40, 20);
+  else if (name == "broken") {
+    // A mesh with one of every problem: for trying `turnstyle info` on something bad.
+    m.mesh = synth::icosphere(1);
+    const Eigen::Index n = m.mesh.num_vertices(), f = m.mesh.num_faces();
+    m.mesh.positions.conservativeResize(n + 2, 3);
+    m.mesh.positions.row(n) = m.mesh.positions.row(0);  // a split vertex (weld restores it)
+    m.mesh.positions.row(n + 1) << 5, 5, 5;              // isolated
+    m.mesh.triangles.conservativeResize(f + 3, 3);
+    m.mesh.triangles.row(f) = m.mesh.triangles.row(0);   // duplicate
+    m.mesh.triangles.row(f + 1) << 1, 1, 2;              // degenerate
+    std::swap(m.mesh.triangles(3, 1), m.mesh.triangles(3, 2));  // flipped
+    m.mesh.triangles(f + 2, 0) = static_cast<std::int32_t>(n);  // uses the split copy
+    m.mesh.triangles(f + 2, 1) = 3;
+    m.mesh.triangles(f + 2, 2) = 7;
+  } else {
+    std::string known;
+    for (const auto& s : synthetic_names()) known += " " + s;
+    return Status(ErrorCode::kNotFound, "no built-in mesh '" + name + "' (known:" + known + ")");
+  }
+  m.report.source_points = m.mesh.num_vertices();
+  return m;
+}
+
+void print_json(const nlohmann::json& j) { std::cout << j.dump(2) << '\n'; }
+
+int fail(const Status& status) {
+  std::cerr << "turnstyle: " << status.to_string() << '\n';
+  return status.code() == ErrorCode::kInvalidArgument ? 2 : 1;
+}
+
+int usage_error(const std::string& message) {
+  std::cerr << "turnstyle: " << message << " (see turnstyle --help)\n";
+  return 2;
+}
+
+}  // namespace turnstyle::cli

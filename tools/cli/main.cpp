@@ -1,0 +1,55 @@
+// The turnstyle command-line program.
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "cli.h"
+#include "turnstyle/bridge/bridge.h"
+#include "turnstyle/version.h"
+
+namespace {
+
+constexpr const char* kHelp = R"(turnstyle — scanner-side shape analysis
+
+usage: turnstyle COMMAND [ARGS]
+
+commands:
+  info MESH [--json] [--weld TOL]
+        counts, bounds, components, boundary loops, genus, problems found and what
+        repair would do. MESH is a .glb/.gltf/.drc/.ply/.obj/.stl/.off file or a
+        built-in synth:NAME (icosphere, torus, genus2, genus3, tentacles, capsule,
+        rectangle, broken)
+  synth shapes -o DIR [--seed N] [--draco]
+        writes the built-in synthetic shapes as GLB files with a manifest.csv
+  demo [--quiet]
+        the main job on built-in data: synthesizes shapes, sends each as a
+        Draco-compressed GLB through the decoder, validates, repairs, normalizes
+  --help, --version
+
+exit code 0 on success; otherwise non-zero with a one-line message on stderr.
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::cout << kHelp;
+    return args.empty() ? 2 : 0;
+  }
+  if (args[0] == "--version") {
+    std::cout << "turnstyle " << turnstyle::version_string() << " (" << turnstyle::bridge::usb_backend_version() << ")\n";
+    return 0;
+  }
+  const std::string command = args[0];
+  const std::vector<std::string> rest(args.begin() + 1, args.end());
+  try {
+    if (command == "info") return turnstyle::cli::cmd_info(rest);
+    if (command == "synth") return turnstyle::cli::cmd_synth(rest);
+    if (command == "demo") return turnstyle::cli::cmd_demo(rest);
+  } catch (const std::exception& e) {
+    std::cerr << "turnstyle: internal error: " << e.what() << '\n';
+    return 1;
+  }
+  return turnstyle::cli::usage_error("unknown command '" + command + "'");
+}
