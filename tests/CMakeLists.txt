@@ -21,10 +21,10 @@ turnstyle_test(test_validate lib/test_validate.cpp)
 turnstyle_test(test_repair lib/test_repair.cpp)
 turnstyle_test(test_normalize lib/test_normalize.cpp)
 turnstyle_test(test_synthetic lib/test_synthetic.cpp)
-#turnstyle_test(test_roundtrip io/test_roundtrip.cpp)
-#turnstyle_test(test_third_party io/test_third_party.cpp)
-#turnstyle_test(test_malformed io/test_malformed.cpp)
-#turnstyle_test(test_gltf_security io/test_gltf_security.cpp)
+turnstyle_test(test_roundtrip io/test_roundtrip.cpp)
+turnstyle_test(test_third_party io/test_third_party.cpp)
+turnstyle_test(test_malformed io/test_malformed.cpp)
+turnstyle_test(test_gltf_security io/test_gltf_security.cpp)
 
 # House rule: no core public header includes an adapter, bridge or solver dependency.
 add_test(NAME public_headers_are_dependency_free

@@ -10,6 +10,7 @@
 #include "turnstyle/io/gltf.h"
 
 #include <Eigen/Geometry>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <set>
@@ -502,7 +503,13 @@ Result<ImportedMesh> read_gltf(std::span<const std::uint8_t> bytes, const ReadOp
   TS_RETURN_IF_ERROR(check_limit("glTF input bytes", bytes.size(), options.limits.max_input_bytes));
   if (bytes.empty()) return gltf_error("empty input");
   const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
-  if (binary) TS_RETURN_IF_ERROR(check_glb_container(bytes));
+  if (binary) {
+    TS_RETURN_IF_ERROR(check_glb_container(bytes));
+  } else {
+    std::size_t i = 0;
+    while (i < bytes.size() && std::isspace(bytes[i])) ++i;
+    if (i == bytes.size() || bytes[i] != '{') return gltf_error("neither GLB (magic 'glTF') nor glTF JSON (an object)");
+  }
 
   FileAccess access;
   access.max_bytes = options.limits.max_input_bytes;

@@ -228,7 +228,7 @@ Result<ImportedMesh> read_ply(std::span<const std::uint8_t> bytes, const ReadOpt
           if (!src.read(p.type, v)) return parse_error(fmt, "list in '" + e.name + "' is truncated or malformed");
           if (static_cast<int>(i) == iface) {
             if (!(v >= 0) || v != std::floor(v) || v >= static_cast<double>(builder.num_vertices())) {
-              return parse_error(fmt, "face " + std::to_string(row) + " has vertex index " + std::to_string(v) +
+              return parse_error(fmt, "face " + std::to_string(row) + " has vertex index " + std::to_string(static_cast<long long>(v)) +
                                           " out of range [0, " + std::to_string(builder.num_vertices()) + ")");
             }
             corners.push_back(static_cast<std::int64_t>(v));
