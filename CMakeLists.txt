@@ -29,6 +29,10 @@ target_compile_options(turnstyle_flags INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${TURNSTYLE_NATIVE}>:-march=native>
   # g++ 12 reports false -Wrestrict positives inside std::string concatenation (GCC PR 105329).
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
+if(TURNSTYLE_BUILD_FUZZERS)
+  # Coverage instrumentation for everything of ours; the fuzz targets add -fsanitize=fuzzer.
+  target_compile_options(turnstyle_flags INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 if(TURNSTYLE_SANITIZE)
   target_compile_options(turnstyle_flags INTERFACE -fsanitize=${TURNSTYLE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(turnstyle_flags INTERFACE -fsanitize=${TURNSTYLE_SANITIZE})

@@ -42,6 +42,4 @@ if(TARGET turnstyle_cli)
   add_test(NAME cli_demo COMMAND turnstyle_cli demo --quiet)
 endif()
 
-if(TURNSTYLE_BUILD_FUZZERS OR TRUE)
-  add_subdirectory(fuzz)
-endif()
+add_subdirectory(fuzz)

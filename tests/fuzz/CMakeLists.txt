@@ -1,1 +1,20 @@
-# fuzz targets: see below
+# Fuzz targets. Each is built twice:
+#  - always, as NAME_replay with a plain main (g++), run by CTest over the fixtures, the
+#    malformed corpus and the committed regressions/NAME/ inputs;
+#  - with TURNSTYLE_BUILD_FUZZERS=ON and clang, as a libFuzzer binary NAME (see .ci/run).
+set(FUZZ_TARGETS fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats)
+set(FUZZ_SEEDS ${PROJECT_SOURCE_DIR}/tests/fixtures ${PROJECT_SOURCE_DIR}/tests/malformed)
+
+foreach(t IN LISTS FUZZ_TARGETS)
+  add_executable(${t}_replay ${t}.cpp fuzz_replay_main.cpp)
+  target_link_libraries(${t}_replay PRIVATE turnstyle_io turnstyle turnstyle_flags)
+  add_test(NAME ${t}_replay COMMAND ${t}_replay ${FUZZ_SEEDS} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t}
+           ${TURNSTYLE_SHARED_DATA}/draco)
+  set_tests_properties(${t}_replay PROPERTIES ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1")
+  if(TURNSTYLE_BUILD_FUZZERS)
+    add_executable(${t} ${t}.cpp)
+    target_link_libraries(${t} PRIVATE turnstyle_io turnstyle turnstyle_flags)
+    target_compile_options(${t} PRIVATE -fsanitize=fuzzer)
+    target_link_options(${t} PRIVATE -fsanitize=fuzzer)
+  endif()
+endforeach()

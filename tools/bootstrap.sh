@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs every Debian package turnstyle needs to build, test and fuzz. Idempotent: packages
+# already present are left alone, and apt is not touched when nothing is missing.
+set -euo pipefail
+packages=(
+  build-essential cmake pkg-config git python3
+  libeigen3-dev libspectra-dev libdraco-dev libtinygltf-dev nlohmann-json3-dev
+  libusb-1.0-0-dev doctest-dev
+  clang libclang-rt-14-dev   # libFuzzer and the sanitizer runtimes for the fuzz build
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "bootstrap: all ${#packages[@]} packages present"
+  exit 0
+fi
+echo "bootstrap: installing ${missing[*]}"
+SUDO=""
+[ "$(id -u)" -ne 0 ] && SUDO=sudo
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

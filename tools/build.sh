@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# The two README commands: `tools/build.sh demo` and `tools/build.sh test`.
+#   demo  — set up, build, run the main job (turnstyle demo)
+#   test  — set up, build with warnings as errors, run every test (CTest), then the same
+#           tests again under AddressSanitizer + UndefinedBehaviorSanitizer, the install +
+#           find_package consumer check, and bounded libFuzzer runs (FUZZ_SECONDS each, 60 by
+#           default; 0 skips them).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mode=${1:-test}
+jobs=$(nproc 2>/dev/null || echo 2)
+tools/bootstrap.sh
+
+build() {  # build DIR [cmake args...]
+  local dir=$1; shift
+  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  cmake --build "$dir" -j "$jobs"
+}
+
+case "$mode" in
+  demo)
+    build build
+    ./build/tools/turnstyle demo
+    ;;
+  test)
+    build build -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
+    (cd build && ctest --output-on-failure -j "$jobs")
+
+    echo "== sanitizers (address, undefined)"
+    build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTURNSTYLE_SANITIZE=address,undefined -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
+    (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j "$jobs")
+
+    echo "== install + find_package consumer"
+    rm -rf build/stage build-consumer
+    cmake --install build --prefix build/stage >/dev/null
+    cmake -S tests/consumer -B build-consumer -DCMAKE_PREFIX_PATH="$PWD/build/stage" >/dev/null
+    cmake --build build-consumer -j "$jobs"
+    ./build-consumer/consumer
+
+    seconds=${FUZZ_SECONDS:-60}
+    if [ "$seconds" -gt 0 ]; then
+      echo "== libFuzzer, ${seconds}s per target"
+      CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTURNSTYLE_BUILD_FUZZERS=ON \
+        -DTURNSTYLE_SANITIZE=address,undefined -DTURNSTYLE_BUILD_TOOLS=OFF >/dev/null
+      cmake --build build-fuzz -j "$jobs" --target fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats
+      tests/fuzz/run_fuzzers.sh build-fuzz "$seconds"
+    fi
+    ;;
+  *)
+    echo "usage: tools/build.sh demo|test" >&2
+    exit 2
+    ;;
+esac
