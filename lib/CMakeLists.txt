@@ -2,11 +2,14 @@
 find_package(Spectra REQUIRED)
 
 add_library(turnstyle STATIC
+  src/curves.cpp
   src/face_classes.cpp
   src/mesh.cpp
   src/normalize.cpp
+  src/outline.cpp
   src/random.cpp
   src/repair.cpp
+  src/sampling.cpp
   src/status.cpp
   src/synthetic.cpp
   src/topology.cpp

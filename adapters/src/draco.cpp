@@ -23,6 +23,16 @@
 #include <cstdio>
 #endif
 
+// Sanitizer runtimes reserve terabytes of shadow address space and die (or hang) when an
+// address-space limit bites inside them; there the RSS watchdog alone bounds the worker.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define TURNSTYLE_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define TURNSTYLE_SANITIZED 1
+#endif
+#endif
+
 namespace turnstyle::io {
 namespace {
 
@@ -101,8 +111,34 @@ bool write_all(int fd, const void* data, std::size_t n) {
   return true;
 }
 
-/// Reads exactly n bytes before `deadline`; false on EOF, error or timeout (timed_out set).
-bool read_all(int fd, void* data, std::size_t n, std::chrono::steady_clock::time_point deadline, bool& timed_out) {
+/// Resident bytes of process `pid` (0 = self), from /proc; 0 when unknown.
+std::size_t resident_bytes(pid_t pid) {
+  const std::string path = pid ? "/proc/" + std::to_string(pid) + "/statm" : "/proc/self/statm";
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  if (!f) return 0;
+  unsigned long size = 0, resident = 0;
+  const int got = std::fscanf(f, "%lu %lu", &size, &resident);
+  std::fclose(f);
+  return got == 2 ? resident * static_cast<std::size_t>(::sysconf(_SC_PAGESIZE)) : 0;
+}
+
+/// Watches the worker: false once its resident memory has grown past the bound.
+struct Watchdog {
+  pid_t pid;
+  std::size_t base;   // resident bytes shared with the parent at fork time
+  std::size_t bound;
+  bool exceeded = false;
+  bool ok() {
+    const std::size_t rss = resident_bytes(pid);
+    if (rss > base && rss - base > bound) exceeded = true;
+    return !exceeded;
+  }
+};
+
+/// Reads exactly n bytes before `deadline`, checking the watchdog every 5 ms; false on EOF,
+/// error, timeout (timed_out set) or a tripped watchdog.
+bool read_all(int fd, void* data, std::size_t n, std::chrono::steady_clock::time_point deadline, bool& timed_out,
+              Watchdog& watchdog) {
   auto* p = static_cast<std::uint8_t*>(data);
   while (n > 0) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
@@ -110,8 +146,9 @@ bool read_all(int fd, void* data, std::size_t n, std::chrono::steady_clock::time
       timed_out = true;
       return false;
     }
+    if (!watchdog.ok()) return false;
     pollfd pfd{fd, POLLIN, 0};
-    const int ready = ::poll(&pfd, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
+    const int ready = ::poll(&pfd, 1, static_cast<int>(std::min<long long>(left.count(), 5)));
     if (ready < 0 && errno == EINTR) continue;
     if (ready < 0) return false;
     if (ready == 0) continue;
@@ -124,6 +161,7 @@ bool read_all(int fd, void* data, std::size_t n, std::chrono::steady_clock::time
   return true;
 }
 
+#if !defined(TURNSTYLE_SANITIZED)
 std::size_t current_address_space() {
   std::FILE* f = std::fopen("/proc/self/statm", "r");
   if (!f) return 0;
@@ -132,10 +170,12 @@ std::size_t current_address_space() {
   std::fclose(f);
   return got == 1 ? pages * static_cast<std::size_t>(::sysconf(_SC_PAGESIZE)) : 0;
 }
+#endif
 
 [[noreturn]] void worker_main(int fd, std::span<const std::uint8_t> bytes, const Limits& limits, int position_id,
                               std::size_t memory_bound) {
   ::signal(SIGPIPE, SIG_IGN);
+#if !defined(TURNSTYLE_SANITIZED)
   const std::size_t base = current_address_space();
   rlimit lim{};
   if (base > 0 && ::getrlimit(RLIMIT_AS, &lim) == 0) {
@@ -143,6 +183,9 @@ std::size_t current_address_space() {
     lim.rlim_cur = std::min<rlim_t>(want, lim.rlim_max);
     ::setrlimit(RLIMIT_AS, &lim);
   }
+#else
+  (void)memory_bound;
+#endif
   Result<DracoMesh> r = decode_here(bytes, limits, position_id);
   WireHeader h{kWireMagic, 0, 0, 0, 0, 0};
   std::string message;
@@ -175,6 +218,7 @@ Result<DracoMesh> decode_in_worker(std::span<const std::uint8_t> bytes, const Li
   int fds[2];
   if (::pipe(fds) != 0) return Status(ErrorCode::kIoError, "Draco: cannot create a pipe for the decoder worker");
   const std::size_t bound = draco_memory_bound(bytes.size(), limits);
+  const std::size_t base_rss = resident_bytes(0);
   const pid_t pid = ::fork();
   if (pid < 0) {
     ::close(fds[0]);
@@ -189,12 +233,13 @@ Result<DracoMesh> decode_in_worker(std::span<const std::uint8_t> bytes, const Li
   const int fd = fds[0];
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(limits.decode_timeout_ms);
   bool timed_out = false;
+  Watchdog watchdog{pid, base_rss, bound};
   Result<DracoMesh> result = Status(ErrorCode::kInternal, "Draco: worker gave no answer");
   WireHeader h{};
-  if (read_all(fd, &h, sizeof h, deadline, timed_out) && h.magic == kWireMagic) {
+  if (read_all(fd, &h, sizeof h, deadline, timed_out, watchdog) && h.magic == kWireMagic) {
     if (h.code != 0) {
       std::string message(std::min<std::uint64_t>(h.message_bytes, 1024), '\0');
-      read_all(fd, message.data(), message.size(), deadline, timed_out);
+      read_all(fd, message.data(), message.size(), deadline, timed_out, watchdog);
       result = Status(static_cast<ErrorCode>(std::clamp<std::int64_t>(h.code, 1, 13)), message);
     } else if (h.values > limits.max_vertices || h.faces > limits.max_faces) {
       result = Status(ErrorCode::kLimitExceeded, "Draco: worker reported counts beyond Limits");
@@ -203,8 +248,8 @@ Result<DracoMesh> decode_in_worker(std::span<const std::uint8_t> bytes, const Li
       out.points = h.points;
       std::vector<float> xyz(3 * h.values);
       std::vector<std::int32_t> tri(3 * h.faces);
-      if (read_all(fd, xyz.data(), xyz.size() * sizeof(float), deadline, timed_out) &&
-          read_all(fd, tri.data(), tri.size() * 4, deadline, timed_out)) {
+      if (read_all(fd, xyz.data(), xyz.size() * sizeof(float), deadline, timed_out, watchdog) &&
+          read_all(fd, tri.data(), tri.size() * 4, deadline, timed_out, watchdog)) {
         out.mesh.positions.resize(static_cast<Eigen::Index>(h.values), 3);
         out.mesh.triangles.resize(static_cast<Eigen::Index>(h.faces), 3);
         for (std::size_t i = 0; i < h.values; ++i) {
@@ -218,9 +263,17 @@ Result<DracoMesh> decode_in_worker(std::span<const std::uint8_t> bytes, const Li
     }
   }
   ::close(fd);
-  if (timed_out) ::kill(pid, SIGKILL);
+  if (timed_out || watchdog.exceeded) ::kill(pid, SIGKILL);
   int wstatus = 0;
-  while (::waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
+  rusage usage{};
+  while (::wait4(pid, &wstatus, 0, &usage) < 0 && errno == EINTR) {
+  }
+  // The peak, not just the samples the watchdog saw: a decode that finished over its bound
+  // is refused too, so the bound does not depend on timing.
+  const std::size_t peak = static_cast<std::size_t>(usage.ru_maxrss) * 1024;
+  if (watchdog.exceeded || (peak > base_rss && peak - base_rss > bound)) {
+    return Status(ErrorCode::kLimitExceeded,
+                  "Draco: decode exceeded its memory bound of " + std::to_string(bound >> 20) + " MiB");
   }
   if (timed_out) {
     return Status(ErrorCode::kTimeout,

@@ -308,6 +308,76 @@ Mesh capsule(double radius, double height, int angular_samples, int height_sampl
   return revolution_surface(p, angular_samples, 0, false);
 }
 
+Mesh box(const Eigen::Vector3d& size, int n) {
+  n = std::max(1, n);
+  std::map<std::array<int, 3>, std::int32_t> ids;
+  std::vector<Vec3> v;
+  std::vector<std::array<std::int32_t, 3>> f;
+  auto vertex = [&](std::array<int, 3> key) {
+    auto it = ids.find(key);
+    if (it != ids.end()) return it->second;
+    v.emplace_back(size.x() * key[0] / n, size.y() * key[1] / n, size.z() * key[2] / n);
+    return ids[key] = static_cast<std::int32_t>(v.size() - 1);
+  };
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int side = 0; side < 2; ++side) {
+      const int u = (axis + 1) % 3, w = (axis + 2) % 3;
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) {
+          std::array<std::int32_t, 4> q;
+          const int corner[4][2] = {{i, j}, {i + 1, j}, {i + 1, j + 1}, {i, j + 1}};
+          for (int c = 0; c < 4; ++c) {
+            std::array<int, 3> key{};
+            key[axis] = side * n;
+            key[u] = corner[c][0];
+            key[w] = corner[c][1];
+            q[c] = vertex(key);
+          }
+          // (u, w, axis) is right-handed, so (0,1,2) faces +axis; flip on the low side.
+          if (side == 1) {
+            f.push_back({q[0], q[1], q[2]});
+            f.push_back({q[0], q[2], q[3]});
+          } else {
+            f.push_back({q[0], q[2], q[1]});
+            f.push_back({q[0], q[3], q[2]});
+          }
+        }
+      }
+    }
+  }
+  return make_mesh(v, f);
+}
+
+Mesh bent_tube(double tube_radius, double bend_radius, double angle, int along, int around) {
+  std::vector<Vec3> v;
+  std::vector<std::array<std::int32_t, 3>> f;
+  for (int i = 0; i <= along; ++i) {
+    const double u = angle * i / along;
+    const Vec3 centre(bend_radius * std::cos(u), bend_radius * std::sin(u), 0);
+    const Vec3 out(std::cos(u), std::sin(u), 0);
+    for (int j = 0; j < around; ++j) {
+      const double w = 2 * kPi * j / around;
+      v.push_back(centre + tube_radius * (std::cos(w) * out + std::sin(w) * Vec3::UnitZ()));
+    }
+  }
+  auto id = [&](int i, int j) { return static_cast<std::int32_t>(i * around + (j % around)); };
+  for (int i = 0; i < along; ++i) {
+    for (int j = 0; j < around; ++j) {
+      f.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      f.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  }
+  const auto c0 = static_cast<std::int32_t>(v.size());
+  v.emplace_back(bend_radius, 0, 0);
+  const auto c1 = static_cast<std::int32_t>(v.size());
+  v.emplace_back(bend_radius * std::cos(angle), bend_radius * std::sin(angle), 0);
+  for (int j = 0; j < around; ++j) {
+    f.push_back({c0, id(0, j), id(0, j + 1)});
+    f.push_back({c1, id(along, j + 1), id(along, j)});
+  }
+  return make_mesh(v, f);
+}
+
 Mesh rectangle(double a, double b, int nx, int ny) {
   std::vector<Vec3> v;
   std::vector<std::array<std::int32_t, 3>> f;

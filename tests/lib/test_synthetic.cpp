@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "turnstyle/repair.h"
 #include "turnstyle/synthetic.h"
 #include "turnstyle/validate.h"
 
@@ -34,6 +35,8 @@ TEST_CASE("every generator gives a clean manifold with the expected topology") {
       {"vase", synth::revolution_surface({{0, 0}, {1, 0}, {1.2, 1}, {0.6, 2}, {0, 2.2}}, 32, 40), 0, 0},
       {"rectangle", synth::rectangle(1, 1, 5, 5), 0, 1},
       {"tentacles", synth::tentacles({1, 2}, 3, 1).mesh, 0, 0},
+      {"box", synth::box({1, 2, 3}, 4), 0, 0},
+      {"bent tube", synth::bent_tube(0.2, 1.0, 2.0, 30, 16), 0, 0},
   };
   for (const auto& c : cases) {
     CAPTURE(c.name);
@@ -42,6 +45,8 @@ TEST_CASE("every generator gives a clean manifold with the expected topology") {
     REQUIRE(r.components.size() == 1);
     CHECK(r.components[0].genus == c.genus);
     CHECK(r.boundary_loops == c.loops);
+    // Closed generators face outward: repair (which turns closed surfaces outward) flips nothing.
+    CHECK(repair_mesh(c.mesh)->report.faces_flipped == 0);
   }
 }
 

@@ -1,6 +1,7 @@
 #include "cli.h"
 
 #include <algorithm>
+#include <cmath>
 #include <iostream>
 
 #include "turnstyle/io/mesh_io.h"
@@ -41,7 +42,7 @@ Result<Args> parse_args(const std::vector<std::string>& argv, const std::vector<
 }
 
 std::vector<std::string> synthetic_names() {
-  return {"icosphere", "torus", "genus2", "genus3", "tentacles", "capsule", "rectangle", "broken"};
+  return {"icosphere", "torus", "genus2", "genus3", "tentacles", "capsule", "pawn", "bent_tube", "rectangle", "broken"};
 }
 
 Result<io::ImportedMesh> load_mesh(const std::string& spec, const io::ReadOptions& options) {
@@ -55,6 +56,18 @@ Result<io::ImportedMesh> load_mesh(const std::string& spec, const io::ReadOption
   else if (name == "tentacles") m.mesh = synth::tentacles({0.6, 1.0, 1.4, 1.8, 2.2}, 5, 7).mesh;
   else if (name == "capsule") m.mesh = synth::capsule(0.5, 2.0, 48, 24);
   else if (name == "rectangle") m.mesh = synth::rectangle(2.0, 1.0, 40, 20);
+  else if (name == "bent_tube") m.mesh = synth::bent_tube(0.2, 1.0, 2.0, 48, 24);
+  else if (name == "pawn") {
+    // Base, stem, collar with an overhanging underside, ball.
+    std::vector<synth::ProfilePoint> p = {{0.0, 0.0}, {1.0, 0.0}, {1.0, 0.15}, {0.75, 0.25}, {0.45, 0.35}, {0.35, 0.6},
+                                          {0.33, 1.0}, {0.7, 0.88}, {0.74, 0.95}, {0.6, 1.05}, {0.3, 1.1}};
+    for (int i = 0; i <= 16; ++i) {
+      const double a = (-60.0 + 150.0 * i / 16) * 3.14159265358979 / 180;
+      p.push_back({0.26 * std::cos(a), 1.33 + 0.26 * std::sin(a)});
+    }
+    p.back().radius = 0.0;
+    m.mesh = synth::revolution_surface(p, 96, 300);
+  }
   else if (name == "broken") {
     // A mesh with one of every problem: for trying `turnstyle info` on something bad.
     m.mesh = synth::icosphere(1);

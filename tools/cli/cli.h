@@ -36,6 +36,8 @@ void print_json(const nlohmann::json& j);
 int cmd_info(const std::vector<std::string>& args);
 int cmd_synth(const std::vector<std::string>& args);
 int cmd_demo(const std::vector<std::string>& args);
+int cmd_analyze(const std::vector<std::string>& args);
+int cmd_outline(const std::vector<std::string>& args);
 
 /// Prints "turnstyle: <message>" to stderr and returns the exit code for it.
 int fail(const Status& status);

@@ -9,6 +9,7 @@
 #include "turnstyle/io/gltf.h"
 #include "turnstyle/io/mesh_io.h"
 #include "turnstyle/normalize.h"
+#include "turnstyle/outline.h"
 #include "turnstyle/repair.h"
 #include "turnstyle/synthetic.h"
 #include "turnstyle/validate.h"
@@ -21,8 +22,8 @@ int cmd_demo(const std::vector<std::string>& argv) {
   if (!args->positional.empty()) return usage_error("demo takes no positional arguments");
   const bool quiet = args->has("--quiet");
   const auto names = synthetic_names();
-  std::printf("%-10s %9s %8s %8s %5s %6s %9s  %s\n", "shape", "GLB bytes", "vertices", "faces", "genus", "comps",
-              "decode ms", "problems / repair");
+  std::printf("%-10s %9s %8s %8s %5s %6s %9s %9s  %s\n", "shape", "GLB bytes", "vertices", "faces", "genus", "comps",
+              "decode ms", "symmetry", "problems / repair");
   std::uint64_t seed = 11;
   for (std::size_t i = 0; i < names.size(); ++i) {
     if (!quiet) std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, names.size(), names[i].c_str());
@@ -51,9 +52,12 @@ int cmd_demo(const std::vector<std::string>& argv) {
     const std::string genus = after.components.size() == 1 && after.components[0].genus >= 0
                                   ? std::to_string(after.components[0].genus)
                                   : "-";
-    std::printf("%-10s %9zu %8lld %8lld %5s %6zu %9.1f  %s\n", names[i].c_str(), payload->size(),
+    // Rotational symmetry: the score that decides whether an outline curve describes the piece.
+    const auto axis = symmetry_axis(normalized->mesh);
+    const std::string symmetry = axis.ok() ? std::to_string(axis->symmetry_score).substr(0, 5) : "-";
+    std::printf("%-10s %9zu %8lld %8lld %5s %6zu %9.1f %9s  %s\n", names[i].c_str(), payload->size(),
                 static_cast<long long>(after.num_vertices), static_cast<long long>(after.num_faces), genus.c_str(),
-                after.components.size(), ms, notes.empty() ? "clean" : notes.c_str());
+                after.components.size(), ms, symmetry.c_str(), notes.empty() ? "clean" : notes.c_str());
   }
   return 0;
 }

@@ -19,6 +19,10 @@ commands:
         repair would do. MESH is a .glb/.gltf/.drc/.ply/.obj/.stl/.off file or a
         built-in synth:NAME (icosphere, torus, genus2, genus3, tentacles, capsule,
         rectangle, broken)
+  analyze MESH --outline [--json] [--samples N]
+        rotational symmetry axis, symmetry score and outline curve
+  outline MESH... --svg FILE
+        outline curves side by side as an SVG drawing
   synth shapes -o DIR [--seed N] [--draco]
         writes the built-in synthetic shapes as GLB files with a manifest.csv
   demo [--quiet]
@@ -47,6 +51,8 @@ int main(int argc, char** argv) {
     if (command == "info") return turnstyle::cli::cmd_info(rest);
     if (command == "synth") return turnstyle::cli::cmd_synth(rest);
     if (command == "demo") return turnstyle::cli::cmd_demo(rest);
+    if (command == "analyze") return turnstyle::cli::cmd_analyze(rest);
+    if (command == "outline") return turnstyle::cli::cmd_outline(rest);
   } catch (const std::exception& e) {
     std::cerr << "turnstyle: internal error: " << e.what() << '\n';
     return 1;

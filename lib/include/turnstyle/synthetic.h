@@ -41,6 +41,13 @@ Mesh cylinder(double radius, double height, int angular_samples, int height_samp
 /// Capsule about z: a cylinder of radius r and length h with hemispherical ends.
 Mesh capsule(double radius, double height, int angular_samples, int height_samples);
 
+/// Axis-aligned box [0, sx] × [0, sy] × [0, sz], each face an n × n grid (closed, genus 0).
+Mesh box(const Eigen::Vector3d& size, int subdivisions);
+
+/// A closed tube of radius r bent along a circular arc of radius R through `angle` radians
+/// (in the xy-plane), with flat caps: clearly not rotationally symmetric about any axis.
+Mesh bent_tube(double tube_radius, double bend_radius, double angle, int along, int around);
+
 /// Flat a × b rectangle in the z = 0 plane, [0,a]×[0,b], nx × ny quads, with boundary.
 Mesh rectangle(double a, double b, int nx, int ny);
 

@@ -1,0 +1,144 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "turnstyle/outline.h"
+#include "turnstyle/repair.h"
+#include "turnstyle/synthetic.h"
+
+using namespace turnstyle;
+
+namespace {
+
+/// A chess-like profile (radius, height) from the bottom axis point to the top one: a wide flat
+/// base, a stem, a mushroom collar whose underside droops below its root (an overhang), a ball.
+std::vector<synth::ProfilePoint> collar_profile() {
+  std::vector<synth::ProfilePoint> p = {{0.0, 0.0}, {1.0, 0.0}, {1.0, 0.15}, {0.75, 0.25}, {0.45, 0.35},
+                                        {0.35, 0.6}, {0.33, 1.0}, {0.7, 0.88}, {0.74, 0.95}, {0.6, 1.05}, {0.3, 1.1}};
+  for (int i = 0; i <= 16; ++i) {  // the ball: radius 0.26 around (0, 1.33), from −60° to the pole
+    const double a = (-60.0 + 150.0 * i / 16) * M_PI / 180;
+    p.push_back({0.26 * std::cos(a), 1.33 + 0.26 * std::sin(a)});
+  }
+  p.back().radius = 0.0;
+  return p;
+}
+
+/// Distance from point q to the polyline c (2-D).
+double to_polyline(const Eigen::RowVector2d& q, const Curve& c) {
+  double best = INFINITY;
+  for (Eigen::Index i = 0; i + 1 < c.rows(); ++i) {
+    const Eigen::RowVector2d a = c.row(i), d = c.row(i + 1) - c.row(i);
+    const double t = d.squaredNorm() > 0 ? std::clamp((q - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+    best = std::min(best, (q - (a + t * d)).norm());
+  }
+  return best;
+}
+
+double hausdorff(const Curve& a, const Curve& b) {
+  double h = 0;
+  for (Eigen::Index i = 0; i < a.rows(); ++i) h = std::max(h, to_polyline(a.row(i), b));
+  for (Eigen::Index i = 0; i < b.rows(); ++i) h = std::max(h, to_polyline(b.row(i), a));
+  return h;
+}
+
+Curve truth_unit_height(const std::vector<synth::ProfilePoint>& p) {
+  const double top = p.back().height;
+  Curve c(static_cast<Eigen::Index>(p.size()), 2);
+  for (std::size_t i = 0; i < p.size(); ++i) c.row(static_cast<Eigen::Index>(i)) << p[i].radius / top, p[i].height / top;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("a posed, scaled, noisy surface of revolution: axis within 1°, outline within 1 % of height, overhang kept") {
+  const auto profile = collar_profile();
+  const Mesh piece = synth::revolution_surface(profile, 96, 400);
+  const Curve truth = truth_unit_height(profile);
+  for (std::uint64_t seed : {3, 4, 5}) {
+    CAPTURE(seed);
+    const auto pose = synth::random_similarity(seed, 20.0, 0.2, 5.0);
+    const double height = 1.59 * pose.scale;
+    const Mesh scan = synth::add_vertex_noise(synth::transform_mesh(piece, pose), 5e-4 * height, seed);
+    auto o = outline(scan);
+    REQUIRE(o.ok());
+    const Eigen::Vector3d true_axis = pose.rotation * Eigen::Vector3d::UnitZ();
+    CHECK(o->axis.direction.dot(true_axis) > std::cos(M_PI / 180));  // oriented base → top
+    CHECK(o->axis.height == doctest::Approx(height).epsilon(0.01));
+    CHECK((o->axis.point - pose.translation).norm() < 0.01 * height);
+    CHECK(o->axis.symmetry_score > 0.8);
+    CHECK(o->curve.rows() == 256);
+    CHECK(hausdorff(o->curve, truth) < 0.01);
+    // The overhang: the curve climbs to the collar root, then comes down under the collar.
+    double highest = 0, drop = 0;
+    for (Eigen::Index i = 0; i < o->curve.rows(); ++i) {
+      highest = std::max(highest, o->curve(i, 1));
+      drop = std::max(drop, highest - o->curve(i, 1));
+    }
+    CHECK(drop > 0.05);
+  }
+}
+
+TEST_CASE("the outline survives small holes and a missing base") {
+  const auto profile = collar_profile();
+  Mesh piece = synth::revolution_surface(profile, 80, 300, false);  // poles at both ends
+  const Curve truth = truth_unit_height(profile);
+  // Punch holes: drop every face touching a few scattered vertices.
+  std::vector<std::uint8_t> keep(static_cast<std::size_t>(piece.num_faces()), 1);
+  for (Eigen::Index f = 0; f < piece.num_faces(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      if (piece.triangles(f, k) % 997 == 5) keep[f] = 0;
+    }
+  }
+  // Drop the base: every face entirely below 1 % of the height.
+  for (Eigen::Index f = 0; f < piece.num_faces(); ++f) {
+    bool low = true;
+    for (int k = 0; k < 3; ++k) low = low && piece.positions(piece.triangles(f, k), 2) < 0.016;
+    if (low) keep[f] = 0;
+  }
+  Mesh holed;
+  holed.positions = piece.positions;
+  std::vector<Eigen::Index> rows;
+  for (Eigen::Index f = 0; f < piece.num_faces(); ++f) {
+    if (keep[f]) rows.push_back(f);
+  }
+  holed.triangles.resize(static_cast<Eigen::Index>(rows.size()), 3);
+  for (std::size_t i = 0; i < rows.size(); ++i) holed.triangles.row(static_cast<Eigen::Index>(i)) = piece.triangles.row(rows[i]);
+  auto cleaned = repair_mesh(holed);
+  REQUIRE(cleaned.ok());
+  const Mesh scan = synth::transform_mesh(cleaned->mesh, synth::random_similarity(9));
+  auto o = outline(scan);
+  REQUIRE(o.ok());
+  CHECK(o->axis.symmetry_score > 0.8);
+  CHECK(hausdorff(o->curve, truth) < 0.02);
+}
+
+TEST_CASE("symmetric pieces score high, clearly non-symmetric shapes score low") {
+  const Mesh symmetric[] = {synth::revolution_surface(collar_profile(), 64, 200), synth::cylinder(0.5, 2, 48, 10),
+                            synth::capsule(0.4, 1.5, 48, 20),
+                            synth::revolution_surface({{0, 0}, {0.8, 0}, {0.3, 0.5}, {0.5, 1.2}, {0, 1.5}}, 48, 100)};
+  for (const auto& m : symmetric) {
+    auto axis = symmetry_axis(synth::transform_mesh(m, synth::random_similarity(2)));
+    REQUIRE(axis.ok());
+    CHECK(axis->symmetry_score > 0.8);
+  }
+  Mesh bumped = synth::box({1.0, 0.8, 1.6}, 16);
+  for (Eigen::Index v = 0; v < bumped.num_vertices(); ++v) {
+    const Eigen::Vector3d p = bumped.positions.row(v);
+    if (p.x() > 0.999) bumped.positions(v, 0) += 0.4 * std::exp(-((p.y() - 0.4) * (p.y() - 0.4) + (p.z() - 1.0) * (p.z() - 1.0)) / 0.05);
+  }
+  const Mesh asymmetric[] = {bumped, synth::bent_tube(0.2, 1.0, 2.0, 40, 24), synth::box({1.0, 0.5, 2.0}, 8)};
+  for (const auto& m : asymmetric) {
+    auto axis = symmetry_axis(m);
+    REQUIRE(axis.ok());
+    CHECK(axis->symmetry_score < 0.3);
+  }
+}
+
+TEST_CASE("outline and axis reject what they cannot handle") {
+  CHECK(symmetry_axis(Mesh{}).status().code() == ErrorCode::kDegenerateInput);
+  const Mesh flat = synth::rectangle(1, 1, 4, 4);
+  CHECK_FALSE(outline(flat).ok());
+  OutlineOptions bad;
+  bad.samples = 1;
+  CHECK(outline(synth::icosphere(2), bad).status().code() == ErrorCode::kInvalidArgument);
+}

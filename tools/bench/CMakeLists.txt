@@ -1,0 +1,3 @@
+# Benchmarks (not tests): run by hand, numbers go to docs/benchmarks.md.
+add_executable(bench_curves bench_curves.cpp)
+target_link_libraries(bench_curves PRIVATE turnstyle turnstyle_flags)
