@@ -2,14 +2,19 @@
 find_package(Spectra REQUIRED)
 
 add_library(turnstyle STATIC
+  src/checksum.cpp
   src/curves.cpp
+  src/descriptors.cpp
   src/face_classes.cpp
+  src/local_shape.cpp
   src/mesh.cpp
+  src/neighborhood.cpp
   src/normalize.cpp
   src/outline.cpp
   src/random.cpp
   src/repair.cpp
   src/sampling.cpp
+  src/slippage.cpp
   src/status.cpp
   src/synthetic.cpp
   src/topology.cpp

@@ -1,3 +1,5 @@
 # Benchmarks (not tests): run by hand, numbers go to docs/benchmarks.md.
 add_executable(bench_curves bench_curves.cpp)
 target_link_libraries(bench_curves PRIVATE turnstyle turnstyle_flags)
+add_executable(bench_descriptors bench_descriptors.cpp)
+target_link_libraries(bench_descriptors PRIVATE turnstyle turnstyle_flags)

@@ -1,0 +1,81 @@
+// Neighbourhoods of surface points: a k-d tree over points, and the bounded local samplings
+// that local descriptors are computed from (thesis §3.1.1, §7.4.2, Figure 7.13).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "turnstyle/mesh.h"
+#include "turnstyle/sampling.h"
+
+namespace turnstyle {
+
+/// A static k-d tree over #P by 3 points (median splits, leaves of ≤ 16 points).
+class PointIndex {
+ public:
+  PointIndex() = default;
+  explicit PointIndex(Eigen::Matrix<double, Eigen::Dynamic, 3> points);
+
+  /// Indices of the points within distance r of q (any order), appended to `out`.
+  void radius_search(const Eigen::Vector3d& q, double r, std::vector<std::int32_t>& out) const;
+  std::int64_t size() const { return points_.rows(); }
+  const Eigen::Matrix<double, Eigen::Dynamic, 3>& points() const { return points_; }
+
+ private:
+  struct Node {
+    std::int32_t begin, end;  // range in order_
+    std::int32_t left = -1, right = -1;
+    std::int8_t axis = -1;    // −1: leaf
+    double split = 0.0;
+  };
+  std::int32_t build(std::int32_t begin, std::int32_t end, int depth);
+
+  Eigen::Matrix<double, Eigen::Dynamic, 3> points_;
+  std::vector<std::int32_t> order_;
+  std::vector<Node> nodes_;
+};
+
+/// Points (with their face normals) sampled within a ball on the surface.
+struct Patch {
+  Eigen::Matrix<double, Eigen::Dynamic, 3> points;
+  Eigen::Matrix<double, Eigen::Dynamic, 3> normals;
+};
+
+struct NeighborhoodOptions {
+  std::int64_t dense_samples = 200'000;  ///< one uniform sampling of the surface, made once
+  int target_points = 64;                ///< points wanted in a patch
+  int max_points = 96;                   ///< bound on a patch, whatever the radius
+  std::uint64_t seed = 7;
+};
+
+/// Patches of one surface at any radius. The dense sampling is in random order, so every
+/// prefix is itself uniform: a query of radius r searches the shortest prefix that still
+/// holds ~target_points in a ball of that radius (one k-d tree per prefix length), so large
+/// radii stay cheap; when even the full sampling is too sparse for r, points are drawn
+/// directly from the triangles near the centre. Thread-safe after construction.
+class SurfaceNeighborhoods {
+ public:
+  static Result<SurfaceNeighborhoods> build(const Mesh& mesh, const NeighborhoodOptions& options = {});
+
+  /// Surface points within distance r of `centre` (at most max_points), deterministic for
+  /// a given (centre, r, salt).
+  Patch patch(const Eigen::Vector3d& centre, double r, std::uint64_t salt = 0) const;
+
+  double surface_area() const { return area_; }
+
+ private:
+  Mesh mesh_copy_;
+  NeighborhoodOptions options_;
+  SurfaceSamples dense_;
+  std::vector<std::int64_t> level_sizes_;
+  std::vector<PointIndex> levels_;
+  PointIndex centroids_;
+  Eigen::VectorXd face_area_;
+  Eigen::Matrix<double, Eigen::Dynamic, 3> face_normal_;
+  double max_centroid_reach_ = 0.0;
+  double area_ = 0.0;
+};
+
+}  // namespace turnstyle

@@ -1,0 +1,180 @@
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "turnstyle/descriptors.h"
+#include "turnstyle/local_shape.h"
+#include "turnstyle/random.h"
+#include "turnstyle/synthetic.h"
+
+using namespace turnstyle;
+
+TEST_CASE("PointIndex radius search equals brute force") {
+  Rng rng(3);
+  Eigen::Matrix<double, Eigen::Dynamic, 3> p(5000, 3);
+  for (Eigen::Index i = 0; i < p.rows(); ++i) p.row(i) << rng.normal(), rng.normal(), rng.normal();
+  const PointIndex index(p);
+  for (int q = 0; q < 50; ++q) {
+    const Eigen::Vector3d c(rng.normal(), rng.normal(), rng.normal());
+    const double r = rng.uniform(0.1, 1.5);
+    std::vector<std::int32_t> got;
+    index.radius_search(c, r, got);
+    std::sort(got.begin(), got.end());
+    std::vector<std::int32_t> want;
+    for (Eigen::Index i = 0; i < p.rows(); ++i) {
+      if ((p.row(i).transpose() - c).norm() <= r) want.push_back(static_cast<std::int32_t>(i));
+    }
+    REQUIRE(got == want);
+  }
+}
+
+namespace {
+/// Mean absolute curvature error over base points of the mesh's own vertices.
+std::pair<double, double> curvature_error(const Mesh& m, double r, double kmin, double kmax, int points,
+                                          const std::function<bool(const Eigen::Vector3d&)>& use) {
+  auto nb = SurfaceNeighborhoods::build(m, {400000, 200, 400, 5});
+  REQUIRE(nb.ok());
+  double emin = 0, emax = 0;
+  int n = 0;
+  const Eigen::Index step = std::max<Eigen::Index>(1, m.num_vertices() / (3 * points));
+  for (Eigen::Index v = 0; v < m.num_vertices() && n < points; v += step) {
+    const Eigen::Vector3d c = m.positions.row(v).transpose();
+    if (!use(c)) continue;
+    const Curvatures k = fit_curvatures(nb->patch(c, r, static_cast<std::uint64_t>(v)), c);
+    REQUIRE(k.ok);
+    emin += std::abs(k.min - kmin);
+    emax += std::abs(k.max - kmax);
+    ++n;
+  }
+  REQUIRE(n > 5);
+  return {emin / n, emax / n};
+}
+}  // namespace
+
+TEST_CASE("curvature by quadric fitting: sphere 1/R, cylinder (0, 1/R), plane 0; errors shrink with resolution") {
+  const double R = 2.0;
+  auto all = [](const Eigen::Vector3d&) { return true; };
+  double previous = INFINITY;
+  for (int level : {3, 4, 5, 6}) {
+    const auto [emin, emax] = curvature_error(synth::icosphere(level, R), 0.3 * R, 1 / R, 1 / R, 40, all);
+    CAPTURE(level);
+    CHECK(emin + emax < previous);
+    previous = emin + emax;
+  }
+  CHECK(previous < 0.01 / R);
+  previous = INFINITY;
+  for (int around : {16, 32, 64, 128}) {
+    const Mesh cyl = synth::cylinder(R, 8, around, 40);
+    const auto [emin, emax] = curvature_error(cyl, 0.3 * R, 0.0, 1 / R, 40,
+                                              [](const Eigen::Vector3d& c) { return c.z() > 2 && c.z() < 6; });
+    CAPTURE(around);
+    CHECK(emin + emax < previous);
+    previous = emin + emax;
+  }
+  CHECK(previous < 0.02 / R);
+  const auto [pmin, pmax] = curvature_error(synth::rectangle(4, 4, 20, 20), 0.5, 0.0, 0.0, 20,
+                                            [](const Eigen::Vector3d& c) { return c.x() > 1 && c.x() < 3 && c.y() > 1 && c.y() < 3; });
+  CHECK(pmin + pmax < 1e-9);
+}
+
+TEST_CASE("covariance eigenvalues of a flat disc patch are (r²/4, r²/4, 0)") {
+  auto nb = SurfaceNeighborhoods::build(synth::rectangle(4, 4, 40, 40), {400000, 3000, 4000, 9});
+  REQUIRE(nb.ok());
+  const double r = 0.7;
+  const Eigen::Vector3d ev = covariance_eigenvalues(nb->patch({2, 2, 0}, r), r);
+  CHECK(ev(0) == doctest::Approx(0.25).epsilon(0.05));
+  CHECK(ev(1) == doctest::Approx(0.25).epsilon(0.05));
+  CHECK(std::abs(ev(2)) < 1e-12);
+}
+
+TEST_CASE("soft histograms sum to one, are smooth and skip NaNs") {
+  const std::vector<double> v = {0.5, NAN, 0.5};
+  const Eigen::VectorXd h = soft_histogram(v, 0.0, 1.0, 10, 1.0);
+  CHECK(h.sum() == doctest::Approx(1.0));
+  CHECK(h(5) == doctest::Approx(h(4)));  // 0.5 is the edge between bins 4 and 5
+  CHECK(h(3) > 0.0);
+  CHECK(h(3) < h(4));
+  CHECK(soft_histogram(std::vector<double>{}, 0, 1, 8).sum() == 0.0);
+  const Eigen::VectorXd edge = soft_histogram(std::vector<double>{5.0}, 0.0, 1.0, 10);  // clamped into range
+  CHECK(edge(9) > 0.5);
+  CHECK(descriptor_name(0) == "curvature_min@0.01");
+  CHECK(descriptor_name(kLocalDescriptors - 1) == "slippage_tshare5@0.16");
+  CHECK(descriptor_name(kD2Descriptor) == "d2");
+}
+
+namespace {
+double total_distance(const DescriptorSet& a, const DescriptorSet& b, const Eigen::MatrixXd& error) {
+  double d = 0;
+  for (int k = 0; k < kDescriptorCount; ++k) d += descriptor_distance(a, b, k, error);
+  return d;
+}
+DescriptorOptions small_options(std::uint64_t seed) {
+  DescriptorOptions o;
+  o.base_points = 300;
+  o.d2_pairs = 5000;
+  o.neighborhoods.dense_samples = 60000;
+  o.seed = seed;
+  return o;
+}
+}  // namespace
+
+TEST_CASE("descriptors are invariant: a moved, scaled, re-meshed copy is nearer than any other family") {
+  struct Family {
+    Mesh original, copy;
+  };
+  const auto pose = [](std::uint64_t s) { return synth::random_similarity(s, 5.0, 0.3, 3.0); };
+  const Family families[] = {
+      {synth::capsule(0.4, 2.0, 48, 24), synth::transform_mesh(synth::capsule(0.4, 2.0, 64, 40), pose(1))},
+      {synth::uv_torus(1.0, 0.35, 64, 24), synth::transform_mesh(synth::uv_torus(1.0, 0.35, 90, 30), pose(2))},
+      {synth::tentacles({0.8, 1.2, 1.6}, 4, 5).mesh, synth::transform_mesh(synth::tentacles({0.8, 1.2, 1.6}, 5, 5).mesh, pose(3))},
+      {synth::box({1.0, 1.5, 2.0}, 12), synth::transform_mesh(synth::box({1.0, 1.5, 2.0}, 20), pose(4))},
+  };
+  std::vector<DescriptorSet> original, copy;
+  for (std::size_t i = 0; i < std::size(families); ++i) {
+    auto a = compute_descriptors(families[i].original, small_options(10 + i));
+    auto b = compute_descriptors(families[i].copy, small_options(20 + i));
+    REQUIRE(a.ok());
+    REQUIRE(b.ok());
+    original.push_back(*a);
+    copy.push_back(*b);
+  }
+  auto error = measurement_error(original);
+  REQUIRE(error.ok());
+  for (std::size_t i = 0; i < original.size(); ++i) {
+    const double own = total_distance(original[i], copy[i], *error);
+    CAPTURE(i);
+    for (std::size_t j = 0; j < original.size(); ++j) {
+      if (j != i) CHECK(own < total_distance(original[i], copy[j], *error));
+    }
+    // Two samplings of one shape are closer than two different shapes.
+    const double samplings = (original[i].first - original[i].second).cwiseAbs().sum();
+    for (std::size_t j = 0; j < original.size(); ++j) {
+      if (j != i) CHECK(samplings < (original[i].mean() - original[j].mean()).cwiseAbs().sum());
+    }
+  }
+}
+
+TEST_CASE("a DescriptorSet round-trips through its binary form, and a damaged one is refused") {
+  auto set = compute_descriptors(synth::icosphere(3), small_options(1));
+  REQUIRE(set.ok());
+  auto bytes = serialize(*set);
+  auto back = deserialize_descriptor_set(bytes);
+  REQUIRE(back.ok());
+  CHECK(back->first == set->first);
+  CHECK(back->second == set->second);
+  auto flipped = bytes;
+  flipped[100] ^= 1;
+  CHECK(deserialize_descriptor_set(flipped).status().code() == ErrorCode::kCorrupted);
+  auto truncated = bytes;
+  truncated.resize(bytes.size() - 9);
+  CHECK(deserialize_descriptor_set(truncated).status().code() == ErrorCode::kParseError);
+  auto version = bytes;
+  version[4] = 9;
+  CHECK(deserialize_descriptor_set(version).status().code() == ErrorCode::kUnsupported);
+  CHECK_FALSE(deserialize_descriptor_set(std::span<const std::uint8_t>{}).ok());
+  CHECK_FALSE(compute_descriptors(Mesh{}).ok());
+  DescriptorOptions bad;
+  bad.bins = 1;
+  CHECK(compute_descriptors(synth::icosphere(2), bad).status().code() == ErrorCode::kInvalidArgument);
+}
