@@ -5,7 +5,9 @@ add_library(turnstyle STATIC
   src/checksum.cpp
   src/curves.cpp
   src/descriptors.cpp
+  src/diffusion.cpp
   src/face_classes.cpp
+  src/laplacian.cpp
   src/local_shape.cpp
   src/mesh.cpp
   src/neighborhood.cpp
@@ -15,6 +17,7 @@ add_library(turnstyle STATIC
   src/repair.cpp
   src/sampling.cpp
   src/slippage.cpp
+  src/spectral.cpp
   src/status.cpp
   src/synthetic.cpp
   src/topology.cpp

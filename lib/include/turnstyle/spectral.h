@@ -1,0 +1,73 @@
+// The smallest eigenpairs of the Laplace–Beltrami operator, L φ = λ M φ (thesis §2.1.1,
+// §2.1.3), by shift-invert Lanczos (Spectra) on a sparse LDLᵀ factorization of L − σM, and
+// "band" mode: every eigenpair below λ_max, computed in shifted windows (spectrum slicing)
+// on both cores and checked for completeness by Sylvester inertia counts.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "turnstyle/laplacian.h"
+
+namespace turnstyle {
+
+struct EigenOptions {
+  int k = 50;                  ///< eigenpairs wanted (1 ≤ k < n)
+  double sigma = NAN;          ///< single-shift mode shift; NaN: −0.1 · 4π / area, well below λ₁
+  double tolerance = 1e-10;    ///< relative accuracy of the Ritz values (Spectra's tol)
+  int max_iterations = 1000;   ///< restarts per window
+  int ncv = 0;                 ///< Krylov dimension per window; 0: min(n, max(2·nev + 1, 20))
+  std::uint64_t seed = 1;      ///< start vector
+  unsigned threads = 0;        ///< windows solved in parallel (0 = hardware concurrency)
+  int window = 48;             ///< eigenpairs per window in band mode
+  int single_shift_up_to = 64; ///< k up to this uses one shift; larger k uses band mode
+};
+
+/// Eigenpairs, ascending, with M-orthonormal eigenvectors (φᵢᵀ M φⱼ = δᵢⱼ).
+struct Eigenbasis {
+  static constexpr std::uint32_t kVersion = 1;
+  Eigen::VectorXd values;
+  Eigen::MatrixXd vectors;    ///< #V by k
+  int zero_modes = 0;         ///< λ·area < 1e-6: one per connected component
+  /// Every eigenvalue ≤ this is in the basis (checked by inertia counts): what a truncated
+  /// sum such as the ADF may rely on.
+  double complete_below = 0.0;
+  struct Stats {
+    int windows = 0;
+    int factorizations = 0;
+    std::int64_t solves = 0;  ///< applications of (L − σM)⁻¹
+    double seconds = 0.0;
+  } stats;
+
+  Eigen::Index size() const { return values.size(); }
+};
+
+/// Number of eigenvalues of L φ = λ M φ below `lambda` (inertia of L − λM, Sylvester's law).
+Result<std::int64_t> count_eigenvalues_below(const SparseMatrix& L, const SparseMatrix& M, double lambda);
+
+/// The k smallest eigenpairs. k ≤ single_shift_up_to: one shift-invert Lanczos run at σ;
+/// larger k: band mode up to a λ_max found by inertia counts, then the first k. Errors:
+/// bad k (k < 1 or k ≥ n, or over `limits.max_eigenpairs`), a failed factorization, or
+/// non-convergence (the message says how many converged).
+Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix& M, const EigenOptions& options = {},
+                                      const Limits& limits = {});
+
+/// Every eigenpair with λ ≤ lambda_max (band mode): windows of ~options.window eigenpairs
+/// whose shifts are placed by Weyl's law λ_k ≈ 4πk / area, each solved with its own
+/// factorization; a window is accepted only when its eigenvalues reach past both of its
+/// edges, and the total is checked against the inertia count at lambda_max.
+Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseMatrix& M, double lambda_max,
+                                            const EigenOptions& options = {}, const Limits& limits = {});
+
+/// Cotan L and Voronoi M of `mesh`, then laplace_eigenpairs.
+Result<Eigenbasis> mesh_eigenbasis(const Mesh& mesh, const EigenOptions& options = {}, MassKind mass = MassKind::kVoronoi);
+
+/// Versioned binary form ("TSEB", version, n, k, values, vectors, CRC-32C) and its reader.
+std::vector<std::uint8_t> serialize(const Eigenbasis& basis);
+Result<Eigenbasis> deserialize_eigenbasis(std::span<const std::uint8_t> bytes, const Limits& limits = {});
+
+}  // namespace turnstyle

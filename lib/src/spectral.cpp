@@ -1,0 +1,423 @@
+#include "turnstyle/spectral.h"
+
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <chrono>
+#include <cstring>
+#include <mutex>
+#include <numbers>
+#include <thread>
+
+#include <Spectra/SymGEigsShiftSolver.h>
+
+#include "turnstyle/checksum.h"
+#include "turnstyle/random.h"
+
+namespace turnstyle {
+namespace {
+
+using LDLT = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>>;
+
+/// y = (L − σM)⁻¹ x through a sparse LDLᵀ; records a failed factorization instead of
+/// throwing (Spectra's operator interface has no error channel).
+class ShiftInvertOp {
+ public:
+  using Scalar = double;
+  ShiftInvertOp(const SparseMatrix& L, const SparseMatrix& M) : L_(L), M_(M) {}
+  Eigen::Index rows() const { return L_.rows(); }
+  Eigen::Index cols() const { return L_.cols(); }
+  void set_shift(double sigma) {
+    const SparseMatrix A = L_ - sigma * M_;
+    ldlt_.compute(A);
+    ok_ = ldlt_.info() == Eigen::Success && ldlt_.vectorD().allFinite() && ldlt_.vectorD().cwiseAbs().minCoeff() > 0;
+  }
+  void perform_op(const double* x, double* y) const {
+    ++solves_;
+    Eigen::Map<const Eigen::VectorXd> in(x, rows());
+    Eigen::Map<Eigen::VectorXd> out(y, rows());
+    if (ok_) out = ldlt_.solve(in);
+    else out.setZero();
+  }
+  bool ok() const { return ok_; }
+  std::int64_t solves() const { return solves_; }
+  std::int64_t negative_pivots() const { return ok_ ? (ldlt_.vectorD().array() < 0).count() : -1; }
+
+ private:
+  const SparseMatrix& L_;
+  const SparseMatrix& M_;
+  LDLT ldlt_;
+  bool ok_ = false;
+  mutable std::int64_t solves_ = 0;
+};
+
+/// y = M x for the diagonal mass matrix.
+class DiagonalOp {
+ public:
+  using Scalar = double;
+  explicit DiagonalOp(const SparseMatrix& M) : d_(M.diagonal()) {}
+  Eigen::Index rows() const { return d_.size(); }
+  Eigen::Index cols() const { return d_.size(); }
+  void perform_op(const double* x, double* y) const {
+    Eigen::Map<Eigen::VectorXd>(y, rows()) = d_.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(x, rows()));
+  }
+
+ private:
+  Eigen::VectorXd d_;
+};
+
+Status check_operators(const SparseMatrix& L, const SparseMatrix& M) {
+  if (L.rows() != L.cols() || M.rows() != L.rows() || M.cols() != L.cols()) {
+    return Status(ErrorCode::kInvalidArgument, "L and M must be square and of one size");
+  }
+  if (L.rows() < 3) return Status(ErrorCode::kInvalidArgument, "the operator has fewer than 3 rows");
+  const Eigen::VectorXd d = M.diagonal();
+  if (!(d.minCoeff() > 0) || !d.allFinite()) {
+    return Status(ErrorCode::kDegenerateInput, "the mass matrix has a non-positive or non-finite entry (isolated vertex?)");
+  }
+  for (int k = 0; k < L.outerSize(); ++k) {
+    for (SparseMatrix::InnerIterator it(L, k); it; ++it) {
+      if (!std::isfinite(it.value())) return Status(ErrorCode::kDegenerateInput, "L has a non-finite entry");
+    }
+  }
+  return Status();
+}
+
+double area_of(const SparseMatrix& M) { return M.diagonal().sum(); }
+
+/// One shift-invert Lanczos run: the `nev` eigenpairs nearest σ.
+Result<Eigenbasis> solve_window(const SparseMatrix& L, const SparseMatrix& M, double sigma, int nev, const EigenOptions& o) {
+  const Eigen::Index n = L.rows();
+  if (nev < 1 || nev >= n) return Status(ErrorCode::kInvalidArgument, "nev must be in [1, n)");
+  const int ncv = static_cast<int>(std::min<Eigen::Index>(n, o.ncv > 0 ? std::max(o.ncv, nev + 1) : std::max(2 * nev + 1, 20)));
+  ShiftInvertOp op(L, M);
+  DiagonalOp bop(M);
+  Eigenbasis out;
+  try {
+    Spectra::SymGEigsShiftSolver<ShiftInvertOp, DiagonalOp, Spectra::GEigsMode::ShiftInvert> solver(op, bop, nev, ncv, sigma);
+    if (!op.ok()) {
+      return Status(ErrorCode::kNumericalFailure, "factorization of L − σM failed at σ = " + std::to_string(sigma));
+    }
+    Rng rng(o.seed ^ std::bit_cast<std::uint64_t>(sigma));
+    Eigen::VectorXd start(n);
+    for (Eigen::Index i = 0; i < n; ++i) start(i) = rng.uniform(-1.0, 1.0);
+    solver.init(start.data());
+    const Eigen::Index converged = solver.compute(Spectra::SortRule::LargestMagn, o.max_iterations, o.tolerance,
+                                                  Spectra::SortRule::SmallestAlge);
+    if (solver.info() != Spectra::CompInfo::Successful) {
+      return Status(ErrorCode::kNotConverged, "shift-invert Lanczos at σ = " + std::to_string(sigma) + ": " +
+                                                  std::to_string(converged) + " of " + std::to_string(nev) +
+                                                  " eigenpairs converged in " + std::to_string(o.max_iterations) + " restarts");
+    }
+    out.values = solver.eigenvalues();
+    out.vectors = solver.eigenvectors();
+  } catch (const std::bad_alloc&) {
+    return Status(ErrorCode::kLimitExceeded, "eigensolver ran out of memory");
+  } catch (const std::exception& e) {
+    return Status(ErrorCode::kInternal, std::string("eigensolver: ") + e.what());
+  }
+  out.stats.windows = 1;
+  out.stats.factorizations = 1;
+  out.stats.solves = op.solves();
+  out.zero_modes = static_cast<int>(op.negative_pivots());  // (reused: eigenvalues below σ; reset by finish)
+  return out;
+}
+
+/// Sorts ascending, re-M-orthonormalizes clusters of (near-)equal eigenvalues, counts zero modes.
+void finish(Eigenbasis& b, const SparseMatrix& M) {
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(b.values.size()));
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<Eigen::Index>(i);
+  std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index c) { return b.values(a) < b.values(c); });
+  Eigen::VectorXd values(b.values.size());
+  Eigen::MatrixXd vectors(b.vectors.rows(), b.vectors.cols());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    values(static_cast<Eigen::Index>(i)) = b.values(order[i]);
+    vectors.col(static_cast<Eigen::Index>(i)) = b.vectors.col(order[i]);
+  }
+  const Eigen::VectorXd m = M.diagonal();
+  const double area = m.sum();
+  // Modified Gram–Schmidt in the M inner product within each cluster.
+  for (Eigen::Index i = 0; i < values.size();) {
+    Eigen::Index j = i + 1;
+    const double scale = std::max(std::abs(values(i)), 1e-6 / area);
+    while (j < values.size() && values(j) - values(i) <= 1e-6 * scale) ++j;
+    for (Eigen::Index a = i; a < j; ++a) {
+      for (Eigen::Index c = i; c < a; ++c) vectors.col(a) -= (vectors.col(c).cwiseProduct(m).dot(vectors.col(a))) * vectors.col(c);
+      vectors.col(a) /= std::sqrt(vectors.col(a).cwiseProduct(m).dot(vectors.col(a)));
+    }
+    i = j;
+  }
+  // A deterministic sign: the largest-magnitude entry positive.
+  for (Eigen::Index c = 0; c < vectors.cols(); ++c) {
+    Eigen::Index arg = 0;
+    vectors.col(c).cwiseAbs().maxCoeff(&arg);
+    if (vectors(arg, c) < 0) vectors.col(c) = -vectors.col(c);
+  }
+  b.values = values;
+  b.vectors = vectors;
+  b.zero_modes = static_cast<int>((b.values.array() * area < 1e-6).count());
+}
+
+}  // namespace
+
+Result<std::int64_t> count_eigenvalues_below(const SparseMatrix& L, const SparseMatrix& M, double lambda) {
+  TS_RETURN_IF_ERROR(check_operators(L, M));
+  ShiftInvertOp op(L, M);
+  op.set_shift(lambda);
+  if (!op.ok()) return Status(ErrorCode::kNumericalFailure, "factorization of L − λM failed at λ = " + std::to_string(lambda));
+  return op.negative_pivots();
+}
+
+Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseMatrix& M, double lambda_max,
+                                            const EigenOptions& o, const Limits& limits) {
+  TS_RETURN_IF_ERROR(check_operators(L, M));
+  const auto t0 = std::chrono::steady_clock::now();
+  const double area = area_of(M);
+  if (!(lambda_max > 0) || !std::isfinite(lambda_max)) return Status(ErrorCode::kInvalidArgument, "lambda_max must be positive");
+  TS_ASSIGN_OR_RETURN(const std::int64_t total, count_eigenvalues_below(L, M, lambda_max));
+  TS_RETURN_IF_ERROR(check_limit("eigenpairs below lambda_max", static_cast<std::uint64_t>(total), limits.max_eigenpairs));
+  if (total >= L.rows()) return Status(ErrorCode::kInvalidArgument, "lambda_max lies above the whole spectrum");
+  Eigenbasis out;
+  out.values.resize(0);
+  out.vectors.resize(L.rows(), 0);
+  out.stats.factorizations = 1;
+  if (total == 0) return out;
+  // Window edges by Weyl's law (eigenvalue density ~ area / 4π), so each holds ~window pairs.
+  const int windows = std::max<int>(1, static_cast<int>(std::ceil(static_cast<double>(total) / std::max(8, o.window))));
+  std::vector<double> edges(static_cast<std::size_t>(windows + 1));
+  for (int w = 0; w <= windows; ++w) edges[static_cast<std::size_t>(w)] = lambda_max * w / windows;
+  edges.front() = -1.0 / area;  // below the zero modes
+  struct Window {
+    Eigenbasis pairs;
+    Status status;
+    double sigma = 0;
+    std::int64_t below_sigma = 0;  // inertia count at σ
+    int boost = 0;                 // retries with a larger Krylov space
+  };
+  std::vector<Window> results(static_cast<std::size_t>(windows));
+  auto solve = [&](int w) {
+    Window& win = results[static_cast<std::size_t>(w)];
+    const double lo = edges[static_cast<std::size_t>(w)], hi = edges[static_cast<std::size_t>(w + 1)];
+    win.sigma = 0.5 * (lo + hi);
+    win.status = Status();
+    // Expected count in the window plus a margin; widen until the window's edges are covered.
+    int nev = static_cast<int>(std::ceil((1.4 + 0.6 * win.boost) * static_cast<double>(total) / windows)) + 8;
+    EigenOptions wo = o;
+    if (win.boost > 0) wo.ncv = 3 * nev + 1;
+    for (int attempt = 0; attempt < 6; ++attempt) {
+      nev = std::min<int>(nev, static_cast<int>(L.rows()) - 1);
+      if (win.boost > 0) wo.ncv = static_cast<int>(std::min<Eigen::Index>(L.rows(), 3 * nev + 1));
+      auto r = solve_window(L, M, win.sigma, nev, wo);
+      if (!r.ok()) {
+        win.status = r.status();
+        return;
+      }
+      win.below_sigma = r->zero_modes;
+      win.pairs.stats.solves += r->stats.solves;
+      win.pairs.stats.factorizations += 1;
+      const double reach = (r->values.array() - win.sigma).abs().maxCoeff();
+      if (reach >= 0.5 * (hi - lo) || nev >= L.rows() - 1) {
+        // Keep the eigenpairs inside [lo, hi) (the last window also keeps λ = lambda_max).
+        std::vector<Eigen::Index> keep;
+        for (Eigen::Index i = 0; i < r->values.size(); ++i) {
+          const double v = r->values(i);
+          if (v >= lo && (v < hi || (w == windows - 1 && v <= hi))) keep.push_back(i);
+        }
+        auto& p = win.pairs;
+        p.values.resize(static_cast<Eigen::Index>(keep.size()));
+        p.vectors.resize(L.rows(), static_cast<Eigen::Index>(keep.size()));
+        for (std::size_t i = 0; i < keep.size(); ++i) {
+          p.values(static_cast<Eigen::Index>(i)) = r->values(keep[i]);
+          p.vectors.col(static_cast<Eigen::Index>(i)) = r->vectors.col(keep[i]);
+        }
+        return;
+      }
+      nev = static_cast<int>(nev * 1.6) + 4;
+    }
+    win.status = Status(ErrorCode::kNotConverged, "a band window could not cover its interval");
+  };
+  auto run = [&](const std::vector<int>& todo) {
+    std::atomic<std::size_t> next{0};
+    auto worker = [&] {
+      for (std::size_t i = next++; i < todo.size(); i = next++) solve(todo[i]);
+    };
+    const unsigned threads = std::min<unsigned>(static_cast<unsigned>(todo.size()),
+                                                o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency()));
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& t : pool) t.join();
+  };
+  std::vector<int> todo(static_cast<std::size_t>(windows));
+  for (int w = 0; w < windows; ++w) todo[static_cast<std::size_t>(w)] = w;
+  // Lanczos can miss copies of a multiple eigenvalue. The inertia count at every shift says
+  // how many eigenvalues lie between consecutive shifts; windows next to a short segment are
+  // solved again with a larger Krylov space.
+  for (int round = 0; round < 4 && !todo.empty(); ++round) {
+    run(todo);
+    for (const auto& r : results) {
+      if (!r.status.ok()) return r.status;
+    }
+    std::vector<double> found;
+    for (const auto& r : results) {
+      for (Eigen::Index i = 0; i < r.pairs.values.size(); ++i) found.push_back(r.pairs.values(i));
+    }
+    std::sort(found.begin(), found.end());
+    auto found_below = [&](double x) { return static_cast<std::int64_t>(std::lower_bound(found.begin(), found.end(), x) - found.begin()); };
+    todo.clear();
+    for (int w = 0; w <= windows; ++w) {
+      const std::int64_t want = w < windows ? results[static_cast<std::size_t>(w)].below_sigma : total;
+      const std::int64_t got = w < windows ? found_below(results[static_cast<std::size_t>(w)].sigma) : static_cast<std::int64_t>(found.size());
+      const std::int64_t want_prev = w > 0 ? results[static_cast<std::size_t>(w - 1)].below_sigma : 0;
+      const std::int64_t got_prev = w > 0 ? found_below(results[static_cast<std::size_t>(w - 1)].sigma) : 0;
+      if (want - want_prev != got - got_prev) {
+        for (int v : {w - 1, w}) {
+          if (v >= 0 && v < windows && (todo.empty() || todo.back() != v)) {
+            ++results[static_cast<std::size_t>(v)].boost;
+            todo.push_back(v);
+          }
+        }
+      }
+    }
+  }
+  Eigen::Index count = 0;
+  for (const auto& r : results) {
+    count += r.pairs.values.size();
+    out.stats.solves += r.pairs.stats.solves;
+    out.stats.factorizations += r.pairs.stats.factorizations;
+  }
+  if (!todo.empty() || count != total) {
+    return Status(ErrorCode::kNotConverged, "band mode found " + std::to_string(count) + " eigenpairs below λ_max but the inertia count is " +
+                                                std::to_string(total));
+  }
+  out.values.resize(count);
+  out.vectors.resize(L.rows(), count);
+  Eigen::Index at = 0;
+  for (const auto& r : results) {
+    out.values.segment(at, r.pairs.values.size()) = r.pairs.values;
+    out.vectors.middleCols(at, r.pairs.values.size()) = r.pairs.vectors;
+    at += r.pairs.values.size();
+  }
+  out.stats.windows = windows;
+  finish(out, M);
+  out.complete_below = lambda_max;
+  out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix& M, const EigenOptions& o, const Limits& limits) {
+  TS_RETURN_IF_ERROR(check_operators(L, M));
+  const Eigen::Index n = L.rows();
+  if (o.k < 1 || o.k >= n) {
+    return Status(ErrorCode::kInvalidArgument, "k = " + std::to_string(o.k) + " must be in [1, n) with n = " + std::to_string(n));
+  }
+  TS_RETURN_IF_ERROR(check_limit("requested eigenpairs", static_cast<std::uint64_t>(o.k), limits.max_eigenpairs));
+  const double area = area_of(M);
+  if (o.k <= o.single_shift_up_to || o.k + 16 >= n) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const double sigma = std::isnan(o.sigma) ? -0.1 * 4.0 * std::numbers::pi / area : o.sigma;
+    TS_ASSIGN_OR_RETURN(Eigenbasis b, solve_window(L, M, sigma, o.k, o));
+    finish(b, M);
+    // Lanczos can miss copies of a multiple eigenvalue: the inertia count just above the
+    // largest eigenvalue found must be k, else band mode (which checks itself) takes over.
+    const double top = b.values.maxCoeff();
+    TS_ASSIGN_OR_RETURN(const std::int64_t below, count_eigenvalues_below(L, M, top + 1e-9 * std::abs(top) + 1e-12 / area));
+    b.stats.factorizations += 1;
+    if (below == o.k) {
+      b.complete_below = top;
+      b.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      return b;
+    }
+    TS_ASSIGN_OR_RETURN(Eigenbasis band, laplace_eigenpairs_below(L, M, top * (1 + 1e-9), o, limits));
+    if (band.values.size() < o.k) return Status(ErrorCode::kNotConverged, "band mode returned fewer than k eigenpairs");
+    band.values.conservativeResize(o.k);
+    band.vectors.conservativeResize(Eigen::NoChange, o.k);
+    band.complete_below = band.values(o.k - 1);
+    band.stats.factorizations += b.stats.factorizations;
+    band.stats.solves += b.stats.solves;
+    band.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return band;
+  }
+  // Band mode: λ_max from Weyl's law, raised until the inertia count reaches k.
+  double lambda_max = 1.15 * 4.0 * std::numbers::pi * o.k / area;
+  int factorizations = 0;
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    TS_ASSIGN_OR_RETURN(const std::int64_t c, count_eigenvalues_below(L, M, lambda_max));
+    ++factorizations;
+    if (c >= o.k) break;
+    lambda_max *= std::max(1.1, 1.05 * static_cast<double>(o.k) / std::max<std::int64_t>(c, 1));
+  }
+  TS_ASSIGN_OR_RETURN(Eigenbasis b, laplace_eigenpairs_below(L, M, lambda_max, o, limits));
+  if (b.values.size() < o.k) return Status(ErrorCode::kNotConverged, "band mode returned fewer than k eigenpairs");
+  b.values.conservativeResize(o.k);
+  b.vectors.conservativeResize(Eigen::NoChange, o.k);
+  b.complete_below = b.values(o.k - 1);
+  b.stats.factorizations += factorizations;
+  return b;
+}
+
+Result<Eigenbasis> mesh_eigenbasis(const Mesh& mesh, const EigenOptions& options, MassKind mass) {
+  TS_ASSIGN_OR_RETURN(CotanLaplacian L, cotan_laplacian(mesh));
+  TS_ASSIGN_OR_RETURN(SparseMatrix M, mass_matrix(mesh, mass));
+  return laplace_eigenpairs(L.L, M, options);
+}
+
+namespace {
+constexpr char kBasisMagic[4] = {'T', 'S', 'E', 'B'};
+void put64(std::vector<std::uint8_t>& out, std::uint64_t v) {
+  for (int i = 0; i < 8; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+}
+std::uint64_t get64(const std::uint8_t* p) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < 8; ++i) v |= static_cast<std::uint64_t>(p[i]) << (8 * i);
+  return v;
+}
+}  // namespace
+
+std::vector<std::uint8_t> serialize(const Eigenbasis& basis) {
+  std::vector<std::uint8_t> out(kBasisMagic, kBasisMagic + 4);
+  put64(out, Eigenbasis::kVersion);
+  put64(out, static_cast<std::uint64_t>(basis.vectors.rows()));
+  put64(out, static_cast<std::uint64_t>(basis.values.size()));
+  put64(out, static_cast<std::uint64_t>(basis.zero_modes));
+  put64(out, std::bit_cast<std::uint64_t>(basis.complete_below));
+  for (Eigen::Index i = 0; i < basis.values.size(); ++i) put64(out, std::bit_cast<std::uint64_t>(basis.values(i)));
+  for (Eigen::Index c = 0; c < basis.vectors.cols(); ++c) {
+    for (Eigen::Index r = 0; r < basis.vectors.rows(); ++r) put64(out, std::bit_cast<std::uint64_t>(basis.vectors(r, c)));
+  }
+  const std::uint32_t crc = crc32c(out);
+  for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(crc >> (8 * i)));
+  return out;
+}
+
+Result<Eigenbasis> deserialize_eigenbasis(std::span<const std::uint8_t> bytes, const Limits& limits) {
+  if (bytes.size() < 48) return Status(ErrorCode::kParseError, "eigenbasis: truncated header");
+  if (std::memcmp(bytes.data(), kBasisMagic, 4) != 0) return Status(ErrorCode::kParseError, "eigenbasis: bad magic");
+  const std::uint64_t version = get64(bytes.data() + 4), n = get64(bytes.data() + 12), k = get64(bytes.data() + 20),
+                      zeros = get64(bytes.data() + 28);
+  if (version != Eigenbasis::kVersion) return Status(ErrorCode::kUnsupported, "eigenbasis: version " + std::to_string(version));
+  TS_RETURN_IF_ERROR(check_limit("eigenbasis vertex count", n, limits.max_vertices));
+  TS_RETURN_IF_ERROR(check_limit("eigenbasis eigenpair count", k, limits.max_eigenpairs));
+  const std::uint64_t expected = 44 + 8 * (k + n * k) + 4;
+  if (bytes.size() != expected || zeros > k) {
+    return Status(ErrorCode::kParseError, "eigenbasis: " + std::to_string(bytes.size()) + " bytes, expected " + std::to_string(expected));
+  }
+  std::uint32_t crc = 0;
+  for (int i = 0; i < 4; ++i) crc |= static_cast<std::uint32_t>(bytes[expected - 4 + i]) << (8 * i);
+  if (crc32c(bytes.first(expected - 4)) != crc) return Status(ErrorCode::kCorrupted, "eigenbasis: checksum mismatch");
+  Eigenbasis b;
+  b.zero_modes = static_cast<int>(zeros);
+  b.complete_below = std::bit_cast<double>(get64(bytes.data() + 36));
+  b.values.resize(static_cast<Eigen::Index>(k));
+  b.vectors.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(k));
+  const std::uint8_t* p = bytes.data() + 44;
+  for (Eigen::Index i = 0; i < b.values.size(); ++i, p += 8) b.values(i) = std::bit_cast<double>(get64(p));
+  for (Eigen::Index c = 0; c < b.vectors.cols(); ++c) {
+    for (Eigen::Index r = 0; r < b.vectors.rows(); ++r, p += 8) b.vectors(r, c) = std::bit_cast<double>(get64(p));
+  }
+  if (!b.values.allFinite() || !b.vectors.allFinite()) return Status(ErrorCode::kCorrupted, "eigenbasis: non-finite values");
+  return b;
+}
+
+}  // namespace turnstyle

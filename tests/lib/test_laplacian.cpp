@@ -1,0 +1,77 @@
+#include <doctest/doctest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "support/meshes.h"
+#include "turnstyle/laplacian.h"
+#include "turnstyle/synthetic.h"
+
+using namespace turnstyle;
+
+namespace {
+std::vector<std::pair<const char*, Mesh>> test_meshes() {
+  return {{"icosphere", synth::icosphere(3)},         {"torus", synth::uv_torus(1, 0.3, 40, 16)},
+          {"genus2", synth::genus_surface(2, 0.08)},  {"rectangle", synth::rectangle(2, 1, 12, 6)},
+          {"tentacles", synth::tentacles({1, 2}, 3, 2).mesh}, {"capsule", synth::capsule(0.5, 2, 24, 10)},
+          {"tetrahedron", test::tetrahedron()}};
+}
+}  // namespace
+
+TEST_CASE("cotan L is symmetric, positive semi-definite and annihilates constants on every test mesh") {
+  for (const auto& [name, mesh] : test_meshes()) {
+    CAPTURE(name);
+    auto L = cotan_laplacian(mesh);
+    REQUIRE(L.ok());
+    const Eigen::MatrixXd D = Eigen::MatrixXd(L->L);
+    CHECK((D - D.transpose()).cwiseAbs().maxCoeff() < 1e-12);
+    CHECK((D * Eigen::VectorXd::Ones(D.rows())).cwiseAbs().maxCoeff() < 1e-10);
+    const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(D, Eigen::EigenvaluesOnly).eigenvalues();
+    CHECK(ev.minCoeff() > -1e-10);
+    CHECK(L->clamped_cotangents == 0);
+    for (MassKind kind : {MassKind::kBarycentric, MassKind::kVoronoi}) {
+      auto M = mass_matrix(mesh, kind);
+      REQUIRE(M.ok());
+      CHECK(M->diagonal().minCoeff() > 0);
+      CHECK(M->diagonal().sum() == doctest::Approx(surface_area(mesh)).epsilon(1e-12));
+    }
+  }
+}
+
+TEST_CASE("the Dirichlet energy of a linear function is exact: fᵀLf = |∇f|² · area") {
+  const Mesh r = synth::rectangle(2, 1, 9, 7);
+  auto L = cotan_laplacian(r);
+  REQUIRE(L.ok());
+  Eigen::VectorXd f = 3 * r.positions.col(0) - 2 * r.positions.col(1);
+  CHECK(f.dot(L->L * f) == doctest::Approx(13.0 * 2.0).epsilon(1e-12));
+}
+
+TEST_CASE("obtuse and degenerate triangles: Voronoi areas use the obtuse rule, cotangents are clamped and counted") {
+  // One obtuse triangle: corner 0 has the 120° angle.
+  const Mesh t = test::make({{0, 0, 0}, {1, 0, 0}, {-0.5, std::sqrt(3.0) / 2, 0}}, {{0, 1, 2}});
+  auto M = mass_matrix(t, MassKind::kVoronoi);
+  REQUIRE(M.ok());
+  const double area = surface_area(t);
+  CHECK(M->coeff(0, 0) == doctest::Approx(area / 2));
+  CHECK(M->coeff(1, 1) == doctest::Approx(area / 4));
+  // A right isoceles triangle is non-obtuse: circumcentric areas 1/4, 1/8, 1/8 of … (legs 1).
+  const Mesh right = test::make({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}});
+  auto Mr = mass_matrix(right, MassKind::kVoronoi);
+  REQUIRE(Mr.ok());
+  CHECK(Mr->coeff(0, 0) == doctest::Approx(0.25));
+  CHECK(Mr->coeff(1, 1) == doctest::Approx(0.125));
+  // A needle: corner 2 nearly on the segment 0–1 makes an angle near 180°.
+  const Mesh needle = test::make({{0, 0, 0}, {1, 0, 0}, {0.5, 1e-9, 0}, {0.5, -1, 0}}, {{0, 1, 2}, {1, 0, 3}});
+  auto L = cotan_laplacian(needle);
+  REQUIRE(L.ok());
+  CHECK(L->clamped_cotangents >= 1);
+  CHECK(L->L.toDense().allFinite());
+}
+
+TEST_CASE("bad input to the operators is an error") {
+  CHECK_FALSE(cotan_laplacian(Mesh{}).ok());
+  Mesh bad = synth::icosphere(1);
+  bad.positions(3, 1) = NAN;
+  CHECK(cotan_laplacian(bad).status().code() == ErrorCode::kDegenerateInput);
+  CHECK_FALSE(mass_matrix(bad).ok());
+}
