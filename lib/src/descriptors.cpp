@@ -159,6 +159,21 @@ double descriptor_distance(const DescriptorSet& a, const DescriptorSet& b, int k
   return (diff - error.row(k)).cwiseMax(0.0).sum();
 }
 
+Result<Eigen::VectorXd> shape_dna(const Eigenbasis& basis, double area, int count) {
+  if (count < 1 || !(area > 0)) return Status(ErrorCode::kInvalidArgument, "ShapeDNA needs count ≥ 1 and a positive area");
+  if (basis.values.size() - basis.zero_modes < count) {
+    return Status(ErrorCode::kInvalidArgument, "ShapeDNA: the basis has " + std::to_string(basis.values.size() - basis.zero_modes) +
+                                                   " non-zero eigenvalues, " + std::to_string(count) + " wanted");
+  }
+  return Eigen::VectorXd(basis.values.segment(basis.zero_modes, count) * area / (4.0 * M_PI));
+}
+
+double shape_dna_distance(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  double d = 0;
+  for (Eigen::Index i = 0; i < std::min(a.size(), b.size()); ++i) d += std::abs(a(i) - b(i)) / static_cast<double>(i + 1);
+  return d;
+}
+
 namespace {
 constexpr char kMagic[4] = {'T', 'S', 'D', 'S'};
 

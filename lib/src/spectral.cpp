@@ -319,13 +319,15 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
     const double sigma = std::isnan(o.sigma) ? -0.1 * 4.0 * std::numbers::pi / area : o.sigma;
     TS_ASSIGN_OR_RETURN(Eigenbasis b, solve_window(L, M, sigma, o.k, o));
     finish(b, M);
-    // Lanczos can miss copies of a multiple eigenvalue: the inertia count just above the
-    // largest eigenvalue found must be k, else band mode (which checks itself) takes over.
+    // Lanczos can miss copies of a multiple eigenvalue: the inertia count just below the
+    // largest eigenvalue found must equal the number found below it (copies of the largest
+    // itself may go beyond k), else band mode, which checks itself, takes over.
     const double top = b.values.maxCoeff();
-    TS_ASSIGN_OR_RETURN(const std::int64_t below, count_eigenvalues_below(L, M, top + 1e-9 * std::abs(top) + 1e-12 / area));
+    const double below_top = top - 1e-9 * std::abs(top) - 1e-12 / area;
+    TS_ASSIGN_OR_RETURN(const std::int64_t below, count_eigenvalues_below(L, M, below_top));
     b.stats.factorizations += 1;
-    if (below == o.k) {
-      b.complete_below = top;
+    if (below == (b.values.array() < below_top).count()) {
+      b.complete_below = below_top;
       b.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       return b;
     }

@@ -178,3 +178,24 @@ TEST_CASE("a DescriptorSet round-trips through its binary form, and a damaged on
   bad.bins = 1;
   CHECK(compute_descriptors(synth::icosphere(2), bad).status().code() == ErrorCode::kInvalidArgument);
 }
+
+TEST_CASE("ShapeDNA is scale-invariant, follows Weyl's law, and tells shapes apart") {
+  auto dna = [](const Mesh& m) {
+    EigenOptions o;
+    o.k = 31;
+    auto b = mesh_eigenbasis(m, o);
+    REQUIRE(b.ok());
+    auto d = shape_dna(*b, surface_area(m), 30);
+    REQUIRE(d.ok());
+    return *d;
+  };
+  const Mesh t = synth::tentacles({0.8, 1.4}, 4, 2).mesh;
+  const Eigen::VectorXd a = dna(t), b = dna(synth::transform_mesh(t, synth::random_similarity(5, 3.0, 0.3, 4.0)));
+  CHECK((a - b).cwiseAbs().maxCoeff() < 1e-6 * a.maxCoeff());
+  const Eigen::VectorXd sphere = dna(synth::icosphere(4));
+  CHECK(sphere(29) / 30.0 == doctest::Approx(1.0).epsilon(0.25));  // λ̃ᵢ ≈ i
+  CHECK(shape_dna_distance(a, b) < 0.01 * shape_dna_distance(a, sphere));
+  Eigenbasis tiny;
+  tiny.values = Eigen::VectorXd::Zero(2);
+  CHECK_FALSE(shape_dna(tiny, 1.0, 5).ok());
+}

@@ -1,8 +1,16 @@
-// `turnstyle analyze MESH --outline [--json] [--samples N]`: symmetry axis, rotational
-// symmetry score and outline curve. (Spectral and Reeb analyses join this command later.)
+// `turnstyle analyze MESH [--outline] [--eigen K] [--adf T [--gltf-out FILE]] [--json]`:
+// symmetry axis and outline curve; Laplace–Beltrami eigenvalues with timings; ADF statistics
+// and an ADF-coloured GLB.
+#include <chrono>
+#include <cmath>
 #include <iostream>
+#include <sstream>
+#include <stdexcept>
 
 #include "cli.h"
+#include "turnstyle/diffusion.h"
+#include "turnstyle/io/gltf.h"
+#include "turnstyle/io/mesh_io.h"
 #include "turnstyle/outline.h"
 #include "turnstyle/repair.h"
 
@@ -12,49 +20,130 @@ namespace {
 nlohmann::json vec_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 }  // namespace
 
-Result<Outline> outline_of(const std::string& spec, int samples) {
+/// A mesh from a path or synth:NAME, welded and repaired (what every analysis starts from).
+Result<Mesh> prepared_mesh(const std::string& spec) {
   TS_ASSIGN_OR_RETURN(auto loaded, load_mesh(spec));
   RepairOptions ro;
   ro.weld_tolerance = 1e-9 * bounding_box(loaded.mesh).diagonal();
+  ro.keep_largest_component = false;
   TS_ASSIGN_OR_RETURN(auto repaired, repair_mesh(loaded.mesh, ro));
+  return std::move(repaired.mesh);
+}
+
+Result<Outline> outline_of(const std::string& spec, int samples) {
+  TS_ASSIGN_OR_RETURN(Mesh mesh, prepared_mesh(spec));
   OutlineOptions oo;
   oo.samples = samples;
-  auto o = outline(repaired.mesh, oo);
+  auto o = outline(mesh, oo);
   if (!o.ok()) return o.status().with_context(spec);
   return o;
 }
 
+namespace {
+
+/// Blue → red colour ramp of values normalized to [0, 1].
+Eigen::Matrix<float, Eigen::Dynamic, 3> ramp(const Eigen::VectorXd& v) {
+  const double lo = v.minCoeff(), hi = v.maxCoeff();
+  Eigen::Matrix<float, Eigen::Dynamic, 3> c(v.size(), 3);
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    const double t = hi > lo ? (v(i) - lo) / (hi - lo) : 0.5;
+    c.row(i) << static_cast<float>(t), static_cast<float>(0.3 + 0.4 * (1 - std::abs(2 * t - 1))), static_cast<float>(1 - t);
+  }
+  return c;
+}
+
+double parse_number(const std::string& s, const char* flag) {
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(s, &used);
+    if (used == s.size()) return v;
+  } catch (...) {
+  }
+  throw std::invalid_argument(std::string(flag) + " needs a number");
+}
+
+}  // namespace
+
 int cmd_analyze(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--samples"}, {"--json", "--outline"});
+  auto args = parse_args(argv, {"--samples", "--eigen", "--adf", "--gltf-out"}, {"--json", "--outline"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1) return usage_error("analyze takes exactly one MESH");
-  if (!args->has("--outline")) return usage_error("analyze needs an analysis to run: --outline");
-  int samples = 256;
-  if (auto s = args->value("--samples")) {
-    try {
-      samples = std::stoi(*s);
-    } catch (...) {
-      return usage_error("--samples needs an integer");
-    }
+  const std::string& spec = args->positional[0];
+  if (!args->has("--outline") && !args->has("--eigen") && !args->has("--adf")) {
+    return usage_error("analyze needs an analysis: --outline, --eigen K or --adf T");
   }
-  auto o = outline_of(args->positional[0], samples);
-  if (!o.ok()) return fail(o.status());
-  if (args->has("--json")) {
+  int samples = 256, k = 0;  // k < 1 with --eigen is refused by the solver
+  double t = 0;
+  try {
+    if (auto s = args->value("--samples")) samples = static_cast<int>(parse_number(*s, "--samples"));
+    if (auto s = args->value("--eigen")) k = static_cast<int>(parse_number(*s, "--eigen"));
+    if (auto s = args->value("--adf")) t = parse_number(*s, "--adf");
+  } catch (const std::invalid_argument& e) {
+    return usage_error(e.what());
+  }
+  if (args->has("--gltf-out") && !args->has("--adf")) return usage_error("--gltf-out goes with --adf T");
+  nlohmann::json j = {{"version", 1}, {"path", spec}};
+  std::ostringstream text;
+  if (args->has("--outline")) {
+    auto o = outline_of(spec, samples);
+    if (!o.ok()) return fail(o.status());
     nlohmann::json curve = nlohmann::json::array();
     for (Eigen::Index i = 0; i < o->curve.rows(); ++i) curve.push_back({o->curve(i, 0), o->curve(i, 1)});
-    print_json({{"version", 1},
-                {"path", args->positional[0]},
-                {"outline",
-                 {{"axis", {{"point", vec_json(o->axis.point)}, {"direction", vec_json(o->axis.direction)}}},
-                  {"height", o->axis.height},
-                  {"symmetry_score", o->axis.symmetry_score},
-                  {"curve", curve}}}});
-    return 0;
+    j["outline"] = {{"axis", {{"point", vec_json(o->axis.point)}, {"direction", vec_json(o->axis.direction)}}},
+                    {"height", o->axis.height},
+                    {"symmetry_score", o->axis.symmetry_score},
+                    {"curve", curve}};
+    text << "  axis point [" << o->axis.point.transpose() << "], direction [" << o->axis.direction.transpose()
+         << "]\n  height " << o->axis.height << ", rotational symmetry score " << o->axis.symmetry_score
+         << "\n  outline: " << o->curve.rows() << " points, length " << curve_length(o->curve) << " (unit height)\n";
   }
-  std::cout << args->positional[0] << "\n  axis point [" << o->axis.point.transpose() << "], direction ["
-            << o->axis.direction.transpose() << "]\n  height " << o->axis.height << ", rotational symmetry score "
-            << o->axis.symmetry_score << "\n  outline: " << o->curve.rows() << " points, length "
-            << curve_length(o->curve) << " (unit height)\n";
+  if (args->has("--eigen") || args->has("--adf")) {
+    auto mesh = prepared_mesh(spec);
+    if (!mesh.ok()) return fail(mesh.status());
+    const auto t0 = std::chrono::steady_clock::now();
+    auto L = cotan_laplacian(*mesh);
+    if (!L.ok()) return fail(L.status());
+    auto M = mass_matrix(*mesh);
+    if (!M.ok()) return fail(M.status());
+    const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (args->has("--eigen")) {
+      EigenOptions eo;
+      eo.k = k;
+      auto b = laplace_eigenpairs(L->L, *M, eo);
+      if (!b.ok()) return fail(b.status().with_context(spec));
+      j["eigen"] = {{"k", k}, {"eigenvalues", std::vector<double>(b->values.data(), b->values.data() + b->values.size())},
+                    {"zero_modes", b->zero_modes}, {"clamped_cotangents", L->clamped_cotangents},
+                    {"timings", {{"operators_s", build_s}, {"solve_s", b->stats.seconds}}},
+                    {"windows", b->stats.windows}, {"factorizations", b->stats.factorizations}, {"solves", b->stats.solves}};
+      text << "  " << k << " eigenpairs in " << b->stats.seconds << " s (operators " << build_s << " s, " << b->stats.windows
+           << " window(s), " << b->stats.solves << " solves); zero modes " << b->zero_modes << "\n  λ:";
+      for (Eigen::Index i = 0; i < std::min<Eigen::Index>(b->values.size(), 12); ++i) text << ' ' << b->values(i);
+      text << (b->values.size() > 12 ? " …" : "") << '\n';
+    }
+    if (args->has("--adf")) {
+      auto b = adf_eigenbasis(L->L, *M, t);
+      if (!b.ok()) return fail(b.status().with_context(spec));
+      auto adf = auto_diffusion(*b, t);
+      if (!adf.ok()) return fail(adf.status());
+      j["adf"] = {{"t", t}, {"eigenpairs", b->size()}, {"min", adf->minCoeff()}, {"max", adf->maxCoeff()},
+                  {"mean", M->diagonal().dot(*adf) / M->diagonal().sum()}};
+      text << "  ADF at t = " << t << " from " << b->size() << " eigenpairs: min " << adf->minCoeff() << ", max " << adf->maxCoeff() << '\n';
+      if (auto out = args->value("--gltf-out")) {
+        io::GlbOverlay overlay;
+        overlay.vertex_colors = ramp(*adf);
+        auto glb = io::encode_glb(*mesh, {}, overlay);
+        if (!glb.ok()) return fail(glb.status());
+        Status s = io::write_file_bytes(*out, *glb);
+        if (!s.ok()) return fail(s);
+        j["adf"]["gltf_out"] = *out;
+      }
+    }
+  }
+  if (args->has("--json")) {
+    print_json(j);
+  } else {
+    std::cout << spec << '\n' << text.str();
+  }
   return 0;
 }
 

@@ -19,8 +19,10 @@ commands:
         repair would do. MESH is a .glb/.gltf/.drc/.ply/.obj/.stl/.off file or a
         built-in synth:NAME (icosphere, torus, genus2, genus3, tentacles, capsule,
         rectangle, broken)
-  analyze MESH --outline [--json] [--samples N]
-        rotational symmetry axis, symmetry score and outline curve
+  analyze MESH [--outline] [--eigen K] [--adf T [--gltf-out FILE]] [--json]
+        rotational symmetry axis, symmetry score and outline curve; the K smallest
+        Laplace–Beltrami eigenvalues with timings; the Auto Diffusion Function at
+        time T (statistics, and a GLB coloured by it)
   outline MESH... --svg FILE
         outline curves side by side as an SVG drawing
   synth shapes -o DIR [--seed N] [--draco]

@@ -15,6 +15,7 @@
 
 #include "turnstyle/mesh.h"
 #include "turnstyle/neighborhood.h"
+#include "turnstyle/spectral.h"
 
 namespace turnstyle {
 
@@ -78,6 +79,14 @@ Result<Eigen::MatrixXd> measurement_error(std::span<const DescriptorSet> trainin
 /// Distance of descriptor `k` between two shapes: Σ_bins max(0, |h_a − h_b| − error_k,bin)
 /// over the mean histograms (error may be empty: plain L1).
 double descriptor_distance(const DescriptorSet& a, const DescriptorSet& b, int k, const Eigen::MatrixXd& error);
+
+/// ShapeDNA (Reuter et al. 2006; thesis §3.4.3): the first `count` non-zero eigenvalues of
+/// `basis` scaled by area / 4π, so that the sequence is scale-invariant and λ̃ᵢ → i (Weyl's
+/// law). Error when the basis holds fewer.
+Result<Eigen::VectorXd> shape_dna(const Eigenbasis& basis, double area, int count);
+
+/// Σᵢ |aᵢ − bᵢ| / i over the common length (later eigenvalues are less stable).
+double shape_dna_distance(const Eigen::VectorXd& a, const Eigen::VectorXd& b);
 
 /// Versioned binary form ("TSDS", version, bins, histograms, CRC-32) and its validated reader.
 std::vector<std::uint8_t> serialize(const DescriptorSet& set);
