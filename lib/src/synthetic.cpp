@@ -423,6 +423,25 @@ Tentacles tentacles(const std::vector<double>& lengths, int level, std::uint64_t
   return out;
 }
 
+Mesh bumpy_sphere(std::int64_t vertices, std::uint64_t seed) {
+  Rng rng(seed);
+  std::array<Vec3, 6> k;
+  std::array<double, 6> phase;
+  for (int i = 0; i < 6; ++i) {
+    k[i] = Vec3(rng.normal(), rng.normal(), rng.normal()).normalized() * rng.uniform(2.0, 5.0);
+    phase[i] = rng.uniform(0, 2 * kPi);
+  }
+  auto sdf = [&](const Vec3& p) {
+    double r = 1.0;
+    for (int i = 0; i < 6; ++i) r += 0.025 * std::sin(k[i].dot(p) + phase[i]);
+    return p.norm() - r;
+  };
+  // Marching tetrahedra gives about 4.8 vertices per cell² of surface; the area is ≈ 4π.
+  const double cell = std::sqrt(4.8 * 4 * kPi / static_cast<double>(std::max<std::int64_t>(vertices, 100)));
+  const double reach = 1.2 + 2 * cell;
+  return marching_tetrahedra(sdf, Vec3::Constant(-reach), Vec3::Constant(reach), cell, 4);
+}
+
 Mesh add_vertex_noise(const Mesh& mesh, double sigma, std::uint64_t seed) {
   Rng rng(seed);
   Mesh out = mesh;

@@ -62,6 +62,11 @@ struct Tentacles {
 Tentacles tentacles(const std::vector<double>& lengths, int level = 5, std::uint64_t seed = 1,
                     double width = 0.25);
 
+/// A closed, bumpy, sphere-like surface of about `vertices` vertices (marching tetrahedra on a
+/// sphere perturbed by six random plane waves): generic, so no eigenvalue is multiple. For
+/// benchmarks and solver tests at a chosen size.
+Mesh bumpy_sphere(std::int64_t vertices, std::uint64_t seed = 1);
+
 /// Adds independent Gaussian noise of standard deviation `sigma` to every coordinate.
 Mesh add_vertex_noise(const Mesh& mesh, double sigma, std::uint64_t seed);
 

@@ -1,0 +1,86 @@
+// Eigensolver benchmark, ours against SciPy's eigsh (ARPACK + SuperLU) on the same matrices.
+//   bench_eigs make DIR --vertices N [--mesh FILE]   writes DIR/L.mtx, DIR/M.mtx (Matrix Market)
+//   bench_eigs solve DIR --k K [--threads T]          solves, writes DIR/ours.txt, prints timings
+// tools/bench/eigs.sh runs both sides under /usr/bin/time and prints the ratios.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include <unsupported/Eigen/SparseExtra>
+
+#include "turnstyle/io/mesh_io.h"
+#include "turnstyle/repair.h"
+#include "turnstyle/spectral.h"
+#include "turnstyle/synthetic.h"
+
+using namespace turnstyle;
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: bench_eigs make DIR --vertices N [--mesh FILE] | solve DIR --k K [--threads T]\n");
+    return 2;
+  }
+  const std::string mode = argv[1], dir = argv[2];
+  std::int64_t vertices = 10000;
+  int k = 100;
+  unsigned threads = 0;
+  std::string mesh_path;
+  for (int i = 3; i + 1 < argc; i += 2) {
+    const std::string f = argv[i];
+    if (f == "--vertices") vertices = std::atoll(argv[i + 1]);
+    if (f == "--k") k = std::atoi(argv[i + 1]);
+    if (f == "--threads") threads = static_cast<unsigned>(std::atoi(argv[i + 1]));
+    if (f == "--mesh") mesh_path = argv[i + 1];
+  }
+  if (mode == "make") {
+    Mesh mesh;
+    if (!mesh_path.empty()) {
+      auto m = io::read_mesh(mesh_path);
+      if (!m.ok()) return std::fprintf(stderr, "%s\n", m.status().to_string().c_str()), 1;
+      RepairOptions ro;
+      ro.keep_largest_component = true;
+      auto r = repair_mesh(m->mesh, ro);
+      if (!r.ok()) return std::fprintf(stderr, "%s\n", r.status().to_string().c_str()), 1;
+      mesh = r->mesh;
+    } else {
+      mesh = synth::bumpy_sphere(vertices, 1);
+    }
+    // Unit area, so that σ and tolerances mean the same on every mesh.
+    mesh.positions /= std::sqrt(surface_area(mesh));
+    const auto t0 = std::chrono::steady_clock::now();
+    auto L = cotan_laplacian(mesh);
+    auto M = mass_matrix(mesh);
+    if (!L.ok() || !M.ok()) return std::fprintf(stderr, "operators failed\n"), 1;
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    Eigen::saveMarket(L->L, dir + "/L.mtx");
+    Eigen::saveMarket(*M, dir + "/M.mtx");
+    std::printf("mesh: %lld vertices, %lld faces; L and M built in %.3f s\n", static_cast<long long>(mesh.num_vertices()),
+                static_cast<long long>(mesh.num_faces()), s);
+    return 0;
+  }
+  SparseMatrix L, M;
+  if (!Eigen::loadMarket(L, dir + "/L.mtx") || !Eigen::loadMarket(M, dir + "/M.mtx")) {
+    return std::fprintf(stderr, "cannot read %s/{L,M}.mtx\n", dir.c_str()), 1;
+  }
+  EigenOptions o;
+  o.k = k;
+  o.threads = threads;
+  o.sigma = -1.0;  // unit-area mesh (BENCHMARKING.md: σ ≈ −1 keeps residuals near 1e-11)
+  const auto t0 = std::chrono::steady_clock::now();
+  auto b = laplace_eigenpairs(L, M, o);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!b.ok()) return std::fprintf(stderr, "%s\n", b.status().to_string().c_str()), 1;
+  double worst = 0;
+  for (Eigen::Index i = 0; i < b->size(); ++i) {
+    const Eigen::VectorXd r = L * b->vectors.col(i) - b->values(i) * (M * b->vectors.col(i));
+    worst = std::max(worst, r.norm() / std::max(1.0, std::abs(b->values(i))));
+  }
+  std::ofstream out(dir + "/ours.txt");
+  out.precision(17);
+  for (Eigen::Index i = 0; i < b->size(); ++i) out << b->values(i) << '\n';
+  std::printf("ours: k=%d in %.3f s wall (%d windows, %d factorizations, %lld solves), max residual %.2e\n", k, s,
+              b->stats.windows, b->stats.factorizations, static_cast<long long>(b->stats.solves), worst);
+  return 0;
+}

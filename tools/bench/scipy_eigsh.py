@@ -1,0 +1,20 @@
+#!/usr/bin/python3
+"""SciPy side of the eigensolver benchmark: eigsh(L, k, M, sigma) — ARPACK with SuperLU,
+the thesis's own stack — on the Matrix Market files bench_eigs wrote. Writes DIR/scipy.txt.
+Usage: scipy_eigsh.py DIR K [SIGMA]"""
+import sys, time
+import numpy as np
+import scipy.io, scipy.sparse.linalg as sla
+
+d, k = sys.argv[1], int(sys.argv[2])
+sigma = float(sys.argv[3]) if len(sys.argv) > 3 else -1.0
+L = scipy.io.mmread(f"{d}/L.mtx").tocsc()
+M = scipy.io.mmread(f"{d}/M.mtx").tocsc()
+t0 = time.perf_counter()
+vals, vecs = sla.eigsh(L, k=k, M=M, sigma=sigma, which="LM", tol=1e-10)
+t = time.perf_counter() - t0
+order = np.argsort(vals)
+vals, vecs = vals[order], vecs[:, order]
+res = max(np.linalg.norm(L @ vecs[:, i] - vals[i] * (M @ vecs[:, i])) / max(1.0, abs(vals[i])) for i in range(k))
+np.savetxt(f"{d}/scipy.txt", vals, fmt="%.17g")
+print(f"scipy: k={k} in {t:.3f} s wall, max residual {res:.2e} (numpy BLAS: {np.__config__.get_info('blas_opt_info').get('libraries', '?') if hasattr(np.__config__, 'get_info') else '?'})")
