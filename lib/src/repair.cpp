@@ -1,7 +1,6 @@
 #include "turnstyle/repair.h"
 
 #include <cmath>
-#include <queue>
 #include <unordered_map>
 
 #include "face_classes.h"
@@ -63,18 +62,6 @@ Triangles select_faces(const Triangles& t, const std::vector<std::uint8_t>& keep
     if (keep[f]) out.row(j++) = t.row(f);
   }
   return out;
-}
-
-/// Signed volume of the faces of one component (positive when oriented outward).
-double signed_volume(const Mesh& mesh, const std::vector<std::int32_t>& faces) {
-  double v = 0.0;
-  for (auto f : faces) {
-    const Eigen::Vector3d a = mesh.positions.row(mesh.triangles(f, 0));
-    const Eigen::Vector3d b = mesh.positions.row(mesh.triangles(f, 1));
-    const Eigen::Vector3d c = mesh.positions.row(mesh.triangles(f, 2));
-    v += a.dot(b.cross(c)) / 6.0;
-  }
-  return v;
 }
 
 }  // namespace
@@ -150,60 +137,35 @@ Result<RepairedMesh> repair_mesh(const Mesh& input, const RepairOptions& options
   // 4. Consistent orientation per component; closed components end up facing outward.
   const VertexComponents comps = vertex_components(n, mesh.triangles);
   if (options.orient_consistently) {
-    const EdgeIncidence inc = edge_incidence(mesh.triangles);
     const std::int64_t m = mesh.num_faces();
-    std::vector<std::int8_t> flip(static_cast<std::size_t>(m), -1);
-    for (std::int64_t seed = 0; seed < m; ++seed) {
-      if (flip[seed] >= 0) continue;
-      std::vector<std::int32_t> visited{static_cast<std::int32_t>(seed)};
-      bool orientable = true;
-      bool closed = true;
-      flip[seed] = 0;
-      std::queue<std::int32_t> queue;
-      queue.push(static_cast<std::int32_t>(seed));
-      while (!queue.empty()) {
-        const std::int32_t f = queue.front();
-        queue.pop();
-        for (int k = 0; k < 3; ++k) {
-          const std::int32_t e = inc.face_edges[3 * static_cast<std::size_t>(f) + k];
-          if (inc.valence(e) != 2) {
-            closed = false;
-            continue;
-          }
-          const auto o = inc.offsets[e];
-          const std::int32_t g = inc.faces[o] == f ? inc.faces[o + 1] : inc.faces[o];
-          const std::int8_t want =
-              static_cast<std::int8_t>(flip[f] ^ (inc.forward[o] == inc.forward[o + 1] ? 1 : 0));
-          if (flip[g] < 0) {
-            flip[g] = want;
-            visited.push_back(g);
-            queue.push(g);
-          } else if (flip[g] != want) {
-            orientable = false;
-          }
-        }
-      }
-      if (!orientable) {
+    const OrientationPatches patches = orientation_patches(edge_incidence(mesh.triangles), m);
+    const std::size_t count = patches.orientable.size();
+    // Per patch: faces, faces to flip, and the signed volume once flipped.
+    std::vector<std::int64_t> size(count, 0), flipped(count, 0);
+    std::vector<double> volume(count, 0.0);
+    for (std::int64_t f = 0; f < m; ++f) {
+      const auto p = static_cast<std::size_t>(patches.patch[f]);
+      ++size[p];
+      flipped[p] += patches.flip[f];
+      const Eigen::Vector3d a = mesh.positions.row(mesh.triangles(f, 0)), b = mesh.positions.row(mesh.triangles(f, 1)),
+                            c = mesh.positions.row(mesh.triangles(f, 2));
+      volume[p] += (patches.flip[f] ? -1.0 : 1.0) * a.dot(b.cross(c)) / 6.0;
+    }
+    // Flip as few faces as possible; a closed patch ends up facing outward.
+    std::vector<std::uint8_t> invert(count, 0);
+    for (std::size_t p = 0; p < count; ++p) {
+      if (!patches.orientable[p]) {
         ++rep.non_orientable_components;
-        for (auto f : visited) flip[f] = 0;
         continue;
       }
-      std::int64_t flipped = 0;
-      for (auto f : visited) flipped += flip[f];
-      bool invert = 2 * flipped > static_cast<std::int64_t>(visited.size());
-      if (closed) {
-        Mesh oriented = mesh;
-        for (auto f : visited) {
-          if (flip[f]) std::swap(oriented.triangles(f, 1), oriented.triangles(f, 2));
-        }
-        invert = signed_volume(oriented, visited) < 0.0;
-      }
-      for (auto f : visited) {
-        if (invert) flip[f] = static_cast<std::int8_t>(1 - flip[f]);
-        if (flip[f]) {
-          std::swap(mesh.triangles(f, 1), mesh.triangles(f, 2));
-          ++rep.faces_flipped;
-        }
+      invert[p] = patches.closed[p] ? volume[p] < 0.0 : 2 * flipped[p] > size[p];
+    }
+    for (std::int64_t f = 0; f < m; ++f) {
+      const auto p = static_cast<std::size_t>(patches.patch[f]);
+      if (!patches.orientable[p]) continue;
+      if ((patches.flip[f] != 0) != (invert[p] != 0)) {
+        std::swap(mesh.triangles(f, 1), mesh.triangles(f, 2));
+        ++rep.faces_flipped;
       }
     }
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <queue>
 
 namespace turnstyle {
 
@@ -67,6 +68,46 @@ EdgeIncidence edge_incidence(const Triangles& triangles, const std::vector<std::
   }
   out.offsets.push_back(static_cast<std::int64_t>(half.size()));
   if (half.empty()) out.offsets.assign(1, 0);
+  return out;
+}
+
+OrientationPatches orientation_patches(const EdgeIncidence& inc, std::int64_t num_faces,
+                                       const std::vector<std::uint8_t>& face_mask) {
+  OrientationPatches out;
+  out.flip.assign(static_cast<std::size_t>(num_faces), -1);
+  out.patch.assign(static_cast<std::size_t>(num_faces), -1);
+  std::queue<std::int32_t> queue;
+  for (std::int64_t seed = 0; seed < num_faces; ++seed) {
+    if ((!face_mask.empty() && !face_mask[seed]) || out.flip[seed] >= 0) continue;
+    const auto id = static_cast<std::int32_t>(out.orientable.size());
+    out.orientable.push_back(1);
+    out.closed.push_back(1);
+    out.flip[seed] = 0;
+    out.patch[seed] = id;
+    queue.push(static_cast<std::int32_t>(seed));
+    while (!queue.empty()) {
+      const std::int32_t f = queue.front();
+      queue.pop();
+      for (int k = 0; k < 3; ++k) {
+        const std::int32_t e = inc.face_edges[3 * static_cast<std::size_t>(f) + k];
+        if (inc.valence(e) != 2) {
+          out.closed[id] = 0;
+          continue;
+        }
+        const auto o = inc.offsets[e];
+        const std::int32_t g = inc.faces[o] == f ? inc.faces[o + 1] : inc.faces[o];
+        // Consistent neighbours traverse their shared edge in opposite directions.
+        const auto want = static_cast<std::int8_t>(out.flip[f] ^ (inc.forward[o] == inc.forward[o + 1] ? 1 : 0));
+        if (out.flip[g] < 0) {
+          out.flip[g] = want;
+          out.patch[g] = id;
+          queue.push(g);
+        } else if (out.flip[g] != want) {
+          out.orientable[id] = 0;
+        }
+      }
+    }
+  }
   return out;
 }
 

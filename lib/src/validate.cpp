@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <numeric>
 #include <cmath>
-#include <queue>
 #include <string>
 
 #include "face_classes.h"
@@ -167,34 +166,11 @@ MeshReport validate_mesh(const Mesh& mesh) {
     if (boundary_uf.find(v) == v) ++boundary_parts_per[comps.component[v]];
   }
 
-  // Orientability: propagate a flip bit over manifold edges; a contradiction means the
-  // component admits no consistent orientation (e.g. a Möbius strip).
-  std::vector<std::int8_t> flip(static_cast<std::size_t>(m), -1);
-  for (std::int64_t seed = 0; seed < m; ++seed) {
-    if (!topo[seed] || flip[seed] >= 0) continue;
-    std::queue<std::int32_t> queue;
-    flip[seed] = 0;
-    queue.push(static_cast<std::int32_t>(seed));
-    while (!queue.empty()) {
-      const std::int32_t f = queue.front();
-      queue.pop();
-      for (int k = 0; k < 3; ++k) {
-        const std::int32_t e = inc.face_edges[3 * static_cast<std::size_t>(f) + k];
-        if (inc.valence(e) != 2) continue;
-        const auto o = inc.offsets[e];
-        const int self = inc.faces[o] == f ? 0 : 1;
-        const std::int32_t g = inc.faces[o + 1 - self];
-        // Consistent neighbours traverse the edge in opposite directions after flipping.
-        const bool same_dir = inc.forward[o] == inc.forward[o + 1];
-        const std::int8_t want = static_cast<std::int8_t>(flip[f] ^ (same_dir ? 1 : 0));
-        if (flip[g] < 0) {
-          flip[g] = want;
-          queue.push(g);
-        } else if (flip[g] != want) {
-          info[face_comp[f]].orientable = false;
-        }
-      }
-    }
+  // Orientability: a patch whose orientation walk met a contradiction (e.g. a Möbius strip)
+  // makes its component non-orientable.
+  const OrientationPatches patches = orientation_patches(inc, m, topo);
+  for (std::int64_t f = 0; f < m; ++f) {
+    if (topo[f] && !patches.orientable[patches.patch[f]]) info[face_comp[f]].orientable = false;
   }
 
   for (std::size_t c = 0; c < info.size(); ++c) {

@@ -43,6 +43,19 @@ struct EdgeIncidence {
 EdgeIncidence edge_incidence(const Triangles& triangles,
                              const std::vector<std::uint8_t>& face_mask = {});
 
+/// Faces joined through manifold (two-face) edges form patches; each patch is oriented by a
+/// breadth-first walk from its first face. flip[f] = 1 when face f must be reversed to agree
+/// with that face (−1 for faces not selected), patch[f] its patch id; per patch, `orientable`
+/// is false when the walk met a contradiction (a Möbius strip) and `closed` is false when the
+/// patch has a boundary or non-manifold edge.
+struct OrientationPatches {
+  std::vector<std::int8_t> flip;
+  std::vector<std::int32_t> patch;
+  std::vector<std::uint8_t> orientable, closed;
+};
+OrientationPatches orientation_patches(const EdgeIncidence& incidence, std::int64_t num_faces,
+                                       const std::vector<std::uint8_t>& face_mask = {});
+
 /// Component id per vertex (vertices joined through the selected faces), numbered 0 …
 /// count−1 in order of first vertex; unreferenced vertices get −1.
 struct VertexComponents {
