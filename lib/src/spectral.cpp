@@ -169,19 +169,18 @@ Result<std::int64_t> count_eigenvalues_below(const SparseMatrix& L, const Sparse
   return op.negative_pivots();
 }
 
-Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseMatrix& M, double lambda_max,
-                                            const EigenOptions& o, const Limits& limits) {
-  TS_RETURN_IF_ERROR(check_operators(L, M));
+namespace {
+
+/// Band mode once the inertia count `total` at lambda_max is known.
+Result<Eigenbasis> band_solve(const SparseMatrix& L, const SparseMatrix& M, double lambda_max, std::int64_t total,
+                              const EigenOptions& o, const Limits& limits) {
   const auto t0 = std::chrono::steady_clock::now();
   const double area = area_of(M);
-  if (!(lambda_max > 0) || !std::isfinite(lambda_max)) return Status(ErrorCode::kInvalidArgument, "lambda_max must be positive");
-  TS_ASSIGN_OR_RETURN(const std::int64_t total, count_eigenvalues_below(L, M, lambda_max));
   TS_RETURN_IF_ERROR(check_limit("eigenpairs below lambda_max", static_cast<std::uint64_t>(total), limits.max_eigenpairs));
   if (total >= L.rows()) return Status(ErrorCode::kInvalidArgument, "lambda_max lies above the whole spectrum");
   Eigenbasis out;
   out.values.resize(0);
   out.vectors.resize(L.rows(), 0);
-  out.stats.factorizations = 1;
   if (total == 0) return out;
   // Window edges by Weyl's law (eigenvalue density ~ area / 4π), so each holds ~window pairs.
   const int windows = std::max<int>(1, static_cast<int>(std::ceil(static_cast<double>(total) / std::max(8, o.window))));
@@ -202,7 +201,7 @@ Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseM
     win.sigma = 0.5 * (lo + hi);
     win.status = Status();
     // Expected count in the window plus a margin; widen until the window's edges are covered.
-    int nev = static_cast<int>(std::ceil((1.4 + 0.6 * win.boost) * static_cast<double>(total) / windows)) + 8;
+    int nev = static_cast<int>(std::ceil((1.2 + 0.6 * win.boost) * static_cast<double>(total) / windows)) + 6;
     EigenOptions wo = o;
     if (win.boost > 0) wo.ncv = 3 * nev + 1;
     for (int attempt = 0; attempt < 6; ++attempt) {
@@ -306,6 +305,18 @@ Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseM
   return out;
 }
 
+}  // namespace
+
+Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseMatrix& M, double lambda_max,
+                                            const EigenOptions& o, const Limits& limits) {
+  TS_RETURN_IF_ERROR(check_operators(L, M));
+  if (!(lambda_max > 0) || !std::isfinite(lambda_max)) return Status(ErrorCode::kInvalidArgument, "lambda_max must be positive");
+  TS_ASSIGN_OR_RETURN(const std::int64_t total, count_eigenvalues_below(L, M, lambda_max));
+  TS_ASSIGN_OR_RETURN(Eigenbasis b, band_solve(L, M, lambda_max, total, o, limits));
+  b.stats.factorizations += 1;
+  return b;
+}
+
 Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix& M, const EigenOptions& o, const Limits& limits) {
   TS_RETURN_IF_ERROR(check_operators(L, M));
   const Eigen::Index n = L.rows();
@@ -342,15 +353,17 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
     return band;
   }
   // Band mode: λ_max from Weyl's law, raised until the inertia count reaches k.
-  double lambda_max = 1.15 * 4.0 * std::numbers::pi * o.k / area;
+  double lambda_max = 1.08 * 4.0 * std::numbers::pi * o.k / area;
   int factorizations = 0;
+  std::int64_t count = 0;
   for (int attempt = 0; attempt < 20; ++attempt) {
-    TS_ASSIGN_OR_RETURN(const std::int64_t c, count_eigenvalues_below(L, M, lambda_max));
+    TS_ASSIGN_OR_RETURN(count, count_eigenvalues_below(L, M, lambda_max));
     ++factorizations;
-    if (c >= o.k) break;
-    lambda_max *= std::max(1.1, 1.05 * static_cast<double>(o.k) / std::max<std::int64_t>(c, 1));
+    if (count >= o.k) break;
+    lambda_max *= std::max(1.05, 1.03 * static_cast<double>(o.k) / std::max<std::int64_t>(count, 1));
   }
-  TS_ASSIGN_OR_RETURN(Eigenbasis b, laplace_eigenpairs_below(L, M, lambda_max, o, limits));
+  if (count < o.k) return Status(ErrorCode::kNotConverged, "could not bracket the k-th eigenvalue by inertia counts");
+  TS_ASSIGN_OR_RETURN(Eigenbasis b, band_solve(L, M, lambda_max, count, o, limits));
   if (b.values.size() < o.k) return Status(ErrorCode::kNotConverged, "band mode returned fewer than k eigenpairs");
   b.values.conservativeResize(o.k);
   b.vectors.conservativeResize(Eigen::NoChange, o.k);

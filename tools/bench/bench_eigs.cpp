@@ -1,6 +1,6 @@
 // Eigensolver benchmark, ours against SciPy's eigsh (ARPACK + SuperLU) on the same matrices.
 //   bench_eigs make DIR --vertices N [--mesh FILE]   writes DIR/L.mtx, DIR/M.mtx (Matrix Market)
-//   bench_eigs solve DIR --k K [--threads T]          solves, writes DIR/ours.txt, prints timings
+//   bench_eigs solve DIR --k K [--threads T] [--window W]   solves, writes DIR/ours.txt, prints timings
 // tools/bench/eigs.sh runs both sides under /usr/bin/time and prints the ratios.
 #include <chrono>
 #include <cstdio>
@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   std::int64_t vertices = 10000;
   int k = 100;
   unsigned threads = 0;
+  int window = EigenOptions{}.window;
   std::string mesh_path;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string f = argv[i];
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
     if (f == "--k") k = std::atoi(argv[i + 1]);
     if (f == "--threads") threads = static_cast<unsigned>(std::atoi(argv[i + 1]));
     if (f == "--mesh") mesh_path = argv[i + 1];
+    if (f == "--window") window = std::atoi(argv[i + 1]);
   }
   if (mode == "make") {
     Mesh mesh;
@@ -67,6 +69,7 @@ int main(int argc, char** argv) {
   EigenOptions o;
   o.k = k;
   o.threads = threads;
+  o.window = window;
   o.sigma = -1.0;  // unit-area mesh (BENCHMARKING.md: σ ≈ −1 keeps residuals near 1e-11)
   const auto t0 = std::chrono::steady_clock::now();
   auto b = laplace_eigenpairs(L, M, o);

@@ -23,7 +23,7 @@ struct EigenOptions {
   int ncv = 0;                 ///< Krylov dimension per window; 0: min(n, max(2·nev + 1, 20))
   std::uint64_t seed = 1;      ///< start vector
   unsigned threads = 0;        ///< windows solved in parallel (0 = hardware concurrency)
-  int window = 48;             ///< eigenpairs per window in band mode
+  int window = 24;             ///< eigenpairs per window in band mode (24 measured best at 50k, k = 200)
   int single_shift_up_to = 64; ///< k up to this uses one shift; larger k uses band mode
 };
 
