@@ -41,6 +41,19 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
+# Header-only host packages (Spectra, doctest) sit in /usr/include; handing all of that folder to
+# a cross compiler would shadow the target's C library, so only their own folders are linked in.
+set(TURNSTYLE_HOST_HEADERS "")
+if(CMAKE_CROSSCOMPILING)
+  set(TURNSTYLE_HOST_HEADERS ${CMAKE_BINARY_DIR}/host-headers)
+  file(MAKE_DIRECTORY ${TURNSTYLE_HOST_HEADERS})
+  foreach(dir Spectra doctest)
+    if(NOT EXISTS ${TURNSTYLE_HOST_HEADERS}/${dir})
+      file(CREATE_LINK /usr/include/${dir} ${TURNSTYLE_HOST_HEADERS}/${dir} SYMBOLIC)
+    endif()
+  endforeach()
+endif()
+
 add_subdirectory(lib)
 if(TURNSTYLE_BUILD_IO)
   add_subdirectory(adapters)

@@ -31,7 +31,12 @@ target_include_directories(turnstyle PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(turnstyle
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE $<BUILD_INTERFACE:Spectra::Spectra> $<BUILD_INTERFACE:turnstyle_flags>)
+  PRIVATE $<BUILD_INTERFACE:turnstyle_flags>)
+if(TURNSTYLE_HOST_HEADERS)
+  target_include_directories(turnstyle SYSTEM PRIVATE $<BUILD_INTERFACE:${TURNSTYLE_HOST_HEADERS}>)
+else()
+  target_link_libraries(turnstyle PRIVATE $<BUILD_INTERFACE:Spectra::Spectra>)
+endif()
 target_compile_definitions(turnstyle PRIVATE TURNSTYLE_VERSION_STRING="${PROJECT_VERSION}")
 # Sanitizer link flags must reach consumers of the static library inside this build.
 if(TURNSTYLE_SANITIZE)

@@ -8,9 +8,18 @@ set(TURNSTYLE_TEST_DEFS
   TURNSTYLE_MALFORMED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/malformed"
   TURNSTYLE_SHARED_DATA_DIR="${TURNSTYLE_SHARED_DATA}")
 
+# turnstyle_test(NAME SOURCES...) links the core; tests of the adapters add turnstyle_io.
 function(turnstyle_test name)
   add_executable(${name} ${ARGN} support/doctest_main.cpp)
-  target_link_libraries(${name} PRIVATE turnstyle_io turnstyle doctest::doctest turnstyle_flags)
+  target_link_libraries(${name} PRIVATE turnstyle turnstyle_flags)
+  if(TURNSTYLE_HOST_HEADERS)
+    target_include_directories(${name} SYSTEM PRIVATE ${TURNSTYLE_HOST_HEADERS})
+  else()
+    target_link_libraries(${name} PRIVATE doctest::doctest)
+  endif()
+  if(name MATCHES "^test_(roundtrip|third_party|malformed|gltf_security)$")
+    target_link_libraries(${name} PRIVATE turnstyle_io)
+  endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ${TURNSTYLE_TEST_DEFS})
   doctest_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1")
@@ -28,10 +37,13 @@ turnstyle_test(test_descriptors lib/test_descriptors.cpp)
 turnstyle_test(test_laplacian lib/test_laplacian.cpp)
 turnstyle_test(test_spectral lib/test_spectral.cpp)
 turnstyle_test(test_diffusion lib/test_diffusion.cpp)
-turnstyle_test(test_roundtrip io/test_roundtrip.cpp)
-turnstyle_test(test_third_party io/test_third_party.cpp)
-turnstyle_test(test_malformed io/test_malformed.cpp)
-turnstyle_test(test_gltf_security io/test_gltf_security.cpp)
+if(TARGET turnstyle_io)
+  turnstyle_test(test_roundtrip io/test_roundtrip.cpp)
+  turnstyle_test(test_third_party io/test_third_party.cpp)
+  turnstyle_test(test_malformed io/test_malformed.cpp)
+  turnstyle_test(test_gltf_security io/test_gltf_security.cpp)
+  add_subdirectory(fuzz)
+endif()
 
 # House rule: no core public header includes an adapter, bridge or solver dependency.
 add_test(NAME public_headers_are_dependency_free
@@ -49,4 +61,3 @@ if(TARGET turnstyle_cli)
   add_test(NAME cli_demo COMMAND turnstyle_cli demo --quiet)
 endif()
 
-add_subdirectory(fuzz)

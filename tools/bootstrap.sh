@@ -7,6 +7,7 @@ packages=(
   libeigen3-dev libspectra-dev libdraco-dev libtinygltf-dev nlohmann-json3-dev
   libusb-1.0-0-dev doctest-dev
   clang libclang-rt-14-dev   # libFuzzer and the sanitizer runtimes for the fuzz build
+  g++-aarch64-linux-gnu qemu-user  # the core's aarch64 cross-build, tested under qemu
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -3,7 +3,8 @@
 #   demo  — set up, build, run the main job (turnstyle demo)
 #   test  — set up, build with warnings as errors, run every test (CTest), then the same
 #           tests again under AddressSanitizer + UndefinedBehaviorSanitizer, the install +
-#           find_package consumer check, and bounded libFuzzer runs (FUZZ_SECONDS each, 60 by
+#           find_package consumer check, an aarch64 cross-build of the core with its quick
+#           suites under qemu-user, and bounded libFuzzer runs (FUZZ_SECONDS each, 60 by
 #           default; 0 skips them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,6 +37,13 @@ case "$mode" in
     cmake -S tests/consumer -B build-consumer -DCMAKE_PREFIX_PATH="$PWD/build/stage" >/dev/null
     cmake --build build-consumer -j "$jobs"
     ./build-consumer/consumer
+
+    echo "== aarch64 cross-build of the core, tests under qemu-user"
+    cmake -S . -B build-aarch64 -DCMAKE_TOOLCHAIN_FILE=cmake/toolchains/aarch64-linux-gnu.cmake -DCMAKE_BUILD_TYPE=Release \
+      -DTURNSTYLE_BUILD_IO=OFF -DTURNSTYLE_BUILD_BRIDGE=OFF -DTURNSTYLE_WARNINGS_AS_ERRORS=ON >/dev/null
+    cmake --build build-aarch64 -j "$jobs"
+    # The quick suites (emulation is ~20× slower; the heavy numerics run natively above).
+    (cd build-aarch64 && ctest --output-on-failure -j "$jobs" -R "^test_(mesh|validate|repair|normalize|synthetic|curves|outline|slippage):")
 
     seconds=${FUZZ_SECONDS:-60}
     if [ "$seconds" -gt 0 ]; then

@@ -100,7 +100,7 @@ TEST_CASE("a non-orientable strip is reported and left alone") {
   CHECK(r->report.faces_flipped == 0);
 }
 
-TEST_CASE("degenerate, duplicate and invalid faces are dropped and counted; unreferenced vertices too") {
+TEST_CASE("degenerate, duplicate and invalid faces are dropped and counted, unreferenced vertices too") {
   Mesh m = synth::icosphere(1);
   const auto f = m.num_faces();
   const auto n = m.num_vertices();
