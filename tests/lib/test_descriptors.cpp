@@ -6,6 +6,7 @@
 #include "turnstyle/descriptors.h"
 #include "turnstyle/local_shape.h"
 #include "turnstyle/random.h"
+#include "turnstyle/sampling.h"
 #include "turnstyle/synthetic.h"
 
 using namespace turnstyle;
@@ -30,6 +31,16 @@ TEST_CASE("PointIndex radius search equals brute force") {
 }
 
 namespace {
+/// A triangle whose corners are collinear: zero area.
+Mesh test_flat_triangle() {
+  Mesh m;
+  m.positions.resize(3, 3);
+  m.positions << 0, 0, 0, 1, 0, 0, 2, 0, 0;
+  m.triangles.resize(1, 3);
+  m.triangles << 0, 1, 2;
+  return m;
+}
+
 /// Mean absolute curvature error over base points of the mesh's own vertices.
 std::pair<double, double> curvature_error(const Mesh& m, double r, double kmin, double kmax, int points,
                                           const std::function<bool(const Eigen::Vector3d&)>& use) {
@@ -198,4 +209,15 @@ TEST_CASE("ShapeDNA is scale-invariant, follows Weyl's law, and tells shapes apa
   Eigenbasis tiny;
   tiny.values = Eigen::VectorXd::Zero(2);
   CHECK_FALSE(shape_dna(tiny, 1.0, 5).ok());
+}
+
+TEST_CASE("sampling and neighbourhoods refuse bad input") {
+  CHECK(sample_surface(synth::icosphere(1), -1, 1).status().code() == ErrorCode::kInvalidArgument);
+  const Mesh flat = test_flat_triangle();
+  CHECK(sample_surface(flat, 10, 1).status().code() == ErrorCode::kDegenerateInput);
+  CHECK_FALSE(sample_surface(Mesh{}, 10, 1).ok());
+  NeighborhoodOptions bad;
+  bad.target_points = 2;
+  CHECK(SurfaceNeighborhoods::build(synth::icosphere(2), bad).status().code() == ErrorCode::kInvalidArgument);
+  CHECK(soft_histogram(std::vector<double>{0.5}, 1.0, 0.0, 8).sum() == 0.0);  // empty range
 }

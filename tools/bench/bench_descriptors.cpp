@@ -31,8 +31,8 @@ int main(int argc, char** argv) {
       return 1;
     }
     if (threads == 1) t1 = s;
-    std::printf("%u thread(s): %.3f s wall for %d descriptors × 2 samplings of %d base points%s\n", threads, s,
-                kDescriptorCount, o.base_points, threads == 2 ? "" : "");
+    std::printf("%u thread(s): %.3f s wall for %d descriptors × 2 samplings of %d base points\n", threads, s,
+                kDescriptorCount, o.base_points);
     if (threads == 2) std::printf("speed-up 1 → 2 threads: %.2f; target < 1 s on 2 threads: %s\n", t1 / s, s < 1.0 ? "met" : "NOT met");
   }
   return 0;
