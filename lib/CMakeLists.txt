@@ -17,8 +17,10 @@ add_library(turnstyle STATIC
   src/repair.cpp
   src/sampling.cpp
   src/slippage.cpp
+  src/sort.cpp
   src/spectral.cpp
   src/status.cpp
+  src/style.cpp
   src/synthetic.cpp
   src/topology.cpp
   src/validate.cpp

@@ -1,0 +1,131 @@
+// Style and function from dissimilarities (thesis chapter 7): the likelihoods of §7.2.1, the
+// assignment of a batch under the uniqueness constraint (§7.2.2), multi-step assignment
+// (§7.2.2.1), consistency learning and the combined metric D_f (§7.3.1), and replacement
+// queries (§7.3.2, §7.5.3). Everything here works on dissimilarity matrices, whatever the
+// descriptor that produced them. Styles and functions are integer ids 0..count−1.
+#pragma once
+#include <span>
+#include <vector>
+#include <Eigen/Core>
+#include "turnstyle/status.h"
+
+namespace turnstyle {
+
+inline constexpr int kUnknownLabel = -1;
+
+/// A shape's labels; either may be kUnknownLabel.
+struct ShapeLabel {
+  int style = kUnknownLabel;
+  int function = kUnknownLabel;
+  bool complete() const { return style >= 0 && function >= 0; }
+  friend bool operator==(const ShapeLabel&, const ShapeLabel&) = default;
+};
+
+/// Likelihoods of one query shape (§7.2.1). style(j) = l^{s=j}(x), function(i) = l_{f=i}(x);
+/// 0 where the training set cannot say (no function with both a shape of style j and one of
+/// another style), which the `*_determined` flags record.
+struct Likelihoods {
+  Eigen::VectorXd style, function;
+  std::vector<bool> style_determined, function_determined;
+};
+
+/// Likelihoods of a query from its distances to the training shapes (`distances(t)` is
+/// d(x, training[t])). Within a function group i: partials d(x, S_i^k) − d(x, S_i^j) over the
+/// training shapes of other styles k, combined as mean + min; across groups: mean + max. When
+/// several training shapes carry (i, j), d(x, S_i^j) is the smallest of their distances.
+/// Training shapes without both labels are ignored. The function likelihood is the same with
+/// the roles of style and function exchanged.
+Result<Likelihoods> label_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& distances, std::span<const ShapeLabel> training,
+                                      int styles, int functions);
+
+/// Minimum-cost assignment of rows to distinct columns (any rectangular shape; when rows >
+/// columns some rows stay unassigned). Shortest augmenting paths with dual potentials
+/// (Jonker–Volgenant / Hungarian), O(min² · max). Costs must be finite.
+struct Assignment {
+  std::vector<int> column_of_row;  ///< −1 = unassigned
+  double cost = 0.0;
+};
+Result<Assignment> solve_assignment(const Eigen::MatrixXd& cost);
+
+struct SortOptions {
+  bool multistep = false;     ///< §7.2.2.1
+  double style_weight = 1.0;  ///< cost = −(function_weight · l_f + style_weight · l_s)
+  double function_weight = 1.0;
+  int max_steps = 1 << 20;    ///< multi-step bound (each step adds one shape)
+};
+
+/// Labels of every shape after sorting. A shape is a query when its label is not complete;
+/// a known part (say its function) restricts the labels it may get.
+struct SortResult {
+  std::vector<ShapeLabel> labels;  ///< all shapes; training shapes keep theirs
+  std::vector<double> cost;        ///< assignment cost of each query's label (0 for training)
+  std::vector<int> added;          ///< multi-step: queries added to the training set, in order
+  int steps = 0;                   ///< assignments solved in the multi-step loop
+};
+
+/// Sorts the queries among `labels` (n shapes, `distances` n × n symmetric) into distinct free
+/// (style, function) pairs: the labels not carried by a training shape. Costs are negated
+/// likelihoods l_{f=i}(x) + l^{s=j}(x) (§7.2.1); multi-step as §7.2.2.1 (see sort.cpp for the
+/// choices made where the thesis is terse).
+Result<SortResult> sort_shapes(const Eigen::MatrixXd& distances, std::span<const ShapeLabel> labels, int styles, int functions,
+                               const SortOptions& options = {});
+
+/// Diagonal cost (Definition 7.3): the mean of d(a, b) over ordered pairs of completely
+/// labelled shapes that share exactly one of style and function. NaN if there is no such pair.
+double diagonal_cost(const Eigen::MatrixXd& distances, std::span<const ShapeLabel> labels);
+
+/// Consistency scores (eq. 7.4) of one metric: a functions × functions matrix cs(i1, i2) =
+/// ‖v(d, i1) − v(d, i2)‖, v(d, i) the distances between the shapes of function i of different
+/// styles over the style pairs both functions have, each vector divided by its median. NaN
+/// where the functions share fewer than two style pairs; 0 on the diagonal.
+Eigen::MatrixXd function_consistency(const Eigen::MatrixXd& distances, std::span<const ShapeLabel> labels, int functions);
+
+/// TCF: the sum of cs(i1, i2) over the defined pairs i1 < i2 (smaller = more consistent).
+/// NaN if no pair is defined.
+double total_consistency(const Eigen::MatrixXd& consistency);
+
+/// Weights of eq. 7.5 for metrics d_k: weight_k = exp(−2 TCF_k / mean TCF) / σ_k, σ_k the
+/// median training distance. When no TCF is defined (no two functions with two common style
+/// pairs) every metric gets exp(−2) / σ_k, so D_f is an equal-weight sum of normalized metrics;
+/// `consistency_defined` says which case it was.
+struct ConsistencyWeights {
+  Eigen::VectorXd tcf, sigma, weight;
+  bool consistency_defined = false;
+};
+Result<ConsistencyWeights> consistency_weights(std::span<const Eigen::MatrixXd> metrics, std::span<const ShapeLabel> labels,
+                                               int functions);
+
+/// D_f = Σ_k weight_k · d_k (eq. 7.5) for matrices of one shape (training × training, or the
+/// rows of queries against the training set).
+Result<Eigen::MatrixXd> combine_metrics(std::span<const Eigen::MatrixXd> metrics, const ConsistencyWeights& weights);
+
+enum class ReplacementStrategy { kAverage, kWeighted, kBest };
+const char* strategy_name(ReplacementStrategy strategy);
+Result<ReplacementStrategy> parse_strategy(const char* name);
+
+struct ReplacementCandidate {
+  int style = kUnknownLabel;
+  int library_index = -1;  ///< the library shape of that style and the missing function
+  double score = 0.0;      ///< estimated dissimilarity of the style to the patient's (smaller is better)
+};
+
+/// Ranks the library's styles as donors of `missing_function` for a patient (§7.3.2, §7.5.3).
+/// `patient_to_library` is D_f between the patient's shapes (rows, functions in
+/// `patient_functions`) and the library (columns, `library_labels`); `library_consistency` is
+/// function_consistency of D_f on the library. Average: the mean over the patient's
+/// functions of D_f(S_i^j, Q_i) (a mean rather than the thesis's sum, so that styles missing a
+/// function are not favoured); weighted: the same with weights exp(−2 cs^{q,i} / mean cs^{q,i});
+/// best: D_f for the patient function with the smallest cs^{q,i}. Ascending by score.
+Result<std::vector<ReplacementCandidate>> rank_replacements(const Eigen::MatrixXd& patient_to_library,
+                                                            std::span<const int> patient_functions,
+                                                            std::span<const ShapeLabel> library_labels,
+                                                            const Eigen::MatrixXd& library_consistency, int missing_function,
+                                                            ReplacementStrategy strategy);
+
+/// The ranking a known missing shape would give: library styles of `missing_function` by
+/// their distance to it (`missing_to_library`, one D_f row), ascending.
+Result<std::vector<ReplacementCandidate>> true_replacement_ranking(const Eigen::Ref<const Eigen::VectorXd>& missing_to_library,
+                                                                   std::span<const ShapeLabel> library_labels,
+                                                                   int missing_function);
+
+}  // namespace turnstyle
