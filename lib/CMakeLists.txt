@@ -2,6 +2,7 @@
 find_package(Spectra REQUIRED)
 
 add_library(turnstyle STATIC
+  src/bytes.cpp
   src/checksum.cpp
   src/curves.cpp
   src/descriptors.cpp
@@ -11,8 +12,11 @@ add_library(turnstyle STATIC
   src/local_shape.cpp
   src/mesh.cpp
   src/neighborhood.cpp
+  src/model.cpp
   src/normalize.cpp
   src/outline.cpp
+  src/processor.cpp
+  src/parallel.cpp
   src/random.cpp
   src/repair.cpp
   src/sampling.cpp

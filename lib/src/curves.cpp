@@ -1,11 +1,9 @@
 #include "turnstyle/curves.h"
+#include "turnstyle/parallel.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
-#include <mutex>
-#include <thread>
 
 namespace turnstyle {
 namespace {
@@ -384,32 +382,12 @@ Result<Eigen::MatrixXd> distance_matrix(const std::vector<Curve>& curves,
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = i + 1; j < n; ++j) pairs.emplace_back(i, j);
   }
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  threads = static_cast<unsigned>(std::min<std::size_t>(threads, std::max<std::size_t>(1, pairs.size())));
-  std::atomic<std::size_t> next{0};
-  std::mutex error_mutex;
-  Status first_error;
-  auto worker = [&] {
-    for (std::size_t p = next++; p < pairs.size(); p = next++) {
-      const auto [i, j] = pairs[p];
-      Result<double> d = Status(ErrorCode::kInternal, "distance threw");
-      try {
-        d = distance(curves[i], curves[j]);
-      } catch (...) {
-      }
-      if (!d.ok()) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (first_error.ok()) first_error = d.status().with_context("pair (" + std::to_string(i) + ", " + std::to_string(j) + ")");
-        continue;
-      }
-      D(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = D(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(i)) = *d;
-    }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (!first_error.ok()) return first_error;
+  TS_RETURN_IF_ERROR(parallel_for(pairs.size(), threads, [&](std::size_t p) -> Status {
+    const auto [i, j] = pairs[p];
+    TS_ASSIGN_OR_RETURN(double d, distance(curves[i], curves[j]));
+    D(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = D(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(i)) = d;
+    return Status();
+  }));
   return D;
 }
 

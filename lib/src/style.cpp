@@ -13,6 +13,10 @@ namespace turnstyle {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// σ_k is the median training distance, but at least this fraction of the mean: histogram
+/// distances reduced by the measurement error (§7.4.2) are often mostly zero, and a tiny median
+/// would let a few outlying pairs dominate D_f.
+constexpr double kMinSigmaOfMean = 0.25;
 
 double median(std::vector<double> v) {
   if (v.empty()) return kNaN;
@@ -224,17 +228,30 @@ Result<ConsistencyWeights> consistency_weights(std::span<const Eigen::MatrixXd> 
     for (Eigen::Index i = 0; i < n; ++i) {
       for (Eigen::Index j = i + 1; j < n; ++j) upper.push_back(d(i, j));
     }
-    w.sigma(m) = median(upper);
-    if (!(w.sigma(m) > 0)) {
-      return Status(ErrorCode::kDegenerateInput, "consistency weights: metric " + std::to_string(m) + " has a zero median distance");
-    }
-    w.tcf(m) = total_consistency(function_consistency(d, labels, functions));
+    const double mean = upper.empty() ? 0.0 : std::accumulate(upper.begin(), upper.end(), 0.0) / static_cast<double>(upper.size());
+    w.sigma(m) = std::max(median(upper), kMinSigmaOfMean * mean);
+    w.tcf(m) = w.sigma(m) > 0 ? total_consistency(function_consistency(d, labels, functions)) : kNaN;
   }
-  w.consistency_defined = w.tcf.allFinite();
-  const double mean_tcf = w.consistency_defined ? w.tcf.mean() : kNaN;
+  if (!(w.sigma.array() > 0).any()) {
+    return Status(ErrorCode::kDegenerateInput, "consistency weights: every metric has a zero median distance");
+  }
+  double tcf_sum = 0;
+  int defined = 0;
   for (Eigen::Index m = 0; m < k; ++m) {
-    const double relative = w.consistency_defined && mean_tcf > 0 ? w.tcf(m) / mean_tcf : 1.0;
-    w.weight(m) = std::exp(-2.0 * relative) / w.sigma(m);
+    if (!std::isnan(w.tcf(m))) tcf_sum += w.tcf(m), ++defined;
+  }
+  w.consistency_defined = defined > 0;
+  const double mean_tcf = defined > 0 ? tcf_sum / defined : kNaN;
+  for (Eigen::Index m = 0; m < k; ++m) {
+    if (!(w.sigma(m) > 0)) {
+      w.weight(m) = 0.0;  // a metric that cannot tell the training shapes apart
+    } else if (!w.consistency_defined) {
+      w.weight(m) = std::exp(-2.0) / w.sigma(m);
+    } else if (std::isnan(w.tcf(m))) {
+      w.weight(m) = 0.0;  // its consistency cannot be judged while the others' can
+    } else {
+      w.weight(m) = std::exp(-2.0 * (mean_tcf > 0 ? w.tcf(m) / mean_tcf : 1.0)) / w.sigma(m);
+    }
   }
   return w;
 }

@@ -323,7 +323,14 @@ TEST_CASE("consistency weights: equal weights when no TCF is defined; bad input 
   CHECK(consistency_weights(metrics, labels, 2).status().code() == ErrorCode::kInvalidArgument);
   CHECK(consistency_weights(std::vector<Eigen::MatrixXd>{Eigen::MatrixXd::Zero(3, 3)}, labels, 2).status().code() ==
         ErrorCode::kDegenerateInput);
-  CHECK(combine_metrics(std::vector<Eigen::MatrixXd>{}, *w).status().code() == ErrorCode::kInvalidArgument);
+  auto with_flat = consistency_weights(std::vector<Eigen::MatrixXd>{metrics[0].cwiseMax(0.0).eval(), Eigen::MatrixXd::Zero(3, 3)}, labels, 2);
+  CHECK(with_flat.status().code() == ErrorCode::kInvalidArgument);  // metrics[0] holds a NaN
+  metrics[0](0, 1) = 1.0;
+  with_flat = consistency_weights(std::vector<Eigen::MatrixXd>{metrics[0], Eigen::MatrixXd::Zero(3, 3)}, labels, 2);
+  REQUIRE(with_flat.ok());
+  CHECK(with_flat->weight(1) == 0.0);
+  CHECK(with_flat->weight(0) > 0.0);
+  CHECK(combine_metrics(std::vector<Eigen::MatrixXd>{}, *with_flat).status().code() == ErrorCode::kInvalidArgument);
 }
 
 TEST_CASE("replacement: a mirror copy of the patient's style is the top candidate for every missing function") {

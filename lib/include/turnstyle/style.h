@@ -85,9 +85,11 @@ Eigen::MatrixXd function_consistency(const Eigen::MatrixXd& distances, std::span
 double total_consistency(const Eigen::MatrixXd& consistency);
 
 /// Weights of eq. 7.5 for metrics d_k: weight_k = exp(−2 TCF_k / mean TCF) / σ_k, σ_k the
-/// median training distance. When no TCF is defined (no two functions with two common style
-/// pairs) every metric gets exp(−2) / σ_k, so D_f is an equal-weight sum of normalized metrics;
-/// `consistency_defined` says which case it was.
+/// median training distance (at least ¼ of the mean distance, see style.cpp), the mean over the metrics whose TCF is defined. A metric with
+/// σ_k = 0, or with no TCF while others have one, gets weight 0. When no TCF is defined (no two
+/// functions with two common style pairs) every metric gets exp(−2) / σ_k, so D_f is an
+/// equal-weight sum of normalized metrics; `consistency_defined` says which case it was.
+/// Error when every metric has σ_k = 0.
 struct ConsistencyWeights {
   Eigen::VectorXd tcf, sigma, weight;
   bool consistency_defined = false;

@@ -1,0 +1,78 @@
+// A trained style/function model (thesis chapter 7): the labelled training shapes' features
+// (never their meshes), the metrics between them, the measurement error of the histogram
+// descriptors (§7.4.2), the consistency weights and the combined metric D_f (§7.3.1). A query
+// is compared with the model from its features alone. Stored as a versioned, checksummed
+// binary file ("TSMD") that is validated on load.
+#pragma once
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+#include <Eigen/Core>
+#include "turnstyle/limits.h"
+#include "turnstyle/processor.h"
+#include "turnstyle/status.h"
+#include "turnstyle/style.h"
+
+namespace turnstyle {
+
+/// Which dissimilarities a model combines: the outline CTIW distance (§7.4.1), the 3D
+/// descriptors (56 local + D2, and ShapeDNA when the features have it; §7.4.2), or all.
+enum class MetricSet { kOutline, kDescriptors, kAll };
+const char* metric_set_name(MetricSet set);  ///< "outline", "3d", "all"
+Result<MetricSet> parse_metric_set(const std::string& name);
+
+struct TrainingShape {
+  std::string path;
+  std::string style, function;  ///< both required
+  ShapeFeatures features;
+};
+
+struct ModelOptions {
+  MetricSet metrics = MetricSet::kAll;
+  unsigned threads = 0;  ///< pairwise distances in parallel (0 = hardware concurrency)
+};
+
+struct Model {
+  static constexpr std::uint32_t kVersion = 1;
+  FeatureOptions features;  ///< what every query's features must be computed with
+  MetricSet metric_set = MetricSet::kAll;
+  std::vector<std::string> style_names, function_names;  ///< id → name, in order of first appearance
+  std::vector<std::string> paths;
+  std::vector<ShapeLabel> labels;
+  std::vector<ShapeFeatures> shapes;
+  std::vector<std::string> metric_names;  ///< e.g. "outline_ctiw", "curvature_min@0.04", "d2", "shape_dna"
+  Eigen::MatrixXd descriptor_error;       ///< kDescriptorCount × bins (empty without descriptors)
+  ConsistencyWeights weights;             ///< per metric
+  Eigen::MatrixXd combined;               ///< D_f between the training shapes, n × n
+  Eigen::MatrixXd function_consistency;   ///< cs(i1, i2) of D_f, functions × functions
+
+  std::size_t size() const { return labels.size(); }
+  /// Id of a name, kUnknownLabel for "" and an error for a name the model does not know.
+  Result<int> style_id(const std::string& name) const;
+  Result<int> function_id(const std::string& name) const;
+};
+
+/// Trains a model: validates the shapes (labels present, every feature the metric set needs),
+/// computes the measurement error, every metric between every pair, TCF weights and D_f.
+Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options = {});
+
+/// Each metric between one query and every model shape: metrics × n.
+Result<Eigen::MatrixXd> metric_distances(const Model& model, const ShapeFeatures& query);
+/// Each metric between two query shapes (metrics).
+Result<Eigen::VectorXd> metric_distances(const Model& model, const ShapeFeatures& a, const ShapeFeatures& b);
+/// D_f from a query to every model shape (n).
+Result<Eigen::VectorXd> combined_distances(const Model& model, const ShapeFeatures& query);
+
+/// Independent style/function labels of one query (§7.2.1): the most likely of each, from
+/// D_f to the model's shapes; kUnknownLabel where no likelihood is determined.
+struct Classification {
+  int style = kUnknownLabel, function = kUnknownLabel;
+  Likelihoods likelihoods;
+};
+Result<Classification> classify(const Model& model, const ShapeFeatures& query);
+
+std::vector<std::uint8_t> serialize(const Model& model);
+Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limits& limits = {});
+
+}  // namespace turnstyle

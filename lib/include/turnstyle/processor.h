@@ -1,0 +1,91 @@
+// The on-the-fly pipeline of one scan (docs/DESIGN.md "Data flow"): prepare → spectral →
+// outline → describe → decide. A Processor is configured once (stages, parameters, an
+// optional Model) and is then a pure function of the mesh: process() holds no mutable state,
+// so one Processor serves concurrent scans. Within one call the eigenbasis and the samples
+// are computed once and reused by every later stage.
+#pragma once
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+#include <Eigen/Core>
+#include "turnstyle/curves.h"
+#include "turnstyle/descriptors.h"
+#include "turnstyle/mesh.h"
+#include "turnstyle/outline.h"
+#include "turnstyle/spectral.h"
+#include "turnstyle/status.h"
+
+namespace turnstyle {
+
+class Model;
+struct Classification;
+
+/// What to compute for each shape; a Model stores the options its features were made with.
+struct FeatureOptions {
+  bool outline = true;          ///< symmetry axis + outline curve (§7.5.1)
+  bool descriptors = true;      ///< the 56 local descriptors + D2 (§7.4.2)
+  bool spectral = false;        ///< eigenbasis → ShapeDNA (§3.4.3)
+  int outline_samples = 128;    ///< points per outline curve
+  int ctiw_resolution = 2;      ///< CtiwOptions::resolution for outline distances
+  int shape_dna_count = 30;     ///< non-zero eigenvalues kept
+  int descriptor_base_points = 1000;
+  int descriptor_bins = 32;
+  std::uint64_t seed = 11;
+  /// Worker threads inside one shape's stages (0 = hardware concurrency).
+  unsigned threads = 0;
+
+  friend bool operator==(const FeatureOptions&, const FeatureOptions&) = default;
+};
+
+/// Everything the decide stage and a model need of one shape (no mesh).
+struct ShapeFeatures {
+  std::optional<Curve> outline;  ///< outline_samples × 2, unit height
+  double symmetry_score = 0.0;
+  std::optional<DescriptorSet> descriptors;
+  std::optional<Eigen::VectorXd> shape_dna;
+};
+
+/// Wall time of each stage of one process() call, milliseconds.
+struct StageTimings {
+  double prepare = 0, spectral = 0, outline = 0, describe = 0, decide = 0;
+  double total() const { return prepare + spectral + outline + describe + decide; }
+};
+
+/// The result of one scan.
+struct ProcessResult {
+  std::int64_t vertices = 0, faces = 0;  ///< after preparation
+  std::vector<std::string> repairs;      ///< what the prepare stage changed
+  ShapeFeatures features;
+  std::shared_ptr<const Eigenbasis> eigenbasis;  ///< when the spectral stage ran
+  std::shared_ptr<const Classification> classification;  ///< when a model is loaded
+  StageTimings timings;
+};
+
+/// Prepare stage: welds (tolerance 1e-9 of the bounding-box diagonal), drops invalid,
+/// degenerate and duplicate faces, orients, keeps the largest component (scan debris) and
+/// drops unreferenced vertices. Error for a mesh with nothing usable left.
+Result<Mesh> prepare_mesh(const Mesh& mesh, std::vector<std::string>* actions = nullptr);
+
+class Processor {
+ public:
+  /// A processor computing `options`' features; with a model, its feature options are used
+  /// instead and every scan is classified against it.
+  explicit Processor(FeatureOptions options = {});
+  explicit Processor(std::shared_ptr<const Model> model);
+
+  const FeatureOptions& options() const { return options_; }
+  const std::shared_ptr<const Model>& model() const { return model_; }
+
+  /// Features of one mesh (prepare, spectral, outline, describe). Thread-safe.
+  Result<ShapeFeatures> features(const Mesh& mesh) const;
+  /// All stages, with decide when a model is loaded. Thread-safe.
+  Result<ProcessResult> process(const Mesh& mesh) const;
+
+ private:
+  FeatureOptions options_;
+  std::shared_ptr<const Model> model_;
+};
+
+}  // namespace turnstyle

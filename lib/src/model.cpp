@@ -1,0 +1,341 @@
+#include "turnstyle/model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "turnstyle/bytes.h"
+#include "turnstyle/curves.h"
+#include "turnstyle/parallel.h"
+
+namespace turnstyle {
+namespace {
+
+bool uses_outline(MetricSet s) { return s != MetricSet::kDescriptors; }
+bool uses_descriptors(MetricSet s) { return s != MetricSet::kOutline; }
+
+/// Metric names in the order metric_distances returns them.
+std::vector<std::string> metric_names_for(MetricSet set, const FeatureOptions& f) {
+  std::vector<std::string> names;
+  if (uses_outline(set)) names.push_back("outline_ctiw");
+  if (uses_descriptors(set)) {
+    for (int k = 0; k < kDescriptorCount; ++k) names.push_back(descriptor_name(k));
+    if (f.spectral) names.push_back("shape_dna");
+  }
+  return names;
+}
+
+Status check_features(const ShapeFeatures& s, MetricSet set, const FeatureOptions& f, const std::string& who) {
+  if (uses_outline(set) && (!s.outline || s.outline->rows() < 2 || s.outline->cols() != 2)) {
+    return Status(ErrorCode::kInvalidArgument, who + ": no outline curve (the metric set needs one)");
+  }
+  if (uses_descriptors(set)) {
+    if (!s.descriptors || s.descriptors->first.rows() != kDescriptorCount || s.descriptors->bins != f.descriptor_bins) {
+      return Status(ErrorCode::kInvalidArgument, who + ": no descriptor histograms with " + std::to_string(f.descriptor_bins) + " bins");
+    }
+    if (f.spectral && (!s.shape_dna || s.shape_dna->size() != f.shape_dna_count)) {
+      return Status(ErrorCode::kInvalidArgument, who + ": no ShapeDNA of " + std::to_string(f.shape_dna_count) + " eigenvalues");
+    }
+  }
+  return Status();
+}
+
+/// All metrics between two shapes, in metric_names_for order.
+Result<Eigen::VectorXd> pair_metrics(const Model& m, const ShapeFeatures& a, const ShapeFeatures& b) {
+  Eigen::VectorXd out(static_cast<Eigen::Index>(m.metric_names.size()));
+  Eigen::Index k = 0;
+  if (uses_outline(m.metric_set)) {
+    CtiwOptions co;
+    co.resolution = m.features.ctiw_resolution;
+    co.with_path = false;
+    TS_ASSIGN_OR_RETURN(Warping w, ctiw_distance(*a.outline, *b.outline, co));
+    out(k++) = w.distance;
+  }
+  if (uses_descriptors(m.metric_set)) {
+    for (int d = 0; d < kDescriptorCount; ++d) out(k++) = descriptor_distance(*a.descriptors, *b.descriptors, d, m.descriptor_error);
+    if (m.features.spectral) out(k++) = shape_dna_distance(*a.shape_dna, *b.shape_dna);
+  }
+  return out;
+}
+
+Result<int> id_of(const std::vector<std::string>& names, const std::string& name, const char* kind) {
+  if (name.empty()) return kUnknownLabel;
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) return Status(ErrorCode::kNotFound, std::string(kind) + " '" + name + "' is not in the model");
+  return static_cast<int>(it - names.begin());
+}
+
+int intern(std::vector<std::string>& names, const std::string& name) {
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it != names.end()) return static_cast<int>(it - names.begin());
+  names.push_back(name);
+  return static_cast<int>(names.size()) - 1;
+}
+
+/// D_f and its function consistency from the per-metric training matrices.
+Status finish_training(Model& m, const std::vector<Eigen::MatrixXd>& metrics) {
+  TS_ASSIGN_OR_RETURN(m.weights, consistency_weights(metrics, m.labels, static_cast<int>(m.function_names.size())));
+  TS_ASSIGN_OR_RETURN(m.combined, combine_metrics(metrics, m.weights));
+  m.function_consistency = function_consistency(m.combined, m.labels, static_cast<int>(m.function_names.size()));
+  return Status();
+}
+
+}  // namespace
+
+const char* metric_set_name(MetricSet set) {
+  switch (set) {
+    case MetricSet::kOutline: return "outline";
+    case MetricSet::kDescriptors: return "3d";
+    case MetricSet::kAll: return "all";
+  }
+  return "?";
+}
+
+Result<MetricSet> parse_metric_set(const std::string& name) {
+  for (MetricSet s : {MetricSet::kOutline, MetricSet::kDescriptors, MetricSet::kAll}) {
+    if (name == metric_set_name(s)) return s;
+  }
+  return Status(ErrorCode::kInvalidArgument, "unknown descriptor set '" + name + "' (outline, 3d, all)");
+}
+
+Result<int> Model::style_id(const std::string& name) const { return id_of(style_names, name, "style"); }
+Result<int> Model::function_id(const std::string& name) const { return id_of(function_names, name, "function"); }
+
+Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options) {
+  if (shapes.size() < 2) return Status(ErrorCode::kInvalidArgument, "training needs at least two shapes");
+  Model m;
+  m.features = features;
+  m.metric_set = options.metrics;
+  m.metric_names = metric_names_for(options.metrics, features);
+  for (const TrainingShape& s : shapes) {
+    if (s.style.empty() || s.function.empty()) {
+      return Status(ErrorCode::kInvalidArgument, "training shape '" + s.path + "' lacks a style or function label");
+    }
+    TS_RETURN_IF_ERROR(check_features(s.features, options.metrics, features, "training shape '" + s.path + "'"));
+    const ShapeLabel label{intern(m.style_names, s.style), intern(m.function_names, s.function)};
+    if (std::find(m.labels.begin(), m.labels.end(), label) != m.labels.end()) {
+      return Status(ErrorCode::kInvalidArgument, "training shapes share the label (" + s.style + ", " + s.function + "): '" + s.path + "'");
+    }
+    m.labels.push_back(label);
+    m.paths.push_back(s.path);
+    m.shapes.push_back(std::move(s.features));
+  }
+  if (uses_descriptors(options.metrics)) {
+    std::vector<DescriptorSet> sets;
+    for (const ShapeFeatures& f : m.shapes) sets.push_back(*f.descriptors);
+    TS_ASSIGN_OR_RETURN(m.descriptor_error, measurement_error(sets));
+  }
+  const auto n = static_cast<Eigen::Index>(m.shapes.size());
+  std::vector<Eigen::MatrixXd> metrics(m.metric_names.size(), Eigen::MatrixXd::Zero(n, n));
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = i + 1; j < n; ++j) pairs.emplace_back(i, j);
+  }
+  TS_RETURN_IF_ERROR(parallel_for(pairs.size(), options.threads, [&](std::size_t p) -> Status {
+    const auto [i, j] = pairs[p];
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd d, pair_metrics(m, m.shapes[static_cast<std::size_t>(i)], m.shapes[static_cast<std::size_t>(j)]));
+    for (std::size_t k = 0; k < metrics.size(); ++k) metrics[k](i, j) = metrics[k](j, i) = d(static_cast<Eigen::Index>(k));
+    return Status();
+  }));
+  TS_RETURN_IF_ERROR(finish_training(m, metrics));
+  return m;
+}
+
+Result<Eigen::VectorXd> metric_distances(const Model& model, const ShapeFeatures& a, const ShapeFeatures& b) {
+  TS_RETURN_IF_ERROR(check_features(a, model.metric_set, model.features, "first shape"));
+  TS_RETURN_IF_ERROR(check_features(b, model.metric_set, model.features, "second shape"));
+  return pair_metrics(model, a, b);
+}
+
+Result<Eigen::MatrixXd> metric_distances(const Model& model, const ShapeFeatures& query) {
+  TS_RETURN_IF_ERROR(check_features(query, model.metric_set, model.features, "query"));
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(model.metric_names.size()), static_cast<Eigen::Index>(model.size()));
+  TS_RETURN_IF_ERROR(parallel_for(model.size(), model.features.threads, [&](std::size_t t) -> Status {
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd d, pair_metrics(model, query, model.shapes[t]));
+    out.col(static_cast<Eigen::Index>(t)) = d;
+    return Status();
+  }));
+  return out;
+}
+
+Result<Eigen::VectorXd> combined_distances(const Model& model, const ShapeFeatures& query) {
+  TS_ASSIGN_OR_RETURN(Eigen::MatrixXd per_metric, metric_distances(model, query));
+  return Eigen::VectorXd(per_metric.transpose() * model.weights.weight);
+}
+
+Result<Classification> classify(const Model& model, const ShapeFeatures& query) {
+  TS_ASSIGN_OR_RETURN(Eigen::VectorXd d, combined_distances(model, query));
+  Classification c;
+  TS_ASSIGN_OR_RETURN(c.likelihoods, label_likelihoods(d, model.labels, static_cast<int>(model.style_names.size()),
+                                                       static_cast<int>(model.function_names.size())));
+  auto best = [](const Eigen::VectorXd& l, const std::vector<bool>& determined) {
+    int arg = kUnknownLabel;
+    for (Eigen::Index i = 0; i < l.size(); ++i) {
+      if (determined[static_cast<std::size_t>(i)] && (arg < 0 || l(i) > l(arg))) arg = static_cast<int>(i);
+    }
+    return arg;
+  };
+  c.style = best(c.likelihoods.style, c.likelihoods.style_determined);
+  c.function = best(c.likelihoods.function, c.likelihoods.function_determined);
+  return c;
+}
+
+namespace {
+
+constexpr char kModelMagic[5] = "TSMD";
+
+void write_features(ByteWriter& w, const ShapeFeatures& f) {
+  w.u32(f.outline ? 1 : 0);
+  if (f.outline) w.matrix(*f.outline);
+  w.f64(f.symmetry_score);
+  w.u32(f.descriptors ? 1 : 0);
+  if (f.descriptors) {
+    w.matrix(f.descriptors->first);
+    w.matrix(f.descriptors->second);
+  }
+  w.u32(f.shape_dna ? 1 : 0);
+  if (f.shape_dna) w.vector(*f.shape_dna);
+}
+
+Result<bool> read_flag(ByteReader& r, const char* what) {
+  TS_ASSIGN_OR_RETURN(std::uint32_t v, r.u32(what));
+  if (v > 1) return Status(ErrorCode::kParseError, std::string("model: bad flag for ") + what);
+  return v == 1;
+}
+
+Result<ShapeFeatures> read_features(ByteReader& r, const FeatureOptions& o) {
+  ShapeFeatures f;
+  TS_ASSIGN_OR_RETURN(bool has_outline, read_flag(r, "outline flag"));
+  if (has_outline) {
+    TS_ASSIGN_OR_RETURN(Eigen::MatrixXd curve, r.matrix("outline", 2 * 65536));
+    f.outline = std::move(curve);
+  }
+  TS_ASSIGN_OR_RETURN(f.symmetry_score, r.f64("symmetry score"));
+  TS_ASSIGN_OR_RETURN(bool has_descriptors, read_flag(r, "descriptor flag"));
+  if (has_descriptors) {
+    DescriptorSet set;
+    set.bins = o.descriptor_bins;
+    TS_ASSIGN_OR_RETURN(set.first, r.matrix("descriptor histograms", kDescriptorCount * 4096));
+    TS_ASSIGN_OR_RETURN(set.second, r.matrix("descriptor histograms", kDescriptorCount * 4096));
+    if (set.first.rows() != kDescriptorCount || set.first.cols() != o.descriptor_bins || set.second.rows() != set.first.rows() ||
+        set.second.cols() != set.first.cols()) {
+      return Status(ErrorCode::kParseError, "model: descriptor histograms of the wrong shape");
+    }
+    f.descriptors = std::move(set);
+  }
+  TS_ASSIGN_OR_RETURN(bool has_dna, read_flag(r, "ShapeDNA flag"));
+  if (has_dna) {
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd dna, r.vector("ShapeDNA", 4096));
+    f.shape_dna = std::move(dna);
+  }
+  return f;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> serialize(const Model& m) {
+  ByteWriter w;
+  w.magic(kModelMagic);
+  w.u32(Model::kVersion);
+  const FeatureOptions& f = m.features;
+  w.u32(f.outline), w.u32(f.descriptors), w.u32(f.spectral);
+  w.i32(f.outline_samples), w.i32(f.ctiw_resolution), w.i32(f.shape_dna_count);
+  w.i32(f.descriptor_base_points), w.i32(f.descriptor_bins), w.u64(f.seed);
+  w.u32(static_cast<std::uint32_t>(m.metric_set));
+  for (const std::vector<std::string>* names : {&m.style_names, &m.function_names}) {
+    w.u32(static_cast<std::uint32_t>(names->size()));
+    for (const std::string& s : *names) w.string(s);
+  }
+  w.u32(static_cast<std::uint32_t>(m.size()));
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    w.string(m.paths[i]);
+    w.i32(m.labels[i].style), w.i32(m.labels[i].function);
+    write_features(w, m.shapes[i]);
+  }
+  w.matrix(m.descriptor_error);
+  w.u32(m.weights.consistency_defined);
+  w.vector(m.weights.tcf.unaryExpr([](double v) { return std::isnan(v) ? -1.0 : v; }).eval());  // −1: undefined
+  w.vector(m.weights.sigma);
+  w.vector(m.weights.weight);
+  w.matrix(m.combined);
+  w.crc();
+  return w.take();
+}
+
+Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limits& limits) {
+  TS_RETURN_IF_ERROR(check_limit("model size", bytes.size(), limits.max_input_bytes));
+  ByteReader r(bytes, "model");
+  TS_RETURN_IF_ERROR(r.magic(kModelMagic));
+  TS_ASSIGN_OR_RETURN(std::uint32_t version, r.u32("version"));
+  if (version != Model::kVersion) {
+    return Status(ErrorCode::kUnsupported, "model: version " + std::to_string(version) + " (this build reads " +
+                                               std::to_string(Model::kVersion) + ")");
+  }
+  TS_RETURN_IF_ERROR(r.verify_crc());
+  Model m;
+  FeatureOptions& f = m.features;
+  TS_ASSIGN_OR_RETURN(f.outline, read_flag(r, "outline option"));
+  TS_ASSIGN_OR_RETURN(f.descriptors, read_flag(r, "descriptor option"));
+  TS_ASSIGN_OR_RETURN(f.spectral, read_flag(r, "spectral option"));
+  TS_ASSIGN_OR_RETURN(f.outline_samples, r.i32("outline samples"));
+  TS_ASSIGN_OR_RETURN(f.ctiw_resolution, r.i32("CTIW resolution"));
+  TS_ASSIGN_OR_RETURN(f.shape_dna_count, r.i32("ShapeDNA count"));
+  TS_ASSIGN_OR_RETURN(f.descriptor_base_points, r.i32("base points"));
+  TS_ASSIGN_OR_RETURN(f.descriptor_bins, r.i32("bins"));
+  TS_ASSIGN_OR_RETURN(f.seed, r.u64("seed"));
+  if (f.outline_samples < 2 || f.outline_samples > 65536 || f.ctiw_resolution < 0 || f.ctiw_resolution > 64 || f.shape_dna_count < 1 ||
+      f.shape_dna_count > 4096 || f.descriptor_base_points < 1 || f.descriptor_bins < 2 || f.descriptor_bins > 4096) {
+    return Status(ErrorCode::kParseError, "model: feature options out of range");
+  }
+  TS_ASSIGN_OR_RETURN(std::uint32_t set, r.u32("metric set"));
+  if (set > static_cast<std::uint32_t>(MetricSet::kAll)) return Status(ErrorCode::kParseError, "model: unknown metric set");
+  m.metric_set = static_cast<MetricSet>(set);
+  m.metric_names = metric_names_for(m.metric_set, f);
+  for (std::vector<std::string>* names : {&m.style_names, &m.function_names}) {
+    TS_ASSIGN_OR_RETURN(std::uint32_t count, r.u32("label count"));
+    if (count > r.remaining() / 4) return Status(ErrorCode::kParseError, "model: label count exceeds the file");
+    for (std::uint32_t i = 0; i < count; ++i) {
+      TS_ASSIGN_OR_RETURN(std::string name, r.string("label name", 4096));
+      names->push_back(std::move(name));
+    }
+  }
+  TS_ASSIGN_OR_RETURN(std::uint32_t n, r.u32("shape count"));
+  if (n > r.remaining() / 32) return Status(ErrorCode::kParseError, "model: shape count exceeds the file");
+  for (std::uint32_t i = 0; i < n; ++i) {
+    TS_ASSIGN_OR_RETURN(std::string path, r.string("path", 4096));
+    ShapeLabel l;
+    TS_ASSIGN_OR_RETURN(l.style, r.i32("style id"));
+    TS_ASSIGN_OR_RETURN(l.function, r.i32("function id"));
+    if (l.style < 0 || l.function < 0 || l.style >= static_cast<int>(m.style_names.size()) ||
+        l.function >= static_cast<int>(m.function_names.size())) {
+      return Status(ErrorCode::kParseError, "model: shape " + std::to_string(i) + " has a label outside the label space");
+    }
+    TS_ASSIGN_OR_RETURN(ShapeFeatures features, read_features(r, f));
+    TS_RETURN_IF_ERROR(check_features(features, m.metric_set, f, "model shape " + std::to_string(i)));
+    m.paths.push_back(std::move(path));
+    m.labels.push_back(l);
+    m.shapes.push_back(std::move(features));
+  }
+  const std::size_t metrics = m.metric_names.size();
+  TS_ASSIGN_OR_RETURN(m.descriptor_error, r.matrix("measurement error", kDescriptorCount * 4096));
+  TS_ASSIGN_OR_RETURN(m.weights.consistency_defined, read_flag(r, "consistency flag"));
+  TS_ASSIGN_OR_RETURN(m.weights.tcf, r.vector("TCF", metrics));
+  TS_ASSIGN_OR_RETURN(m.weights.sigma, r.vector("sigma", metrics));
+  TS_ASSIGN_OR_RETURN(m.weights.weight, r.vector("weights", metrics));
+  TS_ASSIGN_OR_RETURN(m.combined, r.matrix("D_f", static_cast<std::size_t>(n) * n));
+  TS_RETURN_IF_ERROR(r.finish());
+  const auto expected = static_cast<Eigen::Index>(metrics);
+  if (m.weights.tcf.size() != expected || m.weights.sigma.size() != expected || m.weights.weight.size() != expected ||
+      m.combined.rows() != n || m.combined.cols() != n) {
+    return Status(ErrorCode::kParseError, "model: weights or D_f do not match " + std::to_string(metrics) + " metrics and " +
+                                              std::to_string(n) + " shapes");
+  }
+  if (uses_descriptors(m.metric_set) && (m.descriptor_error.rows() != kDescriptorCount || m.descriptor_error.cols() != f.descriptor_bins)) {
+    return Status(ErrorCode::kParseError, "model: measurement error of the wrong shape");
+  }
+  m.weights.tcf = m.weights.tcf.unaryExpr([](double v) { return v < 0 ? std::numeric_limits<double>::quiet_NaN() : v; });
+  m.function_consistency = function_consistency(m.combined, m.labels, static_cast<int>(m.function_names.size()));
+  return m;
+}
+
+}  // namespace turnstyle

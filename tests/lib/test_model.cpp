@@ -1,0 +1,215 @@
+// The Processor (stages, thread safety) and Model (training, classification, file format) on
+// small surfaces of revolution whose profiles combine a "function" head with a "style" base.
+#include <cmath>
+#include <thread>
+#include <vector>
+
+#include <doctest/doctest.h>
+
+#include "turnstyle/model.h"
+#include "turnstyle/processor.h"
+#include "turnstyle/synthetic.h"
+
+using namespace turnstyle;
+
+namespace {
+
+/// Style s: base width and stem thickness; function f: head shape (ball, cone, disc).
+Mesh toy_piece(int style, int function, int angular = 48, double noise = 0.0, std::uint64_t seed = 1) {
+  const double base = 0.8 + 0.25 * style, stem = 0.25 + 0.06 * style;
+  std::vector<synth::ProfilePoint> p = {{0.0, 0.0}, {base, 0.0}, {base, 0.12}, {stem + 0.1, 0.3}, {stem, 0.5}, {stem, 0.9}};
+  if (function == 0) {
+    for (int i = 0; i <= 12; ++i) {
+      const double a = -M_PI / 2 + M_PI * i / 12;
+      p.push_back({0.35 * std::cos(a), 1.25 + 0.35 * std::sin(a)});
+    }
+  } else if (function == 1) {
+    p.push_back({0.5, 1.0});
+    p.push_back({0.0, 1.8});
+  } else {
+    p.push_back({0.7, 0.95});
+    p.push_back({0.7, 1.1});
+    p.push_back({0.0, 1.1});
+  }
+  p.back().radius = 0.0;
+  Mesh m = synth::revolution_surface(p, angular, 120);
+  if (noise > 0) m = synth::add_vertex_noise(m, noise, seed);
+  return synth::transform_mesh(m, synth::random_similarity(seed + 17));
+}
+
+FeatureOptions quick_features() {
+  FeatureOptions o;
+  o.outline_samples = 64;
+  o.descriptor_base_points = 200;
+  o.descriptor_bins = 16;
+  o.threads = 1;
+  return o;
+}
+
+const char* kStyles[] = {"plain", "heavy", "wide"};
+const char* kFunctions[] = {"pawn", "bishop", "rook"};
+
+Model toy_model(MetricSet set) {
+  Processor p(quick_features());
+  std::vector<TrainingShape> shapes;
+  for (int s = 0; s < 3; ++s) {
+    for (int f = 0; f < 3; ++f) {
+      auto features = p.features(toy_piece(s, f, 48, 2e-3, 1 + 3 * s + f));
+      REQUIRE(features.ok());
+      shapes.push_back({std::string(kStyles[s]) + "/" + kFunctions[f] + ".glb", kStyles[s], kFunctions[f], std::move(*features)});
+    }
+  }
+  auto model = train_model(std::move(shapes), quick_features(), {.metrics = set, .threads = 2});
+  REQUIRE(model.ok());
+  return std::move(*model);
+}
+
+}  // namespace
+
+TEST_CASE("processor: every stage runs, timings are reported, and concurrent scans give identical results") {
+  FeatureOptions o = quick_features();
+  o.spectral = true;
+  o.shape_dna_count = 10;
+  const Processor p(o);
+  const Mesh scan = toy_piece(1, 0, 40, 1e-3, 5);
+  auto r = p.process(scan);
+  REQUIRE(r.ok());
+  REQUIRE(r->features.outline);
+  CHECK(r->features.outline->rows() == 64);
+  CHECK(r->features.symmetry_score > 0.8);
+  REQUIRE(r->features.descriptors);
+  CHECK(r->features.descriptors->bins == 16);
+  REQUIRE(r->features.shape_dna);
+  CHECK(r->features.shape_dna->size() == 10);
+  REQUIRE(r->eigenbasis);
+  CHECK(r->eigenbasis->zero_modes == 1);
+  CHECK(r->timings.spectral > 0);
+  CHECK(r->timings.total() >= r->timings.describe);
+  CHECK(r->classification == nullptr);
+  // Two threads on one Processor.
+  Result<ProcessResult> a = Status(ErrorCode::kInternal, "not run"), b = a;
+  std::thread ta([&] { a = p.process(scan); }), tb([&] { b = p.process(scan); });
+  ta.join();
+  tb.join();
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  CHECK(*a->features.outline == *r->features.outline);
+  CHECK(a->features.descriptors->first == b->features.descriptors->first);
+  CHECK(*a->features.shape_dna == *b->features.shape_dna);
+}
+
+TEST_CASE("processor: the prepare stage keeps the largest component and refuses an empty mesh") {
+  Mesh two = toy_piece(0, 0);
+  const Mesh debris = synth::transform_mesh(synth::icosphere(1), {Eigen::Matrix3d::Identity(), Eigen::Vector3d(30, 0, 0), 0.05});
+  const Eigen::Index n = two.num_vertices();
+  two.positions.conservativeResize(n + debris.num_vertices(), 3);
+  two.positions.bottomRows(debris.num_vertices()) = debris.positions;
+  const Eigen::Index f = two.num_faces();
+  two.triangles.conservativeResize(f + debris.num_faces(), 3);
+  two.triangles.bottomRows(debris.num_faces()) = debris.triangles.array() + static_cast<std::int32_t>(n);
+  std::vector<std::string> actions;
+  auto prepared = prepare_mesh(two, &actions);
+  REQUIRE(prepared.ok());
+  CHECK(prepared->num_faces() == f);
+  CHECK_FALSE(actions.empty());
+  CHECK_FALSE(prepare_mesh(Mesh{}).ok());
+  CHECK_FALSE(Processor(quick_features()).process(Mesh{}).ok());
+}
+
+TEST_CASE("model: queries are labelled by style and function; save → load gives identical decisions") {
+  for (MetricSet set : {MetricSet::kOutline, MetricSet::kDescriptors, MetricSet::kAll}) {
+    const std::string set_name = metric_set_name(set);
+    CAPTURE(set_name);
+    const Model model = toy_model(set);
+    CHECK(model.size() == 9);
+    CHECK(model.style_names.size() == 3);
+    CHECK(model.combined.rows() == 9);
+    CHECK(model.weights.consistency_defined);
+    CHECK((model.combined - model.combined.transpose()).cwiseAbs().maxCoeff() < 1e-12);
+    const auto shared = std::make_shared<const Model>(model);
+    const Processor p(shared);
+    CHECK(p.options() == quick_features());
+    // Rescanned copies: another tessellation, noise and pose.
+    int right_style = 0, right_function = 0, nearest_right = 0;
+    for (int s = 0; s < 3; ++s) {
+      for (int f = 0; f < 3; ++f) {
+        auto r = p.process(toy_piece(s, f, 44, 2e-3, 100 + 3 * s + f));
+        REQUIRE(r.ok());
+        REQUIRE(r->classification);
+        right_style += r->classification->style == s;
+        right_function += r->classification->function == f;
+        auto d = combined_distances(model, r->features);
+        REQUIRE(d.ok());
+        Eigen::Index nearest = 0;
+        d->minCoeff(&nearest);
+        nearest_right += nearest == 3 * s + f;
+      }
+    }
+    MESSAGE(set_name, ": style ", right_style, "/9, function ", right_function, "/9, nearest ", nearest_right, "/9");
+    // D_f finds the rescanned shape's original; the likelihoods (which take the mean + max over
+    // function groups, not the nearest shape) do better than chance (3/9) on the weaker 3D
+    // signal of these small toy pieces and all but perfectly with outlines.
+    CHECK(nearest_right >= 8);
+    CHECK(right_function >= (set == MetricSet::kOutline ? 9 : 6));
+    CHECK(right_style >= (set == MetricSet::kOutline ? 8 : 5));
+    const std::vector<std::uint8_t> bytes = serialize(model);
+    auto loaded = deserialize_model(bytes);
+    REQUIRE_MESSAGE(loaded.ok(), loaded.status().message());
+    CHECK(loaded->combined == model.combined);
+    CHECK(loaded->paths == model.paths);
+    FeatureOptions stored = loaded->features;
+    stored.threads = model.features.threads;  // a run-time setting, not stored
+    CHECK(stored == model.features);
+    Processor features_only(quick_features());
+    auto q = features_only.features(toy_piece(2, 1, 44, 2e-3, 9));
+    REQUIRE(q.ok());
+    auto c1 = classify(model, *q), c2 = classify(*loaded, *q);
+    REQUIRE(c1.ok());
+    REQUIRE(c2.ok());
+    CHECK(c1->likelihoods.style == c2->likelihoods.style);
+    CHECK(c1->likelihoods.function == c2->likelihoods.function);
+    CHECK(serialize(*loaded) == bytes);
+  }
+}
+
+TEST_CASE("model file: corrupted, truncated, wrong-version and wrong-magic files are refused with a message") {
+  const Model model = toy_model(MetricSet::kOutline);
+  const std::vector<std::uint8_t> good = serialize(model);
+  std::vector<std::uint8_t> flipped = good;
+  flipped[flipped.size() / 2] ^= 0x10;
+  auto r = deserialize_model(flipped);
+  CHECK(r.status().code() == ErrorCode::kCorrupted);
+  CHECK(r.status().message().find("checksum") != std::string::npos);
+  for (std::size_t cut : {std::size_t{0}, std::size_t{3}, std::size_t{8}, good.size() / 3, good.size() - 1}) {
+    CAPTURE(cut);
+    CHECK_FALSE(deserialize_model(std::span(good).first(cut)).ok());
+  }
+  std::vector<std::uint8_t> version = good;
+  version[4] = 99;
+  CHECK(deserialize_model(version).status().code() == ErrorCode::kUnsupported);
+  std::vector<std::uint8_t> magic = good;
+  magic[0] = 'X';
+  CHECK(deserialize_model(magic).status().code() == ErrorCode::kParseError);
+  CHECK(model.style_id("heavy").value() == 1);
+  CHECK(model.style_id("").value() == kUnknownLabel);
+  CHECK(model.function_id("knight").status().code() == ErrorCode::kNotFound);
+}
+
+TEST_CASE("model: training refuses unlabelled shapes, duplicate labels and missing features") {
+  Processor p(quick_features());
+  auto f = p.features(toy_piece(0, 0)), g = p.features(toy_piece(1, 2));
+  REQUIRE(f.ok());
+  REQUIRE(g.ok());
+  std::vector<TrainingShape> shapes = {{"a", "s", "f", *f}, {"b", "", "f", *g}};
+  CHECK(train_model(shapes, quick_features()).status().code() == ErrorCode::kInvalidArgument);
+  shapes[1].style = "s";
+  CHECK(train_model(shapes, quick_features()).status().message().find("share the label") != std::string::npos);
+  shapes[1].style = "t";
+  shapes[1].features.outline.reset();
+  CHECK(train_model(shapes, quick_features(), {.metrics = MetricSet::kOutline}).status().message().find("outline") != std::string::npos);
+  auto without_outline = train_model(shapes, quick_features(), {.metrics = MetricSet::kDescriptors});
+  CHECK_MESSAGE(without_outline.ok(), without_outline.status().message());
+  CHECK(train_model({shapes[0]}, quick_features()).status().code() == ErrorCode::kInvalidArgument);
+  CHECK(parse_metric_set("3d").value() == MetricSet::kDescriptors);
+  CHECK_FALSE(parse_metric_set("2d").ok());
+}
