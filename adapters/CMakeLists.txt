@@ -6,6 +6,7 @@ find_package(nlohmann_json 3.9 REQUIRED)
 add_library(turnstyle_io STATIC
   src/draco.cpp
   src/gltf.cpp
+  src/manifest.cpp
   src/mesh_io.cpp
   src/obj.cpp
   src/off.cpp

@@ -2,12 +2,16 @@
 find_package(nlohmann_json 3.9 REQUIRED)
 add_executable(turnstyle_cli
   cli/analyze.cpp
+  cli/classify.cpp
   cli/cli.cpp
   cli/demo.cpp
   cli/info.cpp
   cli/main.cpp
   cli/outline_svg.cpp
+  cli/replace.cpp
+  cli/sort.cpp
   cli/synth.cpp
+  cli/train.cpp
 )
 set_target_properties(turnstyle_cli PROPERTIES OUTPUT_NAME turnstyle)
 target_link_libraries(turnstyle_cli PRIVATE turnstyle_bridge turnstyle_io turnstyle nlohmann_json::nlohmann_json turnstyle_flags)

@@ -163,6 +163,30 @@ Result<Eigen::VectorXd> combined_distances(const Model& model, const ShapeFeatur
   return Eigen::VectorXd(per_metric.transpose() * model.weights.weight);
 }
 
+Result<Eigen::MatrixXd> combined_matrix(const Model& model, std::span<const ShapeFeatures> queries, unsigned threads) {
+  const auto n = static_cast<Eigen::Index>(model.size()), q = static_cast<Eigen::Index>(queries.size());
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    TS_RETURN_IF_ERROR(check_features(queries[i], model.metric_set, model.features, "query " + std::to_string(i)));
+  }
+  Eigen::MatrixXd d = Eigen::MatrixXd::Zero(n + q, n + q);
+  d.topLeftCorner(n, n) = model.combined;
+  // Every pair with a query in it: (query a, shape b) for b < a in the combined order.
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
+  for (Eigen::Index a = n; a < n + q; ++a) {
+    for (Eigen::Index b = 0; b < a; ++b) pairs.emplace_back(a, b);
+  }
+  auto features_of = [&](Eigen::Index i) -> const ShapeFeatures& {
+    return i < n ? model.shapes[static_cast<std::size_t>(i)] : queries[static_cast<std::size_t>(i - n)];
+  };
+  TS_RETURN_IF_ERROR(parallel_for(pairs.size(), threads, [&](std::size_t p) -> Status {
+    const auto [a, b] = pairs[p];
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd per_metric, pair_metrics(model, features_of(a), features_of(b)));
+    d(a, b) = d(b, a) = per_metric.dot(model.weights.weight);
+    return Status();
+  }));
+  return d;
+}
+
 Result<Classification> classify(const Model& model, const ShapeFeatures& query) {
   TS_ASSIGN_OR_RETURN(Eigen::VectorXd d, combined_distances(model, query));
   Classification c;

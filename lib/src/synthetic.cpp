@@ -470,4 +470,156 @@ Mesh transform_mesh(const Mesh& mesh, const Similarity& transform) {
   return out;
 }
 
+const char* chess_piece_name(ChessPiece piece) {
+  switch (piece) {
+    case ChessPiece::kPawn: return "pawn";
+    case ChessPiece::kRook: return "rook";
+    case ChessPiece::kBishop: return "bishop";
+    case ChessPiece::kQueen: return "queen";
+    case ChessPiece::kKing: return "king";
+  }
+  return "?";
+}
+
+ChessStyle random_chess_style(std::uint64_t seed, bool outlier) {
+  Rng rng(seed * 0x9E3779B97F4A7C15ULL + 3);
+  ChessStyle s;
+  s.base_radius = rng.uniform(0.40, 0.54);
+  s.base_height = rng.uniform(0.07, 0.16);
+  s.stepped_base = rng.uniform() < 0.5;
+  s.stem_bottom = rng.uniform(0.17, 0.27);
+  s.stem_taper = rng.uniform(0.5, 0.85);
+  s.collar = rng.uniform(1.2, 1.7);
+  s.collar_thickness = rng.uniform(0.025, 0.06);
+  s.proportion = rng.uniform(0.92, 1.08);
+  s.head_scale = rng.uniform(0.88, 1.12);
+  s.outlier = outlier;
+  return s;
+}
+
+namespace {
+
+/// Appends an arc of the circle (centre (0, cy), radii rx, ry) from angle a0 to a1 (radians,
+/// 0 = pointing outward, π/2 = up).
+void append_arc(std::vector<ProfilePoint>& p, double cy, double rx, double ry, double a0, double a1, int steps) {
+  for (int i = 1; i <= steps; ++i) {
+    const double a = a0 + (a1 - a0) * i / steps;
+    p.push_back({std::max(0.0, rx * std::cos(a)), cy + ry * std::sin(a)});
+  }
+}
+
+}  // namespace
+
+std::vector<ProfilePoint> chess_profile(ChessPiece piece, const ChessStyle& st) {
+  constexpr double kPi = std::numbers::pi;
+  const std::array<double, kChessPieces> heights = {1.0, 1.12, 1.45, 1.7, 1.9};
+  const double H = heights[static_cast<std::size_t>(piece)] * st.proportion;
+  const double hs = st.head_scale;
+  std::vector<ProfilePoint> p = {{0.0, 0.0}};
+  double y = 0.0, r_top = 0.0;
+  if (st.outlier) {
+    // A bulbous body up to the head: the "babushka" kind.
+    p.push_back({st.base_radius * 0.8, 0.0});
+    append_arc(p, 0.28 * H, st.base_radius * 0.95, 0.28 * H, -kPi / 2 + 0.6, kPi / 2 - 0.5, 12);
+    y = p.back().height;
+    r_top = p.back().radius;
+  } else {
+    const double rb = st.base_radius, hb = st.base_height;
+    p.push_back({rb, 0.0});
+    p.push_back({rb, 0.55 * hb});
+    if (st.stepped_base) {
+      p.push_back({0.82 * rb, 0.65 * hb});
+      p.push_back({0.82 * rb, hb});
+    } else {
+      p.push_back({0.9 * rb, hb});
+    }
+    y = 1.25 * hb;
+    p.push_back({st.stem_bottom, y});
+    // The stem rises to the collar, tapering.
+    const double collar_y = std::max(y + 0.1, (piece == ChessPiece::kPawn ? 0.5 : 0.6) * H - 0.1 * hs);
+    r_top = st.stem_bottom * st.stem_taper;
+    p.push_back({0.5 * (st.stem_bottom + r_top) - 0.01, 0.5 * (y + collar_y)});
+    p.push_back({r_top, collar_y});
+    const double rc = r_top * st.collar;
+    p.push_back({rc, collar_y + 0.01});
+    p.push_back({rc, collar_y + 0.01 + st.collar_thickness});
+    y = collar_y + 0.02 + st.collar_thickness;
+    p.push_back({r_top * 0.95, y});
+  }
+  switch (piece) {
+    case ChessPiece::kPawn: {
+      const double rr = 0.17 * hs;
+      append_arc(p, H - rr, rr, rr, -kPi / 2 + 0.7, kPi / 2, 10);
+      break;
+    }
+    case ChessPiece::kRook: {
+      // A tower: flaring walls, a rim and a shallow cup on top.
+      const double rt = 0.27 * hs;
+      p.push_back({rt * 0.85, H - 0.2 * hs});
+      p.push_back({rt, H - 0.12 * hs});
+      p.push_back({rt, H});
+      p.push_back({rt * 0.7, H});
+      p.push_back({rt * 0.7, H - 0.05 * hs});
+      p.push_back({0.0, H - 0.05 * hs});
+      break;
+    }
+    case ChessPiece::kBishop: {
+      // A mitre (pointed ellipsoid) and a small ball.
+      const double ball = 0.05 * hs, my = H - 2 * ball - 0.22 * hs;
+      append_arc(p, my, 0.15 * hs, 0.2 * hs, -kPi / 2 + 0.5, kPi / 2 - 0.35, 10);
+      p.push_back({0.02, H - 2 * ball});
+      append_arc(p, H - ball, ball, ball, -kPi / 2 + 0.4, kPi / 2, 6);
+      break;
+    }
+    case ChessPiece::kQueen:
+    case ChessPiece::kKing: {
+      // A crown flaring out to a coronet; the queen's is topped by a ball, the king's by a
+      // finial: a short pillar with a disc standing for the cross.
+      const bool king = piece == ChessPiece::kKing;
+      const double top = king ? H - 0.2 * hs : H - 0.1 * hs;
+      p.push_back({0.24 * hs, top - 0.05 * hs});
+      p.push_back({0.26 * hs, top});
+      p.push_back({0.12 * hs, top - 0.01});
+      if (king) {
+        p.push_back({0.045 * hs, top + 0.02});
+        p.push_back({0.045 * hs, H - 0.1 * hs});
+        p.push_back({0.12 * hs, H - 0.09 * hs});
+        p.push_back({0.12 * hs, H - 0.06 * hs});
+        p.push_back({0.045 * hs, H - 0.05 * hs});
+        p.push_back({0.045 * hs, H});
+        p.push_back({0.0, H});
+      } else {
+        append_arc(p, H - 0.055 * hs, 0.055 * hs, 0.055 * hs, -kPi / 2 + 0.3, kPi / 2, 6);
+      }
+      break;
+    }
+  }
+  p.back().radius = 0.0;
+  return p;
+}
+
+Mesh scanned_chess_piece(ChessPiece piece, const ChessStyle& style, std::uint64_t seed, int holes) {
+  Rng rng(seed);
+  const int angular = 48 + static_cast<int>(rng.below(49));
+  const int profile = 160 + static_cast<int>(rng.below(161));
+  Mesh m = revolution_surface(chess_profile(piece, style), angular, profile);
+  const double height = m.positions.col(2).maxCoeff() - m.positions.col(2).minCoeff();
+  m = add_vertex_noise(m, 0.0015 * height, rng.next_u64());
+  // Holes: drop the faces within a small radius of random vertices on the side.
+  std::vector<bool> keep(static_cast<std::size_t>(m.num_faces()), true);
+  for (int h = 0; h < holes; ++h) {
+    const Eigen::Vector3d c = m.positions.row(static_cast<Eigen::Index>(rng.below(static_cast<std::uint64_t>(m.num_vertices()))));
+    for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+      const Eigen::Vector3d centroid = (m.positions.row(m.triangles(f, 0)) + m.positions.row(m.triangles(f, 1)) + m.positions.row(m.triangles(f, 2))) / 3.0;
+      if ((centroid - c).norm() < 0.02 * height) keep[static_cast<std::size_t>(f)] = false;
+    }
+  }
+  Triangles kept(std::count(keep.begin(), keep.end(), true), 3);
+  for (Eigen::Index f = 0, k = 0; f < m.num_faces(); ++f) {
+    if (keep[static_cast<std::size_t>(f)]) kept.row(k++) = m.triangles.row(f);
+  }
+  m.triangles = kept;
+  return transform_mesh(m, random_similarity(rng.next_u64(), 5.0, 0.5, 2.0));
+}
+
 }  // namespace turnstyle::synth

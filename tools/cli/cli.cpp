@@ -2,9 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <chrono>
+#include <cstdio>
 #include <iostream>
+#include <mutex>
+#include <unistd.h>
 
 #include "turnstyle/io/mesh_io.h"
+#include "turnstyle/parallel.h"
 #include "turnstyle/synthetic.h"
 
 namespace turnstyle::cli {
@@ -92,6 +97,81 @@ Result<io::ImportedMesh> load_mesh(const std::string& spec, const io::ReadOption
 }
 
 void print_json(const nlohmann::json& j) { std::cout << j.dump(2) << '\n'; }
+
+namespace {
+double now_seconds() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+std::mutex progress_mutex;  // serializes stderr redraws of every Progress
+}  // namespace
+
+Progress::Progress(std::string label, std::size_t total, bool quiet)
+    : label_(std::move(label)), total_(total), quiet_(quiet), tty_(isatty(2) != 0), start_(now_seconds()) {}
+
+void Progress::tick() {
+  std::lock_guard<std::mutex> lock(progress_mutex);
+  ++count_;
+  draw(false);
+}
+
+void Progress::done() {
+  std::lock_guard<std::mutex> lock(progress_mutex);
+  draw(true);
+}
+
+void Progress::draw(bool final) {
+  if (quiet_) return;
+  const double t = now_seconds() - start_;
+  if (!final && (!tty_ || t - last_draw_ < 0.1)) return;
+  last_draw_ = t;
+  constexpr int kWidth = 24;
+  const int filled = total_ ? static_cast<int>(kWidth * count_ / total_) : kWidth;
+  std::string bar = "[" + std::string(static_cast<std::size_t>(filled), '#') + std::string(static_cast<std::size_t>(kWidth - filled), ' ') + "]";
+  std::string eta;
+  if (!final && count_ > 0 && count_ < total_) eta = "  eta " + std::to_string(static_cast<int>(std::ceil(t / count_ * (total_ - count_)))) + " s";
+  if (final) {
+    char seconds[32];
+    std::snprintf(seconds, sizeof seconds, "  %.1f s", t);
+    eta = seconds;
+  }
+  std::cerr << (tty_ ? "\r" : "") << label_ << ' ' << bar << ' ' << count_ << '/' << total_ << eta << (final ? "\n" : "   ") << std::flush;
+}
+
+Result<std::vector<ShapeFeatures>> manifest_features(const std::vector<io::ManifestEntry>& entries, const FeatureOptions& options,
+                                                     unsigned threads, bool quiet) {
+  FeatureOptions per_shape = options;
+  per_shape.threads = 1;  // parallel over shapes instead
+  const Processor processor(per_shape);
+  std::vector<ShapeFeatures> out(entries.size());
+  Progress progress("features", entries.size(), quiet);
+  Status s = parallel_for(entries.size(), threads, [&](std::size_t i) -> Status {
+    const io::ManifestEntry& e = entries[i];
+    auto mesh = io::read_mesh(e.file);
+    if (!mesh.ok()) return mesh.status().with_context(e.path + " (manifest line " + std::to_string(e.line) + ")");
+    auto f = processor.features(mesh->mesh);
+    if (!f.ok()) return f.status().with_context(e.path + " (manifest line " + std::to_string(e.line) + ")");
+    out[i] = std::move(*f);
+    progress.tick();
+    return Status();
+  });
+  progress.done();
+  if (!s.ok()) return s;
+  return out;
+}
+
+Result<Model> load_model(const std::string& path) {
+  TS_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes, io::read_file_bytes(path, std::size_t{1} << 30));
+  auto model = deserialize_model(bytes);
+  if (!model.ok()) return model.status().with_context(path);
+  return model;
+}
+
+Result<unsigned> threads_flag(const Args& args) {
+  const auto v = args.value("--threads");
+  if (!v) return 0u;
+  char* end = nullptr;
+  const long n = std::strtol(v->c_str(), &end, 10);
+  if (end == v->c_str() || *end != 0 || n < 0 || n > 1024) return Status(ErrorCode::kInvalidArgument, "--threads needs a count 0..1024");
+  return static_cast<unsigned>(n);
+}
 
 int fail(const Status& status) {
   std::cerr << "turnstyle: " << status.to_string() << '\n';

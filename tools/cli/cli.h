@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -9,6 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "turnstyle/io/format.h"
+#include "turnstyle/io/manifest.h"
+#include "turnstyle/model.h"
 #include "turnstyle/status.h"
 
 namespace turnstyle::cli {
@@ -38,6 +41,39 @@ int cmd_synth(const std::vector<std::string>& args);
 int cmd_demo(const std::vector<std::string>& args);
 int cmd_analyze(const std::vector<std::string>& args);
 int cmd_outline(const std::vector<std::string>& args);
+
+/// A progress bar on stderr ("features [#####     ] 12/45  eta 8 s"), redrawn at most every
+/// 100 ms; silent when quiet or when stderr is not a terminal (then one line at the end).
+class Progress {
+ public:
+  Progress(std::string label, std::size_t total, bool quiet);
+  void tick();  ///< thread-safe
+  void done();
+ private:
+  void draw(bool final);
+  std::string label_;
+  std::size_t total_, count_ = 0;
+  bool quiet_, tty_;
+  double start_, last_draw_ = -1;
+};
+
+/// Features of every manifest entry: files read and decoded, then the Processor's stages, on
+/// `threads` shapes at a time. The first failing entry's error names its path and line.
+Result<std::vector<ShapeFeatures>> manifest_features(const std::vector<io::ManifestEntry>& entries, const FeatureOptions& options,
+                                                     unsigned threads, bool quiet);
+/// Reads and validates a model file.
+Result<Model> load_model(const std::string& path);
+/// Worker count from --threads (0 / absent = hardware concurrency).
+Result<unsigned> threads_flag(const Args& args);
+
+/// Writes `sets` synthetic chess sets × 5 pieces as Draco GLB scans with a manifest.csv into
+/// `dir`; returns the manifest's entries.
+Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem::path& dir, std::uint64_t seed, int sets);
+
+int cmd_train(const std::vector<std::string>& args);
+int cmd_classify(const std::vector<std::string>& args);
+int cmd_sort(const std::vector<std::string>& args);
+int cmd_replace(const std::vector<std::string>& args);
 
 /// Prints "turnstyle: <message>" to stderr and returns the exit code for it.
 int fail(const Status& status);

@@ -25,12 +25,27 @@ commands:
         time T (statistics, and a GLB coloured by it)
   outline MESH... --svg FILE
         outline curves side by side as an SVG drawing
+  train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--threads N]
+        every shape's outline curve and 3D descriptors, all dissimilarities and
+        the consistency weights (TCF), stored as a model file
+  classify --model MODEL MESH... [--json]
+        independent style and function labels with their likelihoods
+  sort --model MODEL MANIFEST [--multistep] [--json]
+        labels under the uniqueness constraint (assignment), optionally multi-step
+  replace --model MODEL --patient MANIFEST --missing FUNCTION
+          [--strategy average|weighted|best] [--top N] [--json]
+        the model's shapes of FUNCTION ranked as replacements for the patient
   synth shapes -o DIR [--seed N] [--draco]
         writes the built-in synthetic shapes as GLB files with a manifest.csv
+  synth chess -o DIR [--seed N] [--sets 9]
+        chess sets (styles) × pawn, rook, bishop, queen, king (functions) as
+        scanned surfaces of revolution (noise, holes, random pose), Draco GLB
   demo [--quiet]
         the main job on built-in data: synthesizes shapes, sends each as a
         Draco-compressed GLB through the decoder, validates, repairs, normalizes
   --help, --version
+  (train, classify, sort and replace also take --threads N and --quiet; a
+  MANIFEST is a CSV 'path,style,function' with paths relative to it)
 
 exit code 0 on success; otherwise non-zero with a one-line message on stderr.
 )";
@@ -55,6 +70,10 @@ int main(int argc, char** argv) {
     if (command == "demo") return turnstyle::cli::cmd_demo(rest);
     if (command == "analyze") return turnstyle::cli::cmd_analyze(rest);
     if (command == "outline") return turnstyle::cli::cmd_outline(rest);
+    if (command == "train") return turnstyle::cli::cmd_train(rest);
+    if (command == "classify") return turnstyle::cli::cmd_classify(rest);
+    if (command == "sort") return turnstyle::cli::cmd_sort(rest);
+    if (command == "replace") return turnstyle::cli::cmd_replace(rest);
   } catch (const std::exception& e) {
     std::cerr << "turnstyle: internal error: " << e.what() << '\n';
     return 1;

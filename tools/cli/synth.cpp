@@ -1,4 +1,5 @@
-// `turnstyle synth shapes -o DIR [--seed N] [--draco]`: the built-in shapes as files.
+// `turnstyle synth shapes|chess -o DIR [--seed N] [--draco] [--sets N]`: synthetic datasets
+// as files with a manifest.csv.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -10,23 +11,66 @@
 
 namespace turnstyle::cli {
 
+Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem::path& dir, std::uint64_t seed, int sets) {
+  if (sets < 2 || sets > 99) return Status(ErrorCode::kInvalidArgument, "--sets needs 2..99 sets");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Status(ErrorCode::kIoError, "cannot create '" + dir.string() + "'");
+  io::WriteOptions options;
+  options.draco = true;
+  std::vector<io::ManifestEntry> entries;
+  const int outlier = sets / 2;  // one "babushka" set, as the thesis's 024
+  for (int s = 0; s < sets; ++s) {
+    const synth::ChessStyle style = synth::random_chess_style(seed * 1000 + static_cast<std::uint64_t>(s), s == outlier);
+    const std::string name = (s < 9 ? "set0" : "set") + std::to_string(s + 1);
+    for (int f = 0; f < synth::kChessPieces; ++f) {
+      const auto piece = static_cast<synth::ChessPiece>(f);
+      const Mesh scan = synth::scanned_chess_piece(piece, style, seed * 7919 + static_cast<std::uint64_t>(s * 31 + f));
+      const std::string file = name + "_" + synth::chess_piece_name(piece) + ".glb";
+      TS_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes, io::encode_glb(scan, options));
+      TS_RETURN_IF_ERROR(io::write_file_bytes(dir / file, bytes));
+      entries.push_back({file, dir / file, name, synth::chess_piece_name(piece), 0});
+    }
+  }
+  const std::string manifest = io::format_manifest(entries);
+  TS_RETURN_IF_ERROR(io::write_file_bytes(dir / "manifest.csv", std::span(reinterpret_cast<const std::uint8_t*>(manifest.data()), manifest.size())));
+  return entries;
+}
+
+namespace {
+Result<std::uint64_t> seed_flag(const Args& args) {
+  const auto v = args.value("--seed");
+  if (!v) return std::uint64_t{1};
+  char* end = nullptr;
+  const unsigned long long n = std::strtoull(v->c_str(), &end, 10);
+  if (end == v->c_str() || *end != 0 || (*v)[0] == '-') return Status(ErrorCode::kInvalidArgument, "--seed needs a non-negative integer");
+  return static_cast<std::uint64_t>(n);
+}
+}  // namespace
+
 int cmd_synth(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"-o", "--seed"}, {"--draco"});
+  auto args = parse_args(argv, {"-o", "--seed", "--sets"}, {"--draco"});
   if (!args.ok()) return usage_error(args.status().message());
-  if (args->positional.size() != 1) return usage_error("synth needs a dataset name (shapes)");
+  if (args->positional.size() != 1) return usage_error("synth needs a dataset name (shapes, chess)");
+  if (args->positional[0] == "chess") {
+    const auto out = args->value("-o");
+    if (!out) return usage_error("synth needs -o DIR");
+    auto seed = seed_flag(*args);
+    if (!seed.ok()) return fail(seed.status());
+    const int sets = args->value("--sets") ? std::atoi(args->value("--sets")->c_str()) : 9;
+    auto entries = write_chess_dataset(*out, *seed, sets);
+    if (!entries.ok()) return fail(entries.status());
+    std::cerr << "wrote " << entries->size() << " chess pieces (" << sets << " sets × 5) and manifest.csv to " << *out << '\n';
+    return 0;
+  }
   if (args->positional[0] != "shapes") {
-    return fail(Status(ErrorCode::kUnsupported, "synth '" + args->positional[0] + "' is not available yet (only: shapes)"));
+    return fail(Status(ErrorCode::kUnsupported, "synth '" + args->positional[0] + "' is not available yet (shapes, chess)"));
   }
   const auto out = args->value("-o");
   if (!out) return usage_error("synth needs -o DIR");
-  std::uint64_t seed = 1;
-  if (auto s = args->value("--seed")) {
-    try {
-      seed = std::stoull(*s);
-    } catch (...) {
-      return usage_error("--seed needs a non-negative integer");
-    }
-  }
+  auto seed_value = seed_flag(*args);
+  if (!seed_value.ok()) return fail(seed_value.status());
+  std::uint64_t seed = *seed_value;
   std::error_code ec;
   std::filesystem::create_directories(*out, ec);
   if (ec) return fail(Status(ErrorCode::kIoError, "cannot create '" + *out + "'"));

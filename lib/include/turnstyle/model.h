@@ -64,6 +64,10 @@ Result<Eigen::VectorXd> metric_distances(const Model& model, const ShapeFeatures
 /// D_f from a query to every model shape (n).
 Result<Eigen::VectorXd> combined_distances(const Model& model, const ShapeFeatures& query);
 
+/// D_f over the model's shapes followed by `queries`: (n + q) × (n + q), the model block taken
+/// from the model, the rest computed on `threads` threads (what sorting a batch needs).
+Result<Eigen::MatrixXd> combined_matrix(const Model& model, std::span<const ShapeFeatures> queries, unsigned threads = 0);
+
 /// Independent style/function labels of one query (§7.2.1): the most likely of each, from
 /// D_f to the model's shapes; kUnknownLabel where no likelihood is determined.
 struct Classification {

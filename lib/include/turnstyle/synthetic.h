@@ -85,4 +85,33 @@ Similarity random_similarity(std::uint64_t seed, double max_translation = 10.0,
 /// Applies `transform` to every vertex.
 Mesh transform_mesh(const Mesh& mesh, const Similarity& transform);
 
+/// The five rotationally symmetric chess functions (thesis §7.5.1; the knight is excluded there).
+enum class ChessPiece { kPawn, kRook, kBishop, kQueen, kKing };
+inline constexpr int kChessPieces = 5;
+const char* chess_piece_name(ChessPiece piece);  ///< "pawn", "rook", ...
+
+/// Style of one chess set: what every piece of the set shares. Function sets the height and
+/// the head (ball, tower, mitre, crown, crown with a finial); style sets the base, stem, collar
+/// and proportions, a fainter signal than function as in the thesis. An outlier set (the
+/// thesis's "babushka" set 024) has a bulbous body instead of base, stem and collar.
+struct ChessStyle {
+  double base_radius = 0.48, base_height = 0.12;
+  bool stepped_base = false;       ///< a second, narrower plinth step
+  double stem_bottom = 0.24, stem_taper = 0.7;  ///< stem radius at the bottom, top/bottom ratio
+  double collar = 1.4;             ///< collar radius relative to the stem top
+  double collar_thickness = 0.04;
+  double proportion = 1.0;         ///< height scale
+  double head_scale = 1.0;
+  bool outlier = false;
+};
+/// A random style; `outlier` forces the bulbous outlier kind.
+ChessStyle random_chess_style(std::uint64_t seed, bool outlier = false);
+/// Profile (radius, height) of a piece from the bottom axis point to the top axis point.
+std::vector<ProfilePoint> chess_profile(ChessPiece piece, const ChessStyle& style);
+
+/// A "scanned" piece: the surface of revolution at a random angular (48–96) and profile
+/// (160–320) resolution, vertex noise of 0.15 % of the height, `holes` small holes punched out,
+/// then a random rigid motion and scale.
+Mesh scanned_chess_piece(ChessPiece piece, const ChessStyle& style, std::uint64_t seed, int holes = 2);
+
 }  // namespace turnstyle::synth

@@ -1,0 +1,143 @@
+// End to end through the `turnstyle` program: synth chess → train → classify / sort / replace,
+// the JSON contracts of docs/results.md, and refusals of bad models and manifests.
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+  int code = -1;
+  std::string out;
+};
+
+/// Runs the CLI with `args` (stderr discarded), capturing stdout and the exit code.
+Run run(const std::string& args) {
+  const std::string command = std::string(TURNSTYLE_CLI_PATH) + " " + args + " 2>/dev/null";
+  Run r;
+  FILE* pipe = popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+}
+
+/// One temporary chess dataset (4 sets) shared by the cases below.
+const fs::path& dataset() {
+  static const fs::path dir = [] {
+    const fs::path d = fs::temp_directory_path() / ("turnstyle_cli_style_" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    const Run r = run("synth chess -o " + d.string() + " --sets 4 --seed 3");
+    REQUIRE(r.code == 0);
+    return d;
+  }();
+  return dir;
+}
+
+}  // namespace
+
+TEST_CASE("cli: train, classify, sort and replace on a synthetic chess dataset") {
+  const fs::path d = dataset();
+  REQUIRE(fs::exists(d / "manifest.csv"));
+  REQUIRE(fs::exists(d / "set01_pawn.glb"));
+  // Training set: set02 whole and every pawn (the thesis's protocol); the rest are queries.
+  std::string train = "path,style,function\n", queries = "path,style,function\n";
+  std::map<std::string, std::pair<std::string, std::string>> truth;
+  for (int s = 1; s <= 4; ++s) {
+    for (const char* f : {"pawn", "rook", "bishop", "queen", "king"}) {
+      const std::string set = "set0" + std::to_string(s), file = set + "_" + f + ".glb";
+      truth[file] = {set, f};
+      if (s == 2 || std::string(f) == "pawn") train += file + "," + set + "," + f + "\n";
+      else queries += file + ",,\n";
+    }
+  }
+  write_text(d / "train.csv", train);
+  write_text(d / "queries.csv", queries);
+  const std::string model = (d / "outline.model").string();
+  Run t = run("train " + (d / "train.csv").string() + " -o " + model + " --descriptors outline --quiet --json");
+  REQUIRE(t.code == 0);
+  const auto tj = nlohmann::json::parse(t.out);
+  CHECK(tj["shapes"] == 8);
+  CHECK(tj["styles"].size() == 4);
+  CHECK(tj["metrics"][0]["name"] == "outline_ctiw");
+
+  Run s = run("sort --model " + model + " " + (d / "queries.csv").string() + " --quiet --json");
+  REQUIRE(s.code == 0);
+  const auto sj = nlohmann::json::parse(s.out);
+  CHECK(sj["version"] == 1);
+  REQUIRE(sj["assignments"].size() == 12);
+  int function_right = 0;
+  std::map<std::string, int> used;
+  for (const auto& a : sj["assignments"]) {
+    const auto& [style, function] = truth.at(a["path"].get<std::string>());
+    function_right += a["function"] == function;
+    CHECK(a.contains("cost"));
+    ++used[a["style"].get<std::string>() + "/" + a["function"].get<std::string>()];
+  }
+  CHECK(used.size() == 12);  // distinct labels
+  CHECK(function_right >= 10);
+  Run m = run("sort --model " + model + " " + (d / "queries.csv").string() + " --quiet --json --multistep");
+  REQUIRE(m.code == 0);
+  CHECK(nlohmann::json::parse(m.out)["steps"].get<int>() >= 1);
+
+  Run c = run("classify --model " + model + " " + (d / "set03_king.glb").string() + " --quiet --json");
+  REQUIRE(c.code == 0);
+  const auto cj = nlohmann::json::parse(c.out);
+  REQUIRE(cj["results"].size() == 1);
+  CHECK(cj["results"][0]["function"] == "king");
+  CHECK(cj["results"][0]["function_likelihoods"].contains("king"));
+}
+
+TEST_CASE("cli: replace ranks the styles of a full library; bad models and manifests are refused") {
+  const fs::path d = dataset();
+  const std::string model = (d / "full.model").string();
+  REQUIRE(run("train " + (d / "manifest.csv").string() + " -o " + model + " --descriptors outline --quiet").code == 0);
+  // The patient: set04's pieces except the king, labelled by function only.
+  write_text(d / "patient.csv", "path,style,function\nset04_pawn.glb,,pawn\nset04_rook.glb,,rook\nset04_bishop.glb,,bishop\nset04_queen.glb,,queen\n");
+  for (const char* strategy : {"average", "weighted", "best"}) {
+    Run r = run("replace --model " + model + " --patient " + (d / "patient.csv").string() + " --missing king --strategy " + strategy +
+                " --top 3 --quiet --json");
+    REQUIRE(r.code == 0);
+    const auto j = nlohmann::json::parse(r.out);
+    CHECK(j["missing"] == "king");
+    CHECK(j["strategy"] == strategy);
+    REQUIRE(j["candidates"].size() == 3);
+    // The patient's own set is in the library: its king is the top candidate.
+    CHECK(j["candidates"][0]["style"] == "set04");
+    CHECK(j["candidates"][0]["path"] == "set04_king.glb");
+    CHECK(j["candidates"][0]["score"].get<double>() <= j["candidates"][1]["score"].get<double>());
+  }
+  CHECK(run("replace --model " + model + " --patient " + (d / "patient.csv").string() + " --missing knight").code != 0);
+  // A corrupted model: one byte flipped.
+  {
+    std::fstream f(model, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(200);
+    char byte = 0;
+    f.read(&byte, 1);
+    f.seekp(200);
+    byte = static_cast<char>(byte ^ 0x40);
+    f.write(&byte, 1);
+  }
+  CHECK(run("classify --model " + model + " " + (d / "set01_pawn.glb").string()).code != 0);
+  write_text(d / "bad.csv", "file,label\nset01_pawn.glb,x\n");
+  CHECK(run("train " + (d / "bad.csv").string() + " -o " + (d / "x.model").string()).code != 0);
+  write_text(d / "missing.csv", "path,style,function\nnope.glb,a,b\nset01_pawn.glb,a,c\n");
+  CHECK(run("train " + (d / "missing.csv").string() + " -o " + (d / "x.model").string() + " --quiet").code != 0);
+  CHECK_FALSE(fs::exists(d / "x.model"));
+  CHECK(run("train " + (d / "manifest.csv").string()).code == 2);  // no -o
+}

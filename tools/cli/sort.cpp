@@ -1,0 +1,51 @@
+// `turnstyle sort --model MODEL MANIFEST [--multistep] [--threads N] [--quiet] [--json]`:
+// labels under the uniqueness constraint (§7.2.2), the model's shapes as the training set.
+// A label given in the manifest restricts that shape; a row with both labels joins the
+// training set.
+#include <iostream>
+
+#include "cli.h"
+
+namespace turnstyle::cli {
+
+int cmd_sort(const std::vector<std::string>& argv) {
+  auto args = parse_args(argv, {"--model", "--threads"}, {"--multistep", "--quiet", "--json"});
+  if (!args.ok()) return usage_error(args.status().message());
+  if (!args->value("--model") || args->positional.size() != 1) return usage_error("sort needs --model MODEL and one MANIFEST");
+  auto threads = threads_flag(*args);
+  if (!threads.ok()) return fail(threads.status());
+  auto model = load_model(*args->value("--model"));
+  if (!model.ok()) return fail(model.status());
+  auto entries = io::read_manifest(args->positional[0]);
+  if (!entries.ok()) return fail(entries.status());
+  std::vector<ShapeLabel> labels = model->labels;
+  for (const io::ManifestEntry& e : *entries) {
+    auto s = model->style_id(e.style);
+    auto f = model->function_id(e.function);
+    if (!s.ok()) return fail(s.status().with_context("manifest line " + std::to_string(e.line)));
+    if (!f.ok()) return fail(f.status().with_context("manifest line " + std::to_string(e.line)));
+    labels.push_back({*s, *f});
+  }
+  auto features = manifest_features(*entries, model->features, *threads, args->has("--quiet"));
+  if (!features.ok()) return fail(features.status());
+  auto d = combined_matrix(*model, *features, *threads);
+  if (!d.ok()) return fail(d.status());
+  auto sorted = sort_shapes(*d, labels, static_cast<int>(model->style_names.size()), static_cast<int>(model->function_names.size()),
+                            {.multistep = args->has("--multistep")});
+  if (!sorted.ok()) return fail(sorted.status());
+  nlohmann::json assignments = nlohmann::json::array();
+  for (std::size_t i = 0; i < entries->size(); ++i) {
+    const ShapeLabel& l = sorted->labels[model->size() + i];
+    const std::string style = l.style >= 0 ? model->style_names[static_cast<std::size_t>(l.style)] : "";
+    const std::string function = l.function >= 0 ? model->function_names[static_cast<std::size_t>(l.function)] : "";
+    const double cost = sorted->cost[model->size() + i];
+    assignments.push_back({{"path", (*entries)[i].path}, {"style", style}, {"function", function}, {"cost", cost}});
+    if (!args->has("--json")) std::cout << (*entries)[i].path << ": style " << (style.empty() ? "?" : style) << ", function " << (function.empty() ? "?" : function) << "  (cost " << cost << ")\n";
+  }
+  if (args->has("--json")) {
+    print_json({{"version", 1}, {"multistep", args->has("--multistep")}, {"steps", sorted->steps}, {"assignments", assignments}});
+  }
+  return 0;
+}
+
+}  // namespace turnstyle::cli

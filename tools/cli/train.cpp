@@ -1,0 +1,80 @@
+// `turnstyle train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--threads N]
+// [--quiet] [--json]`: every shape's features, all dissimilarities, TCF weights (§7.3.1).
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+
+#include "cli.h"
+#include "turnstyle/io/mesh_io.h"
+
+namespace turnstyle::cli {
+
+int cmd_train(const std::vector<std::string>& argv) {
+  auto args = parse_args(argv, {"-o", "--descriptors", "--threads"}, {"--spectral", "--quiet", "--json"});
+  if (!args.ok()) return usage_error(args.status().message());
+  if (args->positional.size() != 1 || !args->value("-o")) return usage_error("train needs MANIFEST and -o MODEL");
+  auto set = parse_metric_set(args->value("--descriptors").value_or("all"));
+  if (!set.ok()) return fail(set.status());
+  auto threads = threads_flag(*args);
+  if (!threads.ok()) return fail(threads.status());
+  auto entries = io::read_manifest(args->positional[0]);
+  if (!entries.ok()) return fail(entries.status());
+  FeatureOptions options;
+  options.outline = *set != MetricSet::kDescriptors;
+  options.descriptors = *set != MetricSet::kOutline;
+  options.spectral = args->has("--spectral");
+  auto features = manifest_features(*entries, options, *threads, args->has("--quiet"));
+  if (!features.ok()) return fail(features.status());
+  std::vector<TrainingShape> shapes;
+  for (std::size_t i = 0; i < entries->size(); ++i) {
+    const io::ManifestEntry& e = (*entries)[i];
+    shapes.push_back({e.path, e.style, e.function, std::move((*features)[i])});
+  }
+  auto model = train_model(std::move(shapes), options, {.metrics = *set, .threads = *threads});
+  if (!model.ok()) return fail(model.status());
+  const std::vector<std::uint8_t> bytes = serialize(*model);
+  if (Status s = io::write_file_bytes(*args->value("-o"), bytes); !s.ok()) return fail(s);
+
+  nlohmann::json metrics = nlohmann::json::array();
+  for (std::size_t k = 0; k < model->metric_names.size(); ++k) {
+    const double tcf = model->weights.tcf(static_cast<Eigen::Index>(k));
+    metrics.push_back({{"name", model->metric_names[k]},
+                       {"tcf", std::isnan(tcf) ? nlohmann::json() : nlohmann::json(tcf)},
+                       {"sigma", model->weights.sigma(static_cast<Eigen::Index>(k))},
+                       {"weight", model->weights.weight(static_cast<Eigen::Index>(k))}});
+  }
+  if (args->has("--json")) {
+    print_json({{"version", 1},
+                {"model", *args->value("-o")},
+                {"shapes", model->size()},
+                {"styles", model->style_names},
+                {"functions", model->function_names},
+                {"descriptors", metric_set_name(model->metric_set)},
+                {"consistency_defined", model->weights.consistency_defined},
+                {"metrics", metrics},
+                {"bytes", bytes.size()}});
+    return 0;
+  }
+  std::cout << "trained " << *args->value("-o") << ": " << model->size() << " shapes, " << model->style_names.size() << " styles, "
+            << model->function_names.size() << " functions, " << model->metric_names.size() << " metrics ("
+            << metric_set_name(model->metric_set) << "), " << bytes.size() << " bytes\n";
+  if (!model->weights.consistency_defined) {
+    std::cout << "consistency weights: not defined (needs two functions sharing two style pairs); metrics weighted equally\n";
+    return 0;
+  }
+  std::vector<std::size_t> order;
+  for (std::size_t k = 0; k < model->metric_names.size(); ++k) {
+    if (!std::isnan(model->weights.tcf(static_cast<Eigen::Index>(k)))) order.push_back(k);
+  }
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return model->weights.tcf(static_cast<Eigen::Index>(a)) < model->weights.tcf(static_cast<Eigen::Index>(b));
+  });
+  std::cout << "most consistent metrics (TCF):";
+  for (std::size_t i = 0; i < std::min<std::size_t>(5, order.size()); ++i) {
+    std::cout << ' ' << model->metric_names[order[i]] << " (" << model->weights.tcf(static_cast<Eigen::Index>(order[i])) << ")";
+  }
+  std::cout << "\nTCF of D_f: " << total_consistency(model->function_consistency) << '\n';
+  return 0;
+}
+
+}  // namespace turnstyle::cli
