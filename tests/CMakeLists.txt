@@ -9,7 +9,19 @@ set(TURNSTYLE_TEST_DEFS
   TURNSTYLE_SHARED_DATA_DIR="${TURNSTYLE_SHARED_DATA}")
 
 # turnstyle_test(NAME SOURCES...) links the core; tests of the adapters add turnstyle_io.
+# doctest_discover_tests splits test names at ';' (a CMake list), so such a case would never
+# run under CTest: refuse it at configure time.
+function(turnstyle_check_test_names)
+  foreach(source ${ARGN})
+    file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/${source} bad REGEX "TEST_CASE\\(\"[^\"]*;")
+    if(bad)
+      message(FATAL_ERROR "${source}: a TEST_CASE name contains ';', which CTest would split: ${bad}")
+    endif()
+  endforeach()
+endfunction()
+
 function(turnstyle_test name)
+  turnstyle_check_test_names(${ARGN})
   add_executable(${name} ${ARGN} support/doctest_main.cpp)
   target_link_libraries(${name} PRIVATE turnstyle turnstyle_flags)
   if(TURNSTYLE_HOST_HEADERS)
@@ -67,6 +79,7 @@ endif()
 
 # The style/function commands end to end (synth chess → train → classify/sort/replace).
 if(TARGET turnstyle_cli)
+  turnstyle_check_test_names(tools/test_cli_style.cpp)
   add_executable(test_cli_style tools/test_cli_style.cpp support/doctest_main.cpp)
   find_package(nlohmann_json 3.9 REQUIRED)
   target_link_libraries(test_cli_style PRIVATE doctest::doctest nlohmann_json::nlohmann_json turnstyle_flags)

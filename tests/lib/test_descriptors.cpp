@@ -63,7 +63,7 @@ std::pair<double, double> curvature_error(const Mesh& m, double r, double kmin, 
 }
 }  // namespace
 
-TEST_CASE("curvature by quadric fitting: sphere 1/R, cylinder (0, 1/R), plane 0; errors shrink with resolution") {
+TEST_CASE("curvature by quadric fitting: sphere 1/R, cylinder (0, 1/R), plane 0 — errors shrink with resolution") {
   const double R = 2.0;
   auto all = [](const Eigen::Vector3d&) { return true; };
   double previous = INFINITY;

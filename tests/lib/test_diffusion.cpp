@@ -42,7 +42,7 @@ TEST_CASE("on the tentacles shape at t = 0.5 every tip is a local maximum of the
   }
 }
 
-TEST_CASE("normalized ADF integrates to one; HKS and heat-kernel rows agree with the ADF") {
+TEST_CASE("normalized ADF integrates to one — HKS and heat-kernel rows agree with the ADF") {
   const Mesh m = synth::icosphere(3);
   auto L = cotan_laplacian(m);
   auto M = mass_matrix(m);

@@ -116,7 +116,7 @@ TEST_CASE("processor: the prepare stage keeps the largest component and refuses 
   CHECK_FALSE(Processor(quick_features()).process(Mesh{}).ok());
 }
 
-TEST_CASE("model: queries are labelled by style and function; save → load gives identical decisions") {
+TEST_CASE("model: queries are labelled by style and function — save → load gives identical decisions") {
   for (MetricSet set : {MetricSet::kOutline, MetricSet::kDescriptors, MetricSet::kAll}) {
     const std::string set_name = metric_set_name(set);
     CAPTURE(set_name);

@@ -225,7 +225,7 @@ TEST_CASE("sorting: multi-step repairs a planted swap that single-step makes") {
   CHECK(repaired >= trials * 3 / 4);
 }
 
-TEST_CASE("sorting: a known function restricts the labels a query may get; bad input is refused") {
+TEST_CASE("sorting: a known function restricts the labels a query may get — bad input is refused") {
   Rng rng(2);
   const Eigen::MatrixXd d = diagonal_property_metric(3, 3, rng);
   std::vector<ShapeLabel> known = one_style_one_function(grid_labels(3, 3), 0, 0);
@@ -312,7 +312,7 @@ TEST_CASE("consistency: a style-consistent metric has a lower TCF than a random 
   CHECK(std::isnan(total_consistency(function_consistency(metrics[0].topLeftCorner(2 * functions, 2 * functions), two_styles, functions))));
 }
 
-TEST_CASE("consistency weights: equal weights when no TCF is defined; bad input refused") {
+TEST_CASE("consistency weights: equal weights when no TCF is defined — bad input refused") {
   std::vector<Eigen::MatrixXd> metrics = {Eigen::MatrixXd::Ones(3, 3) - Eigen::MatrixXd::Identity(3, 3)};
   const std::vector<ShapeLabel> labels = {{0, 0}, {1, 0}, {2, 1}};
   auto w = consistency_weights(metrics, labels, 2);

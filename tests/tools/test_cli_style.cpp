@@ -103,7 +103,7 @@ TEST_CASE("cli: train, classify, sort and replace on a synthetic chess dataset")
   CHECK(cj["results"][0]["function_likelihoods"].contains("king"));
 }
 
-TEST_CASE("cli: replace ranks the styles of a full library; bad models and manifests are refused") {
+TEST_CASE("cli: replace ranks the styles of a full library — bad models and manifests are refused") {
   const fs::path d = dataset();
   const std::string model = (d / "full.model").string();
   REQUIRE(run("train " + (d / "manifest.csv").string() + " -o " + model + " --descriptors outline --quiet").code == 0);
