@@ -73,7 +73,17 @@ if(TARGET turnstyle_cli)
   set_tests_properties(cli_info_missing_file PROPERTIES WILL_FAIL TRUE)
   add_test(NAME cli_unknown_command COMMAND turnstyle_cli frobnicate)
   set_tests_properties(cli_unknown_command PROPERTIES WILL_FAIL TRUE)
-  add_test(NAME cli_demo COMMAND turnstyle_cli demo --quiet)
+  # The main job (quick variant: 5 chess sets, 300 descriptor base points), then its report
+  # opened in headless Chromium.
+  add_test(NAME cli_demo COMMAND turnstyle_cli demo --quick --quiet --report ${CMAKE_CURRENT_BINARY_DIR}/demo-report)
+  set_tests_properties(cli_demo PROPERTIES FIXTURES_SETUP demo_report TIMEOUT 1200)
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME demo_report_in_chromium
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_report.py ${CMAKE_CURRENT_BINARY_DIR}/demo-report
+              ${CMAKE_CURRENT_BINARY_DIR}/demo-report/screenshot.png)
+    set_tests_properties(demo_report_in_chromium PROPERTIES FIXTURES_REQUIRED demo_report)
+  endif()
 endif()
 
 

@@ -5,10 +5,13 @@ add_executable(turnstyle_cli
   cli/classify.cpp
   cli/cli.cpp
   cli/demo.cpp
+  cli/experiment_teeth.cpp
+  cli/experiments.cpp
   cli/info.cpp
   cli/main.cpp
   cli/outline_svg.cpp
   cli/replace.cpp
+  cli/report.cpp
   cli/sort.cpp
   cli/synth.cpp
   cli/train.cpp

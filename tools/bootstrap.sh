@@ -8,6 +8,7 @@ packages=(
   libusb-1.0-0-dev doctest-dev
   clang libclang-rt-14-dev   # libFuzzer and the sanitizer runtimes for the fuzz build
   g++-aarch64-linux-gnu qemu-user  # the core's aarch64 cross-build, tested under qemu
+  chromium fonts-dejavu-core       # the demo report's screenshot test (headless)
 )
 missing=()
 for p in "${packages[@]}"; do

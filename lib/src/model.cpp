@@ -125,20 +125,25 @@ Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOption
     for (const ShapeFeatures& f : m.shapes) sets.push_back(*f.descriptors);
     TS_ASSIGN_OR_RETURN(m.descriptor_error, measurement_error(sets));
   }
+  TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> metrics, training_metrics(m, options.threads));
+  TS_RETURN_IF_ERROR(finish_training(m, metrics));
+  return m;
+}
+
+Result<std::vector<Eigen::MatrixXd>> training_metrics(const Model& m, unsigned threads) {
   const auto n = static_cast<Eigen::Index>(m.shapes.size());
   std::vector<Eigen::MatrixXd> metrics(m.metric_names.size(), Eigen::MatrixXd::Zero(n, n));
   std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index j = i + 1; j < n; ++j) pairs.emplace_back(i, j);
   }
-  TS_RETURN_IF_ERROR(parallel_for(pairs.size(), options.threads, [&](std::size_t p) -> Status {
+  TS_RETURN_IF_ERROR(parallel_for(pairs.size(), threads, [&](std::size_t p) -> Status {
     const auto [i, j] = pairs[p];
     TS_ASSIGN_OR_RETURN(Eigen::VectorXd d, pair_metrics(m, m.shapes[static_cast<std::size_t>(i)], m.shapes[static_cast<std::size_t>(j)]));
     for (std::size_t k = 0; k < metrics.size(); ++k) metrics[k](i, j) = metrics[k](j, i) = d(static_cast<Eigen::Index>(k));
     return Status();
   }));
-  TS_RETURN_IF_ERROR(finish_training(m, metrics));
-  return m;
+  return metrics;
 }
 
 Result<Eigen::VectorXd> metric_distances(const Model& model, const ShapeFeatures& a, const ShapeFeatures& b) {

@@ -491,8 +491,8 @@ ChessStyle random_chess_style(std::uint64_t seed, bool outlier) {
   s.stem_taper = rng.uniform(0.5, 0.85);
   s.collar = rng.uniform(1.2, 1.7);
   s.collar_thickness = rng.uniform(0.025, 0.06);
-  s.proportion = rng.uniform(0.92, 1.08);
-  s.head_scale = rng.uniform(0.88, 1.12);
+  s.proportion = rng.uniform(0.85, 1.15);
+  s.head_scale = rng.uniform(0.75, 1.3);
   s.outlier = outlier;
   return s;
 }
@@ -602,7 +602,13 @@ Mesh scanned_chess_piece(ChessPiece piece, const ChessStyle& style, std::uint64_
   Rng rng(seed);
   const int angular = 48 + static_cast<int>(rng.below(49));
   const int profile = 160 + static_cast<int>(rng.below(161));
-  Mesh m = revolution_surface(chess_profile(piece, style), angular, profile);
+  // Pieces of one real set are not made to one specification: each piece's style parameters
+  // vary by a few per cent.
+  ChessStyle own = style;
+  for (double* v : {&own.base_radius, &own.base_height, &own.stem_bottom, &own.stem_taper, &own.collar, &own.proportion, &own.head_scale}) {
+    *v *= 1.0 + 0.05 * (2.0 * rng.uniform() - 1.0);
+  }
+  Mesh m = revolution_surface(chess_profile(piece, own), angular, profile);
   const double height = m.positions.col(2).maxCoeff() - m.positions.col(2).minCoeff();
   m = add_vertex_noise(m, 0.0015 * height, rng.next_u64());
   // Holes: drop the faces within a small radius of random vertices on the side.
@@ -620,6 +626,142 @@ Mesh scanned_chess_piece(ChessPiece piece, const ChessStyle& style, std::uint64_
   }
   m.triangles = kept;
   return transform_mesh(m, random_similarity(rng.next_u64(), 5.0, 0.5, 2.0));
+}
+
+const char* tooth_type_name(ToothType type) {
+  static constexpr const char* kNames[kToothTypes] = {"7M", "6M", "6m", "5P", "4P", "4p", "3C", "1I", "1i", "2i"};
+  return kNames[static_cast<int>(type)];
+}
+
+MouthStyle random_mouth_style(std::uint64_t seed) {
+  Rng rng(seed * 0xD1B54A32D192ED03ULL + 5);
+  MouthStyle m;
+  m.cusp_sharpness = rng.uniform(0.75, 1.35);
+  m.width = rng.uniform(0.9, 1.1);
+  m.depth = rng.uniform(0.9, 1.1);
+  m.height = rng.uniform(0.88, 1.12);
+  m.cusp_height = rng.uniform(0.7, 1.3);
+  m.roughness = rng.uniform(0.0, 0.012);
+  m.wear = rng.uniform(0.0, 0.45);
+  m.texture_seed = rng.next_u64();
+  return m;
+}
+
+namespace {
+
+struct Cusp {
+  double x, y, height, width;
+};
+
+/// Ellipsoid semi-axes and occlusal cusps of a tooth type (crown units, before style).
+void tooth_layout(ToothType t, Eigen::Vector3d& axes, std::vector<Cusp>& cusps, bool& incisal_edge) {
+  incisal_edge = false;
+  switch (t) {
+    case ToothType::k7M:
+      axes = {0.95, 0.9, 0.62};
+      cusps = {{0.42, 0.38, 0.28, 0.26}, {-0.4, 0.42, 0.24, 0.25}, {0.45, -0.36, 0.22, 0.24}, {-0.35, -0.4, 0.16, 0.22}};
+      break;
+    case ToothType::k6M:
+      axes = {1.0, 0.95, 0.64};
+      cusps = {{0.45, 0.4, 0.3, 0.27}, {-0.42, 0.42, 0.27, 0.26}, {0.44, -0.4, 0.26, 0.25}, {-0.4, -0.42, 0.22, 0.24}};
+      break;
+    case ToothType::k6m:
+      axes = {1.1, 0.85, 0.6};
+      cusps = {{0.55, 0.35, 0.26, 0.22}, {0.0, 0.4, 0.25, 0.22}, {-0.55, 0.3, 0.2, 0.2}, {0.5, -0.35, 0.22, 0.22}, {-0.3, -0.38, 0.2, 0.21}};
+      break;
+    case ToothType::k5P:
+      axes = {0.62, 0.85, 0.72};
+      cusps = {{0.0, 0.42, 0.3, 0.24}, {0.02, -0.4, 0.26, 0.24}};
+      break;
+    case ToothType::k4P:
+      axes = {0.66, 0.88, 0.74};
+      cusps = {{0.05, 0.44, 0.34, 0.23}, {-0.04, -0.42, 0.22, 0.24}};
+      break;
+    case ToothType::k4p:
+      axes = {0.62, 0.7, 0.76};
+      cusps = {{0.06, 0.3, 0.38, 0.24}, {-0.05, -0.38, 0.12, 0.2}};
+      break;
+    case ToothType::k3C:
+      axes = {0.58, 0.62, 1.0};
+      cusps = {{0.08, 0.05, 0.45, 0.28}};
+      break;
+    case ToothType::k1I:
+      axes = {0.85, 0.42, 0.95};
+      cusps = {{0.35, 0.0, 0.06, 0.2}, {-0.3, 0.0, 0.05, 0.2}};
+      incisal_edge = true;
+      break;
+    case ToothType::k1i:
+      axes = {0.5, 0.38, 0.9};
+      cusps = {{0.12, 0.0, 0.05, 0.18}};
+      incisal_edge = true;
+      break;
+    case ToothType::k2i:
+      axes = {0.56, 0.4, 0.92};
+      cusps = {{0.18, 0.0, 0.06, 0.18}, {-0.2, 0.0, 0.03, 0.16}};
+      incisal_edge = true;
+      break;
+  }
+}
+
+}  // namespace
+
+Mesh tooth_crown(ToothType type, const MouthStyle& style, bool mirror, int resolution) {
+  constexpr double kPi = std::numbers::pi;
+  Mesh m;
+  if (resolution == 0) {
+    m = icosphere(4);
+  } else {
+    std::vector<ProfilePoint> semicircle;
+    for (int i = 0; i <= 40; ++i) {
+      const double a = -kPi / 2 + kPi * i / 40;
+      semicircle.push_back({std::cos(a), std::sin(a)});
+    }
+    semicircle.front().radius = semicircle.back().radius = 0.0;
+    m = revolution_surface(semicircle, 72);
+  }
+  Eigen::Vector3d axes = Eigen::Vector3d::Ones();
+  std::vector<Cusp> cusps;
+  bool incisal = false;
+  tooth_layout(type, axes, cusps, incisal);
+  axes = axes.cwiseProduct(Eigen::Vector3d(style.width, style.depth, style.height));
+  // Ripple: a few fixed random plane waves per mouth.
+  Rng rng(style.texture_seed);
+  struct Wave {
+    Eigen::Vector3d k;
+    double phase;
+  };
+  std::vector<Wave> waves;
+  for (int i = 0; i < 6; ++i) {
+    Eigen::Vector3d k(rng.normal(), rng.normal(), rng.normal());
+    waves.push_back({k.normalized() * rng.uniform(9.0, 16.0), rng.uniform(0, 2 * kPi)});
+  }
+  const double relief_cap = 1.0 - style.wear;
+  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
+    const Eigen::Vector3d n = m.positions.row(v).normalized();
+    Eigen::Vector3d p = n.cwiseProduct(axes);
+    if (n.z() > 0) {
+      // Occlusal relief, fading out towards the equator.
+      const double fade = std::pow(n.z(), 0.7);
+      double relief = 0;
+      for (const Cusp& c : cusps) {
+        const double w = c.width / style.cusp_sharpness;
+        const double d2 = std::pow(n.x() - c.x, 2) + std::pow(n.y() - c.y, 2);
+        relief = std::max(relief, c.height * std::exp(-d2 / (2 * w * w)));
+      }
+      if (incisal) relief = std::max(relief, 0.3 * std::exp(-n.y() * n.y() / (2 * 0.06 / style.cusp_sharpness)));
+      relief = std::min(relief * style.cusp_height, 0.45 * relief_cap);  // wear flattens the tips
+      p.z() += fade * relief * axes.z();
+    }
+    double ripple = 0;
+    for (const Wave& w : waves) ripple += std::sin(w.k.dot(n) + w.phase);
+    p += n * (style.roughness * ripple / std::sqrt(static_cast<double>(waves.size())));
+    m.positions.row(v) = p;
+  }
+  if (mirror) {
+    m.positions.col(0) *= -1.0;
+    m.triangles.col(1).swap(m.triangles.col(2));
+  }
+  return m;
 }
 
 }  // namespace turnstyle::synth

@@ -70,6 +70,10 @@ Result<unsigned> threads_flag(const Args& args);
 /// `dir`; returns the manifest's entries.
 Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem::path& dir, std::uint64_t seed, int sets);
 
+/// Writes the synthetic teeth (6 mouths A–F × 2 sides, the second side as a–f mirrored, × 10
+/// tooth types; mouth F is mouth D meshed differently) as Draco GLB with a manifest.csv.
+Result<std::vector<io::ManifestEntry>> write_teeth_dataset(const std::filesystem::path& dir, std::uint64_t seed);
+
 int cmd_train(const std::vector<std::string>& args);
 int cmd_classify(const std::vector<std::string>& args);
 int cmd_sort(const std::vector<std::string>& args);

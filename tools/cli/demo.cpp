@@ -1,64 +1,111 @@
-// `turnstyle demo`: the main job on built-in data. At this stage of the project: every
-// built-in shape is posed, noised and encoded as a Draco GLB (what the scanner sends),
-// decoded by the bounded reader, validated, repaired and normalized, with timings.
+// `turnstyle demo [--report DIR] [--quick] [--threads N] [--quiet]`: the main job on
+// built-in data. Synthesizes chess sets and teeth into a temporary folder, hands every scan
+// (a Draco-compressed GLB, as the scanner sends it) to the Processor, runs the chess sorting
+// protocol with outline curves and with 3D descriptors, the teeth consistency and
+// replacement experiments, prints a summary and writes an HTML report.
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "cli.h"
-#include "turnstyle/io/gltf.h"
-#include "turnstyle/io/mesh_io.h"
-#include "turnstyle/normalize.h"
-#include "turnstyle/outline.h"
-#include "turnstyle/repair.h"
-#include "turnstyle/synthetic.h"
-#include "turnstyle/validate.h"
+#include "experiments.h"
+#include "report.h"
 
 namespace turnstyle::cli {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+/// Removes the temporary folder however the demo ends.
+struct TemporaryFolder {
+  std::filesystem::path path;
+  ~TemporaryFolder() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+};
+
+}  // namespace
 
 int cmd_demo(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {}, {"--quiet"});
+  auto args = parse_args(argv, {"--report", "--threads"}, {"--quiet", "--quick"});
   if (!args.ok()) return usage_error(args.status().message());
   if (!args->positional.empty()) return usage_error("demo takes no positional arguments");
-  const bool quiet = args->has("--quiet");
-  const auto names = synthetic_names();
-  std::printf("%-10s %9s %8s %8s %5s %6s %9s %9s  %s\n", "shape", "GLB bytes", "vertices", "faces", "genus", "comps",
-              "decode ms", "symmetry", "problems / repair");
-  std::uint64_t seed = 11;
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (!quiet) std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, names.size(), names[i].c_str());
-    auto m = load_mesh("synth:" + names[i]);
-    if (!m.ok()) return fail(m.status());
-    Mesh scan = synth::transform_mesh(m->mesh, synth::random_similarity(seed++, 5.0, 0.5, 3.0));
-    io::WriteOptions wo;
-    wo.draco = true;
-    auto payload = io::encode_glb(scan, wo);
-    if (!payload.ok()) return fail(payload.status().with_context(names[i]));
-    const auto t0 = std::chrono::steady_clock::now();
-    auto decoded = io::decode_mesh(*payload);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (!decoded.ok()) return fail(decoded.status().with_context(names[i]));
-    const MeshReport report = validate_mesh(decoded->mesh);
-    RepairOptions ro;
-    ro.weld_tolerance = 1e-9 * report.bounds.diagonal();
-    auto repaired = repair_mesh(decoded->mesh, ro);
-    if (!repaired.ok()) return fail(repaired.status().with_context(names[i]));
-    auto normalized = normalize_mesh(repaired->mesh, ScaleMode::kUnitArea);
-    if (!normalized.ok()) return fail(normalized.status().with_context(names[i]));
-    const MeshReport after = validate_mesh(normalized->mesh);
-    std::string notes;
-    for (const auto& p : report.problems()) notes += (notes.empty() ? "" : "; ") + p;
-    for (const auto& a : repaired->report.actions()) notes += (notes.empty() ? "" : "; ") + a;
-    const std::string genus = after.components.size() == 1 && after.components[0].genus >= 0
-                                  ? std::to_string(after.components[0].genus)
-                                  : "-";
-    // Rotational symmetry: the score that decides whether an outline curve describes the piece.
-    const auto axis = symmetry_axis(normalized->mesh);
-    const std::string symmetry = axis.ok() ? std::to_string(axis->symmetry_score).substr(0, 5) : "-";
-    std::printf("%-10s %9zu %8lld %8lld %5s %6zu %9.1f %9s  %s\n", names[i].c_str(), payload->size(),
-                static_cast<long long>(after.num_vertices), static_cast<long long>(after.num_faces), genus.c_str(),
-                after.components.size(), ms, symmetry.c_str(), notes.empty() ? "clean" : notes.c_str());
-  }
+  auto threads = threads_flag(*args);
+  if (!threads.ok()) return fail(threads.status());
+  const bool quiet = args->has("--quiet"), quick = args->has("--quick");
+  const std::filesystem::path report_dir = args->value("--report").value_or("turnstyle-report");
+  const TemporaryFolder data{std::filesystem::temp_directory_path() / ("turnstyle-demo-" + std::to_string(::getpid()))};
+  const auto start = std::chrono::steady_clock::now();
+  DemoReport report;
+  report.command = std::string("turnstyle demo") + (quick ? " --quick" : "");
+
+  auto t = std::chrono::steady_clock::now();
+  const int sets = quick ? 5 : 9;
+  auto chess_files = write_chess_dataset(data.path / "chess", 1, sets);
+  if (!chess_files.ok()) return fail(chess_files.status());
+  auto teeth_files = write_teeth_dataset(data.path / "teeth", 1);
+  if (!teeth_files.ok()) return fail(teeth_files.status());
+  report.timings.emplace_back("synthesize " + std::to_string(chess_files->size()) + " chess pieces and " + std::to_string(teeth_files->size()) +
+                                  " teeth (Draco GLB)",
+                              seconds_since(t));
+
+  // Every scan through the Processor: outline curves and descriptors for the chess pieces,
+  // descriptors for the teeth.
+  t = std::chrono::steady_clock::now();
+  FeatureOptions chess_options;
+  FeatureOptions teeth_options = teeth_features();
+  if (quick) chess_options.descriptor_base_points = teeth_options.descriptor_base_points = 300;
+  auto chess = labelled_features((data.path / "chess" / "manifest.csv").string(), chess_options, *threads, quiet);
+  if (!chess.ok()) return fail(chess.status());
+  report.timings.emplace_back("chess: decode + prepare + outline + descriptors", seconds_since(t));
+  t = std::chrono::steady_clock::now();
+  auto teeth = labelled_features((data.path / "teeth" / "manifest.csv").string(), teeth_options, *threads, quiet);
+  if (!teeth.ok()) return fail(teeth.status());
+  report.timings.emplace_back("teeth: decode + prepare + descriptors", seconds_since(t));
+
+  t = std::chrono::steady_clock::now();
+  Progress progress("experiments", 3, quiet);
+  auto outline = chess_experiment(*chess, chess_options, MetricSet::kOutline, *threads);
+  if (!outline.ok()) return fail(outline.status());
+  progress.tick();
+  auto three_d = chess_experiment(std::move(*chess), chess_options, MetricSet::kDescriptors, *threads);
+  if (!three_d.ok()) return fail(three_d.status());
+  progress.tick();
+  auto teeth_result = teeth_experiment(std::move(*teeth), teeth_options, *threads);
+  if (!teeth_result.ok()) return fail(teeth_result.status());
+  progress.tick();
+  progress.done();
+  report.timings.emplace_back("train, sort (" + std::to_string(outline->single.size()) + " runs × single/multi-step × 2 metrics), teeth consistency + replacement",
+                              seconds_since(t));
+  report.chess_outline = std::move(*outline);
+  report.chess_3d = std::move(*three_d);
+  report.teeth = std::move(*teeth_result);
+  report.timings.emplace_back("total", seconds_since(start));
+
+  if (Status s = write_report(report_dir, report); !s.ok()) return fail(s);
+
+  auto line = [](const char* what, const std::vector<RunMismatch>& runs) {
+    const Eigen::Vector3d m = mean_mismatches(runs);
+    std::printf("  %-34s %5.1f total %5.1f function %5.1f style\n", what, m(0), m(1), m(2));
+  };
+  std::printf("turnstyle demo: %zu chess pieces (%d sets), %zu teeth (12 styles), %.1f s\n", report.chess_outline.model.size(), sets,
+              report.teeth.model.size(), report.timings.back().second);
+  std::printf("chess sorting, mean mismatches per run of %zu (thesis: outline 17.6/10.4/11.2, multi-step 14.8/8.7/9.6)\n",
+              report.chess_outline.single.size());
+  line("outline curves, single-step", report.chess_outline.single);
+  line("outline curves, multi-step", report.chess_outline.multistep);
+  line("3D descriptors, single-step", report.chess_3d.single);
+  line("3D descriptors, multi-step", report.chess_3d.multistep);
+  std::printf("teeth: TCF of D_f %.1f (equal weights %.1f); replacement top candidate is the mirror or duplicate:\n",
+              total_consistency(report.teeth.model.function_consistency), report.teeth.tcf_equal_weights);
+  for (const ReplacementScore& s : report.teeth.replacement) std::printf("  %-9s %3d / %d\n", s.strategy.c_str(), s.top_is_counterpart, s.queries);
+  std::printf("report: %s\n", (report_dir / "index.html").string().c_str());
   return 0;
 }
 

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "experiments.h"
 #include "turnstyle/bridge/bridge.h"
 #include "turnstyle/version.h"
 
@@ -40,9 +41,21 @@ commands:
   synth chess -o DIR [--seed N] [--sets 9]
         chess sets (styles) × pawn, rook, bishop, queen, king (functions) as
         scanned surfaces of revolution (noise, holes, random pose), Draco GLB
-  demo [--quiet]
-        the main job on built-in data: synthesizes shapes, sends each as a
-        Draco-compressed GLB through the decoder, validates, repairs, normalizes
+  synth teeth -o DIR [--seed N]
+        6 mouths × 2 sides (mirror images) × 10 tooth crowns; mouth F repeats D
+        with another tessellation
+  experiment chess --data DIR [--descriptors outline|3d|all] [--json]
+        the sorting protocol of §7.5.1: every choice of one training style and
+        one training function, single and multi-step assignment (Tables 7.3/7.4)
+  experiment teeth --data DIR [--json]
+        consistency weights and TCF, TCF per training subset (Table 7.10), and
+        replacement queries for held-out mouths (§7.5.3)
+  demo [--report DIR] [--quick] [--threads N] [--quiet]
+        the main job on built-in data: synthesizes chess sets and teeth, sends
+        every scan (Draco GLB) through the Processor, sorts the chess pieces
+        (outline curves and 3D descriptors, single and multi-step), learns the
+        teeth's consistency weights, answers replacement queries, prints a
+        summary and writes an HTML report (default ./turnstyle-report/)
   --help, --version
   (train, classify, sort and replace also take --threads N and --quiet; a
   MANIFEST is a CSV 'path,style,function' with paths relative to it)
@@ -74,6 +87,7 @@ int main(int argc, char** argv) {
     if (command == "classify") return turnstyle::cli::cmd_classify(rest);
     if (command == "sort") return turnstyle::cli::cmd_sort(rest);
     if (command == "replace") return turnstyle::cli::cmd_replace(rest);
+    if (command == "experiment") return turnstyle::cli::cmd_experiment(rest);
   } catch (const std::exception& e) {
     std::cerr << "turnstyle: internal error: " << e.what() << '\n';
     return 1;

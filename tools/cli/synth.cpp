@@ -1,4 +1,4 @@
-// `turnstyle synth shapes|chess -o DIR [--seed N] [--draco] [--sets N]`: synthetic datasets
+// `turnstyle synth shapes|chess|teeth -o DIR [--seed N] [--draco] [--sets N]`: synthetic datasets
 // as files with a manifest.csv.
 #include <filesystem>
 #include <fstream>
@@ -37,6 +37,37 @@ Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem
   return entries;
 }
 
+Result<std::vector<io::ManifestEntry>> write_teeth_dataset(const std::filesystem::path& dir, std::uint64_t seed) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Status(ErrorCode::kIoError, "cannot create '" + dir.string() + "'");
+  io::WriteOptions options;
+  options.draco = true;
+  std::vector<io::ManifestEntry> entries;
+  constexpr int kMouths = 6, kDuplicateOf = 3, kDuplicate = 5;  // F is D, meshed differently
+  for (int mouth = 0; mouth < kMouths; ++mouth) {
+    const int source = mouth == kDuplicate ? kDuplicateOf : mouth;
+    const synth::MouthStyle style = synth::random_mouth_style(seed * 100 + static_cast<std::uint64_t>(source));
+    for (int side = 0; side < 2; ++side) {
+      const std::string name(1, static_cast<char>((side == 0 ? 'A' : 'a') + mouth));
+      for (int t = 0; t < synth::kToothTypes; ++t) {
+        const auto type = static_cast<synth::ToothType>(t);
+        const std::uint64_t scan_seed = seed * 7777 + static_cast<std::uint64_t>(mouth * 100 + side * 20 + t);
+        Mesh crown = synth::tooth_crown(type, style, side == 1, mouth == kDuplicate ? 1 : 0);
+        crown = synth::add_vertex_noise(crown, 0.002, scan_seed);
+        crown = synth::transform_mesh(crown, synth::random_similarity(scan_seed + 1, 3.0, 0.8, 1.25));
+        const std::string file = name + "_" + synth::tooth_type_name(type) + ".glb";
+        TS_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes, io::encode_glb(crown, options));
+        TS_RETURN_IF_ERROR(io::write_file_bytes(dir / file, bytes));
+        entries.push_back({file, dir / file, name, synth::tooth_type_name(type), 0});
+      }
+    }
+  }
+  const std::string manifest = io::format_manifest(entries);
+  TS_RETURN_IF_ERROR(io::write_file_bytes(dir / "manifest.csv", std::span(reinterpret_cast<const std::uint8_t*>(manifest.data()), manifest.size())));
+  return entries;
+}
+
 namespace {
 Result<std::uint64_t> seed_flag(const Args& args) {
   const auto v = args.value("--seed");
@@ -63,8 +94,18 @@ int cmd_synth(const std::vector<std::string>& argv) {
     std::cerr << "wrote " << entries->size() << " chess pieces (" << sets << " sets × 5) and manifest.csv to " << *out << '\n';
     return 0;
   }
+  if (args->positional[0] == "teeth") {
+    const auto out = args->value("-o");
+    if (!out) return usage_error("synth needs -o DIR");
+    auto seed = seed_flag(*args);
+    if (!seed.ok()) return fail(seed.status());
+    auto entries = write_teeth_dataset(*out, *seed);
+    if (!entries.ok()) return fail(entries.status());
+    std::cerr << "wrote " << entries->size() << " teeth (6 mouths × 2 sides × 10 types; F is D meshed differently) and manifest.csv to " << *out << '\n';
+    return 0;
+  }
   if (args->positional[0] != "shapes") {
-    return fail(Status(ErrorCode::kUnsupported, "synth '" + args->positional[0] + "' is not available yet (shapes, chess)"));
+    return usage_error("unknown dataset '" + args->positional[0] + "' (shapes, chess, teeth)");
   }
   const auto out = args->value("-o");
   if (!out) return usage_error("synth needs -o DIR");

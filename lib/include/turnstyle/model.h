@@ -57,6 +57,10 @@ struct Model {
 /// computes the measurement error, every metric between every pair, TCF weights and D_f.
 Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options = {});
 
+/// Each metric between every pair of the model's shapes (metric_names order), n × n each:
+/// what D_f was combined from, recomputed (models store D_f only).
+Result<std::vector<Eigen::MatrixXd>> training_metrics(const Model& model, unsigned threads = 0);
+
 /// Each metric between one query and every model shape: metrics × n.
 Result<Eigen::MatrixXd> metric_distances(const Model& model, const ShapeFeatures& query);
 /// Each metric between two query shapes (metrics).

@@ -109,9 +109,36 @@ ChessStyle random_chess_style(std::uint64_t seed, bool outlier = false);
 /// Profile (radius, height) of a piece from the bottom axis point to the top axis point.
 std::vector<ProfilePoint> chess_profile(ChessPiece piece, const ChessStyle& style);
 
-/// A "scanned" piece: the surface of revolution at a random angular (48–96) and profile
-/// (160–320) resolution, vertex noise of 0.15 % of the height, `holes` small holes punched out,
+/// A "scanned" piece: the style's parameters varied by up to ±5 % for this piece, the surface
+/// of revolution at a random angular (48–96) and profile (160–320) resolution, vertex noise of 0.15 % of the height, `holes` small holes punched out,
 /// then a random rigid motion and scale.
 Mesh scanned_chess_piece(ChessPiece piece, const ChessStyle& style, std::uint64_t seed, int holes = 2);
+
+/// The ten tooth types of the thesis's dataset (§7.5.2), upper case = upper jaw: 7M, 6M
+/// (upper molars), 6m (lower molar), 5P, 4P (upper premolars), 4p (lower premolar), 3C (upper
+/// canine), 1I (upper incisor), 1i, 2i (lower incisors).
+enum class ToothType { k7M, k6M, k6m, k5P, k4P, k4p, k3C, k1I, k1i, k2i };
+inline constexpr int kToothTypes = 10;
+const char* tooth_type_name(ToothType type);  ///< "7M", "6M", ...
+
+/// What the teeth of one mouth share: cusp sharpness, proportions, cusp height, surface
+/// roughness and wear. Its effect is consistent across tooth types, as the consistency
+/// learning of §7.3 assumes.
+struct MouthStyle {
+  double cusp_sharpness = 1.0;  ///< > 1: narrower cusps
+  double width = 1.0, depth = 1.0, height = 1.0;  ///< proportions
+  double cusp_height = 1.0;
+  double roughness = 0.004;     ///< amplitude of the surface ripple, crown units
+  double wear = 0.1;            ///< fraction of the cusp relief worn flat
+  std::uint64_t texture_seed = 1;
+};
+MouthStyle random_mouth_style(std::uint64_t seed);
+
+/// A tooth crown: an ellipsoid of type-specific proportions with the type's occlusal relief
+/// (molars 4 or 5 cusps, premolars 2, the canine 1, incisors an incisal edge), shaped by the
+/// mouth's style. `mirror` gives the other side of the mouth (x negated). `resolution`
+/// selects the tessellation: 0 an icosphere (level 4), 1 a latitude–longitude sphere (the
+/// "differently meshed" duplicates of §7.5.2). Posed at the origin, crown up (+z).
+Mesh tooth_crown(ToothType type, const MouthStyle& style, bool mirror, int resolution = 0);
 
 }  // namespace turnstyle::synth

@@ -1,0 +1,71 @@
+// Internal to the turnstyle CLI: the thesis's experiment protocols (§7.5), shared by
+// `turnstyle experiment` and `turnstyle demo`.
+#pragma once
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "turnstyle/model.h"
+#include "turnstyle/style.h"
+
+namespace turnstyle::cli {
+
+/// Mismatches of one run of the chess protocol (Tables 7.3 / 7.4): the training set is style
+/// `style` and function `function` complete; every other shape is sorted.
+struct RunMismatch {
+  int style = 0, function = 0;
+  int total = 0, function_wrong = 0, style_wrong = 0;
+};
+
+/// Every choice of one training style and one training function (styles × functions runs),
+/// sorted single-step or multi-step, on `threads` threads.
+Result<std::vector<RunMismatch>> chess_protocol(const Eigen::MatrixXd& distances, const std::vector<ShapeLabel>& truth, int styles,
+                                                int functions, bool multistep, unsigned threads);
+
+/// Mean of the three counts over runs.
+Eigen::Vector3d mean_mismatches(const std::vector<RunMismatch>& runs);
+
+/// The runs as a text table in the form of Table 7.3: rows = training style, columns =
+/// training function, cells "total/function/style", then the means.
+std::string mismatch_table(const std::vector<RunMismatch>& runs, const std::vector<std::string>& styles,
+                           const std::vector<std::string>& functions);
+nlohmann::json mismatch_json(const std::vector<RunMismatch>& runs, const std::vector<std::string>& styles,
+                             const std::vector<std::string>& functions);
+
+/// The chess experiment on a dataset folder: features of every piece, a model over all of them
+/// (consistency weights learned with all labels known, as §7.5.6 does), then the protocol.
+struct ChessExperiment {
+  Model model;  ///< its `combined` is the D_f every run sorts with
+  std::vector<RunMismatch> single, multistep;
+};
+Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, MetricSet metrics,
+                                         unsigned threads);
+Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet);
+/// Labelled shapes with features of every manifest row (features as `options`).
+Result<std::vector<TrainingShape>> labelled_features(const std::string& manifest, const FeatureOptions& options, unsigned threads,
+                                                     bool quiet);
+
+/// The teeth experiment (§7.5.2–7.5.3) on a dataset written by `synth teeth`.
+struct ReplacementScore {
+  std::string strategy;
+  int queries = 0, top_is_counterpart = 0;  ///< the mirror side, or the duplicate mouth's teeth
+};
+struct TeethExperiment {
+  Model model;                              ///< 3D descriptors over every tooth, weights from all
+  double tcf_equal_weights = 0;             ///< TCF of the equal-weight average of the metrics
+  std::vector<std::pair<std::string, double>> subset_tcf;  ///< training styles → TCF of D_f on all
+  std::vector<ReplacementScore> replacement;  ///< average, weighted, best, true
+  /// One example query's rankings for the report: query style, missing function, strategy → styles.
+  std::string example_style, example_function;
+  std::vector<std::pair<std::string, std::vector<std::pair<std::string, double>>>> example_rankings;
+};
+/// Features for the teeth experiment: 3D descriptors only (crowns are not rotationally symmetric).
+FeatureOptions teeth_features();
+Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, unsigned threads);
+int cmd_experiment_teeth(const std::string& manifest, unsigned threads, bool quiet, bool json);
+
+int cmd_experiment(const std::vector<std::string>& args);
+
+}  // namespace turnstyle::cli

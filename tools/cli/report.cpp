@@ -1,0 +1,221 @@
+#include "report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "turnstyle/io/mesh_io.h"
+
+namespace turnstyle::cli {
+namespace {
+
+std::string fmt(double v, int digits = 2) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+
+std::string escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '&') out += "&amp;";
+    else out += c;
+  }
+  return out;
+}
+
+/// Blue (0) → white (0.5) → red (1).
+std::string ramp(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  const int r = t < 0.5 ? static_cast<int>(255 * 2 * t) : 255, b = t > 0.5 ? static_cast<int>(255 * 2 * (1 - t)) : 255;
+  const int g = static_cast<int>(255 * (1 - std::abs(2 * t - 1)));
+  char c[16];
+  std::snprintf(c, sizeof c, "#%02x%02x%02x", r, std::max(g, std::min(r, b)), b);
+  return c;
+}
+
+/// Table 7.2: each piece's outline, mirrored about the axis, sets as rows, functions as columns.
+std::string outline_figure(const Model& m) {
+  const int cell = 70, label = 60;
+  const auto styles = m.style_names.size(), functions = m.function_names.size();
+  std::ostringstream s;
+  s << "<svg class=\"figure\" id=\"outlines\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" << label + cell * functions << "\" height=\""
+    << 20 + cell * styles << "\">";
+  for (std::size_t f = 0; f < functions; ++f) {
+    s << "<text x=\"" << label + cell * f + cell / 2 << "\" y=\"14\" font-size=\"11\" text-anchor=\"middle\">" << escape(m.function_names[f]) << "</text>";
+  }
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    const ShapeLabel l = m.labels[i];
+    if (!m.shapes[i].outline) continue;
+    const Curve& c = *m.shapes[i].outline;
+    const double x0 = label + cell * l.function + cell / 2.0, y0 = 20 + cell * (l.style + 1) - 6, scale = cell - 12;
+    std::ostringstream pts;
+    for (Eigen::Index k = 0; k < c.rows(); ++k) pts << fmt(x0 + scale * c(k, 0), 1) << ',' << fmt(y0 - scale * c(k, 1), 1) << ' ';
+    for (Eigen::Index k = c.rows() - 1; k >= 0; --k) pts << fmt(x0 - scale * c(k, 0), 1) << ',' << fmt(y0 - scale * c(k, 1), 1) << ' ';
+    s << "<polygon points=\"" << pts.str() << "\" fill=\"#c9d6e8\" stroke=\"#20406a\" stroke-width=\"0.8\"/>";
+  }
+  for (std::size_t st = 0; st < styles; ++st) {
+    s << "<text x=\"4\" y=\"" << 20 + cell * st + cell / 2 << "\" font-size=\"11\">" << escape(m.style_names[st]) << "</text>";
+  }
+  s << "</svg>";
+  return s.str();
+}
+
+/// Figure 7.14: D_f between all shapes ordered by function, then style; darker = closer.
+std::string heatmap_figure(const Model& m, const std::string& id) {
+  std::vector<std::size_t> order(m.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return std::pair(m.labels[a].function, m.labels[a].style) < std::pair(m.labels[b].function, m.labels[b].style);
+  });
+  const double px = std::max(4.0, 450.0 / static_cast<double>(m.size()));
+  const double top = m.combined.maxCoeff() > 0 ? m.combined.maxCoeff() : 1.0;
+  std::ostringstream s;
+  const double side = px * static_cast<double>(m.size());
+  s << "<svg class=\"figure\" id=\"" << id << "\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" << side + 60 << "\" height=\"" << side + 20 << "\">";
+  for (std::size_t r = 0; r < order.size(); ++r) {
+    for (std::size_t c = 0; c < order.size(); ++c) {
+      const int g = static_cast<int>(255 * std::sqrt(m.combined(static_cast<Eigen::Index>(order[r]), static_cast<Eigen::Index>(order[c])) / top));
+      s << "<rect x=\"" << fmt(px * static_cast<double>(c), 1) << "\" y=\"" << fmt(px * static_cast<double>(r), 1) << "\" width=\"" << fmt(px + 0.3, 1)
+        << "\" height=\"" << fmt(px + 0.3, 1) << "\" fill=\"rgb(" << g << ',' << g << ',' << g << ")\"/>";
+    }
+  }
+  // Function block labels along the right edge.
+  for (std::size_t f = 0; f < m.function_names.size(); ++f) {
+    std::size_t first = order.size(), count = 0;
+    for (std::size_t r = 0; r < order.size(); ++r) {
+      if (m.labels[order[r]].function == static_cast<int>(f)) first = std::min(first, r), ++count;
+    }
+    if (count == 0) continue;
+    s << "<text x=\"" << side + 4 << "\" y=\"" << fmt(px * (static_cast<double>(first) + static_cast<double>(count) / 2.0) + 4, 1)
+      << "\" font-size=\"10\">" << escape(m.function_names[f]) << "</text>";
+  }
+  s << "</svg>";
+  return s.str();
+}
+
+/// Figure 7.25: exp(−2 TCF_k / mean TCF) per descriptor, as bars.
+std::string weights_figure(const Model& m, const std::string& id) {
+  const auto k = m.metric_names.size();
+  const double bar = 9, height = 160;
+  std::vector<double> w(k, 0.0);
+  for (std::size_t i = 0; i < k; ++i) w[i] = m.weights.weight(static_cast<Eigen::Index>(i)) * m.weights.sigma(static_cast<Eigen::Index>(i));
+  const double top = std::max(1e-12, *std::max_element(w.begin(), w.end()));
+  std::ostringstream s;
+  s << "<svg class=\"figure\" id=\"" << id << "\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" << bar * static_cast<double>(k) + 20
+    << "\" height=\"" << height + 120 << "\">";
+  for (std::size_t i = 0; i < k; ++i) {
+    const double h = height * w[i] / top, x = 10 + bar * static_cast<double>(i);
+    s << "<rect x=\"" << fmt(x, 1) << "\" y=\"" << fmt(height - h, 1) << "\" width=\"" << bar - 1 << "\" height=\"" << fmt(h, 1)
+      << "\" fill=\"#3b6ea8\"><title>" << escape(m.metric_names[i]) << ": " << fmt(w[i], 3) << "</title></rect>";
+    s << "<text transform=\"translate(" << fmt(x + 6, 1) << ',' << height + 4 << ") rotate(70)\" font-size=\"7\">" << escape(m.metric_names[i]) << "</text>";
+  }
+  s << "</svg>";
+  return s.str();
+}
+
+/// Figure 7.17: the example query's ranking per strategy, as horizontal bars (shorter = closer).
+std::string ranking_figure(const TeethExperiment& t) {
+  const double row = 13, width = 150;
+  std::size_t rows = 0;
+  for (const auto& r : t.example_rankings) rows = std::max(rows, r.second.size());
+  std::ostringstream s;
+  s << "<svg class=\"figure\" id=\"replacement\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" << (width + 60) * static_cast<double>(t.example_rankings.size()) + 10
+    << "\" height=\"" << row * static_cast<double>(rows) + 30 << "\">";
+  for (std::size_t k = 0; k < t.example_rankings.size(); ++k) {
+    const auto& [strategy, list] = t.example_rankings[k];
+    const double x0 = 10 + (width + 60) * static_cast<double>(k);
+    s << "<text x=\"" << x0 << "\" y=\"12\" font-size=\"11\" font-weight=\"bold\">" << escape(strategy) << "</text>";
+    double top = 1e-12;
+    for (const auto& c : list) top = std::max(top, c.second);
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const double y = 20 + row * static_cast<double>(i);
+      s << "<text x=\"" << x0 << "\" y=\"" << y + 9 << "\" font-size=\"10\">" << escape(list[i].first) << "</text>";
+      s << "<rect x=\"" << x0 + 16 << "\" y=\"" << y + 1 << "\" width=\"" << fmt(width * list[i].second / top, 1) << "\" height=\"" << row - 3
+        << "\" fill=\"" << (i == 0 ? "#c0392b" : "#7f8c8d") << "\"/>";
+    }
+  }
+  s << "</svg>";
+  return s.str();
+}
+
+std::string table_html(const std::vector<RunMismatch>& runs, const Model& m) {
+  std::ostringstream s;
+  s << "<table><tr><th>style \\ function</th>";
+  for (const auto& f : m.function_names) s << "<th>" << escape(f) << "</th>";
+  s << "</tr>";
+  for (std::size_t st = 0; st < m.style_names.size(); ++st) {
+    s << "<tr><th>" << escape(m.style_names[st]) << "</th>";
+    for (const RunMismatch& r : runs) {
+      if (r.style != static_cast<int>(st)) continue;
+      const double t = std::min(1.0, r.total / 16.0);
+      s << "<td style=\"background:" << ramp(0.5 + t / 2) << "\">" << r.total << '/' << r.function_wrong << '/' << r.style_wrong << "</td>";
+    }
+    s << "</tr>";
+  }
+  const Eigen::Vector3d mean = mean_mismatches(runs);
+  s << "</table><p>mean mismatches per run: <b>" << fmt(mean(0), 1) << " total / " << fmt(mean(1), 1) << " function / " << fmt(mean(2), 1)
+    << " style</b></p>";
+  return s.str();
+}
+
+}  // namespace
+
+Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Status(ErrorCode::kIoError, "cannot create the report folder '" + dir.string() + "'");
+  std::ostringstream h;
+  h << "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>turnstyle demo report</title><style>"
+       "body{font-family:sans-serif;margin:24px;max-width:1100px}table{border-collapse:collapse;font-size:12px}"
+       "td,th{border:1px solid #bbb;padding:2px 6px;text-align:center}h2{margin-top:32px}.pair{display:flex;gap:32px;flex-wrap:wrap}"
+       "</style></head><body><h1>turnstyle demo</h1>";
+  h << "<p>Synthetic chess sets and teeth, every scan a Draco-compressed GLB decoded and processed by the Processor "
+       "(prepare → outline → descriptors), then trained, sorted and queried as in chapter 7 of the thesis.</p><table><tr><th>step</th><th>seconds</th></tr>";
+  for (const auto& [step, seconds] : r.timings) h << "<tr><td>" << escape(step) << "</td><td>" << fmt(seconds, 1) << "</td></tr>";
+  h << "</table>";
+  const Model& co = r.chess_outline.model;
+  h << "<h2>Outline curves per set (Table 7.2)</h2>" << outline_figure(co);
+  h << "<h2>Outline distance D<sub>f</sub> between the pieces (Figure 7.14)</h2><p>Ordered by function, then set; darker is closer.</p>"
+    << heatmap_figure(co, "heatmap");
+  struct Block {
+    const char* title;
+    const std::vector<RunMismatch>* runs;
+    const Model* model;
+    const char* thesis;
+  } blocks[] = {
+      {"Single-step assignment, outline curves (Table 7.3)", &r.chess_outline.single, &co, "17.6 / 10.4 / 11.2"},
+      {"Multi-step assignment, outline curves (Table 7.4)", &r.chess_outline.multistep, &co, "14.8 / 8.7 / 9.6"},
+      {"Single-step assignment, 3D descriptors (Table 7.11)", &r.chess_3d.single, &r.chess_3d.model, "16.1 / 7.9 / 15.6"},
+      {"Multi-step assignment, 3D descriptors (Table 7.12)", &r.chess_3d.multistep, &r.chess_3d.model, "12.1 / 6.4 / 11.6"},
+  };
+  for (const Block& b : blocks) {
+    h << "<h2>" << b.title << "</h2><p>Training set: one set (row) and one function (column); cells are mismatched "
+         "total/function/style of the remaining pieces. The thesis's means on its scanned sets: "
+      << b.thesis << ".</p>" << table_html(*b.runs, *b.model);
+  }
+  h << "<h2>Consistency weights per descriptor (Figure 7.25)</h2><div class=\"pair\"><div><p>chess, 3D descriptors</p>"
+    << weights_figure(r.chess_3d.model, "weights-chess") << "</div><div><p>teeth</p>" << weights_figure(r.teeth.model, "weights-teeth") << "</div></div>";
+  h << "<h2>Teeth: TCF when the weights are learned on a subset of mouths (Table 7.10)</h2><p>TCF of D<sub>f</sub> on all teeth: consistency-weighted "
+    << fmt(total_consistency(r.teeth.model.function_consistency)) << ", equal weights " << fmt(r.teeth.tcf_equal_weights)
+    << ".</p><table><tr><th>training mouths</th><th>TCF on all</th></tr>";
+  for (const auto& [name, value] : r.teeth.subset_tcf) h << "<tr><td>" << name << "</td><td>" << fmt(value) << "</td></tr>";
+  h << "</table><h2>Replacing a missing tooth (§7.5.3, Figure 7.17)</h2><p>Every style in turn is the patient and every tooth type in "
+       "turn is missing; the other styles are the library. Top candidate is the mirror side (or, for D and F, the duplicate mouth):</p><table>"
+       "<tr><th>strategy</th><th>hits</th></tr>";
+  for (const ReplacementScore& s : r.teeth.replacement) {
+    h << "<tr><td>" << s.strategy << "</td><td>" << s.top_is_counterpart << " / " << s.queries << "</td></tr>";
+  }
+  h << "</table><p>Ranking of the library's styles for patient " << escape(r.teeth.example_style) << ", missing " << escape(r.teeth.example_function)
+    << " (shorter bar = closer; red = chosen):</p>" << ranking_figure(r.teeth);
+  h << "<p>Reeb skeleton and segmentation figures come with the Reeb graph module (issue 4).</p>";
+  h << "<p><small>" << escape(r.command) << "</small></p></body></html>\n";
+  const std::string html = h.str();
+  return io::write_file_bytes(dir / "index.html", std::span(reinterpret_cast<const std::uint8_t*>(html.data()), html.size()));
+}
+
+}  // namespace turnstyle::cli
