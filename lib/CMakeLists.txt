@@ -18,6 +18,7 @@ add_library(turnstyle STATIC
   src/processor.cpp
   src/parallel.cpp
   src/random.cpp
+  src/reeb.cpp
   src/repair.cpp
   src/sampling.cpp
   src/slippage.cpp

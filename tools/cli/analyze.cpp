@@ -12,6 +12,7 @@
 #include "turnstyle/io/gltf.h"
 #include "turnstyle/io/mesh_io.h"
 #include "turnstyle/outline.h"
+#include "turnstyle/reeb.h"
 #include "turnstyle/repair.h"
 
 namespace turnstyle::cli {
@@ -62,26 +63,61 @@ double parse_number(const std::string& s, const char* flag) {
   throw std::invalid_argument(std::string(flag) + " needs a number");
 }
 
+/// Distinct colours for segment ids (golden-ratio hues).
+Eigen::Matrix<float, Eigen::Dynamic, 3> segment_colors(const std::vector<std::int32_t>& segment) {
+  Eigen::Matrix<float, Eigen::Dynamic, 3> c(static_cast<Eigen::Index>(segment.size()), 3);
+  for (std::size_t i = 0; i < segment.size(); ++i) {
+    const double h = std::fmod(0.618033988749895 * (segment[i] + 1), 1.0) * 6.0;
+    const double x = 1.0 - std::abs(std::fmod(h, 2.0) - 1.0);
+    const double rgb[6][3] = {{1, x, 0}, {x, 1, 0}, {0, 1, x}, {0, x, 1}, {x, 0, 1}, {1, 0, x}};
+    const auto* p = rgb[static_cast<int>(h) % 6];
+    c.row(static_cast<Eigen::Index>(i)) << static_cast<float>(0.2 + 0.7 * p[0]), static_cast<float>(0.2 + 0.7 * p[1]), static_cast<float>(0.2 + 0.7 * p[2]);
+  }
+  return c;
+}
+
+nlohmann::json reeb_json(const ReebGraph& g, const ReebSkeleton& skeleton) {
+  nlohmann::json nodes = nlohmann::json::array(), edges = nlohmann::json::array(), sk = nlohmann::json::array();
+  for (const ReebNode& n : g.nodes) nodes.push_back({{"vertex", n.vertex}, {"type", vertex_type_name(n.type)}, {"value", n.value}});
+  std::vector<std::int64_t> sizes(g.edges.size(), 0);
+  for (std::int32_t e : g.vertex_edge) ++sizes[static_cast<std::size_t>(e)];
+  for (std::size_t e = 0; e < g.edges.size(); ++e) edges.push_back({{"start", g.edges[e].start}, {"end", g.edges[e].end}, {"vertices", sizes[e]}});
+  for (const auto& points : skeleton.edge_points) {
+    nlohmann::json line = nlohmann::json::array();
+    for (const Eigen::Vector3d& p : points) line.push_back(vec_json(p));
+    sk.push_back(line);
+  }
+  return {{"nodes", nodes},
+          {"edges", edges},
+          {"loops", g.loops()},
+          {"components", g.components},
+          {"critical", {{"sources", g.critical.sources}, {"sinks", g.critical.sinks}, {"saddles", g.critical.saddles},
+                        {"saddle_multiplicity", g.critical.saddle_multiplicity}, {"boundary", g.critical.boundary}}},
+          {"skeleton", sk},
+          {"segment_sizes", sizes}};
+}
+
 }  // namespace
 
 int cmd_analyze(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--samples", "--eigen", "--adf", "--gltf-out"}, {"--json", "--outline"});
+  auto args = parse_args(argv, {"--samples", "--eigen", "--adf", "--t", "--gltf-out"}, {"--json", "--outline", "--reeb"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1) return usage_error("analyze takes exactly one MESH");
   const std::string& spec = args->positional[0];
-  if (!args->has("--outline") && !args->has("--eigen") && !args->has("--adf")) {
-    return usage_error("analyze needs an analysis: --outline, --eigen K or --adf T");
+  if (!args->has("--outline") && !args->has("--eigen") && !args->has("--adf") && !args->has("--reeb")) {
+    return usage_error("analyze needs an analysis: --outline, --eigen K, --adf T or --reeb [--t T]");
   }
   int samples = 256, k = 0;  // k < 1 with --eigen is refused by the solver
-  double t = 0;
+  double t = 0.5;
   try {
     if (auto s = args->value("--samples")) samples = static_cast<int>(parse_number(*s, "--samples"));
     if (auto s = args->value("--eigen")) k = static_cast<int>(parse_number(*s, "--eigen"));
     if (auto s = args->value("--adf")) t = parse_number(*s, "--adf");
+    if (auto s = args->value("--t")) t = parse_number(*s, "--t");
   } catch (const std::invalid_argument& e) {
     return usage_error(e.what());
   }
-  if (args->has("--gltf-out") && !args->has("--adf")) return usage_error("--gltf-out goes with --adf T");
+  if (args->has("--gltf-out") && !args->has("--adf") && !args->has("--reeb")) return usage_error("--gltf-out goes with --adf T or --reeb");
   nlohmann::json j = {{"version", 1}, {"path", spec}};
   std::ostringstream text;
   if (args->has("--outline")) {
@@ -97,7 +133,7 @@ int cmd_analyze(const std::vector<std::string>& argv) {
          << "]\n  height " << o->axis.height << ", rotational symmetry score " << o->axis.symmetry_score
          << "\n  outline: " << o->curve.rows() << " points, length " << curve_length(o->curve) << " (unit height)\n";
   }
-  if (args->has("--eigen") || args->has("--adf")) {
+  if (args->has("--eigen") || args->has("--adf") || args->has("--reeb")) {
     auto mesh = prepared_mesh(spec);
     if (!mesh.ok()) return fail(mesh.status());
     const auto t0 = std::chrono::steady_clock::now();
@@ -120,7 +156,7 @@ int cmd_analyze(const std::vector<std::string>& argv) {
       for (Eigen::Index i = 0; i < std::min<Eigen::Index>(b->values.size(), 12); ++i) text << ' ' << b->values(i);
       text << (b->values.size() > 12 ? " …" : "") << '\n';
     }
-    if (args->has("--adf")) {
+    if (args->has("--adf") || args->has("--reeb")) {
       auto b = adf_eigenbasis(L->L, *M, t);
       if (!b.ok()) return fail(b.status().with_context(spec));
       auto adf = auto_diffusion(*b, t);
@@ -128,14 +164,42 @@ int cmd_analyze(const std::vector<std::string>& argv) {
       j["adf"] = {{"t", t}, {"eigenpairs", b->size()}, {"min", adf->minCoeff()}, {"max", adf->maxCoeff()},
                   {"mean", M->diagonal().dot(*adf) / M->diagonal().sum()}};
       text << "  ADF at t = " << t << " from " << b->size() << " eigenpairs: min " << adf->minCoeff() << ", max " << adf->maxCoeff() << '\n';
+      io::GlbOverlay overlay;
+      overlay.vertex_colors = ramp(*adf);
+      if (args->has("--reeb")) {
+        const auto r0 = std::chrono::steady_clock::now();
+        auto g = reeb_graph(*mesh, *adf);
+        if (!g.ok()) return fail(g.status().with_context(spec));
+        const ReebSkeleton skeleton = reeb_skeleton(*mesh, *adf, *g);
+        const double reeb_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+        j["reeb"] = reeb_json(*g, skeleton);
+        j["reeb"]["function"] = "adf";
+        j["reeb"]["t"] = t;
+        j["reeb"]["seconds"] = reeb_s;
+        text << "  Reeb graph of the ADF: " << g->nodes.size() << " nodes, " << g->edges.size() << " edges, " << g->loops() << " loop(s); "
+             << g->critical.sources << " sources, " << g->critical.sinks << " sinks, " << g->critical.saddles << " saddles ("
+             << reeb_s << " s)\n";
+        // Segments (Reeb edges) as colours, the skeleton as lines.
+        overlay.vertex_colors = segment_colors(g->vertex_edge);
+        std::vector<Eigen::Vector3d> points;
+        std::vector<std::pair<int, int>> segments;
+        for (const auto& line : skeleton.edge_points) {
+          for (std::size_t p = 0; p < line.size(); ++p) {
+            if (p > 0) segments.emplace_back(static_cast<int>(points.size()) - 1, static_cast<int>(points.size()));
+            points.push_back(line[p]);
+          }
+        }
+        overlay.line_points.resize(static_cast<Eigen::Index>(points.size()), 3);
+        for (std::size_t p = 0; p < points.size(); ++p) overlay.line_points.row(static_cast<Eigen::Index>(p)) = points[p].transpose();
+        overlay.line_segments.resize(static_cast<Eigen::Index>(segments.size()), 2);
+        for (std::size_t q = 0; q < segments.size(); ++q) overlay.line_segments.row(static_cast<Eigen::Index>(q)) << segments[q].first, segments[q].second;
+      }
       if (auto out = args->value("--gltf-out")) {
-        io::GlbOverlay overlay;
-        overlay.vertex_colors = ramp(*adf);
         auto glb = io::encode_glb(*mesh, {}, overlay);
         if (!glb.ok()) return fail(glb.status());
         Status s = io::write_file_bytes(*out, *glb);
         if (!s.ok()) return fail(s);
-        j["adf"]["gltf_out"] = *out;
+        j[args->has("--reeb") ? "reeb" : "adf"]["gltf_out"] = *out;
       }
     }
   }
