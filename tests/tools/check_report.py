@@ -9,7 +9,7 @@ import subprocess
 import sys
 import zlib
 
-EXPECTED_FIGURES = ["outlines", "heatmap", "weights-chess", "weights-teeth", "replacement"]
+EXPECTED_FIGURES = ["outlines", "heatmap", "weights-chess", "weights-teeth", "replacement", "reeb"]
 
 
 def fail(message):

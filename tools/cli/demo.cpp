@@ -83,6 +83,11 @@ int cmd_demo(const std::vector<std::string>& argv) {
   progress.done();
   report.timings.emplace_back("train, sort (" + std::to_string(outline->single.size()) + " runs × single/multi-step × 2 metrics), teeth consistency + replacement",
                               seconds_since(t));
+  t = std::chrono::steady_clock::now();
+  auto reeb = tentacles_reeb_figure(0.5);
+  if (!reeb.ok()) return fail(reeb.status());
+  report.reeb = std::move(*reeb);
+  report.timings.emplace_back("Reeb graph of the ADF on the tentacles shape (eigenpairs, ADF, sweep)", seconds_since(t));
   report.chess_outline = std::move(*outline);
   report.chess_3d = std::move(*three_d);
   report.teeth = std::move(*teeth_result);

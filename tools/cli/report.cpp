@@ -6,7 +6,11 @@
 #include <fstream>
 #include <sstream>
 
+#include "turnstyle/diffusion.h"
 #include "turnstyle/io/mesh_io.h"
+#include "turnstyle/laplacian.h"
+#include "turnstyle/normalize.h"
+#include "turnstyle/synthetic.h"
 
 namespace turnstyle::cli {
 namespace {
@@ -143,6 +147,60 @@ std::string ranking_figure(const TeethExperiment& t) {
   return s.str();
 }
 
+/// Segment colour (golden-ratio hues) for a Reeb edge id, shaded by `light` in [0, 1].
+std::string segment_colour(std::int32_t id, double light) {
+  const double h = std::fmod(0.618033988749895 * (id + 1), 1.0) * 6.0, x = 1.0 - std::abs(std::fmod(h, 2.0) - 1.0);
+  const double rgb[6][3] = {{1, x, 0}, {x, 1, 0}, {0, 1, x}, {0, x, 1}, {x, 0, 1}, {1, 0, x}};
+  const double* p = rgb[static_cast<int>(h) % 6];
+  char c[16];
+  auto channel = [&](double v) { return static_cast<int>(255 * std::clamp((0.25 + 0.65 * v) * (0.45 + 0.55 * light), 0.0, 1.0)); };
+  std::snprintf(c, sizeof c, "#%02x%02x%02x", channel(p[0]), channel(p[1]), channel(p[2]));
+  return c;
+}
+
+/// The shape seen along its third principal axis, triangles painted back to front in the
+/// colour of their Reeb edge, the skeleton drawn over it.
+std::string reeb_figure(const ReebFigure& r) {
+  const PcaFrame frame = pca_frame(r.mesh);
+  const Eigen::Index nv = r.mesh.num_vertices();
+  Eigen::MatrixXd p(nv, 3);
+  for (Eigen::Index v = 0; v < nv; ++v) p.row(v) = (frame.axes.transpose() * (r.mesh.positions.row(v).transpose() - frame.centre)).transpose();
+  const Eigen::Vector3d lo = p.colwise().minCoeff(), hi = p.colwise().maxCoeff();
+  const double size = 420, scale = size / std::max(hi.x() - lo.x(), hi.y() - lo.y());
+  auto sx = [&](double x) { return 10 + scale * (x - lo.x()); };
+  auto sy = [&](double y) { return 10 + scale * (hi.y() - y); };
+  std::vector<std::pair<double, Eigen::Index>> order;
+  for (Eigen::Index t = 0; t < r.mesh.num_faces(); ++t) {
+    order.emplace_back(p(r.mesh.triangles(t, 0), 2) + p(r.mesh.triangles(t, 1), 2) + p(r.mesh.triangles(t, 2), 2), t);
+  }
+  std::sort(order.begin(), order.end());
+  std::ostringstream s;
+  s << "<svg class=\"figure\" id=\"reeb\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" << fmt(scale * (hi.x() - lo.x()) + 20, 0) << "\" height=\""
+    << fmt(scale * (hi.y() - lo.y()) + 20, 0) << "\">";
+  for (const auto& [depth, t] : order) {
+    const Eigen::Vector3d a = p.row(r.mesh.triangles(t, 0)), b = p.row(r.mesh.triangles(t, 1)), c = p.row(r.mesh.triangles(t, 2));
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    const std::string colour = segment_colour(r.graph.triangle_edge[static_cast<std::size_t>(t)], std::abs(n.z()));
+    s << "<polygon points=\"" << fmt(sx(a.x()), 1) << ',' << fmt(sy(a.y()), 1) << ' ' << fmt(sx(b.x()), 1) << ',' << fmt(sy(b.y()), 1) << ' '
+      << fmt(sx(c.x()), 1) << ',' << fmt(sy(c.y()), 1) << "\" fill=\"" << colour << "\" stroke=\"" << colour << "\" stroke-width=\"0.4\"/>";
+  }
+  for (const auto& line : r.skeleton.edge_points) {
+    s << "<polyline fill=\"none\" stroke=\"#111\" stroke-width=\"2\" points=\"";
+    for (const Eigen::Vector3d& q : line) {
+      const Eigen::Vector3d v = frame.axes.transpose() * (q - frame.centre);
+      s << fmt(sx(v.x()), 1) << ',' << fmt(sy(v.y()), 1) << ' ';
+    }
+    s << "\"/>";
+  }
+  for (const ReebNode& n : r.graph.nodes) {
+    const Eigen::Vector3d v = p.row(n.vertex);
+    s << "<circle cx=\"" << fmt(sx(v.x()), 1) << "\" cy=\"" << fmt(sy(v.y()), 1) << "\" r=\"3.5\" fill=\""
+      << (n.type == VertexType::kSink ? "#c0392b" : n.type == VertexType::kSource ? "#2471a3" : "#f1c40f") << "\" stroke=\"#111\"/>";
+  }
+  s << "</svg>";
+  return s.str();
+}
+
 std::string table_html(const std::vector<RunMismatch>& runs, const Model& m) {
   std::ostringstream s;
   s << "<table><tr><th>style \\ function</th>";
@@ -164,6 +222,19 @@ std::string table_html(const std::vector<RunMismatch>& runs, const Model& m) {
 }
 
 }  // namespace
+
+Result<ReebFigure> tentacles_reeb_figure(double t) {
+  ReebFigure r;
+  r.t = t;
+  r.mesh = synth::tentacles({0.7, 1.1, 1.5, 1.9}, 4, 7).mesh;
+  TS_ASSIGN_OR_RETURN(CotanLaplacian L, cotan_laplacian(r.mesh));
+  TS_ASSIGN_OR_RETURN(SparseMatrix M, mass_matrix(r.mesh));
+  TS_ASSIGN_OR_RETURN(Eigenbasis basis, adf_eigenbasis(L.L, M, t));
+  TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, auto_diffusion(basis, t));
+  TS_ASSIGN_OR_RETURN(r.graph, reeb_graph(r.mesh, adf));
+  r.skeleton = reeb_skeleton(r.mesh, adf, r.graph);
+  return r;
+}
 
 Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
   std::error_code ec;
@@ -212,7 +283,11 @@ Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
   }
   h << "</table><p>Ranking of the library's styles for patient " << escape(r.teeth.example_style) << ", missing " << escape(r.teeth.example_function)
     << " (shorter bar = closer; red = chosen):</p>" << ranking_figure(r.teeth);
-  h << "<p>Reeb skeleton and segmentation figures come with the Reeb graph module (issue 4).</p>";
+  h << "<h2>Reeb graph of the ADF: segmentation and skeleton (§2.2, §5.5)</h2><p>The tentacles shape, ADF at t = " << fmt(r.reeb.t, 2)
+    << ": " << r.reeb.graph.nodes.size() << " nodes, " << r.reeb.graph.edges.size() << " edges, " << r.reeb.graph.loops()
+    << " loops. Each Reeb edge is a segment (colour); black lines are the Reeb skeleton (centroids along each edge); red nodes are "
+       "maxima of the ADF (the tips), blue minima, yellow saddles. The joint/bone simplification of §5.5.3 is not applied here.</p>"
+    << reeb_figure(r.reeb);
   h << "<p><small>" << escape(r.command) << "</small></p></body></html>\n";
   const std::string html = h.str();
   return io::write_file_bytes(dir / "index.html", std::span(reinterpret_cast<const std::uint8_t*>(html.data()), html.size()));

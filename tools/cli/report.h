@@ -5,10 +5,24 @@
 #include <vector>
 
 #include "experiments.h"
+#include "turnstyle/mesh.h"
+#include "turnstyle/reeb.h"
 
 namespace turnstyle::cli {
 
+/// The Reeb graph of a shape's ADF, for the skeleton/segmentation figure.
+struct ReebFigure {
+  Mesh mesh;
+  double t = 0;
+  ReebGraph graph;
+  ReebSkeleton skeleton;
+};
+
+/// Reeb graph of the ADF at `t` on the built-in tentacles shape (four protrusions).
+Result<ReebFigure> tentacles_reeb_figure(double t);
+
 struct DemoReport {
+  ReebFigure reeb;
   ChessExperiment chess_outline, chess_3d;
   TeethExperiment teeth;
   std::vector<std::pair<std::string, double>> timings;  ///< step → seconds
@@ -18,7 +32,8 @@ struct DemoReport {
 /// Writes `dir`/index.html: the summary, the outline curves per set (Table 7.2), the D_f
 /// heatmap (Figure 7.14), the mismatch tables (Tables 7.3/7.4/7.11/7.12) beside the thesis's
 /// means, the consistency weights per descriptor (Figure 7.25), the teeth TCF per training
-/// subset (Table 7.10) and a replacement ranking (Figure 7.17). Every figure is an <svg> with
+/// subset (Table 7.10), a replacement ranking (Figure 7.17) and the Reeb segmentation and
+/// skeleton of a shape's ADF (§2.2, §5.5). Every figure is an <svg> with
 /// class "figure".
 Status write_report(const std::filesystem::path& dir, const DemoReport& report);
 
