@@ -48,7 +48,7 @@ std::string mismatch_table(const std::vector<RunMismatch>& runs, const std::vect
   std::snprintf(cell, sizeof cell, "%-10s", "style\\fn");
   out << cell;
   for (const std::string& f : functions) {
-    std::snprintf(cell, sizeof cell, "%10s", f.c_str());
+    std::snprintf(cell, sizeof cell, "%15s", f.c_str());
     out << cell;
   }
   out << "      mean\n";
@@ -58,7 +58,7 @@ std::string mismatch_table(const std::vector<RunMismatch>& runs, const std::vect
     std::vector<RunMismatch> row;
     for (const RunMismatch& r : runs) {
       if (r.style != static_cast<int>(s)) continue;
-      std::snprintf(cell, sizeof cell, "%10s", (std::to_string(r.total) + "/" + std::to_string(r.function_wrong) + "/" + std::to_string(r.style_wrong)).c_str());
+      std::snprintf(cell, sizeof cell, "%15s", (std::to_string(r.total) + "/" + std::to_string(r.function_wrong) + "/" + std::to_string(r.style_wrong)).c_str());
       out << cell;
       row.push_back(r);
     }
