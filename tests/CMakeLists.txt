@@ -37,6 +37,7 @@ function(turnstyle_test name)
   doctest_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1")
 endfunction()
 
+turnstyle_test(test_checksum lib/test_checksum.cpp)
 turnstyle_test(test_mesh lib/test_mesh.cpp)
 turnstyle_test(test_validate lib/test_validate.cpp)
 turnstyle_test(test_repair lib/test_repair.cpp)

@@ -43,7 +43,7 @@ case "$mode" in
       -DTURNSTYLE_BUILD_IO=OFF -DTURNSTYLE_BUILD_BRIDGE=OFF -DTURNSTYLE_WARNINGS_AS_ERRORS=ON >/dev/null
     cmake --build build-aarch64 -j "$jobs"
     # The quick suites (emulation is ~20× slower; the heavy numerics run natively above).
-    (cd build-aarch64 && ctest --output-on-failure -j "$jobs" -R "^test_(mesh|validate|repair|normalize|synthetic|curves|outline|slippage):")
+    (cd build-aarch64 && ctest --output-on-failure -j "$jobs" -R "^test_(checksum|mesh|validate|repair|normalize|synthetic|curves|outline|slippage):")
 
     seconds=${FUZZ_SECONDS:-60}
     if [ "$seconds" -gt 0 ]; then
