@@ -1,0 +1,101 @@
+// The scanner wire protocol (firmware_bridge/PROTOCOL.md): frames, their payloads, and the
+// bounds-checked, resynchronizing frame reader.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "turnstyle/status.h"
+
+namespace turnstyle::bridge {
+
+inline constexpr std::uint8_t kProtocolVersion = 1;
+inline constexpr std::size_t kFrameHeaderBytes = 16, kFrameTrailerBytes = 4;
+inline constexpr std::size_t kMaxChunkBytes = 64 * 1024;
+inline constexpr std::size_t kMaxPayloadBytes = kMaxChunkBytes + 64;
+
+enum class FrameType : std::uint8_t { kHello = 1, kScanBegin, kScanChunk, kScanEnd, kAck, kNack, kResult, kError, kPing };
+const char* frame_type_name(FrameType type);
+
+struct Frame {
+  FrameType type = FrameType::kPing;
+  std::uint32_t sequence = 0;
+  std::vector<std::uint8_t> payload;
+};
+
+/// Header, payload and CRC-32C. Error for a payload over kMaxPayloadBytes.
+Result<std::vector<std::uint8_t>> encode_frame(const Frame& frame);
+
+/// Reassembles frames from a byte stream split arbitrarily (USB transfers). Holds at most one
+/// frame's worth of bytes plus one push; bad magic, oversized lengths and CRC mismatches drop
+/// a byte and resynchronize on the next magic, counted in `dropped_bytes` / `bad_frames`.
+class FrameReader {
+ public:
+  /// Appends bytes; error (and nothing kept) if they would exceed the bound.
+  Status push(std::span<const std::uint8_t> bytes);
+  /// The next complete, verified frame, or nullopt when more bytes are needed.
+  std::optional<Frame> next();
+  std::size_t buffered() const { return buffer_.size() - start_; }
+  std::uint64_t bad_frames() const { return bad_frames_; }
+  std::uint64_t dropped_bytes() const { return dropped_bytes_; }
+  void clear() { buffer_.clear(), start_ = 0; }
+
+ private:
+  std::vector<std::uint8_t> buffer_;
+  std::size_t start_ = 0;
+  std::uint64_t bad_frames_ = 0, dropped_bytes_ = 0;
+};
+
+enum class PayloadFormat : std::uint8_t { kAuto = 0, kGlb, kDraco, kPly, kObj, kStl, kOff };
+using Digest = std::array<std::uint8_t, 32>;
+
+struct ScanBegin {
+  std::uint64_t scan_id = 0;
+  PayloadFormat format = PayloadFormat::kAuto;
+  std::uint64_t total_size = 0;
+  Digest sha256{};
+};
+struct ScanChunk {
+  std::uint64_t scan_id = 0, offset = 0;
+  std::vector<std::uint8_t> data;
+};
+enum class NackReason : std::uint8_t { kGap = 1, kChecksum, kTooLarge, kUnknownScan, kBusy };
+struct Ack {
+  std::uint32_t sequence = 0;
+  std::uint64_t scan_id = 0, next_offset = 0;
+  bool stored = false;  ///< ACK state 1: the scan is journaled
+};
+struct Nack {
+  std::uint32_t sequence = 0;
+  std::uint64_t scan_id = 0, next_offset = 0;
+  NackReason reason = NackReason::kGap;
+};
+struct Hello {
+  std::uint16_t lowest = kProtocolVersion, highest = kProtocolVersion;
+  std::uint32_t max_chunk = kMaxChunkBytes;
+  std::string device;
+};
+struct ScanResult {
+  std::uint64_t scan_id = 0;
+  std::string json;
+};
+
+std::vector<std::uint8_t> encode(const ScanBegin& v);
+std::vector<std::uint8_t> encode(const ScanChunk& v);
+std::vector<std::uint8_t> encode_scan_end(std::uint64_t scan_id);
+std::vector<std::uint8_t> encode(const Ack& v);
+std::vector<std::uint8_t> encode(const Nack& v);
+std::vector<std::uint8_t> encode(const Hello& v);
+std::vector<std::uint8_t> encode(const ScanResult& v);
+Result<ScanBegin> decode_scan_begin(std::span<const std::uint8_t> payload);
+Result<ScanChunk> decode_scan_chunk(std::span<const std::uint8_t> payload);
+Result<std::uint64_t> decode_scan_end(std::span<const std::uint8_t> payload);
+Result<Ack> decode_ack(std::span<const std::uint8_t> payload);
+Result<Nack> decode_nack(std::span<const std::uint8_t> payload);
+Result<Hello> decode_hello(std::span<const std::uint8_t> payload);
+Result<ScanResult> decode_result(std::span<const std::uint8_t> payload);
+
+}  // namespace turnstyle::bridge

@@ -1,0 +1,107 @@
+// Both ends of a scan transfer (PROTOCOL.md) as step-driven state machines over a Link:
+// ScanSender is the scanner firmware's side (the simulator tests and the demo use), and
+// ScanReceiver the host's, which journals each verified scan before acknowledging it.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "turnstyle/bridge/journal.h"
+#include "turnstyle/bridge/link.h"
+#include "turnstyle/bridge/protocol.h"
+#include "turnstyle/limits.h"
+
+namespace turnstyle::bridge {
+
+struct SenderOptions {
+  std::size_t chunk_bytes = 16 * 1024;  ///< at most kMaxChunkBytes
+  int timeout_steps = 6;                ///< resend an unanswered frame after this many polls
+  int max_attempts = 400;               ///< sends of one frame before the scan is failed
+};
+
+enum class ScanOutcome { kPending, kStored, kFailed };
+
+/// The scanner side: sends queued scans one after the other, each frame stop-and-wait with
+/// resend on timeout, resuming from the host's offset after NACKs and reconnections. A scan
+/// is kStored only when the host ACKs its SCAN_END with state "stored".
+class ScanSender {
+ public:
+  explicit ScanSender(SenderOptions options = {});
+  void enqueue(std::uint64_t scan_id, PayloadFormat format, std::vector<std::uint8_t> payload);
+  /// Reads what arrived, reacts, and (re)sends; call once per step.
+  void poll(Link& link);
+  bool idle() const { return current_ >= queue_.size(); }
+  ScanOutcome outcome(std::uint64_t scan_id) const;
+  const std::map<std::uint64_t, std::string>& results() const { return results_; }
+  std::string failure(std::uint64_t scan_id) const;
+
+ private:
+  enum class Phase { kBegin, kChunks, kEnd };
+  struct Scan {
+    std::uint64_t id;
+    PayloadFormat format;
+    std::vector<std::uint8_t> payload;
+    Digest digest;
+    ScanOutcome outcome = ScanOutcome::kPending;
+    std::string failure;
+  };
+  void handle(const Frame& f);
+  void start_frame(FrameType type, std::vector<std::uint8_t> payload);
+  void send_next();
+  void finish(ScanOutcome outcome, std::string why = {});
+
+  SenderOptions options_;
+  std::vector<Scan> queue_;
+  std::size_t current_ = 0;
+  Phase phase_ = Phase::kBegin;
+  std::uint64_t offset_ = 0;
+  std::uint32_t next_sequence_ = 1;
+  std::optional<Frame> in_flight_;
+  std::vector<std::uint8_t> in_flight_bytes_;
+  int waited_ = 0, attempts_ = 0;
+  bool link_down_ = false, need_send_ = true;
+  FrameReader reader_;
+  std::map<std::uint64_t, std::string> results_;
+};
+
+/// A scan the host has stored: handed to `on_scan`, whose return value (JSON) goes back to the
+/// scanner in a RESULT frame (empty: none).
+using ScanHandler = std::function<std::string(const JournalRecord& scan)>;
+
+struct ReceiverOptions {
+  Limits limits;
+  std::size_t max_open_scans = 4;  ///< scans being received at once (NACK busy beyond)
+};
+
+/// The host side: reassembles scans from frames, verifies size and SHA-256, appends each to
+/// the journal (synced) before ACKing its SCAN_END, then calls the handler. A scan already in
+/// the journal is acknowledged as stored at once, so resends after a crash are harmless.
+class ScanReceiver {
+ public:
+  ScanReceiver(Journal& journal, ScanHandler on_scan, ReceiverOptions options = {});
+  /// Reads what arrived and answers; call once per step. Errors only from the journal.
+  Status poll(Link& link);
+  std::uint64_t stored() const { return stored_; }
+  const FrameReader& reader() const { return reader_; }
+
+ private:
+  struct Partial {
+    ScanBegin begin;
+    std::vector<std::uint8_t> data;
+  };
+  Status handle(const Frame& f, Link& link);
+  void reply(Link& link, FrameType type, std::vector<std::uint8_t> payload);
+
+  Journal& journal_;
+  ScanHandler on_scan_;
+  ReceiverOptions options_;
+  std::map<std::uint64_t, Partial> open_;
+  FrameReader reader_;
+  std::uint32_t next_sequence_ = 1;
+  std::uint64_t stored_ = 0;
+};
+
+}  // namespace turnstyle::bridge

@@ -1,0 +1,174 @@
+#include "turnstyle/bridge/journal.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+
+#include "turnstyle/checksum.h"
+
+namespace turnstyle::bridge {
+namespace {
+
+constexpr std::uint8_t kMagic[4] = {'T', 'S', 'J', 'R'};
+constexpr std::uint32_t kVersion = 1;
+constexpr std::size_t kHeaderBytes = 4 + 4 + 8 + 1 + 3 + 8 + 32;  // magic, version, id, format, pad, size, sha
+
+std::uint64_t get(const std::uint8_t* p, int n) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < n; ++i) v |= static_cast<std::uint64_t>(p[i]) << (8 * i);
+  return v;
+}
+
+/// The record at `at`, or its problem.
+bool parse_record(std::span<const std::uint8_t> b, std::size_t at, const Limits& limits, JournalRecord& r, std::size_t& size, std::string& why) {
+  if (b.size() - at < kHeaderBytes + 4) return why = "incomplete header", false;
+  const std::uint8_t* p = b.data() + at;
+  if (std::memcmp(p, kMagic, 4) != 0) return why = "bad magic", false;
+  if (get(p + 4, 4) != kVersion) return why = "unknown record version", false;
+  const std::uint64_t length = get(p + 20, 8);
+  if (length > limits.max_input_bytes) return why = "declared size over the limit", false;
+  if (length > b.size() - at - kHeaderBytes - 4) return why = "incomplete record", false;
+  size = kHeaderBytes + static_cast<std::size_t>(length) + 4;
+  if (crc32c(std::span(p, size - 4)) != static_cast<std::uint32_t>(get(p + size - 4, 4))) return why = "checksum mismatch", false;
+  r.scan_id = get(p + 8, 8);
+  r.format = static_cast<PayloadFormat>(p[16]);
+  std::memcpy(r.sha256.data(), p + 28, 32);
+  r.payload.assign(p + kHeaderBytes, p + kHeaderBytes + length);
+  if (sha256(r.payload) != r.sha256) return why = "payload digest mismatch", false;
+  r.file_offset = at;
+  return true;
+}
+
+Status errno_status(const std::string& what) { return Status(ErrorCode::kIoError, what + ": " + std::strerror(errno)); }
+
+}  // namespace
+
+std::vector<std::uint8_t> encode_journal_record(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload) {
+  std::vector<std::uint8_t> out(kMagic, kMagic + 4);
+  auto put = [&](std::uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+  };
+  put(kVersion, 4);
+  put(scan_id, 8);
+  put(static_cast<std::uint8_t>(format), 1);
+  put(0, 3);
+  put(payload.size(), 8);
+  const Digest d = sha256(payload);
+  out.insert(out.end(), d.begin(), d.end());
+  out.insert(out.end(), payload.begin(), payload.end());
+  put(crc32c(out), 4);
+  return out;
+}
+
+JournalContents parse_journal(std::span<const std::uint8_t> b, const Limits& limits) {
+  JournalContents c;
+  std::size_t at = 0;
+  while (at < b.size()) {
+    JournalRecord r;
+    std::size_t size = 0;
+    std::string why;
+    if (parse_record(b, at, limits, r, size, why)) {
+      c.records.push_back(std::move(r));
+      at += size;
+      c.valid_bytes = at;
+      continue;
+    }
+    // Damage: look for the next record that parses; none means a torn tail.
+    std::size_t next = at + 1;
+    bool found = false;
+    for (; next + 4 <= b.size(); ++next) {
+      if (std::memcmp(b.data() + next, kMagic, 4) != 0) continue;
+      JournalRecord probe;
+      std::size_t probe_size = 0;
+      std::string probe_why;
+      if (parse_record(b, next, limits, probe, probe_size, probe_why)) {
+        found = true;
+        break;
+      }
+    }
+    if (!found) {
+      c.torn_tail = true;
+      c.problems.push_back("torn record at offset " + std::to_string(at) + " (" + why + ", " + std::to_string(b.size() - at) + " bytes): skipped");
+      break;
+    }
+    c.problems.push_back("damaged record at offset " + std::to_string(at) + " (" + why + "): " + std::to_string(next - at) + " bytes skipped");
+    c.skipped_bytes += next - at;
+    at = next;
+  }
+  return c;
+}
+
+Result<JournalContents> read_journal(const std::filesystem::path& path, const Limits& limits) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return errno_status("journal '" + path.string() + "'");
+  std::vector<std::uint8_t> bytes;
+  std::uint8_t buffer[1 << 16];
+  while (true) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      ::close(fd);
+      return errno_status("journal '" + path.string() + "'");
+    }
+    if (n == 0) break;
+    if (bytes.size() + static_cast<std::size_t>(n) > limits.max_input_bytes * 64) {
+      ::close(fd);
+      return Status(ErrorCode::kLimitExceeded, "journal '" + path.string() + "' is larger than 64 × the payload limit");
+    }
+    bytes.insert(bytes.end(), buffer, buffer + n);
+  }
+  ::close(fd);
+  return parse_journal(bytes, limits);
+}
+
+Result<Journal> Journal::open(const std::filesystem::path& path, const Limits& limits) {
+  Journal j;
+  if (std::filesystem::exists(path)) {
+    TS_ASSIGN_OR_RETURN(j.recovered_, read_journal(path, limits));
+  }
+  j.fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (j.fd_ < 0) return errno_status("journal '" + path.string() + "'");
+  if (j.recovered_.torn_tail && ::ftruncate(j.fd_, static_cast<off_t>(j.recovered_.valid_bytes)) != 0) return errno_status("journal truncate");
+  if (::lseek(j.fd_, 0, SEEK_END) < 0) return errno_status("journal seek");
+  for (const JournalRecord& r : j.recovered_.records) j.ids_.push_back(r.scan_id);
+  std::sort(j.ids_.begin(), j.ids_.end());
+  return j;
+}
+
+Journal::Journal(Journal&& o) noexcept : fd_(o.fd_), recovered_(std::move(o.recovered_)), ids_(std::move(o.ids_)) { o.fd_ = -1; }
+
+Journal& Journal::operator=(Journal&& o) noexcept {
+  if (this != &o) {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = o.fd_, o.fd_ = -1;
+    recovered_ = std::move(o.recovered_);
+    ids_ = std::move(o.ids_);
+  }
+  return *this;
+}
+
+Journal::~Journal() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+Status Journal::append(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload) {
+  if (fd_ < 0) return Status(ErrorCode::kIoError, "journal is not open");
+  const std::vector<std::uint8_t> record = encode_journal_record(scan_id, format, payload);
+  std::size_t written = 0;
+  while (written < record.size()) {
+    const ssize_t n = ::write(fd_, record.data() + written, record.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return errno_status("journal append");
+    written += static_cast<std::size_t>(n);
+  }
+  if (::fdatasync(fd_) != 0) return errno_status("journal sync");
+  ids_.insert(std::upper_bound(ids_.begin(), ids_.end(), scan_id), scan_id);
+  return Status();
+}
+
+bool Journal::contains(std::uint64_t scan_id) const { return std::binary_search(ids_.begin(), ids_.end(), scan_id); }
+
+}  // namespace turnstyle::bridge

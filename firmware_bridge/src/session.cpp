@@ -1,0 +1,218 @@
+#include "turnstyle/bridge/session.h"
+
+#include <algorithm>
+
+#include "turnstyle/checksum.h"
+
+namespace turnstyle::bridge {
+
+ScanSender::ScanSender(SenderOptions options) : options_(options) {
+  options_.chunk_bytes = std::clamp<std::size_t>(options_.chunk_bytes, 1, kMaxChunkBytes);
+}
+
+void ScanSender::enqueue(std::uint64_t scan_id, PayloadFormat format, std::vector<std::uint8_t> payload) {
+  const Digest d = sha256(payload);
+  queue_.push_back({scan_id, format, std::move(payload), d, ScanOutcome::kPending, {}});
+}
+
+ScanOutcome ScanSender::outcome(std::uint64_t scan_id) const {
+  for (const Scan& s : queue_) {
+    if (s.id == scan_id) return s.outcome;
+  }
+  return ScanOutcome::kPending;
+}
+
+std::string ScanSender::failure(std::uint64_t scan_id) const {
+  for (const Scan& s : queue_) {
+    if (s.id == scan_id) return s.failure;
+  }
+  return {};
+}
+
+void ScanSender::finish(ScanOutcome outcome, std::string why) {
+  queue_[current_].outcome = outcome;
+  queue_[current_].failure = std::move(why);
+  ++current_;
+  phase_ = Phase::kBegin;
+  offset_ = 0;
+  in_flight_.reset();
+  need_send_ = true;
+}
+
+void ScanSender::start_frame(FrameType type, std::vector<std::uint8_t> payload) {
+  in_flight_ = Frame{type, next_sequence_++, std::move(payload)};
+  in_flight_bytes_ = encode_frame(*in_flight_).value();
+  attempts_ = 0;
+  waited_ = options_.timeout_steps;  // send at once
+}
+
+void ScanSender::send_next() {
+  const Scan& s = queue_[current_];
+  switch (phase_) {
+    case Phase::kBegin: start_frame(FrameType::kScanBegin, encode(ScanBegin{s.id, s.format, s.payload.size(), s.digest})); break;
+    case Phase::kChunks: {
+      const std::size_t n = std::min<std::size_t>(options_.chunk_bytes, s.payload.size() - offset_);
+      ScanChunk c{s.id, offset_, std::vector<std::uint8_t>(s.payload.begin() + static_cast<std::ptrdiff_t>(offset_),
+                                                           s.payload.begin() + static_cast<std::ptrdiff_t>(offset_ + n))};
+      start_frame(FrameType::kScanChunk, encode(c));
+      break;
+    }
+    case Phase::kEnd: start_frame(FrameType::kScanEnd, encode_scan_end(s.id)); break;
+  }
+}
+
+void ScanSender::handle(const Frame& f) {
+  if (f.type == FrameType::kResult) {
+    if (auto r = decode_result(f.payload); r.ok()) results_[r->scan_id] = r->json;
+    return;
+  }
+  if (idle() || !in_flight_) return;
+  const Scan& s = queue_[current_];
+  if (f.type == FrameType::kAck) {
+    auto a = decode_ack(f.payload);
+    if (!a.ok() || a->sequence != in_flight_->sequence || a->scan_id != s.id) return;  // stale or foreign
+    if (a->stored) return finish(ScanOutcome::kStored);
+    offset_ = std::min<std::uint64_t>(a->next_offset, s.payload.size());
+    phase_ = offset_ >= s.payload.size() ? Phase::kEnd : Phase::kChunks;
+    need_send_ = true;
+  } else if (f.type == FrameType::kNack) {
+    auto n = decode_nack(f.payload);
+    if (!n.ok() || n->sequence != in_flight_->sequence || n->scan_id != s.id) return;
+    switch (n->reason) {
+      case NackReason::kTooLarge: return finish(ScanOutcome::kFailed, "the host refused the scan as too large");
+      case NackReason::kUnknownScan: phase_ = Phase::kBegin, offset_ = 0; break;
+      case NackReason::kChecksum: phase_ = Phase::kChunks, offset_ = 0; break;
+      case NackReason::kGap: offset_ = std::min<std::uint64_t>(n->next_offset, s.payload.size()); phase_ = Phase::kChunks; break;
+      case NackReason::kBusy: return;  // resend after the timeout
+    }
+    if (phase_ == Phase::kChunks && offset_ >= s.payload.size()) phase_ = Phase::kEnd;
+    need_send_ = true;
+  }
+}
+
+void ScanSender::poll(Link& link) {
+  while (true) {
+    auto packet = link.receive();
+    if (!packet.ok()) {
+      link_down_ = true;
+      break;
+    }
+    if (!packet->has_value()) break;
+    if (!reader_.push(**packet).ok()) reader_.clear();
+    while (auto f = reader_.next()) handle(*f);
+  }
+  if (idle()) return;
+  if (need_send_) {
+    send_next();
+    need_send_ = false;
+  }
+  if (++waited_ < options_.timeout_steps) return;
+  if (attempts_ >= options_.max_attempts) {
+    return finish(ScanOutcome::kFailed, "no answer after " + std::to_string(attempts_) + " attempts of " + frame_type_name(in_flight_->type));
+  }
+  const Status sent = link.send(in_flight_bytes_);
+  ++attempts_;
+  waited_ = 0;
+  if (!sent.ok()) {
+    link_down_ = true;
+    return;
+  }
+  if (link_down_) {
+    // Reconnected: ask the host where this scan stands before sending more of it.
+    link_down_ = false;
+    reader_.clear();
+    if (in_flight_->type != FrameType::kScanBegin) {
+      phase_ = Phase::kBegin;
+      send_next();
+      link.send(in_flight_bytes_).ok();
+      ++attempts_;
+    }
+  }
+}
+
+ScanReceiver::ScanReceiver(Journal& journal, ScanHandler on_scan, ReceiverOptions options)
+    : journal_(journal), on_scan_(std::move(on_scan)), options_(options) {}
+
+void ScanReceiver::reply(Link& link, FrameType type, std::vector<std::uint8_t> payload) {
+  auto bytes = encode_frame(Frame{type, next_sequence_++, std::move(payload)});
+  if (bytes.ok()) link.send(*bytes).ok();  // a lost reply is recovered by the sender's resend
+}
+
+Status ScanReceiver::handle(const Frame& f, Link& link) {
+  auto ack = [&](std::uint64_t id, std::uint64_t next, bool stored) { reply(link, FrameType::kAck, encode(Ack{f.sequence, id, next, stored})); };
+  auto nack = [&](std::uint64_t id, std::uint64_t next, NackReason r) { reply(link, FrameType::kNack, encode(Nack{f.sequence, id, next, r})); };
+  switch (f.type) {
+    case FrameType::kHello: reply(link, FrameType::kHello, encode(Hello{kProtocolVersion, kProtocolVersion, kMaxChunkBytes, "turnstyle"})); break;
+    case FrameType::kPing: ack(0, 0, false); break;
+    case FrameType::kScanBegin: {
+      auto b = decode_scan_begin(f.payload);
+      if (!b.ok()) break;
+      if (journal_.contains(b->scan_id)) return ack(b->scan_id, b->total_size, true), Status();
+      if (b->total_size > options_.limits.max_input_bytes) return nack(b->scan_id, 0, NackReason::kTooLarge), Status();
+      auto it = open_.find(b->scan_id);
+      if (it != open_.end() && (it->second.begin.total_size != b->total_size || it->second.begin.sha256 != b->sha256)) {
+        open_.erase(it);  // a different payload under the same id: start over
+        it = open_.end();
+      }
+      if (it == open_.end()) {
+        if (open_.size() >= options_.max_open_scans) open_.erase(open_.begin());  // the oldest is abandoned
+        it = open_.emplace(b->scan_id, Partial{*b, {}}).first;
+      }
+      ack(b->scan_id, it->second.data.size(), false);
+      break;
+    }
+    case FrameType::kScanChunk: {
+      auto c = decode_scan_chunk(f.payload);
+      if (!c.ok()) break;
+      if (journal_.contains(c->scan_id)) return ack(c->scan_id, 0, true), Status();
+      auto it = open_.find(c->scan_id);
+      if (it == open_.end()) return nack(c->scan_id, 0, NackReason::kUnknownScan), Status();
+      Partial& p = it->second;
+      const std::uint64_t have = p.data.size();
+      if (c->offset > have) return nack(c->scan_id, have, NackReason::kGap), Status();
+      if (c->offset == have) {
+        if (have + c->data.size() > p.begin.total_size) return nack(c->scan_id, have, NackReason::kGap), Status();
+        p.data.insert(p.data.end(), c->data.begin(), c->data.end());
+      }
+      ack(c->scan_id, p.data.size(), false);
+      break;
+    }
+    case FrameType::kScanEnd: {
+      auto id = decode_scan_end(f.payload);
+      if (!id.ok()) break;
+      if (journal_.contains(*id)) return ack(*id, 0, true), Status();
+      auto it = open_.find(*id);
+      if (it == open_.end()) return nack(*id, 0, NackReason::kUnknownScan), Status();
+      Partial& p = it->second;
+      if (p.data.size() != p.begin.total_size) return nack(*id, p.data.size(), NackReason::kGap), Status();
+      if (sha256(p.data) != p.begin.sha256) {
+        p.data.clear();
+        return nack(*id, 0, NackReason::kChecksum), Status();
+      }
+      // Journal (synced) first; only then is the scan acknowledged as ours.
+      TS_RETURN_IF_ERROR(journal_.append(*id, p.begin.format, p.data));
+      ++stored_;
+      JournalRecord record{*id, p.begin.format, p.begin.sha256, std::move(p.data), 0};
+      open_.erase(it);
+      ack(*id, record.payload.size(), true);
+      if (on_scan_) {
+        std::string json = on_scan_(record);
+        if (!json.empty()) reply(link, FrameType::kResult, encode(ScanResult{*id, std::move(json)}));
+      }
+      break;
+    }
+    default: break;  // ACK, NACK, RESULT, ERROR are not for the host
+  }
+  return Status();
+}
+
+Status ScanReceiver::poll(Link& link) {
+  while (true) {
+    auto packet = link.receive();
+    if (!packet.ok() || !packet->has_value()) return Status();
+    if (!reader_.push(**packet).ok()) reader_.clear();
+    while (auto f = reader_.next()) TS_RETURN_IF_ERROR(handle(*f, link));
+  }
+}
+
+}  // namespace turnstyle::bridge

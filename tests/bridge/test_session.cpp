@@ -1,0 +1,226 @@
+// Scan transfer over the loopback link: byte-exact delivery under thousands of injected
+// faults, journaling before acknowledgement, resumption after a receiver restart, and the
+// journal's recovery from torn and damaged records.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include <doctest/doctest.h>
+
+#include "turnstyle/bridge/journal.h"
+#include "turnstyle/bridge/link.h"
+#include "turnstyle/bridge/session.h"
+#include "turnstyle/random.h"
+
+using namespace turnstyle;
+using namespace turnstyle::bridge;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path temp_journal(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("turnstyle_" + name + "_" + std::to_string(::getpid()) + ".journal");
+  fs::remove(p);
+  return p;
+}
+
+std::vector<std::uint8_t> random_payload(Rng& rng, std::size_t max) {
+  std::vector<std::uint8_t> b(1 + rng.below(max));
+  for (auto& x : b) x = static_cast<std::uint8_t>(rng.below(256));
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("session: scans arrive byte-exact and journaled over a clean link") {
+  const fs::path path = temp_journal("clean");
+  auto journal = Journal::open(path);
+  REQUIRE(journal.ok());
+  std::map<std::uint64_t, std::vector<std::uint8_t>> sent, delivered;
+  ScanReceiver receiver(*journal, [&](const JournalRecord& r) {
+    delivered[r.scan_id] = r.payload;
+    return "{\"scan\":" + std::to_string(r.scan_id) + "}";
+  });
+  ScanSender sender({.chunk_bytes = 8192});
+  LoopbackLink link;
+  Rng rng(1);
+  for (std::uint64_t id = 1; id <= 12; ++id) {
+    sent[id] = random_payload(rng, 100000);
+    sender.enqueue(id, PayloadFormat::kGlb, sent[id]);
+  }
+  for (int step = 0; step < 100000 && !sender.idle(); ++step) {
+    sender.poll(link.device());
+    REQUIRE(receiver.poll(link.host()).ok());
+    link.step();
+  }
+  for (int step = 0; step < 10; ++step) sender.poll(link.device()), link.step();  // collect RESULTs
+  REQUIRE(sender.idle());
+  CHECK(delivered == sent);
+  for (const auto& [id, bytes] : sent) {
+    CHECK(sender.outcome(id) == ScanOutcome::kStored);
+    CHECK(sender.results().at(id) == "{\"scan\":" + std::to_string(id) + "}");
+  }
+  auto contents = read_journal(path);
+  REQUIRE(contents.ok());
+  REQUIRE(contents->records.size() == sent.size());
+  for (const JournalRecord& r : contents->records) CHECK(r.payload == sent.at(r.scan_id));
+  fs::remove(path);
+}
+
+TEST_CASE("session: over 10 000 injected faults, every scan is stored byte-exact or reported failed, none corrupted or lost") {
+  const fs::path path = temp_journal("faults");
+  auto journal = Journal::open(path);
+  REQUIRE(journal.ok());
+  std::map<std::uint64_t, std::vector<std::uint8_t>> sent;
+  std::map<std::uint64_t, int> deliveries;
+  int corrupted = 0;
+  ScanReceiver receiver(*journal, [&](const JournalRecord& r) {
+    ++deliveries[r.scan_id];
+    if (r.payload != sent.at(r.scan_id)) ++corrupted;
+    return std::string();
+  });
+  LoopbackLink link({.drop = 0.08, .duplicate = 0.05, .reorder = 0.05, .bit_flip = 0.06, .truncate = 0.04, .stall = 0.05,
+                     .disconnect = 0.004, .stall_steps = 9, .disconnect_steps = 15, .seed = 7});
+  ScanSender sender({.chunk_bytes = 2048, .timeout_steps = 6, .max_attempts = 60});
+  Rng rng(2);
+  std::uint64_t id = 0;
+  while (link.faults().total() < 10000 && id < 5000) {
+    for (int k = 0; k < 10; ++k) {
+      ++id;
+      sent[id] = random_payload(rng, 40000);
+      sender.enqueue(id, PayloadFormat::kDraco, sent[id]);
+    }
+    for (int step = 0; step < 2000000 && !sender.idle(); ++step) {
+      sender.poll(link.device());
+      REQUIRE(receiver.poll(link.host()).ok());
+      link.step();
+    }
+    REQUIRE(sender.idle());
+  }
+  const FaultCounts& f = link.faults();
+  MESSAGE("faults: ", f.total(), " (dropped ", f.dropped, ", duplicated ", f.duplicated, ", reordered ", f.reordered, ", bit flips ",
+          f.bit_flipped, ", truncated ", f.truncated, ", stalls ", f.stalled, ", disconnects ", f.disconnects, ") over ",
+          link.packets_sent(), " packets, ", sent.size(), " scans");
+  CHECK(f.total() >= 10000);
+  CHECK(corrupted == 0);
+  auto contents = read_journal(path);
+  REQUIRE(contents.ok());
+  std::map<std::uint64_t, int> journaled;
+  for (const JournalRecord& r : contents->records) {
+    ++journaled[r.scan_id];
+    CHECK(r.payload == sent.at(r.scan_id));
+  }
+  int stored = 0, failed = 0;
+  for (const auto& [scan, bytes] : sent) {
+    const ScanOutcome o = sender.outcome(scan);
+    CHECK(o != ScanOutcome::kPending);
+    if (o == ScanOutcome::kStored) {
+      ++stored;
+      CHECK(journaled[scan] == 1);  // acknowledged ⇒ in the journal, once
+    } else {
+      ++failed;
+      CHECK_FALSE(sender.failure(scan).empty());
+    }
+    CHECK(deliveries[scan] <= 1);
+  }
+  MESSAGE(stored, " scans stored, ", failed, " reported failed");
+  CHECK(stored > static_cast<int>(sent.size()) * 9 / 10);
+  fs::remove(path);
+}
+
+TEST_CASE("session: a receiver restarted mid-transfer recovers its journal and the sender resumes") {
+  const fs::path path = temp_journal("restart");
+  std::map<std::uint64_t, std::vector<std::uint8_t>> sent;
+  ScanSender sender({.chunk_bytes = 4096, .timeout_steps = 4, .max_attempts = 1000});
+  Rng rng(3);
+  for (std::uint64_t id = 1; id <= 20; ++id) {
+    sent[id] = random_payload(rng, 30000);
+    sender.enqueue(id, PayloadFormat::kPly, sent[id]);
+  }
+  LoopbackLink link;
+  for (int restart = 0; restart < 8 && !sender.idle(); ++restart) {
+    auto journal = Journal::open(path);  // "after a crash": the previous receiver is gone
+    REQUIRE(journal.ok());
+    ScanReceiver receiver(*journal, {});
+    const int steps = 50 + static_cast<int>(rng.below(400));
+    for (int step = 0; step < steps && !sender.idle(); ++step) {
+      sender.poll(link.device());
+      REQUIRE(receiver.poll(link.host()).ok());
+      link.step();
+    }
+  }
+  {
+    auto journal = Journal::open(path);
+    REQUIRE(journal.ok());
+    ScanReceiver receiver(*journal, {});
+    for (int step = 0; step < 200000 && !sender.idle(); ++step) {
+      sender.poll(link.device());
+      REQUIRE(receiver.poll(link.host()).ok());
+      link.step();
+    }
+  }
+  REQUIRE(sender.idle());
+  auto contents = read_journal(path);
+  REQUIRE(contents.ok());
+  CHECK(contents->records.size() == sent.size());
+  for (const JournalRecord& r : contents->records) CHECK(r.payload == sent.at(r.scan_id));
+  for (const auto& [id, bytes] : sent) CHECK(sender.outcome(id) == ScanOutcome::kStored);
+  fs::remove(path);
+}
+
+TEST_CASE("journal: a torn last record is detected, reported and cut off, a damaged middle record skipped") {
+  const fs::path path = temp_journal("torn");
+  Rng rng(4);
+  std::vector<std::vector<std::uint8_t>> payloads;
+  {
+    auto j = Journal::open(path);
+    REQUIRE(j.ok());
+    for (std::uint64_t id = 1; id <= 5; ++id) {
+      payloads.push_back(random_payload(rng, 5000));
+      REQUIRE(j->append(id, PayloadFormat::kGlb, payloads.back()).ok());
+    }
+  }
+  const auto full = fs::file_size(path);
+  auto all = read_journal(path);
+  REQUIRE(all.ok());
+  REQUIRE(all->records.size() == 5);
+  const std::uint64_t last_start = all->records.back().file_offset;
+  // Cut inside the last record at many points: four records survive, the tear is reported.
+  for (std::uint64_t cut = last_start + 1; cut < full; cut += std::max<std::uint64_t>(1, (full - last_start) / 17)) {
+    fs::resize_file(path, cut);
+    auto j = Journal::open(path);
+    REQUIRE(j.ok());
+    CHECK(j->recovered().records.size() == 4);
+    CHECK(j->recovered().torn_tail);
+    REQUIRE(j->recovered().problems.size() == 1);
+    CHECK(j->recovered().problems[0].find("torn record at offset " + std::to_string(last_start)) != std::string::npos);
+    CHECK(fs::file_size(path) == last_start);  // cut off on open
+    REQUIRE(j->append(5, PayloadFormat::kGlb, payloads[4]).ok());  // and the next append is clean
+  }
+  auto again = read_journal(path);
+  REQUIRE(again.ok());
+  CHECK(again->records.size() == 5);
+  CHECK_FALSE(again->torn_tail);
+  // A flipped byte inside record 2: it is skipped, the others are kept.
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(again->records[1].file_offset + 100));
+    f.put('\x7f');
+  }
+  auto damaged = read_journal(path);
+  REQUIRE(damaged.ok());
+  CHECK(damaged->records.size() == 4);
+  CHECK_FALSE(damaged->torn_tail);
+  CHECK(damaged->skipped_bytes > 0);
+  CHECK(damaged->records[1].scan_id == 3);
+  CHECK(read_journal("/nonexistent/x.journal").status().code() == ErrorCode::kIoError);
+  // A declared size over the limit is refused without allocating.
+  auto record = encode_journal_record(9, PayloadFormat::kGlb, std::vector<std::uint8_t>(10, 1));
+  for (int k = 0; k < 8; ++k) record[20 + static_cast<std::size_t>(k)] = 0xFF;
+  const JournalContents huge = parse_journal(record);
+  CHECK(huge.records.empty());
+  CHECK(huge.torn_tail);
+  fs::remove(path);
+}
