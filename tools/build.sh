@@ -50,7 +50,7 @@ case "$mode" in
       echo "== libFuzzer, ${seconds}s per target"
       CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTURNSTYLE_BUILD_FUZZERS=ON \
         -DTURNSTYLE_SANITIZE=address,undefined -DTURNSTYLE_BUILD_TOOLS=OFF >/dev/null
-      cmake --build build-fuzz -j "$jobs" --target fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats
+      cmake --build build-fuzz -j "$jobs" --target fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats fuzz_frames fuzz_journal
       tests/fuzz/run_fuzzers.sh build-fuzz "$seconds"
     fi
     ;;

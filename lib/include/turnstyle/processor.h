@@ -19,7 +19,7 @@
 
 namespace turnstyle {
 
-class Model;
+struct Model;
 struct Classification;
 
 /// What to compute for each shape; a Model stores the options its features were made with.
