@@ -11,6 +11,7 @@ add_executable(turnstyle_cli
   cli/main.cpp
   cli/outline_svg.cpp
   cli/replace.cpp
+  cli/replay.cpp
   cli/report.cpp
   cli/sort.cpp
   cli/synth.cpp

@@ -92,6 +92,12 @@ Status FrameReader::push(std::span<const std::uint8_t> bytes) {
   return Status();
 }
 
+void FrameReader::end_transfer() {
+  dropped_bytes_ += buffered();
+  if (buffered() > 0) ++bad_frames_;
+  clear();
+}
+
 std::optional<Frame> FrameReader::next() {
   while (buffered() >= kFrameHeaderBytes) {
     const std::uint8_t* p = buffer_.data() + start_;

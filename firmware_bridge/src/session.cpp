@@ -100,6 +100,7 @@ void ScanSender::poll(Link& link) {
     if (!packet->has_value()) break;
     if (!reader_.push(**packet).ok()) reader_.clear();
     while (auto f = reader_.next()) handle(*f);
+    reader_.end_transfer();
   }
   if (idle()) return;
   if (need_send_) {
@@ -212,6 +213,7 @@ Status ScanReceiver::poll(Link& link) {
     if (!packet.ok() || !packet->has_value()) return Status();
     if (!reader_.push(**packet).ok()) reader_.clear();
     while (auto f = reader_.next()) TS_RETURN_IF_ERROR(handle(*f, link));
+    reader_.end_transfer();
   }
 }
 

@@ -5,10 +5,13 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
+
+#include "turnstyle/bridge/journal.h"
 
 namespace fs = std::filesystem;
 
@@ -140,4 +143,46 @@ TEST_CASE("cli: replace ranks the styles of a full library — bad models and ma
   CHECK(run("train " + (d / "missing.csv").string() + " -o " + (d / "x.model").string() + " --quiet").code != 0);
   CHECK_FALSE(fs::exists(d / "x.model"));
   CHECK(run("train " + (d / "manifest.csv").string()).code == 2);  // no -o
+}
+
+TEST_CASE("cli: replay processes a recorded session, with and without a model, and reports a torn tail") {
+  const fs::path d = dataset();
+  const fs::path journal_path = d / "session.journal";
+  fs::remove(journal_path);
+  {
+    auto journal = turnstyle::bridge::Journal::open(journal_path);
+    REQUIRE(journal.ok());
+    std::uint64_t id = 100;
+    for (const char* file : {"set01_pawn.glb", "set02_rook.glb", "set03_king.glb"}) {
+      std::ifstream in(d / file, std::ios::binary);
+      const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      REQUIRE(journal->append(id++, turnstyle::bridge::PayloadFormat::kGlb, bytes).ok());
+    }
+    const std::vector<std::uint8_t> junk = {1, 2, 3};
+    REQUIRE(journal->append(id++, turnstyle::bridge::PayloadFormat::kGlb, junk).ok());  // not a mesh
+  }
+  Run r = run("replay " + journal_path.string() + " --json");
+  REQUIRE(r.code == 0);
+  std::istringstream lines(r.out);
+  std::string line;
+  std::vector<nlohmann::json> results;
+  while (std::getline(lines, line)) results.push_back(nlohmann::json::parse(line));
+  REQUIRE(results.size() == 4);
+  CHECK(results[0]["scan_id"] == 100);
+  CHECK(results[0]["vertices"].get<int>() > 1000);
+  CHECK(results[0]["symmetry_score"].get<double>() > 0.9);
+  CHECK(results[3].contains("error"));
+  const std::string model = (d / "replay.model").string();
+  REQUIRE(run("train " + (d / "manifest.csv").string() + " -o " + model + " --descriptors outline --quiet").code == 0);
+  Run m = run("replay " + journal_path.string() + " --model " + model + " --json");
+  REQUIRE(m.code == 0);
+  const auto first = nlohmann::json::parse(m.out.substr(0, m.out.find('\n')));
+  CHECK(first["function"] == "pawn");
+  CHECK(first["style"] == "set01");
+  // A torn last record: the intact scans are still replayed.
+  fs::resize_file(journal_path, fs::file_size(journal_path) - 2);
+  Run torn = run("replay " + journal_path.string() + " --json");
+  REQUIRE(torn.code == 0);
+  CHECK(std::count(torn.out.begin(), torn.out.end(), '\n') == 3);
+  CHECK(run("replay /nonexistent.journal").code != 0);
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <iostream>
 #include <mutex>
 #include <unistd.h>
@@ -135,19 +136,22 @@ void Progress::draw(bool final) {
   std::cerr << (tty_ ? "\r" : "") << label_ << ' ' << bar << ' ' << count_ << '/' << total_ << eta << (final ? "\n" : "   ") << std::flush;
 }
 
-Result<std::vector<ShapeFeatures>> manifest_features(const std::vector<io::ManifestEntry>& entries, const FeatureOptions& options,
-                                                     unsigned threads, bool quiet) {
+namespace {
+
+/// Features of `count` shapes whose mesh `load(i)` returns, in parallel, with a progress bar.
+Result<std::vector<ShapeFeatures>> features_of(std::size_t count, const std::function<Result<io::ImportedMesh>(std::size_t)>& load,
+                                               const std::function<std::string(std::size_t)>& name, const FeatureOptions& options,
+                                               unsigned threads, bool quiet) {
   FeatureOptions per_shape = options;
   per_shape.threads = 1;  // parallel over shapes instead
   const Processor processor(per_shape);
-  std::vector<ShapeFeatures> out(entries.size());
-  Progress progress("features", entries.size(), quiet);
-  Status s = parallel_for(entries.size(), threads, [&](std::size_t i) -> Status {
-    const io::ManifestEntry& e = entries[i];
-    auto mesh = io::read_mesh(e.file);
-    if (!mesh.ok()) return mesh.status().with_context(e.path + " (manifest line " + std::to_string(e.line) + ")");
+  std::vector<ShapeFeatures> out(count);
+  Progress progress("features", count, quiet);
+  Status s = parallel_for(count, threads, [&](std::size_t i) -> Status {
+    auto mesh = load(i);
+    if (!mesh.ok()) return mesh.status().with_context(name(i));
     auto f = processor.features(mesh->mesh);
-    if (!f.ok()) return f.status().with_context(e.path + " (manifest line " + std::to_string(e.line) + ")");
+    if (!f.ok()) return f.status().with_context(name(i));
     out[i] = std::move(*f);
     progress.tick();
     return Status();
@@ -155,6 +159,22 @@ Result<std::vector<ShapeFeatures>> manifest_features(const std::vector<io::Manif
   progress.done();
   if (!s.ok()) return s;
   return out;
+}
+
+}  // namespace
+
+Result<std::vector<ShapeFeatures>> manifest_features(const std::vector<io::ManifestEntry>& entries, const FeatureOptions& options,
+                                                     unsigned threads, bool quiet) {
+  return features_of(
+      entries.size(), [&](std::size_t i) { return io::read_mesh(entries[i].file); },
+      [&](std::size_t i) { return entries[i].path + " (manifest line " + std::to_string(entries[i].line) + ")"; }, options, threads, quiet);
+}
+
+Result<std::vector<ShapeFeatures>> payload_features(const std::vector<std::string>& names, const std::vector<std::vector<std::uint8_t>>& payloads,
+                                                    const FeatureOptions& options, unsigned threads, bool quiet) {
+  return features_of(
+      payloads.size(), [&](std::size_t i) { return io::decode_mesh(payloads[i]); }, [&](std::size_t i) { return names[i]; }, options, threads,
+      quiet);
 }
 
 Result<Model> load_model(const std::string& path) {

@@ -61,6 +61,9 @@ class Progress {
 /// `threads` shapes at a time. The first failing entry's error names its path and line.
 Result<std::vector<ShapeFeatures>> manifest_features(const std::vector<io::ManifestEntry>& entries, const FeatureOptions& options,
                                                      unsigned threads, bool quiet);
+/// Features of scans given as payload bytes (what arrived over the link), as above.
+Result<std::vector<ShapeFeatures>> payload_features(const std::vector<std::string>& names, const std::vector<std::vector<std::uint8_t>>& payloads,
+                                                    const FeatureOptions& options, unsigned threads, bool quiet);
 /// Reads and validates a model file.
 Result<Model> load_model(const std::string& path);
 /// Worker count from --threads (0 / absent = hardware concurrency).
@@ -75,6 +78,7 @@ Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem
 Result<std::vector<io::ManifestEntry>> write_teeth_dataset(const std::filesystem::path& dir, std::uint64_t seed);
 
 int cmd_train(const std::vector<std::string>& args);
+int cmd_replay(const std::vector<std::string>& args);
 int cmd_classify(const std::vector<std::string>& args);
 int cmd_sort(const std::vector<std::string>& args);
 int cmd_replace(const std::vector<std::string>& args);

@@ -1,6 +1,7 @@
 // `turnstyle demo [--report DIR] [--quick] [--threads N] [--quiet]`: the main job on
-// built-in data. Synthesizes chess sets and teeth into a temporary folder, hands every scan
-// (a Draco-compressed GLB, as the scanner sends it) to the Processor, runs the chess sorting
+// built-in data. Synthesizes chess sets and teeth into a temporary folder, streams every scan
+// (a Draco-compressed GLB) from the scanner simulator over the bridge's loopback link into the
+// host's journal, hands what arrived to the Processor, runs the chess sorting
 // protocol with outline curves and with 3D descriptors, the teeth consistency and
 // replacement experiments, prints a summary and writes an HTML report.
 #include <unistd.h>
@@ -9,10 +10,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 
 #include "cli.h"
 #include "experiments.h"
 #include "report.h"
+#include "turnstyle/bridge/journal.h"
+#include "turnstyle/bridge/link.h"
+#include "turnstyle/bridge/session.h"
+#include "turnstyle/io/mesh_io.h"
 
 namespace turnstyle::cli {
 namespace {
@@ -29,6 +35,60 @@ struct TemporaryFolder {
     std::filesystem::remove_all(path, ec);
   }
 };
+
+/// The scans of a manifest sent by the scanner simulator over the loopback link (with a few
+/// injected faults) to the host's receiver, which journals them: what arrives, in manifest
+/// order, checked byte-exact against the files.
+struct Transfer {
+  std::vector<TrainingShape> shapes;  ///< labels only; features come later
+  std::vector<std::vector<std::uint8_t>> payloads;
+  std::vector<std::string> names;
+  bridge::FaultCounts faults;
+  std::uint64_t packets = 0;
+};
+
+Result<Transfer> transfer_dataset(const std::filesystem::path& manifest, const std::filesystem::path& journal_path, std::uint64_t seed) {
+  TS_ASSIGN_OR_RETURN(std::vector<io::ManifestEntry> entries, io::read_manifest(manifest));
+  TS_ASSIGN_OR_RETURN(bridge::Journal journal, bridge::Journal::open(journal_path));
+  bridge::LoopbackLink link({.drop = 0.02, .duplicate = 0.01, .reorder = 0.01, .bit_flip = 0.01, .truncate = 0.01, .stall = 0.01, .seed = seed});
+  bridge::ScanSender scanner;
+  std::map<std::uint64_t, std::vector<std::uint8_t>> received;
+  bridge::ScanReceiver host(journal, [&](const bridge::JournalRecord& r) {
+    received[r.scan_id] = r.payload;
+    return std::string();
+  });
+  Transfer t;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    TS_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes, io::read_file_bytes(entries[i].file, std::size_t{1} << 30));
+    scanner.enqueue(i + 1, bridge::PayloadFormat::kGlb, bytes);
+    t.payloads.push_back(std::move(bytes));
+  }
+  for (std::uint64_t step = 0; !scanner.idle(); ++step) {
+    if (step > 50'000'000) return Status(ErrorCode::kTimeout, "demo: the loopback transfer did not finish");
+    scanner.poll(link.device());
+    TS_RETURN_IF_ERROR(host.poll(link.host()));
+    link.step();
+  }
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    if (scanner.outcome(i + 1) != bridge::ScanOutcome::kStored) {
+      return Status(ErrorCode::kDeviceError, "demo: scan " + entries[i].path + " failed over the link: " + scanner.failure(i + 1));
+    }
+    if (received[i + 1] != t.payloads[i]) return Status(ErrorCode::kInternal, "demo: scan " + entries[i].path + " arrived altered");
+    t.shapes.push_back({entries[i].path, entries[i].style, entries[i].function, {}});
+    t.names.push_back(entries[i].path);
+    t.payloads[i] = std::move(received[i + 1]);
+  }
+  t.faults = link.faults();
+  t.packets = link.packets_sent();
+  return t;
+}
+
+/// Features of the transferred scans, attached to their labelled shapes.
+Result<std::vector<TrainingShape>> transferred_features(Transfer& t, const FeatureOptions& options, unsigned threads, bool quiet) {
+  TS_ASSIGN_OR_RETURN(std::vector<ShapeFeatures> features, payload_features(t.names, t.payloads, options, threads, quiet));
+  for (std::size_t i = 0; i < features.size(); ++i) t.shapes[i].features = std::move(features[i]);
+  return std::move(t.shapes);
+}
 
 }  // namespace
 
@@ -55,17 +115,28 @@ int cmd_demo(const std::vector<std::string>& argv) {
                                   " teeth (Draco GLB)",
                               seconds_since(t));
 
-  // Every scan through the Processor: outline curves and descriptors for the chess pieces,
-  // descriptors for the teeth.
+  // Every scan over the bridge: the scanner simulator sends it through the loopback link (a
+  // few faults injected), the host journals it; then the Processor: outline curves and
+  // descriptors for the chess pieces, descriptors for the teeth.
+  t = std::chrono::steady_clock::now();
+  auto chess_link = transfer_dataset(data.path / "chess" / "manifest.csv", data.path / "chess.journal", 11);
+  if (!chess_link.ok()) return fail(chess_link.status());
+  auto teeth_link = transfer_dataset(data.path / "teeth" / "manifest.csv", data.path / "teeth.journal", 12);
+  if (!teeth_link.ok()) return fail(teeth_link.status());
+  const std::uint64_t faults = chess_link->faults.total() + teeth_link->faults.total();
+  const std::uint64_t packets = chess_link->packets + teeth_link->packets;
+  report.timings.emplace_back("scanner → host over the loopback bridge (" + std::to_string(packets) + " packets, " + std::to_string(faults) +
+                                  " injected faults recovered), journaled",
+                              seconds_since(t));
   t = std::chrono::steady_clock::now();
   FeatureOptions chess_options;
   FeatureOptions teeth_options = teeth_features();
   if (quick) chess_options.descriptor_base_points = teeth_options.descriptor_base_points = 300;
-  auto chess = labelled_features((data.path / "chess" / "manifest.csv").string(), chess_options, *threads, quiet);
+  auto chess = transferred_features(*chess_link, chess_options, *threads, quiet);
   if (!chess.ok()) return fail(chess.status());
   report.timings.emplace_back("chess: decode + prepare + outline + descriptors", seconds_since(t));
   t = std::chrono::steady_clock::now();
-  auto teeth = labelled_features((data.path / "teeth" / "manifest.csv").string(), teeth_options, *threads, quiet);
+  auto teeth = transferred_features(*teeth_link, teeth_options, *threads, quiet);
   if (!teeth.ok()) return fail(teeth.status());
   report.timings.emplace_back("teeth: decode + prepare + descriptors", seconds_since(t));
 
@@ -101,6 +172,8 @@ int cmd_demo(const std::vector<std::string>& argv) {
   };
   std::printf("turnstyle demo: %zu chess pieces (%d sets), %zu teeth (12 styles), %.1f s\n", report.chess_outline.model.size(), sets,
               report.teeth.model.size(), report.timings.back().second);
+  std::printf("bridge: every scan sent over the loopback link and journaled; %llu packets, %llu injected faults recovered\n",
+              static_cast<unsigned long long>(packets), static_cast<unsigned long long>(faults));
   std::printf("chess sorting, mean mismatches per run of %zu (thesis: outline 17.6/10.4/11.2, multi-step 14.8/8.7/9.6)\n",
               report.chess_outline.single.size());
   line("outline curves, single-step", report.chess_outline.single);

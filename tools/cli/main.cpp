@@ -52,6 +52,9 @@ commands:
   experiment teeth --data DIR [--json]
         consistency weights and TCF, TCF per training subset (Table 7.10), and
         replacement queries for held-out mouths (§7.5.3)
+  replay JOURNAL [--model MODEL] [--json]
+        processes a recorded session (the bridge's journal) offline: one result
+        per scan (counts, timings, and the labels when a model is given)
   demo [--report DIR] [--quick] [--threads N] [--quiet]
         the main job on built-in data: synthesizes chess sets and teeth, sends
         every scan (Draco GLB) through the Processor, sorts the chess pieces
@@ -90,6 +93,7 @@ int main(int argc, char** argv) {
     if (command == "sort") return turnstyle::cli::cmd_sort(rest);
     if (command == "replace") return turnstyle::cli::cmd_replace(rest);
     if (command == "experiment") return turnstyle::cli::cmd_experiment(rest);
+    if (command == "replay") return turnstyle::cli::cmd_replay(rest);
   } catch (const std::exception& e) {
     std::cerr << "turnstyle: internal error: " << e.what() << '\n';
     return 1;

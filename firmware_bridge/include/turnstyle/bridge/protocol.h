@@ -38,6 +38,10 @@ class FrameReader {
   Status push(std::span<const std::uint8_t> bytes);
   /// The next complete, verified frame, or nullopt when more bytes are needed.
   std::optional<Frame> next();
+  /// A transfer ended: bytes of a frame still incomplete are dropped (every frame travels in
+  /// one transfer, so they belong to a damaged one). Without this a corrupted length field
+  /// could hold the reader waiting for up to 64 KiB of later traffic.
+  void end_transfer();
   std::size_t buffered() const { return buffer_.size() - start_; }
   std::uint64_t bad_frames() const { return bad_frames_; }
   std::uint64_t dropped_bytes() const { return dropped_bytes_; }
