@@ -29,7 +29,9 @@ case "$mode" in
 
     echo "== sanitizers (address, undefined)"
     build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTURNSTYLE_SANITIZE=address,undefined -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
-    (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j "$jobs")
+    # The demo itself runs in the Release build above; under the sanitizers its stages are
+    # covered by the unit and CLI suites (a quick demo takes over 15 minutes there on 2 cores).
+    (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j "$jobs" -E "^(cli_demo|demo_report_in_chromium)$")
 
     echo "== install + find_package consumer"
     rm -rf build/stage build-consumer
