@@ -46,7 +46,8 @@ Status errno_status(const std::string& what) { return Status(ErrorCode::kIoError
 
 }  // namespace
 
-std::vector<std::uint8_t> encode_journal_record(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload) {
+std::vector<std::uint8_t> encode_journal_record(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload,
+                                                const Digest* digest) {
   std::vector<std::uint8_t> out(kMagic, kMagic + 4);
   auto put = [&](std::uint64_t v, int n) {
     for (int i = 0; i < n; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
@@ -56,7 +57,7 @@ std::vector<std::uint8_t> encode_journal_record(std::uint64_t scan_id, PayloadFo
   put(static_cast<std::uint8_t>(format), 1);
   put(0, 3);
   put(payload.size(), 8);
-  const Digest d = sha256(payload);
+  const Digest d = digest != nullptr ? *digest : sha256(payload);
   out.insert(out.end(), d.begin(), d.end());
   out.insert(out.end(), payload.begin(), payload.end());
   put(crc32c(out), 4);
@@ -154,9 +155,9 @@ Journal::~Journal() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-Status Journal::append(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload) {
+Status Journal::append(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload, const Digest* digest) {
   if (fd_ < 0) return Status(ErrorCode::kIoError, "journal is not open");
-  const std::vector<std::uint8_t> record = encode_journal_record(scan_id, format, payload);
+  const std::vector<std::uint8_t> record = encode_journal_record(scan_id, format, payload, digest);
   std::size_t written = 0;
   while (written < record.size()) {
     const ssize_t n = ::write(fd_, record.data() + written, record.size() - written);

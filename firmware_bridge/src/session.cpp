@@ -191,7 +191,7 @@ Status ScanReceiver::handle(const Frame& f, Link& link) {
         return nack(*id, 0, NackReason::kChecksum), Status();
       }
       // Journal (synced) first; only then is the scan acknowledged as ours.
-      TS_RETURN_IF_ERROR(journal_.append(*id, p.begin.format, p.data));
+      TS_RETURN_IF_ERROR(journal_.append(*id, p.begin.format, p.data, &p.begin.sha256));
       ++stored_;
       JournalRecord record{*id, p.begin.format, p.begin.sha256, std::move(p.data), 0};
       open_.erase(it);

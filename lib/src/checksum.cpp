@@ -1,26 +1,42 @@
 #include "turnstyle/checksum.h"
 
+#include <algorithm>
 #include <array>
+#include <cstring>
 
 namespace turnstyle {
 namespace {
 
-constexpr std::array<std::uint32_t, 256> make_table() {
-  std::array<std::uint32_t, 256> t{};
+/// Slicing-by-8 tables: kTables[0] is the classic byte table; kTables[k][b] is the CRC of
+/// byte b followed by k zero bytes, so eight input bytes fold in with eight lookups.
+constexpr std::array<std::array<std::uint32_t, 256>, 8> make_tables() {
+  std::array<std::array<std::uint32_t, 256>, 8> t{};
   for (std::uint32_t i = 0; i < 256; ++i) {
     std::uint32_t c = i;
     for (int k = 0; k < 8; ++k) c = (c & 1) ? (c >> 1) ^ 0x82F63B78u : c >> 1;
-    t[i] = c;
+    t[0][i] = c;
+  }
+  for (std::size_t k = 1; k < 8; ++k) {
+    for (std::size_t i = 0; i < 256; ++i) t[k][i] = (t[k - 1][i] >> 8) ^ t[0][t[k - 1][i] & 0xFF];
   }
   return t;
 }
-constexpr auto kTable = make_table();
+constexpr auto kTables = make_tables();
 
 }  // namespace
 
 std::uint32_t crc32c(std::span<const std::uint8_t> bytes, std::uint32_t crc) noexcept {
   crc = ~crc;
-  for (std::uint8_t b : bytes) crc = kTable[(crc ^ b) & 0xFF] ^ (crc >> 8);
+  const std::uint8_t* p = bytes.data();
+  std::size_t n = bytes.size();
+  // Eight bytes at a time, assembled little-endian whatever the host's byte order.
+  for (; n >= 8; p += 8, n -= 8) {
+    const std::uint32_t lo = crc ^ (static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
+                                    static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24);
+    crc = kTables[7][lo & 0xFF] ^ kTables[6][(lo >> 8) & 0xFF] ^ kTables[5][(lo >> 16) & 0xFF] ^ kTables[4][lo >> 24] ^ kTables[3][p[4]] ^
+          kTables[2][p[5]] ^ kTables[1][p[6]] ^ kTables[0][p[7]];
+  }
+  for (; n > 0; ++p, --n) crc = kTables[0][(crc ^ *p) & 0xFF] ^ (crc >> 8);
   return ~crc;
 }
 
@@ -62,10 +78,18 @@ void Sha256::block(const std::uint8_t* p) noexcept {
 
 void Sha256::update(std::span<const std::uint8_t> bytes) noexcept {
   length_ += bytes.size();
-  for (std::uint8_t byte : bytes) {
-    buffer_[used_++] = byte;
-    if (used_ == 64) block(buffer_.data()), used_ = 0;
+  std::size_t at = 0;
+  if (used_ > 0) {
+    const std::size_t take = std::min(bytes.size(), 64 - used_);
+    std::memcpy(buffer_.data() + used_, bytes.data(), take);
+    used_ += take, at = take;
+    if (used_ < 64) return;
+    block(buffer_.data());
+    used_ = 0;
   }
+  for (; bytes.size() - at >= 64; at += 64) block(bytes.data() + at);  // whole blocks straight from the input
+  std::memcpy(buffer_.data(), bytes.data() + at, bytes.size() - at);
+  used_ = bytes.size() - at;
 }
 
 std::array<std::uint8_t, 32> Sha256::finish() noexcept {

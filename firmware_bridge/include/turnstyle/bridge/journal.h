@@ -38,7 +38,8 @@ JournalContents parse_journal(std::span<const std::uint8_t> bytes, const Limits&
 /// Reads a journal file; error only when it cannot be read.
 Result<JournalContents> read_journal(const std::filesystem::path& path, const Limits& limits = {});
 /// One record's bytes (what append writes).
-std::vector<std::uint8_t> encode_journal_record(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload);
+std::vector<std::uint8_t> encode_journal_record(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload,
+                                                const Digest* digest = nullptr);
 
 /// A journal open for appending. Opening recovers the intact records and cuts a torn tail off.
 class Journal {
@@ -50,8 +51,9 @@ class Journal {
   Journal& operator=(const Journal&) = delete;
   ~Journal();
 
-  /// Appends one record and syncs it (fdatasync) before returning.
-  Status append(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload);
+  /// Appends one record and syncs it (fdatasync) before returning. `digest`, when given, is
+  /// the payload's SHA-256 already verified by the caller (saves hashing it again).
+  Status append(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload, const Digest* digest = nullptr);
   /// What open() found (records, a torn tail, damage).
   const JournalContents& recovered() const { return recovered_; }
   bool contains(std::uint64_t scan_id) const;
