@@ -11,14 +11,42 @@
 
 namespace turnstyle::cli {
 
+namespace {
+
+/// Writes a dataset folder: every shape as a Draco GLB, then the manifest.
+class DatasetWriter {
+ public:
+  static Result<DatasetWriter> create(const std::filesystem::path& dir) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) return Status(ErrorCode::kIoError, "cannot create '" + dir.string() + "'");
+    return DatasetWriter(dir);
+  }
+  Status add(const std::string& file, const std::string& style, const std::string& function, const Mesh& mesh) {
+    io::WriteOptions options;
+    options.draco = true;
+    TS_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes, io::encode_glb(mesh, options));
+    TS_RETURN_IF_ERROR(io::write_file_bytes(dir_ / file, bytes));
+    entries_.push_back({file, dir_ / file, style, function, static_cast<int>(entries_.size()) + 2});
+    return Status();
+  }
+  Result<std::vector<io::ManifestEntry>> finish() {
+    const std::string manifest = io::format_manifest(entries_);
+    TS_RETURN_IF_ERROR(io::write_file_bytes(dir_ / "manifest.csv", std::span(reinterpret_cast<const std::uint8_t*>(manifest.data()), manifest.size())));
+    return std::move(entries_);
+  }
+
+ private:
+  explicit DatasetWriter(std::filesystem::path dir) : dir_(std::move(dir)) {}
+  std::filesystem::path dir_;
+  std::vector<io::ManifestEntry> entries_;
+};
+
+}  // namespace
+
 Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem::path& dir, std::uint64_t seed, int sets) {
   if (sets < 2 || sets > 99) return Status(ErrorCode::kInvalidArgument, "--sets needs 2..99 sets");
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return Status(ErrorCode::kIoError, "cannot create '" + dir.string() + "'");
-  io::WriteOptions options;
-  options.draco = true;
-  std::vector<io::ManifestEntry> entries;
+  TS_ASSIGN_OR_RETURN(DatasetWriter out, DatasetWriter::create(dir));
   const int outlier = sets / 2;  // one "babushka" set, as the thesis's 024
   for (int s = 0; s < sets; ++s) {
     const synth::ChessStyle style = synth::random_chess_style(seed * 1000 + static_cast<std::uint64_t>(s), s == outlier);
@@ -26,24 +54,14 @@ Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem
     for (int f = 0; f < synth::kChessPieces; ++f) {
       const auto piece = static_cast<synth::ChessPiece>(f);
       const Mesh scan = synth::scanned_chess_piece(piece, style, seed * 7919 + static_cast<std::uint64_t>(s * 31 + f));
-      const std::string file = name + "_" + synth::chess_piece_name(piece) + ".glb";
-      TS_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes, io::encode_glb(scan, options));
-      TS_RETURN_IF_ERROR(io::write_file_bytes(dir / file, bytes));
-      entries.push_back({file, dir / file, name, synth::chess_piece_name(piece), 0});
+      TS_RETURN_IF_ERROR(out.add(name + "_" + synth::chess_piece_name(piece) + ".glb", name, synth::chess_piece_name(piece), scan));
     }
   }
-  const std::string manifest = io::format_manifest(entries);
-  TS_RETURN_IF_ERROR(io::write_file_bytes(dir / "manifest.csv", std::span(reinterpret_cast<const std::uint8_t*>(manifest.data()), manifest.size())));
-  return entries;
+  return out.finish();
 }
 
 Result<std::vector<io::ManifestEntry>> write_teeth_dataset(const std::filesystem::path& dir, std::uint64_t seed) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return Status(ErrorCode::kIoError, "cannot create '" + dir.string() + "'");
-  io::WriteOptions options;
-  options.draco = true;
-  std::vector<io::ManifestEntry> entries;
+  TS_ASSIGN_OR_RETURN(DatasetWriter out, DatasetWriter::create(dir));
   constexpr int kMouths = 6, kDuplicateOf = 3, kDuplicate = 5;  // F is D, meshed differently
   for (int mouth = 0; mouth < kMouths; ++mouth) {
     const int source = mouth == kDuplicate ? kDuplicateOf : mouth;
@@ -56,16 +74,11 @@ Result<std::vector<io::ManifestEntry>> write_teeth_dataset(const std::filesystem
         Mesh crown = synth::tooth_crown(type, style, side == 1, mouth == kDuplicate ? 1 : 0);
         crown = synth::add_vertex_noise(crown, 0.002, scan_seed);
         crown = synth::transform_mesh(crown, synth::random_similarity(scan_seed + 1, 3.0, 0.8, 1.25));
-        const std::string file = name + "_" + synth::tooth_type_name(type) + ".glb";
-        TS_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes, io::encode_glb(crown, options));
-        TS_RETURN_IF_ERROR(io::write_file_bytes(dir / file, bytes));
-        entries.push_back({file, dir / file, name, synth::tooth_type_name(type), 0});
+        TS_RETURN_IF_ERROR(out.add(name + "_" + synth::tooth_type_name(type) + ".glb", name, synth::tooth_type_name(type), crown));
       }
     }
   }
-  const std::string manifest = io::format_manifest(entries);
-  TS_RETURN_IF_ERROR(io::write_file_bytes(dir / "manifest.csv", std::span(reinterpret_cast<const std::uint8_t*>(manifest.data()), manifest.size())));
-  return entries;
+  return out.finish();
 }
 
 namespace {
