@@ -1,8 +1,17 @@
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 
 #include "turnstyle/bridge/link.h"
 
 namespace turnstyle::bridge {
+
+namespace {
+constexpr std::size_t kMaxPacketBytes = 128 * 1024;  // more than a frame
+}  // namespace
 
 LoopbackLink::LoopbackLink(FaultPlan plan) : plan_(plan), rng_(plan.seed) {}
 
@@ -62,6 +71,45 @@ Result<std::optional<Packet>> LoopbackLink::deliver(bool to_device) {
   Packet packet = std::move(due->packet);
   queue.erase(due);
   return std::optional<Packet>(std::move(packet));
+}
+
+SocketLink::~SocketLink() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+Result<std::pair<SocketLink, SocketLink>> SocketLink::pair() {
+  int fds[2];
+  if (::socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK | SOCK_CLOEXEC, 0, fds) != 0) {
+    return Status(ErrorCode::kIoError, std::string("socketpair: ") + std::strerror(errno));
+  }
+  return std::pair<SocketLink, SocketLink>(SocketLink(fds[0]), SocketLink(fds[1]));
+}
+
+Status SocketLink::send(std::span<const std::uint8_t> packet) {
+  if (fd_ < 0) return Status(ErrorCode::kDeviceError, "socket link is closed");
+  while (true) {
+    const ssize_t n = ::send(fd_, packet.data(), packet.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n >= 0) return Status();
+    if (errno == EINTR) continue;
+    if (errno == EAGAIN || errno == EWOULDBLOCK) return Status(ErrorCode::kTimeout, "socket link is full");
+    return Status(ErrorCode::kDeviceError, std::string("socket link: ") + std::strerror(errno));
+  }
+}
+
+Result<std::optional<Packet>> SocketLink::receive() {
+  if (fd_ < 0) return Status(ErrorCode::kDeviceError, "socket link is closed");
+  Packet p(kMaxPacketBytes);
+  while (true) {
+    const ssize_t n = ::recv(fd_, p.data(), p.size(), MSG_DONTWAIT);
+    if (n > 0) {
+      p.resize(static_cast<std::size_t>(n));
+      return std::optional<Packet>(std::move(p));
+    }
+    if (n == 0) return Status(ErrorCode::kDeviceError, "socket link: the peer closed it");
+    if (errno == EINTR) continue;
+    if (errno == EAGAIN || errno == EWOULDBLOCK) return std::optional<Packet>();
+    return Status(ErrorCode::kDeviceError, std::string("socket link: ") + std::strerror(errno));
+  }
 }
 
 }  // namespace turnstyle::bridge

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <deque>
 #include <optional>
+#include <utility>
 #include <span>
 #include <vector>
 
@@ -75,6 +76,25 @@ class LoopbackLink {
   std::deque<Pending> to_host_, to_device_;
   std::uint64_t now_ = 0, sent_ = 0;
   int down_steps_ = 0;
+};
+
+/// A Link over a SOCK_SEQPACKET socket (packet boundaries kept), e.g. one end of a
+/// socketpair between two processes: what the crash-recovery test runs the host in.
+class SocketLink final : public Link {
+ public:
+  explicit SocketLink(int fd) : fd_(fd) {}
+  SocketLink(SocketLink&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
+  SocketLink& operator=(SocketLink&&) = delete;
+  SocketLink(const SocketLink&) = delete;
+  ~SocketLink() override;
+  /// Two connected, non-blocking ends.
+  static Result<std::pair<SocketLink, SocketLink>> pair();
+  Status send(std::span<const std::uint8_t> packet) override;
+  Result<std::optional<Packet>> receive() override;
+  int release() { const int fd = fd_; fd_ = -1; return fd; }
+
+ private:
+  int fd_ = -1;
 };
 
 }  // namespace turnstyle::bridge
