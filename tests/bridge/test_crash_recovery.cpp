@@ -44,7 +44,7 @@ TEST_CASE("crash recovery: SIGKILL the host at random points, every acknowledged
   Rng rng(9);
   std::map<std::uint64_t, std::vector<std::uint8_t>> sent;
   ScanSender sender({.chunk_bytes = 8192, .timeout_steps = 20, .max_attempts = 1000000});
-  for (std::uint64_t id = 1; id <= 40; ++id) {
+  for (std::uint64_t id = 1; id <= 60; ++id) {
     sent[id] = std::vector<std::uint8_t>(1 + rng.below(150000));
     for (auto& b : sent[id]) b = static_cast<std::uint8_t>(rng.below(256));
     sender.enqueue(id, PayloadFormat::kDraco, sent[id]);
@@ -61,10 +61,13 @@ TEST_CASE("crash recovery: SIGKILL the host at random points, every acknowledged
     }
     ::close(ends->second.release());
     SocketLink device = std::move(ends->first);
-    // Stream for a random while (the last rounds until done), then kill the host mid-flight.
+    // Stream for a random number of polls (the sender moves at most one frame per poll, so
+    // twelve short rounds cannot finish 60 scans whatever the machine's speed), then kill the
+    // host mid-flight; from round 12 on, stream until done.
     const bool last = round >= 12;
-    const auto until = std::chrono::steady_clock::now() + (last ? std::chrono::seconds(60) : std::chrono::milliseconds(5 + rng.below(120)));
-    while (!sender.idle() && std::chrono::steady_clock::now() < until) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    const std::uint64_t polls = last ? ~std::uint64_t{0} : 10 + rng.below(50);
+    for (std::uint64_t p = 0; p < polls && !sender.idle() && std::chrono::steady_clock::now() < deadline; ++p) {
       sender.poll(device);
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
