@@ -79,6 +79,7 @@ void Sha256::block(const std::uint8_t* p) noexcept {
 void Sha256::update(std::span<const std::uint8_t> bytes) noexcept {
   length_ += bytes.size();
   std::size_t at = 0;
+  if (bytes.empty()) return;
   if (used_ > 0) {
     const std::size_t take = std::min(bytes.size(), 64 - used_);
     std::memcpy(buffer_.data() + used_, bytes.data(), take);
@@ -88,8 +89,8 @@ void Sha256::update(std::span<const std::uint8_t> bytes) noexcept {
     used_ = 0;
   }
   for (; bytes.size() - at >= 64; at += 64) block(bytes.data() + at);  // whole blocks straight from the input
-  std::memcpy(buffer_.data(), bytes.data() + at, bytes.size() - at);
   used_ = bytes.size() - at;
+  if (used_ > 0) std::memcpy(buffer_.data(), bytes.data() + at, used_);
 }
 
 std::array<std::uint8_t, 32> Sha256::finish() noexcept {
