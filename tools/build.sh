@@ -10,6 +10,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 mode=${1:-test}
 jobs=$(nproc 2>/dev/null || echo 2)
+stage() { echo "== $* (at ${SECONDS}s)"; }  # stage headers carry the elapsed time
+stage "bootstrap"
 tools/bootstrap.sh
 
 build() {  # build DIR [cmake args...]
@@ -24,37 +26,40 @@ case "$mode" in
     ./build/tools/turnstyle demo
     ;;
   test)
+    stage "release build"
     build build -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
-    (cd build && ctest --output-on-failure -j "$jobs")
+    stage "release tests"
+    (cd build && ctest --output-on-failure --timeout 1200 -j "$jobs")
 
-    echo "== sanitizers (address, undefined)"
+    stage "sanitizers (address, undefined)"
     build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTURNSTYLE_SANITIZE=address,undefined -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     # The demo itself runs in the Release build above; under the sanitizers its stages are
     # covered by the unit and CLI suites (a quick demo takes over 15 minutes there on 2 cores).
-    (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j "$jobs" -E "^(cli_demo|demo_report_in_chromium)$")
+    (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --timeout 1200 -j "$jobs" -E "^(cli_demo|demo_report_in_chromium)$")
 
-    echo "== install + find_package consumer"
+    stage "install + find_package consumer"
     rm -rf build/stage build-consumer
     cmake --install build --prefix build/stage >/dev/null
     cmake -S tests/consumer -B build-consumer -DCMAKE_PREFIX_PATH="$PWD/build/stage" >/dev/null
     cmake --build build-consumer -j "$jobs"
     ./build-consumer/consumer
 
-    echo "== aarch64 cross-build of the core, tests under qemu-user"
+    stage "aarch64 cross-build of the core, tests under qemu-user"
     cmake -S . -B build-aarch64 -DCMAKE_TOOLCHAIN_FILE=cmake/toolchains/aarch64-linux-gnu.cmake -DCMAKE_BUILD_TYPE=Release \
       -DTURNSTYLE_BUILD_IO=OFF -DTURNSTYLE_BUILD_BRIDGE=OFF -DTURNSTYLE_WARNINGS_AS_ERRORS=ON >/dev/null
     cmake --build build-aarch64 -j "$jobs"
     # The quick suites (emulation is ~20× slower; the heavy numerics run natively above).
-    (cd build-aarch64 && ctest --output-on-failure -j "$jobs" -R "^test_(checksum|mesh|validate|repair|normalize|synthetic|curves|outline|slippage):")
+    (cd build-aarch64 && ctest --output-on-failure --timeout 1200 -j "$jobs" -R "^test_(checksum|mesh|validate|repair|normalize|synthetic|curves|outline|slippage):")
 
     seconds=${FUZZ_SECONDS:-60}
     if [ "$seconds" -gt 0 ]; then
-      echo "== libFuzzer, ${seconds}s per target"
+      stage "libFuzzer, ${seconds}s per target"
       CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTURNSTYLE_BUILD_FUZZERS=ON \
         -DTURNSTYLE_SANITIZE=address,undefined -DTURNSTYLE_BUILD_TOOLS=OFF >/dev/null
       cmake --build build-fuzz -j "$jobs" --target fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats fuzz_frames fuzz_journal
       tests/fuzz/run_fuzzers.sh build-fuzz "$seconds"
     fi
+    stage "all passed"
     ;;
   *)
     echo "usage: tools/build.sh demo|test" >&2

@@ -199,19 +199,54 @@ std::size_t current_address_space() {
     h.points = r->points;
   }
   bool ok = write_all(fd, &h, sizeof h) && write_all(fd, message.data(), message.size());
-  if (ok && r.ok()) {
-    std::vector<float> xyz(3 * h.values);
-    for (std::size_t i = 0; i < h.values; ++i) {
-      for (int d = 0; d < 3; ++d) xyz[3 * i + d] = static_cast<float>(r->mesh.positions(static_cast<Eigen::Index>(i), d));
-    }
-    std::vector<std::int32_t> tri(3 * h.faces);
-    for (std::size_t f = 0; f < h.faces; ++f) {
-      for (int k = 0; k < 3; ++k) tri[3 * f + k] = r->mesh.triangles(static_cast<Eigen::Index>(f), k);
-    }
-    ok = write_all(fd, xyz.data(), xyz.size() * sizeof(float)) && write_all(fd, tri.data(), tri.size() * 4);
+  if (!ok || !r.ok()) ::_exit(ok ? 0 : 3);
+  std::vector<float> xyz(3 * h.values);
+  for (std::size_t i = 0; i < h.values; ++i) {
+    for (int d = 0; d < 3; ++d) xyz[3 * i + d] = static_cast<float>(r->mesh.positions(static_cast<Eigen::Index>(i), d));
   }
-  ::close(fd);
+  std::vector<std::int32_t> tri(3 * h.faces);
+  for (std::size_t f = 0; f < h.faces; ++f) {
+    for (int k = 0; k < 3; ++k) tri[3 * f + k] = r->mesh.triangles(static_cast<Eigen::Index>(f), k);
+  }
+  ok = write_all(fd, xyz.data(), xyz.size() * sizeof(float)) && write_all(fd, tri.data(), tri.size() * 4);
+  // _exit inside the scope: nothing is freed after the answer is out (the parent may have
+  // forked us while another of its threads held an allocator lock; see wait_bounded).
   ::_exit(ok ? 0 : 3);
+}
+
+/// Whether a forked child may allocate. glibc's fork takes its malloc locks around the fork,
+/// so it may; GCC 12's sanitizer allocator does not, so a sanitized build forks only while
+/// the process has a single thread and decodes in process otherwise.
+bool fork_is_safe() {
+#if defined(TURNSTYLE_SANITIZED)
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f) return false;
+  char line[256];
+  long threads = 0;
+  while (std::fgets(line, sizeof line, f)) {
+    if (std::sscanf(line, "Threads: %ld", &threads) == 1) break;
+  }
+  std::fclose(f);
+  return threads == 1;
+#else
+  return true;
+#endif
+}
+
+/// Reaps the worker, waiting at most until `deadline`; a worker still alive then is killed
+/// (it has answered or timed out already, so nothing is lost). Never blocks without bound:
+/// a child forked from a multi-threaded parent can hang on a lock it inherited held.
+void wait_bounded(pid_t pid, std::chrono::steady_clock::time_point deadline, int& wstatus, rusage& usage) {
+  for (;;) {
+    const pid_t got = ::wait4(pid, &wstatus, WNOHANG, &usage);
+    if (got == pid) return;
+    if (got < 0 && errno != EINTR) return;
+    if (std::chrono::steady_clock::now() >= deadline) break;
+    ::usleep(1000);
+  }
+  ::kill(pid, SIGKILL);
+  while (::wait4(pid, &wstatus, 0, &usage) < 0 && errno == EINTR) {
+  }
 }
 
 Result<DracoMesh> decode_in_worker(std::span<const std::uint8_t> bytes, const Limits& limits, int position_id) {
@@ -235,11 +270,12 @@ Result<DracoMesh> decode_in_worker(std::span<const std::uint8_t> bytes, const Li
   bool timed_out = false;
   Watchdog watchdog{pid, base_rss, bound};
   Result<DracoMesh> result = Status(ErrorCode::kInternal, "Draco: worker gave no answer");
+  bool answered = false;  // a full answer arrived (then a late exit or our kill loses nothing)
   WireHeader h{};
   if (read_all(fd, &h, sizeof h, deadline, timed_out, watchdog) && h.magic == kWireMagic) {
     if (h.code != 0) {
       std::string message(std::min<std::uint64_t>(h.message_bytes, 1024), '\0');
-      read_all(fd, message.data(), message.size(), deadline, timed_out, watchdog);
+      answered = read_all(fd, message.data(), message.size(), deadline, timed_out, watchdog);
       result = Status(static_cast<ErrorCode>(std::clamp<std::int64_t>(h.code, 1, 13)), message);
     } else if (h.values > limits.max_vertices || h.faces > limits.max_faces) {
       result = Status(ErrorCode::kLimitExceeded, "Draco: worker reported counts beyond Limits");
@@ -259,6 +295,7 @@ Result<DracoMesh> decode_in_worker(std::span<const std::uint8_t> bytes, const Li
           for (int k = 0; k < 3; ++k) out.mesh.triangles(static_cast<Eigen::Index>(f), k) = tri[3 * f + k];
         }
         result = std::move(out);
+        answered = true;
       }
     }
   }
@@ -266,8 +303,9 @@ Result<DracoMesh> decode_in_worker(std::span<const std::uint8_t> bytes, const Li
   if (timed_out || watchdog.exceeded) ::kill(pid, SIGKILL);
   int wstatus = 0;
   rusage usage{};
-  while (::wait4(pid, &wstatus, 0, &usage) < 0 && errno == EINTR) {
-  }
+  // A worker that answered gets a short grace to exit; one that did not was killed above.
+  const auto reap_by = std::min(deadline, std::chrono::steady_clock::now() + std::chrono::seconds(2));
+  wait_bounded(pid, reap_by, wstatus, usage);
   // The peak, not just the samples the watchdog saw: a decode that finished over its bound
   // is refused too, so the bound does not depend on timing.
   const std::size_t peak = static_cast<std::size_t>(usage.ru_maxrss) * 1024;
@@ -279,7 +317,7 @@ Result<DracoMesh> decode_in_worker(std::span<const std::uint8_t> bytes, const Li
     return Status(ErrorCode::kTimeout,
                   "Draco: decode exceeded its deadline of " + std::to_string(limits.decode_timeout_ms) + " ms");
   }
-  if (WIFSIGNALED(wstatus)) {
+  if (WIFSIGNALED(wstatus) && !answered) {
     return Status(ErrorCode::kLimitExceeded,
                   "Draco: decoder worker died with signal " + std::to_string(WTERMSIG(wstatus)) +
                       " (hostile input or memory bound of " + std::to_string(bound >> 20) + " MiB exceeded)");
@@ -303,7 +341,7 @@ Result<DracoMesh> decode_draco(std::span<const std::uint8_t> bytes, const ReadOp
     return Status(ErrorCode::kParseError, "Draco: missing 'DRACO' magic");
   }
 #if TURNSTYLE_HAVE_FORK
-  if (options.draco_isolation == DracoIsolation::kWorkerProcess) {
+  if (options.draco_isolation == DracoIsolation::kWorkerProcess && fork_is_safe()) {
     return decode_in_worker(bytes, options.limits, position_attribute_id);
   }
 #endif

@@ -5,7 +5,7 @@
 
 #include "cli.h"
 #include "experiments.h"
-#include "turnstyle/bridge/bridge.h"
+#include "turnstyle/bridge/usb.h"
 #include "turnstyle/version.h"
 
 namespace {
