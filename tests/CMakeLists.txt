@@ -66,6 +66,17 @@ if(TARGET turnstyle_io)
     turnstyle_test(test_protocol bridge/test_protocol.cpp)
     turnstyle_test(test_session bridge/test_session.cpp)
     turnstyle_test(test_crash_recovery bridge/test_crash_recovery.cpp)
+    # The libusb transport against a umockdev-emulated scanner, run under umockdev-wrapper
+    # (its LD_PRELOAD cannot come before the sanitizer runtime, hence verify_asan_link_order).
+    find_package(PkgConfig REQUIRED)
+    pkg_check_modules(UMOCKDEV REQUIRED IMPORTED_TARGET umockdev-1.0)
+    find_program(UMOCKDEV_WRAPPER umockdev-wrapper REQUIRED)
+    turnstyle_check_test_names(bridge/test_usb.cpp)
+    add_executable(test_usb bridge/test_usb.cpp bridge/usb_scanner_emulator.cpp support/doctest_main.cpp)
+    target_link_libraries(test_usb PRIVATE turnstyle_bridge PkgConfig::UMOCKDEV doctest::doctest turnstyle_flags)
+    set_target_properties(test_usb PROPERTIES CROSSCOMPILING_EMULATOR
+      "env;ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0;${UMOCKDEV_WRAPPER}")
+    doctest_discover_tests(test_usb TEST_PREFIX "test_usb:")
   endif()
   add_subdirectory(fuzz)
 endif()
@@ -83,6 +94,14 @@ if(TARGET turnstyle_cli)
   set_tests_properties(cli_info_missing_file PROPERTIES WILL_FAIL TRUE)
   add_test(NAME cli_analyze_reeb COMMAND turnstyle_cli analyze synth:genus2 --reeb --t 0.5 --json)
   set_tests_properties(cli_analyze_reeb PROPERTIES PASS_REGULAR_EXPRESSION "\"loops\": 2")
+  # serve / record without the scanner: a one-line message and exit code 1, promptly.
+  foreach(cmd "serve" "record -o ${CMAKE_CURRENT_BINARY_DIR}/unused.journal")
+    string(REGEX MATCH "^[a-z]+" name "${cmd}")
+    add_test(NAME cli_${name}_without_device
+      COMMAND sh -c "\"$0\" ${cmd} --usb 1209:0005; echo exit=$?" $<TARGET_FILE:turnstyle_cli>)
+    set_tests_properties(cli_${name}_without_device PROPERTIES TIMEOUT 20
+      PASS_REGULAR_EXPRESSION "(no device 1209:0005 is connected|libusb cannot start)[^\n]*\nexit=1")
+  endforeach()
   add_test(NAME cli_unknown_command COMMAND turnstyle_cli frobnicate)
   set_tests_properties(cli_unknown_command PROPERTIES WILL_FAIL TRUE)
   # The main job (quick variant: 5 chess sets, 300 descriptor base points), then its report

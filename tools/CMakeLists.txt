@@ -13,6 +13,7 @@ add_executable(turnstyle_cli
   cli/replace.cpp
   cli/replay.cpp
   cli/report.cpp
+  cli/serve.cpp
   cli/sort.cpp
   cli/synth.cpp
   cli/train.cpp

@@ -83,7 +83,7 @@ void ScanSender::handle(const Frame& f) {
       case NackReason::kUnknownScan: phase_ = Phase::kBegin, offset_ = 0; break;
       case NackReason::kChecksum: phase_ = Phase::kChunks, offset_ = 0; break;
       case NackReason::kGap: offset_ = std::min<std::uint64_t>(n->next_offset, s.payload.size()); phase_ = Phase::kChunks; break;
-      case NackReason::kBusy: return;  // resend after the timeout
+      case NackReason::kBusy: attempts_ = 0; return;  // the host is alive but full: resend after the timeout
     }
     if (phase_ == Phase::kChunks && offset_ >= s.payload.size()) phase_ = Phase::kEnd;
     need_send_ = true;
@@ -134,6 +134,10 @@ void ScanSender::poll(Link& link) {
 ScanReceiver::ScanReceiver(Journal& journal, ScanHandler on_scan, ReceiverOptions options)
     : journal_(journal), on_scan_(std::move(on_scan)), options_(options) {}
 
+void ScanReceiver::send_result(Link& link, std::uint64_t scan_id, std::string json) {
+  reply(link, FrameType::kResult, encode(ScanResult{scan_id, std::move(json)}));
+}
+
 void ScanReceiver::reply(Link& link, FrameType type, std::vector<std::uint8_t> payload) {
   auto bytes = encode_frame(Frame{type, next_sequence_++, std::move(payload)});
   if (bytes.ok()) link.send(*bytes).ok();  // a lost reply is recovered by the sender's resend
@@ -156,6 +160,8 @@ Status ScanReceiver::handle(const Frame& f, Link& link) {
         it = open_.end();
       }
       if (it == open_.end()) {
+        // Back-pressure: a new scan waits while the host's processing queue is full.
+        if (options_.has_room && !options_.has_room()) return ++refused_busy_, nack(b->scan_id, 0, NackReason::kBusy), Status();
         if (open_.size() >= options_.max_open_scans) open_.erase(open_.begin());  // the oldest is abandoned
         it = open_.emplace(b->scan_id, Partial{*b, {}}).first;
       }
@@ -189,6 +195,9 @@ Status ScanReceiver::handle(const Frame& f, Link& link) {
       if (sha256(p.data) != p.begin.sha256) {
         p.data.clear();
         return nack(*id, 0, NackReason::kChecksum), Status();
+      }
+      if (options_.has_room && !options_.has_room()) {
+        return ++refused_busy_, nack(*id, p.data.size(), NackReason::kBusy), Status();  // END again later
       }
       // Journal (synced) first; only then is the scan acknowledged as ours.
       TS_RETURN_IF_ERROR(journal_.append(*id, p.begin.format, p.data, &p.begin.sha256));

@@ -71,7 +71,11 @@ const char* transfer_status_name(libusb_transfer_status status) {
 }
 
 Status usb_error(UsbFault fault, std::string message) {
-  return Status(code_of(fault), "USB " + std::string(usb_fault_name(fault)) + ": " + std::move(message));
+  const ErrorCode code = code_of(fault);
+  // The fault class is named unless the error code already says it ("not_found", "timeout").
+  const std::string name = usb_fault_name(fault);
+  const std::string prefix = name == error_code_name(code) ? "USB: " : "USB " + name + ": ";
+  return Status(code, prefix + std::move(message));
 }
 
 /// One OUT transfer and what became of it.

@@ -1,9 +1,14 @@
 // Scan transfer over the loopback link: byte-exact delivery under thousands of injected
 // faults, journaling before acknowledgement, resumption after a receiver restart, and the
-// journal's recovery from torn and damaged records.
+// journal's recovery from torn and damaged records; the threaded session loop with its bounded
+// queue and back-pressure.
 #include <unistd.h>
 
+#include <atomic>
+#include <chrono>
 #include <filesystem>
+#include <stdexcept>
+#include <thread>
 #include <fstream>
 #include <map>
 
@@ -12,6 +17,7 @@
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/session.h"
+#include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/random.h"
 
 using namespace turnstyle;
@@ -222,5 +228,64 @@ TEST_CASE("journal: a torn last record is detected, reported and cut off, a dama
   const JournalContents huge = parse_journal(record);
   CHECK(huge.records.empty());
   CHECK(huge.torn_tail);
+  fs::remove(path);
+}
+
+TEST_CASE("session loop: processing overlaps reception, a full queue pushes back, every scan gets its result") {
+  const fs::path path = temp_journal("loop");
+  auto journal = Journal::open(path);
+  REQUIRE(journal.ok());
+  LoopbackLink link;
+  SenderOptions so;
+  so.chunk_bytes = 2048;
+  ScanSender sender(so);
+  Rng rng(11);
+  std::map<std::uint64_t, std::vector<std::uint8_t>> sent;
+  for (std::uint64_t id = 1; id <= 8; ++id) {
+    sent[id] = random_payload(rng, 20000);
+    sender.enqueue(id, PayloadFormat::kGlb, sent[id]);
+  }
+  std::atomic<int> in_process{0};
+  std::atomic<int> max_in_process{0};
+  auto process = [&](const JournalRecord& scan) {
+    max_in_process = std::max(max_in_process.load(), ++in_process);
+    std::this_thread::sleep_for(std::chrono::milliseconds(15));  // the Processor's work
+    if (scan.scan_id == 5) {
+      --in_process;
+      throw std::runtime_error("scan 5 \"fails\"");
+    }
+    std::string json = "{\"scan_id\":" + std::to_string(scan.scan_id) + ",\"bytes\":" + std::to_string(scan.payload.size()) + "}";
+    --in_process;
+    return json;
+  };
+  std::vector<std::uint64_t> callback_order;
+  SessionLoopOptions lo;
+  lo.queue_capacity = 1;
+  lo.workers = 2;
+  SessionLoop loop(*journal, link.host(), process, [&](std::uint64_t id, const std::string&) { callback_order.push_back(id); }, lo);
+  std::uint64_t most_ahead = 0;  // scans stored but not yet processed, at most
+  for (int step = 0; step < 200000 && (!sender.idle() || loop.processed() < 8 || sender.results().size() < 8); ++step) {
+    sender.poll(link.device());
+    REQUIRE(loop.poll().ok());
+    link.step();
+    most_ahead = std::max<std::uint64_t>(most_ahead, loop.stored() - std::min(loop.stored(), loop.processed()));
+    if (sender.idle()) std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  REQUIRE(loop.finish(2000));
+  for (std::uint64_t id = 1; id <= 8; ++id) CHECK(sender.outcome(id) == ScanOutcome::kStored);
+  CHECK(loop.stored() == 8);
+  CHECK(loop.processed() == 8);
+  CHECK(most_ahead >= 2);           // reception ran ahead of processing: they overlapped
+  CHECK(max_in_process.load() == 2);  // both workers were busy at once
+  CHECK(loop.peak_queue() <= 1);    // the bound held
+  CHECK(loop.refused_busy() > 0);   // and the sender was pushed back
+  CHECK(callback_order.size() == 8);
+  REQUIRE(sender.results().size() == 8);
+  CHECK(sender.results().at(3) == "{\"scan_id\":3,\"bytes\":" + std::to_string(sent[3].size()) + "}");
+  CHECK(sender.results().at(5).find("\"error\":\"processing threw: scan 5 \\\"fails\\\"\"") != std::string::npos);
+  auto records = read_journal(path);
+  REQUIRE(records.ok());
+  REQUIRE(records->records.size() == 8);
+  for (const auto& r : records->records) CHECK(r.payload == sent[r.scan_id]);
   fs::remove(path);
 }

@@ -79,6 +79,8 @@ Result<std::vector<io::ManifestEntry>> write_teeth_dataset(const std::filesystem
 
 int cmd_train(const std::vector<std::string>& args);
 int cmd_replay(const std::vector<std::string>& args);
+int cmd_serve(const std::vector<std::string>& args);
+int cmd_record(const std::vector<std::string>& args);
 int cmd_classify(const std::vector<std::string>& args);
 int cmd_sort(const std::vector<std::string>& args);
 int cmd_replace(const std::vector<std::string>& args);

@@ -55,6 +55,13 @@ commands:
   replay JOURNAL [--model MODEL] [--json]
         processes a recorded session (the bridge's journal) offline: one result
         per scan (counts, timings, and the labels when a model is given)
+  serve --usb VID:PID [--model MODEL] [--journal FILE] [--interface N]
+        [--workers N] [--queue N] [--max-scans N] [--exit-after-unplugged-ms MS]
+        the live session: scans from the scanner over USB are journaled, processed
+        while the next arrives and answered; one JSON result line per scan on
+        stdout (the same lines replay prints); stops on SIGINT/SIGTERM
+  record --usb VID:PID -o FILE [--interface N] [--max-scans N]
+        the same session without processing: FILE is a recording for replay
   demo [--report DIR] [--quick] [--threads N] [--quiet]
         the main job on built-in data: synthesizes chess sets and teeth, sends
         every scan (Draco GLB) through the Processor, sorts the chess pieces
@@ -94,6 +101,8 @@ int main(int argc, char** argv) {
     if (command == "replace") return turnstyle::cli::cmd_replace(rest);
     if (command == "experiment") return turnstyle::cli::cmd_experiment(rest);
     if (command == "replay") return turnstyle::cli::cmd_replay(rest);
+    if (command == "serve") return turnstyle::cli::cmd_serve(rest);
+    if (command == "record") return turnstyle::cli::cmd_record(rest);
   } catch (const std::exception& e) {
     std::cerr << "turnstyle: internal error: " << e.what() << '\n';
     return 1;

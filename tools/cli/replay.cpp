@@ -5,7 +5,7 @@
 
 #include "cli.h"
 #include "turnstyle/bridge/journal.h"
-#include "turnstyle/io/mesh_io.h"
+#include "turnstyle/bridge/scan_result.h"
 #include "turnstyle/parallel.h"
 
 namespace turnstyle::cli {
@@ -27,35 +27,19 @@ int cmd_replay(const std::vector<std::string>& argv) {
   }
   const Processor processor = model ? Processor(model) : Processor(FeatureOptions{});
   const auto& records = journal->records;
-  std::vector<nlohmann::json> lines(records.size());
+  // The same text a live session sends (bridge/scan_result.h).
+  std::vector<std::string> lines(records.size());
   Status s = parallel_for(records.size(), *threads, [&](std::size_t i) -> Status {
-    const bridge::JournalRecord& r = records[i];
-    nlohmann::json j = {{"version", 1}, {"scan_id", r.scan_id}, {"bytes", r.payload.size()}};
-    auto mesh = io::decode_mesh(r.payload);
-    auto result = mesh.ok() ? processor.process(mesh->mesh) : Result<ProcessResult>(mesh.status());
-    if (!result.ok()) {
-      j["error"] = result.status().to_string();
-    } else {
-      j["vertices"] = result->vertices;
-      j["faces"] = result->faces;
-      j["symmetry_score"] = result->features.symmetry_score;
-      j["timings_ms"] = {{"prepare", result->timings.prepare}, {"spectral", result->timings.spectral}, {"outline", result->timings.outline},
-                         {"describe", result->timings.describe}, {"decide", result->timings.decide}};
-      if (result->classification && model) {
-        const Classification& c = *result->classification;
-        j["style"] = c.style >= 0 ? model->style_names[static_cast<std::size_t>(c.style)] : "";
-        j["function"] = c.function >= 0 ? model->function_names[static_cast<std::size_t>(c.function)] : "";
-      }
-    }
-    lines[i] = std::move(j);
+    lines[i] = bridge::scan_result_json(records[i], processor);
     return Status();
   });
   if (!s.ok()) return fail(s);
   int failed = 0;
-  for (const nlohmann::json& j : lines) {
+  for (const std::string& line : lines) {
+    const nlohmann::json j = nlohmann::json::parse(line);
     failed += j.contains("error");
     if (args->has("--json")) {
-      std::cout << j.dump() << '\n';
+      std::cout << line << '\n';
     } else {
       std::cout << "scan " << j["scan_id"] << ": ";
       if (j.contains("error")) std::cout << "error: " << j["error"].get<std::string>() << '\n';

@@ -73,7 +73,10 @@ using ScanHandler = std::function<std::string(const JournalRecord& scan)>;
 
 struct ReceiverOptions {
   Limits limits;
-  std::size_t max_open_scans = 4;  ///< scans being received at once (NACK busy beyond)
+  std::size_t max_open_scans = 4;  ///< scans being received at once (the oldest abandoned beyond)
+  /// Back-pressure: while this returns false, a new SCAN_BEGIN and every SCAN_END are NACKed
+  /// busy (the sender waits and resends). Empty: always room.
+  std::function<bool()> has_room;
 };
 
 /// The host side: reassembles scans from frames, verifies size and SHA-256, appends each to
@@ -85,6 +88,10 @@ class ScanReceiver {
   /// Reads what arrived and answers; call once per step. Errors only from the journal.
   Status poll(Link& link);
   std::uint64_t stored() const { return stored_; }
+  std::uint64_t refused_busy() const { return refused_busy_; }
+  /// Sends a RESULT frame for a scan whose processing finished after its poll (the session
+  /// loop's workers); the handler then returns "".
+  void send_result(Link& link, std::uint64_t scan_id, std::string json);
   const FrameReader& reader() const { return reader_; }
 
  private:
@@ -101,7 +108,7 @@ class ScanReceiver {
   std::map<std::uint64_t, Partial> open_;
   FrameReader reader_;
   std::uint32_t next_sequence_ = 1;
-  std::uint64_t stored_ = 0;
+  std::uint64_t stored_ = 0, refused_busy_ = 0;
 };
 
 }  // namespace turnstyle::bridge
