@@ -102,6 +102,19 @@ if(TARGET turnstyle_cli)
     set_tests_properties(cli_${name}_without_device PROPERTIES TIMEOUT 20
       PASS_REGULAR_EXPRESSION "(no device 1209:0005 is connected|libusb cannot start)[^\n]*\nexit=1")
   endforeach()
+  # The C API from C (tests/consumer/replay.c; CI also builds it against the installed
+  # package) over a recording the simulator streamed through `record --simulate`.
+  add_executable(c_api_replay consumer/replay.c)
+  target_link_libraries(c_api_replay PRIVATE turnstyle_bridge)
+  set_target_properties(c_api_replay PROPERTIES LINKER_LANGUAGE CXX)
+  set(c_api_dir ${CMAKE_CURRENT_BINARY_DIR}/c_api)
+  add_test(NAME c_api_recording
+    COMMAND sh -c "rm -rf \"$1\" && \"$0\" synth shapes -o \"$1\" && \"$0\" record --simulate \"$1\"/*.glb -o \"$1\"/session.journal"
+            $<TARGET_FILE:turnstyle_cli> ${c_api_dir})
+  set_tests_properties(c_api_recording PROPERTIES FIXTURES_SETUP c_api_recording)
+  add_test(NAME c_api_replay COMMAND c_api_replay ${c_api_dir}/session.journal WORKING_DIRECTORY ${c_api_dir})
+  set_tests_properties(c_api_replay PROPERTIES FIXTURES_REQUIRED c_api_recording
+    PASS_REGULAR_EXPRESSION "missing scanner: [a-z_]+: USB.*[1-9][0-9]* results by callback \\([0-9]+ errors\\), [1-9][0-9]* by polling")
   add_test(NAME cli_unknown_command COMMAND turnstyle_cli frobnicate)
   set_tests_properties(cli_unknown_command PROPERTIES WILL_FAIL TRUE)
   # The main job (quick variant: 5 chess sets, 300 descriptor base points), then its report

@@ -43,6 +43,8 @@ case "$mode" in
     cmake -S tests/consumer -B build-consumer -DCMAKE_PREFIX_PATH="$PWD/build/stage" >/dev/null
     cmake --build build-consumer -j "$jobs"
     ./build-consumer/consumer
+    # The C example against the installed library, on the recording the release tests made.
+    (cd build/tests/c_api && "$OLDPWD"/build-consumer/replay_c session.journal | tail -1)
 
     stage "aarch64 cross-build of the core, tests under qemu-user"
     cmake -S . -B build-aarch64 -DCMAKE_TOOLCHAIN_FILE=cmake/toolchains/aarch64-linux-gnu.cmake -DCMAKE_BUILD_TYPE=Release \

@@ -219,12 +219,14 @@ Result<Curve> outline_curve(const Mesh& mesh, const SymmetryAxis& axis, const Ou
     rmax = std::max(rmax, r);
   }
   const double H = hmax - hmin;
-  if (!(H > 0)) return Status(ErrorCode::kDegenerateInput, "outline: zero height along the axis");
+  if (!(H > 1e-9 * rmax)) return Status(ErrorCode::kDegenerateInput, "outline: no height along the axis (a flat piece)");
   const double px = H / options.raster;
   const int pad = 3;
   const int W = options.raster + 2 * pad + 1;
-  const int R = static_cast<int>(std::ceil(rmax / px)) + pad + 1;
-  if (static_cast<double>(W) * R > 64e6) return Status(ErrorCode::kLimitExceeded, "outline: raster too large (wide, flat piece?)");
+  // Sized in floating point first: a very flat piece would overflow an int here.
+  const double rows = std::ceil(rmax / px) + pad + 1;
+  if (!(static_cast<double>(W) * rows <= 64e6)) return Status(ErrorCode::kLimitExceeded, "outline: raster too large (wide, flat piece?)");
+  const int R = static_cast<int>(rows);
   std::vector<std::uint8_t> occ(static_cast<std::size_t>(W) * R, 0);
   auto at = [&](int x, int y) -> std::uint8_t& { return occ[static_cast<std::size_t>(y) * W + x]; };
   auto to_px = [&](const Eigen::Vector2d& p) { return Eigen::Vector2d((p.x() - hmin) / px + pad, p.y() / px); };

@@ -138,6 +138,20 @@ TEST_CASE("outline and axis reject what they cannot handle") {
   CHECK(symmetry_axis(Mesh{}).status().code() == ErrorCode::kDegenerateInput);
   const Mesh flat = synth::rectangle(1, 1, 4, 4);
   CHECK_FALSE(outline(flat).ok());
+  // Posed, a flat piece has a rounding-error height along its normal: an axis there is an
+  // error value, not an exception (it once overflowed the raster size and threw); an axis
+  // found in the plane gives an ordinary outline.
+  int refused = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    const Mesh posed = synth::transform_mesh(synth::rectangle(2, 1, 30, 15), synth::random_similarity(seed));
+    Result<Outline> r = Status(ErrorCode::kInternal, "not run");
+    CHECK_NOTHROW(r = outline(posed));
+    if (!r.ok()) {
+      ++refused;
+      CHECK((r.status().code() == ErrorCode::kDegenerateInput || r.status().code() == ErrorCode::kLimitExceeded));
+    }
+  }
+  CHECK(refused > 0);
   OutlineOptions bad;
   bad.samples = 1;
   CHECK(outline(synth::icosphere(2), bad).status().code() == ErrorCode::kInvalidArgument);

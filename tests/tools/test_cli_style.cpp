@@ -186,3 +186,37 @@ TEST_CASE("cli: replay processes a recorded session, with and without a model, a
   CHECK(std::count(torn.out.begin(), torn.out.end(), '\n') == 3);
   CHECK(run("replay /nonexistent.journal").code != 0);
 }
+
+TEST_CASE("cli: serve through the simulated scanner gives the results replay gives for its journal") {
+  const fs::path d = dataset();
+  const std::string model = (d / "serve.model").string();
+  REQUIRE(run("train " + (d / "manifest.csv").string() + " -o " + model + " --descriptors outline --quiet").code == 0);
+  const fs::path journal = d / "live.journal";
+  fs::remove(journal);
+  const std::string files = (d / "set01_pawn.glb").string() + " " + (d / "set02_queen.glb").string() + " " + (d / "set03_king.glb").string();
+  Run live = run("serve --simulate " + files + " --model " + model + " --journal " + journal.string() + " --workers 2");
+  REQUIRE(live.code == 0);
+  Run offline = run("replay " + journal.string() + " --model " + model + " --json");
+  REQUIRE(offline.code == 0);
+  auto lines = [](const std::string& text) {
+    std::map<std::uint64_t, nlohmann::json> by_id;
+    std::istringstream in(text);
+    std::string line;
+    while (std::getline(in, line)) {
+      nlohmann::json j = nlohmann::json::parse(line);
+      j.erase("timings_ms");  // the only field that may differ
+      by_id[j["scan_id"].get<std::uint64_t>()] = j;
+    }
+    return by_id;
+  };
+  const auto a = lines(live.out), b = lines(offline.out);
+  REQUIRE(a.size() == 3);
+  CHECK(a == b);
+  CHECK(a.at(1)["function"] == "pawn");
+  CHECK(a.at(3)["function"] == "king");
+  // A recording of the same scans, without processing, replays to the same results too.
+  const fs::path recording = d / "recorded.journal";
+  fs::remove(recording);
+  REQUIRE(run("record --simulate " + files + " -o " + recording.string()).code == 0);
+  CHECK(lines(run("replay " + recording.string() + " --model " + model + " --json").out) == b);
+}

@@ -1,5 +1,7 @@
 #include "cli.h"
 
+#include "turnstyle/io/model_file.h"
+
 #include <algorithm>
 #include <cmath>
 #include <chrono>
@@ -177,12 +179,7 @@ Result<std::vector<ShapeFeatures>> payload_features(const std::vector<std::strin
       quiet);
 }
 
-Result<Model> load_model(const std::string& path) {
-  TS_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes, io::read_file_bytes(path, std::size_t{1} << 30));
-  auto model = deserialize_model(bytes);
-  if (!model.ok()) return model.status().with_context(path);
-  return model;
-}
+Result<Model> load_model(const std::string& path) { return io::read_model_file(path); }
 
 Result<unsigned> threads_flag(const Args& args) {
   const auto v = args.value("--threads");

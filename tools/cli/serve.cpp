@@ -2,9 +2,11 @@
 // scans from the scanner over USB, journaled, processed while the next arrives, results back
 // to the scanner and on stdout as JSON lines. `turnstyle record --usb VID:PID -o FILE`: the
 // same session without processing; the journal it writes is the recording `replay` reads.
+// With --simulate FILE... the scanner is the firmware simulator over a loopback link.
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <thread>
 
@@ -32,8 +34,14 @@ struct LiveOptions {
 Result<LiveOptions> live_options(const Args& args, const std::string& default_journal) {
   LiveOptions o;
   auto usb = args.value("--usb");
-  if (!usb) return Status(ErrorCode::kInvalidArgument, "needs --usb VID:PID (the scanner's USB id, e.g. 1209:0005)");
-  TS_ASSIGN_OR_RETURN(o.usb.device, bridge::parse_usb_device_id(*usb));
+  if (usb.has_value() == args.has("--simulate")) {
+    return Status(ErrorCode::kInvalidArgument, "needs --usb VID:PID (the scanner's USB id, e.g. 1209:0005) or --simulate FILE...");
+  }
+  if (args.has("--simulate") && args.positional.empty()) return Status(ErrorCode::kInvalidArgument, "--simulate needs mesh files");
+  if (!args.has("--simulate") && !args.positional.empty()) return Status(ErrorCode::kInvalidArgument, "unexpected " + args.positional[0]);
+  if (usb) {
+    TS_ASSIGN_OR_RETURN(o.usb.device, bridge::parse_usb_device_id(*usb));
+  }
   auto integer = [&](const char* flag, long long lo, long long hi, long long fallback) -> Result<long long> {
     auto v = args.value(flag);
     if (!v) return fallback;
@@ -59,10 +67,40 @@ Result<LiveOptions> live_options(const Args& args, const std::string& default_jo
   return o;
 }
 
-/// Runs the session until a signal, --max-scans or --exit-after-unplugged-ms; exit code.
-int run_live(const LiveOptions& o, bridge::ScanProcessor process, bool print_results) {
-  auto usb = bridge::UsbLink::open(o.usb);
-  if (!usb.ok()) return fail(usb.status());
+/// The scanner side when --simulate FILE... replaces the device: the firmware simulator
+/// sends the files over an in-process loopback link.
+struct Simulation {
+  bridge::LoopbackLink link;
+  bridge::ScanSender sender;
+};
+
+Result<std::unique_ptr<Simulation>> simulation(const std::vector<std::string>& files) {
+  auto sim = std::make_unique<Simulation>();
+  std::uint64_t id = 1;
+  for (const std::string& f : files) {
+    std::ifstream in(f, std::ios::binary);
+    if (!in) return Status(ErrorCode::kNotFound, "cannot open " + f);
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    sim->sender.enqueue(id++, bridge::PayloadFormat::kAuto, std::move(bytes));
+  }
+  return sim;
+}
+
+/// Runs the session until a signal, --max-scans, --exit-after-unplugged-ms or the end of a
+/// simulation; exit code.
+int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bridge::ScanProcessor process, bool print_results) {
+  std::unique_ptr<bridge::UsbLink> usb;
+  std::unique_ptr<Simulation> sim;
+  if (simulate.empty()) {
+    auto opened = bridge::UsbLink::open(o.usb);
+    if (!opened.ok()) return fail(opened.status());
+    usb = std::move(*opened);
+  } else {
+    auto made = simulation(simulate);
+    if (!made.ok()) return fail(made.status());
+    sim = std::move(*made);
+  }
+  bridge::Link& link = usb ? static_cast<bridge::Link&>(*usb) : sim->link.host();
   auto journal = bridge::Journal::open(o.journal);
   if (!journal.ok()) return fail(journal.status());
   for (const std::string& p : journal->recovered().problems) std::cerr << "turnstyle: " << o.journal << ": " << p << '\n';
@@ -74,17 +112,23 @@ int run_live(const LiveOptions& o, bridge::ScanProcessor process, bool print_res
   auto on_result = [&](std::uint64_t, const std::string& json) {
     if (print_results) std::cout << json << std::endl;
   };
-  bridge::SessionLoop loop(*journal, **usb, std::move(process), on_result, lo);
-  char id[16];
-  std::snprintf(id, sizeof id, "%04x:%04x", o.usb.device.vendor, o.usb.device.product);
-  std::cerr << "turnstyle: scanner " << id << " connected; journal " << o.journal << '\n';
+  bridge::SessionLoop loop(*journal, link, std::move(process), on_result, lo);
+  if (usb) {
+    char id[16];
+    std::snprintf(id, sizeof id, "%04x:%04x", o.usb.device.vendor, o.usb.device.product);
+    std::cerr << "turnstyle: scanner " << id << " connected; journal " << o.journal << '\n';
+  }
   bool was_connected = true;
   auto unplugged_since = std::chrono::steady_clock::now();
   std::uint64_t reported = 0;
   while (!g_stop_signal) {
+    if (sim) {
+      sim->sender.poll(sim->link.device());
+      sim->link.step();
+    }
     Status s = loop.poll();
     if (!s.ok()) return fail(s);
-    const bool connected = (*usb)->connected();
+    const bool connected = !usb || usb->connected();
     if (connected != was_connected) {
       std::cerr << "turnstyle: scanner " << (connected ? "reconnected" : "unplugged; waiting for it to come back") << '\n';
       was_connected = connected;
@@ -100,9 +144,17 @@ int run_live(const LiveOptions& o, bridge::ScanProcessor process, bool print_res
       std::cerr << "turnstyle: " << reported << " scans recorded\n";
     }
     if (o.max_scans > 0 && loop.stored() >= o.max_scans && loop.finish(60'000)) break;
-    std::this_thread::sleep_for(std::chrono::microseconds(200));
+    if (sim && sim->sender.idle()) break;
+    if (!sim) std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
-  loop.finish(5'000);
+  loop.finish(sim ? 600'000 : 5'000);
+  if (sim) {
+    for (std::uint64_t id = 1; id <= simulate.size(); ++id) {
+      if (sim->sender.outcome(id) != bridge::ScanOutcome::kStored) {
+        std::cerr << "turnstyle: simulated scan " << id << " (" << simulate[id - 1] << ") failed: " << sim->sender.failure(id) << '\n';
+      }
+    }
+  }
   std::cerr << "turnstyle: " << loop.stored() << " scans stored, " << loop.processed() << " processed\n";
   return 0;
 }
@@ -115,9 +167,8 @@ const std::vector<std::string> kLiveFlags = {"--usb", "--interface", "--journal"
 int cmd_serve(const std::vector<std::string>& argv) {
   std::vector<std::string> with_value = kLiveFlags;
   with_value.push_back("--model");
-  auto args = parse_args(argv, with_value, {});
+  auto args = parse_args(argv, with_value, {"--simulate"});
   if (!args.ok()) return usage_error(args.status().message());
-  if (!args->positional.empty()) return usage_error("serve takes no positional arguments");
   auto o = live_options(*args, "turnstyle-session.journal");
   if (!o.ok()) return usage_error(o.status().message());
   std::shared_ptr<const Model> model;
@@ -127,20 +178,19 @@ int cmd_serve(const std::vector<std::string>& argv) {
     model = std::make_shared<const Model>(std::move(*loaded));
   }
   auto processor = std::make_shared<const Processor>(model ? Processor(model) : Processor(FeatureOptions{}));
-  return run_live(*o, [processor](const bridge::JournalRecord& scan) { return bridge::scan_result_json(scan, *processor); }, true);
+  return run_live(*o, args->positional, [processor](const bridge::JournalRecord& scan) { return bridge::scan_result_json(scan, *processor); }, true);
 }
 
 int cmd_record(const std::vector<std::string>& argv) {
   std::vector<std::string> with_value = kLiveFlags;
   with_value.push_back("-o");
-  auto args = parse_args(argv, with_value, {});
+  auto args = parse_args(argv, with_value, {"--simulate"});
   if (!args.ok()) return usage_error(args.status().message());
-  if (!args->positional.empty()) return usage_error("record takes no positional arguments");
   if (!args->value("-o") && !args->value("--journal")) return usage_error("record needs -o FILE (the recording)");
   auto o = live_options(*args, "");
   if (!o.ok()) return usage_error(o.status().message());
   // Recording only: every scan is journaled and acknowledged; no result goes back.
-  return run_live(*o, [](const bridge::JournalRecord&) { return std::string(); }, false);
+  return run_live(*o, args->positional, [](const bridge::JournalRecord&) { return std::string(); }, false);
 }
 
 }  // namespace turnstyle::cli

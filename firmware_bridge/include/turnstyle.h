@@ -1,0 +1,106 @@
+/* turnstyle — the host C API.
+ *
+ * A session receives scans (live from the scanner over USB, or from a recording: the journal
+ * `turnstyle record` or `serve` wrote) and turns each into a result: one JSON line of the
+ * "scan result" schema in docs/results.md, labelled by style and function when a model is
+ * loaded. Results come by callback or by polling, on the thread that calls
+ * turnstyle_session_poll. Every function returns an error code (TURNSTYLE_OK = 0) and never
+ * lets an exception through; turnstyle_strerror names a code, turnstyle_session_last_error
+ * gives the message of a session's last failure. Objects are created by the library and freed
+ * by its *_free / *_close functions; strings handed to a callback live until it returns;
+ * results are copied into caller-owned buffers. A session is used by one thread at a time.
+ */
+#ifndef TURNSTYLE_H
+#define TURNSTYLE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Error codes: the same numbers as turnstyle::ErrorCode. */
+enum {
+  TURNSTYLE_OK = 0,
+  TURNSTYLE_E_INVALID_ARGUMENT = 1,
+  TURNSTYLE_E_PARSE = 2,
+  TURNSTYLE_E_UNSUPPORTED = 3,
+  TURNSTYLE_E_LIMIT_EXCEEDED = 4, /* also: a result does not fit the caller's buffer */
+  TURNSTYLE_E_IO = 5,
+  TURNSTYLE_E_NOT_FOUND = 6,      /* also: no result is waiting (polling) */
+  TURNSTYLE_E_DEGENERATE_INPUT = 7,
+  TURNSTYLE_E_NUMERICAL = 8,
+  TURNSTYLE_E_NOT_CONVERGED = 9,
+  TURNSTYLE_E_TIMEOUT = 10,
+  TURNSTYLE_E_DEVICE = 11,        /* USB: unplugged, stalled, cannot claim */
+  TURNSTYLE_E_CORRUPTED = 12,
+  TURNSTYLE_E_INTERNAL = 13
+};
+
+/* A short stable name of an error code ("ok", "not_found", ...); never NULL. */
+const char* turnstyle_strerror(int code);
+/* "MAJOR.MINOR.PATCH". */
+const char* turnstyle_version(void);
+
+typedef struct turnstyle_model turnstyle_model;
+typedef struct turnstyle_session turnstyle_session;
+
+/* Every open/load takes an optional caller-owned buffer for the error message (NULL, 0: none);
+ * the message is cut to fit and always NUL-terminated. */
+
+/* Loads and validates a model file (`turnstyle train`). On error *out is NULL. */
+int turnstyle_model_load(const char* path, turnstyle_model** out, char* error, size_t error_capacity);
+void turnstyle_model_free(turnstyle_model* model);
+
+/* Session settings; turnstyle_session_options_default fills in the defaults. */
+typedef struct turnstyle_session_options {
+  const turnstyle_model* model; /* NULL: features only, no labels; must outlive the session */
+  unsigned workers;             /* processing threads of a USB session (default 1) */
+  unsigned queue_capacity;      /* stored scans waiting for processing (default 2) */
+  int usb_interface;            /* the scanner's vendor interface (default 0) */
+  int usb_send_timeout_ms;      /* one bulk OUT transfer (default 1000) */
+} turnstyle_session_options;
+
+void turnstyle_session_options_default(turnstyle_session_options* options);
+
+/* A live session with the scanner VENDOR:PRODUCT; every scan is journaled to journal_path
+ * before it is acknowledged. TURNSTYLE_E_NOT_FOUND without such a device. */
+int turnstyle_session_open_usb(uint16_t vendor, uint16_t product, const char* journal_path,
+                               const turnstyle_session_options* options, turnstyle_session** out, char* error,
+                               size_t error_capacity);
+/* A session over a recording: each poll processes the next recorded scan. */
+int turnstyle_session_open_recording(const char* recording_path, const turnstyle_session_options* options,
+                                     turnstyle_session** out, char* error, size_t error_capacity);
+
+/* Called with each result (NUL-terminated JSON, also its length) during turnstyle_session_poll.
+ * With a callback set, results are not queued for turnstyle_session_next_result. */
+typedef void (*turnstyle_result_fn)(void* user, uint64_t scan_id, const char* json, size_t json_length);
+int turnstyle_session_set_callback(turnstyle_session* session, turnstyle_result_fn callback, void* user);
+
+/* Does the session's work for about timeout_ms at most (0: what is ready now): USB I/O and
+ * finished results, or the next scan of a recording. Errors from the journal or a broken link;
+ * an unplugged scanner is not an error here (the session waits for it; see
+ * turnstyle_session_connected). */
+int turnstyle_session_poll(turnstyle_session* session, int timeout_ms);
+
+/* The oldest queued result: copies its JSON with a terminating NUL into buffer and sets
+ * *scan_id and *length (without the NUL). TURNSTYLE_E_NOT_FOUND when none is waiting;
+ * TURNSTYLE_E_LIMIT_EXCEEDED when capacity < *length + 1 (the result stays queued). */
+int turnstyle_session_next_result(turnstyle_session* session, uint64_t* scan_id, char* buffer, size_t capacity,
+                                  size_t* length);
+
+/* 1 when a recording has been processed to its end (never for USB), else 0. */
+int turnstyle_session_done(const turnstyle_session* session);
+/* 1 while the scanner is connected (always for a recording). */
+int turnstyle_session_connected(const turnstyle_session* session);
+/* The message of the session's last error ("" if none); valid until the next call. */
+const char* turnstyle_session_last_error(const turnstyle_session* session);
+/* Processes what is already stored (bounded wait), then frees everything. NULL is fine. */
+void turnstyle_session_close(turnstyle_session* session);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TURNSTYLE_H */

@@ -1,0 +1,92 @@
+/* A host application in C using turnstyle.h: replays a recording twice (results by callback,
+ * then by polling into a caller-owned buffer that starts too small), optionally with a model,
+ * and checks that a missing recording and a missing scanner are error codes with messages.
+ * Usage: replay_c RECORDING [MODEL]. Exit code 0 when everything behaved. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "turnstyle.h"
+
+struct tally {
+  int results;
+  int errors;
+};
+
+static void on_result(void* user, uint64_t scan_id, const char* json, size_t length) {
+  struct tally* t = (struct tally*)user;
+  t->results += 1;
+  if (strstr(json, "\"error\"")) t->errors += 1;
+  printf("callback: scan %llu, %zu bytes: %.100s\n", (unsigned long long)scan_id, length, json);
+}
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    fprintf(stderr, "usage: %s RECORDING [MODEL]\n", argv[0]);
+    return 2;
+  }
+  char error[512];
+  turnstyle_session* session = NULL;
+  printf("turnstyle %s\n", turnstyle_version());
+
+  /* Bad input is an error code and a message. */
+  int rc = turnstyle_session_open_recording("/nonexistent/recording.journal", NULL, &session, error, sizeof error);
+  if (rc == TURNSTYLE_OK || session != NULL || error[0] == '\0') return fprintf(stderr, "a missing recording opened\n"), 1;
+  printf("missing recording: %s: %s\n", turnstyle_strerror(rc), error);
+  rc = turnstyle_session_open_usb(0x1209, 0x0005, "unused.journal", NULL, &session, error, sizeof error);
+  if (rc != TURNSTYLE_E_NOT_FOUND && rc != TURNSTYLE_E_DEVICE) return fprintf(stderr, "no scanner, but rc %d\n", rc), 1;
+  printf("missing scanner: %s: %s\n", turnstyle_strerror(rc), error);
+
+  turnstyle_session_options options;
+  turnstyle_session_options_default(&options);
+  turnstyle_model* model = NULL;
+  if (argc > 2) {
+    rc = turnstyle_model_load(argv[2], &model, error, sizeof error);
+    if (rc != TURNSTYLE_OK) return fprintf(stderr, "model: %s\n", error), 1;
+    options.model = model;
+  }
+
+  /* Pass 1: results by callback. */
+  struct tally by_callback = {0, 0};
+  rc = turnstyle_session_open_recording(argv[1], &options, &session, error, sizeof error);
+  if (rc != TURNSTYLE_OK) return fprintf(stderr, "open: %s\n", error), 1;
+  turnstyle_session_set_callback(session, on_result, &by_callback);
+  while (!turnstyle_session_done(session)) {
+    rc = turnstyle_session_poll(session, 0);
+    if (rc != TURNSTYLE_OK) {
+      return fprintf(stderr, "poll: %s: %s\n", turnstyle_strerror(rc), turnstyle_session_last_error(session)), 1;
+    }
+  }
+  turnstyle_session_close(session);
+
+  /* Pass 2: results by polling; the buffer grows when a result does not fit. */
+  int polled = 0;
+  size_t capacity = 8;
+  char* buffer = malloc(capacity);
+  rc = turnstyle_session_open_recording(argv[1], &options, &session, error, sizeof error);
+  if (rc != TURNSTYLE_OK || !buffer) return fprintf(stderr, "open: %s\n", error), 1;
+  while (!turnstyle_session_done(session)) {
+    if (turnstyle_session_poll(session, 0) != TURNSTYLE_OK) return 1;
+    for (;;) {
+      uint64_t scan_id = 0;
+      size_t length = 0;
+      rc = turnstyle_session_next_result(session, &scan_id, buffer, capacity, &length);
+      if (rc == TURNSTYLE_E_NOT_FOUND) break;
+      if (rc == TURNSTYLE_E_LIMIT_EXCEEDED) {
+        char* bigger = realloc(buffer, length + 1);
+        if (!bigger) return 1;
+        buffer = bigger;
+        capacity = length + 1;
+        continue;
+      }
+      if (rc != TURNSTYLE_OK || strlen(buffer) != length) return fprintf(stderr, "next_result: %s\n", turnstyle_strerror(rc)), 1;
+      polled += 1;
+      if (model && !strstr(buffer, "\"style\"")) return fprintf(stderr, "no label with a model: %s\n", buffer), 1;
+    }
+  }
+  turnstyle_session_close(session);
+  free(buffer);
+  turnstyle_model_free(model);
+  printf("%d results by callback (%d errors), %d by polling\n", by_callback.results, by_callback.errors, polled);
+  return by_callback.results > 0 && by_callback.results == polled ? 0 : 1;
+}
