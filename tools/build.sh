@@ -2,7 +2,8 @@
 # The two README commands: `tools/build.sh demo` and `tools/build.sh test`.
 #   demo  — set up, build, run the main job (turnstyle demo)
 #   test  — set up, build with warnings as errors, run every test (CTest), then the same
-#           tests again under AddressSanitizer + UndefinedBehaviorSanitizer, the install +
+#           tests again under AddressSanitizer + UndefinedBehaviorSanitizer, the threaded
+#           session loop under ThreadSanitizer, the install +
 #           find_package consumer check, an aarch64 cross-build of the core with its quick
 #           suites under qemu-user, and bounded libFuzzer runs (FUZZ_SECONDS each, 60 by
 #           default; 0 skips them).
@@ -37,6 +38,12 @@ case "$mode" in
     # covered by the unit and CLI suites (a quick demo takes over 15 minutes there on 2 cores).
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --timeout 1200 -j "$jobs" -E "^(cli_demo|demo_report_in_chromium)$")
 
+    stage "thread sanitizer: the session loop and the bridge tests"
+    cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTURNSTYLE_SANITIZE=thread -DTURNSTYLE_BUILD_TOOLS=OFF >/dev/null
+    cmake --build build-tsan -j "$jobs" --target test_session test_protocol
+    ./build-tsan/tests/test_session
+    ./build-tsan/tests/test_protocol
+
     stage "install + find_package consumer"
     rm -rf build/stage build-consumer
     cmake --install build --prefix build/stage >/dev/null
@@ -58,7 +65,7 @@ case "$mode" in
       stage "libFuzzer, ${seconds}s per target"
       CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTURNSTYLE_BUILD_FUZZERS=ON \
         -DTURNSTYLE_SANITIZE=address,undefined -DTURNSTYLE_BUILD_TOOLS=OFF >/dev/null
-      cmake --build build-fuzz -j "$jobs" --target fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats fuzz_frames fuzz_journal
+      cmake --build build-fuzz -j "$jobs" --target fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats fuzz_frames fuzz_journal fuzz_usb_stream
       tests/fuzz/run_fuzzers.sh build-fuzz "$seconds"
     fi
     stage "all passed"

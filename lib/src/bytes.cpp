@@ -43,6 +43,18 @@ Status ByteReader::need(std::size_t count, const char* what) const {
   return Status();
 }
 
+Result<std::uint8_t> ByteReader::u8(const char* what) {
+  TS_RETURN_IF_ERROR(need(1, what));
+  return bytes_[position_++];
+}
+
+Result<std::span<const std::uint8_t>> ByteReader::raw(const char* what, std::size_t count) {
+  TS_RETURN_IF_ERROR(need(count, what));
+  const auto out = bytes_.subspan(position_, count);
+  position_ += count;
+  return out;
+}
+
 Result<std::uint32_t> ByteReader::u32(const char* what) {
   TS_RETURN_IF_ERROR(need(4, what));
   std::uint32_t v = 0;

@@ -18,6 +18,7 @@
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/session.h"
 #include "turnstyle/bridge/session_loop.h"
+#include "turnstyle/bridge/wire_recording.h"
 #include "turnstyle/random.h"
 
 using namespace turnstyle;
@@ -288,4 +289,85 @@ TEST_CASE("session loop: processing overlaps reception, a full queue pushes back
   REQUIRE(records->records.size() == 8);
   for (const auto& r : records->records) CHECK(r.payload == sent[r.scan_id]);
   fs::remove(path);
+}
+
+TEST_CASE("wire recording: a captured faulty session plays back to the same journal; torn and damaged files keep their intact prefix") {
+  const fs::path live_path = temp_journal("wire_live"), replay_path = temp_journal("wire_replay");
+  const fs::path capture = fs::temp_directory_path() / ("turnstyle_wire_" + std::to_string(::getpid()) + ".tswr");
+  std::map<std::uint64_t, std::vector<std::uint8_t>> sent;
+  {
+    auto journal = Journal::open(live_path);
+    REQUIRE(journal.ok());
+    FaultPlan plan;
+    plan.drop = plan.duplicate = plan.bit_flip = plan.truncate = 0.03;
+    plan.seed = 5;
+    LoopbackLink link(plan);
+    auto recording = RecordingLink::open(link.host(), capture);
+    REQUIRE(recording.ok());
+    ScanReceiver host(*journal, {});
+    ScanSender scanner({.chunk_bytes = 1500});
+    Rng rng(3);
+    for (std::uint64_t id = 1; id <= 5; ++id) scanner.enqueue(id, PayloadFormat::kGlb, sent[id] = random_payload(rng, 9000));
+    for (int step = 0; step < 100000 && !scanner.idle(); ++step) {
+      scanner.poll(link.device());
+      REQUIRE(host.poll(*recording).ok());
+      link.step();
+    }
+    REQUIRE(scanner.idle());
+    CHECK(recording->packets() > 20);
+    CHECK(link.faults().total() > 0);
+  }
+  auto wire = read_wire_recording(capture);
+  REQUIRE(wire.ok());
+  CHECK_FALSE(wire->damaged_tail);
+  {
+    auto journal = Journal::open(replay_path);
+    REQUIRE(journal.ok());
+    PlaybackLink playback(*wire);
+    ScanReceiver host(*journal, {});
+    while (!playback.finished()) REQUIRE(host.poll(playback).ok());
+    CHECK(playback.host_packets() > 0);
+  }
+  auto live = read_journal(live_path), replayed = read_journal(replay_path);
+  REQUIRE(live.ok());
+  REQUIRE(replayed.ok());
+  REQUIRE(live->records.size() == replayed->records.size());
+  for (std::size_t i = 0; i < live->records.size(); ++i) {
+    CHECK(live->records[i].scan_id == replayed->records[i].scan_id);
+    CHECK(live->records[i].payload == replayed->records[i].payload);
+    CHECK(live->records[i].payload == sent[live->records[i].scan_id]);
+  }
+  // Torn at every length: never an error beyond the header, never more packets than intact.
+  std::ifstream in(capture, std::ios::binary);
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::size_t previous = 0;
+  for (std::size_t n = 8; n <= std::min<std::size_t>(bytes.size(), 3000); ++n) {
+    auto torn = parse_wire_recording(std::span(bytes).first(n));
+    REQUIRE(torn.ok());
+    CHECK(torn->packets.size() >= previous);
+    CHECK(torn->damaged_tail == !torn->problem.empty());
+    if (torn->damaged_tail) CHECK(torn->packets.size() < wire->packets.size());
+    previous = torn->packets.size();
+  }
+  CHECK_FALSE(parse_wire_recording(std::span(bytes).first(7)).ok());
+  // A flipped byte in the middle: the packets before it survive, the damage is named.
+  std::vector<std::uint8_t> flipped = bytes;
+  flipped[bytes.size() / 2] ^= 0x40;
+  auto damaged = parse_wire_recording(flipped);
+  REQUIRE(damaged.ok());
+  CHECK(damaged->damaged_tail);
+  CHECK(damaged->packets.size() < wire->packets.size());
+  CHECK(damaged->packets.size() > 0);
+  // A declared length of 4 GiB is refused before anything is allocated.
+  std::vector<std::uint8_t> huge(bytes.begin(), bytes.begin() + 8);
+  for (std::uint8_t b : {1, 0, 0, 0, 0, 0, 0, 0, 0, 0xff, 0xff, 0xff, 0xff}) huge.push_back(b);
+  auto refused = parse_wire_recording(huge);
+  REQUIRE(refused.ok());
+  CHECK(refused->problem.find("over the maximum") != std::string::npos);
+  std::vector<std::uint8_t> wrong = bytes;
+  wrong[4] = 9;  // version 9
+  CHECK(parse_wire_recording(wrong).status().code() == ErrorCode::kUnsupported);
+  fs::remove(capture);
+  fs::remove(live_path);
+  fs::remove(replay_path);
 }

@@ -6,16 +6,24 @@ set(FUZZ_TARGETS fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats)
 set(FUZZ_SEEDS ${PROJECT_SOURCE_DIR}/tests/fixtures ${PROJECT_SOURCE_DIR}/tests/malformed)
 
 if(TARGET turnstyle_bridge)
-  list(APPEND FUZZ_TARGETS fuzz_frames fuzz_journal)
+  list(APPEND FUZZ_TARGETS fuzz_frames fuzz_journal fuzz_usb_stream)
 endif()
+# FuzzedDataProvider is header-only; the g++ replay builds see it alone through a link (all of
+# clang's include tree would shadow the C library's headers).
+file(GLOB fdp_dirs /usr/lib/llvm-*/lib/clang/*/include)
+find_path(FUZZED_DATA_PROVIDER_DIR fuzzer/FuzzedDataProvider.h PATHS ${fdp_dirs} REQUIRED)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fdp/fuzzer)
+file(CREATE_LINK ${FUZZED_DATA_PROVIDER_DIR}/fuzzer/FuzzedDataProvider.h
+     ${CMAKE_CURRENT_BINARY_DIR}/fdp/fuzzer/FuzzedDataProvider.h SYMBOLIC)
 
 foreach(t IN LISTS FUZZ_TARGETS)
   set(libs turnstyle_io turnstyle turnstyle_flags)
-  if(t MATCHES "^fuzz_(frames|journal)$")
+  if(t MATCHES "^fuzz_(frames|journal|usb_stream)$")
     list(PREPEND libs turnstyle_bridge)
   endif()
   add_executable(${t}_replay ${t}.cpp fuzz_replay_main.cpp)
   target_link_libraries(${t}_replay PRIVATE ${libs})
+  target_include_directories(${t}_replay SYSTEM PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/fdp)
   add_test(NAME ${t}_replay COMMAND ${t}_replay ${FUZZ_SEEDS} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t}
            ${TURNSTYLE_SHARED_DATA}/draco)
   set_tests_properties(${t}_replay PROPERTIES ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1")

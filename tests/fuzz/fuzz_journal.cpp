@@ -1,10 +1,15 @@
-// libFuzzer target: the journal reader on arbitrary bytes. Every record it returns must be
-// intact (its SHA-256 matches), and what it accepts plus what it skips never exceeds the input.
+// libFuzzer target: the two recording readers on arbitrary bytes. The journal: every record
+// it returns must be intact (its SHA-256 matches), and what it accepts plus what it skips never
+// exceeds the input. The wire recording: its packets fit the input and the size bound. The
+// bytes also go in with a valid wire-recording header, so the fuzzer reaches the packets.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 
+#include <vector>
+
 #include "turnstyle/bridge/journal.h"
+#include "turnstyle/bridge/wire_recording.h"
 #include "turnstyle/checksum.h"
 
 using namespace turnstyle::bridge;
@@ -16,6 +21,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (c.valid_bytes > size || c.skipped_bytes > size) std::abort();
   for (const JournalRecord& r : c.records) {
     if (turnstyle::sha256(r.payload) != r.sha256 || r.file_offset >= size) std::abort();
+  }
+  std::vector<std::uint8_t> wire = {'T', 'S', 'W', 'R', 1, 0, 0, 0};
+  wire.insert(wire.end(), data, data + size);
+  for (const auto bytes : {std::span<const std::uint8_t>(data, size), std::span<const std::uint8_t>(wire)}) {
+    auto w = parse_wire_recording(bytes);
+    if (!w.ok()) continue;
+    std::size_t total = 0;
+    for (const WirePacket& p : w->packets) {
+      if (p.bytes.size() > kMaxRecordedPacketBytes) std::abort();
+      total += p.bytes.size() + 17;
+    }
+    if (total > bytes.size() || w->damaged_tail == w->problem.empty()) std::abort();
   }
   return 0;
 }

@@ -9,7 +9,7 @@ seconds=${2:-60}
 here=$(cd "$(dirname "$0")" && pwd)
 shared="$here/../../../shared/data/draco"
 status=0
-for t in fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats fuzz_frames fuzz_journal; do
+for t in fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats fuzz_frames fuzz_journal fuzz_usb_stream; do
   corpus=$(mktemp -d)
   artifacts="$build/fuzz-artifacts/$t"
   mkdir -p "$artifacts"

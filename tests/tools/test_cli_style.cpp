@@ -187,14 +187,16 @@ TEST_CASE("cli: replay processes a recorded session, with and without a model, a
   CHECK(run("replay /nonexistent.journal").code != 0);
 }
 
-TEST_CASE("cli: serve through the simulated scanner gives the results replay gives for its journal") {
+TEST_CASE("cli: serve through the simulated scanner gives the results replay gives for its journal, and its wire capture played back") {
   const fs::path d = dataset();
   const std::string model = (d / "serve.model").string();
   REQUIRE(run("train " + (d / "manifest.csv").string() + " -o " + model + " --descriptors outline --quiet").code == 0);
   const fs::path journal = d / "live.journal";
   fs::remove(journal);
   const std::string files = (d / "set01_pawn.glb").string() + " " + (d / "set02_queen.glb").string() + " " + (d / "set03_king.glb").string();
-  Run live = run("serve --simulate " + files + " --model " + model + " --journal " + journal.string() + " --workers 2");
+  const fs::path capture = d / "live.tswr";
+  Run live = run("serve --simulate " + files + " --model " + model + " --journal " + journal.string() + " --workers 2 --capture " +
+                 capture.string());
   REQUIRE(live.code == 0);
   Run offline = run("replay " + journal.string() + " --model " + model + " --json");
   REQUIRE(offline.code == 0);
@@ -214,6 +216,12 @@ TEST_CASE("cli: serve through the simulated scanner gives the results replay giv
   CHECK(a == b);
   CHECK(a.at(1)["function"] == "pawn");
   CHECK(a.at(3)["function"] == "king");
+  // The wire capture played back as the scanner gives the same results again.
+  const fs::path again = d / "playback.journal";
+  fs::remove(again);
+  Run played = run("serve --playback " + capture.string() + " --model " + model + " --journal " + again.string());
+  REQUIRE(played.code == 0);
+  CHECK(lines(played.out) == a);
   // A recording of the same scans, without processing, replays to the same results too.
   const fs::path recording = d / "recorded.journal";
   fs::remove(recording);

@@ -62,6 +62,9 @@ commands:
         stdout (the same lines replay prints); stops on SIGINT/SIGTERM
   record --usb VID:PID -o FILE [--interface N] [--max-scans N]
         the same session without processing: FILE is a recording for replay
+  serve|record --simulate MESH... | --playback CAPTURE  [--capture FILE]
+        the scanner simulated (sending MESH files) or played back from a wire
+        capture instead of USB; --capture writes every packet of the session
   demo [--report DIR] [--quick] [--threads N] [--quiet]
         the main job on built-in data: synthesizes chess sets and teeth, sends
         every scan (Draco GLB) through the Processor, sorts the chess pieces

@@ -2,18 +2,21 @@
 // scans from the scanner over USB, journaled, processed while the next arrives, results back
 // to the scanner and on stdout as JSON lines. `turnstyle record --usb VID:PID -o FILE`: the
 // same session without processing; the journal it writes is the recording `replay` reads.
-// With --simulate FILE... the scanner is the firmware simulator over a loopback link.
+// With --simulate FILE... the scanner is the firmware simulator over a loopback link; with
+// --playback CAPTURE it is a wire recording that --capture FILE made of an earlier session.
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <thread>
 
 #include "cli.h"
 #include "turnstyle/bridge/scan_result.h"
 #include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/bridge/usb.h"
+#include "turnstyle/bridge/wire_recording.h"
 
 namespace turnstyle::cli {
 namespace {
@@ -25,6 +28,8 @@ extern "C" void on_stop_signal(int) { g_stop_signal = 1; }
 struct LiveOptions {
   bridge::UsbOptions usb;
   std::string journal;
+  std::string capture;   // --capture: a wire recording of everything the host received and sent
+  std::string playback;  // --playback: the scanner's side of such a recording instead of USB
   std::uint64_t max_scans = 0;  // stop after this many processed (0: until a signal)
   int idle_exit_ms = 0;         // stop after this long without the device (0: wait forever)
   unsigned workers = 1;
@@ -34,9 +39,12 @@ struct LiveOptions {
 Result<LiveOptions> live_options(const Args& args, const std::string& default_journal) {
   LiveOptions o;
   auto usb = args.value("--usb");
-  if (usb.has_value() == args.has("--simulate")) {
-    return Status(ErrorCode::kInvalidArgument, "needs --usb VID:PID (the scanner's USB id, e.g. 1209:0005) or --simulate FILE...");
+  if (int(usb.has_value()) + int(args.has("--simulate")) + int(args.value("--playback").has_value()) != 1) {
+    return Status(ErrorCode::kInvalidArgument,
+                  "needs one of --usb VID:PID (the scanner's USB id, e.g. 1209:0005), --simulate FILE... or --playback CAPTURE");
   }
+  o.capture = args.value("--capture").value_or("");
+  o.playback = args.value("--playback").value_or("");
   if (args.has("--simulate") && args.positional.empty()) return Status(ErrorCode::kInvalidArgument, "--simulate needs mesh files");
   if (!args.has("--simulate") && !args.positional.empty()) return Status(ErrorCode::kInvalidArgument, "unexpected " + args.positional[0]);
   if (usb) {
@@ -91,7 +99,13 @@ Result<std::unique_ptr<Simulation>> simulation(const std::vector<std::string>& f
 int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bridge::ScanProcessor process, bool print_results) {
   std::unique_ptr<bridge::UsbLink> usb;
   std::unique_ptr<Simulation> sim;
-  if (simulate.empty()) {
+  std::unique_ptr<bridge::PlaybackLink> playback;
+  if (!o.playback.empty()) {
+    auto wire = bridge::read_wire_recording(o.playback);
+    if (!wire.ok()) return fail(wire.status());
+    if (wire->damaged_tail) std::cerr << "turnstyle: " << o.playback << ": " << wire->problem << '\n';
+    playback = std::make_unique<bridge::PlaybackLink>(std::move(*wire));
+  } else if (simulate.empty()) {
     auto opened = bridge::UsbLink::open(o.usb);
     if (!opened.ok()) return fail(opened.status());
     usb = std::move(*opened);
@@ -100,7 +114,14 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     if (!made.ok()) return fail(made.status());
     sim = std::move(*made);
   }
-  bridge::Link& link = usb ? static_cast<bridge::Link&>(*usb) : sim->link.host();
+  bridge::Link* source = usb ? static_cast<bridge::Link*>(usb.get()) : playback ? static_cast<bridge::Link*>(playback.get()) : &sim->link.host();
+  std::optional<bridge::RecordingLink> capture;
+  if (!o.capture.empty()) {
+    auto opened = bridge::RecordingLink::open(*source, o.capture);
+    if (!opened.ok()) return fail(opened.status());
+    capture.emplace(std::move(*opened));
+  }
+  bridge::Link& link = capture ? static_cast<bridge::Link&>(*capture) : *source;
   auto journal = bridge::Journal::open(o.journal);
   if (!journal.ok()) return fail(journal.status());
   for (const std::string& p : journal->recovered().problems) std::cerr << "turnstyle: " << o.journal << ": " << p << '\n';
@@ -145,9 +166,10 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     }
     if (o.max_scans > 0 && loop.stored() >= o.max_scans && loop.finish(60'000)) break;
     if (sim && sim->sender.idle()) break;
-    if (!sim) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    if (playback && playback->finished()) break;
+    if (usb) std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
-  loop.finish(sim ? 600'000 : 5'000);
+  loop.finish(usb ? 5'000 : 600'000);
   if (sim) {
     for (std::uint64_t id = 1; id <= simulate.size(); ++id) {
       if (sim->sender.outcome(id) != bridge::ScanOutcome::kStored) {
@@ -160,7 +182,7 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
 }
 
 const std::vector<std::string> kLiveFlags = {"--usb", "--interface", "--journal", "--max-scans", "--exit-after-unplugged-ms",
-                                             "--workers", "--queue"};
+                                             "--workers", "--queue", "--capture", "--playback"};
 
 }  // namespace
 

@@ -14,6 +14,7 @@ namespace turnstyle {
 /// Appends little-endian values to a byte vector.
 class ByteWriter {
  public:
+  void u8(std::uint8_t v) { bytes_.push_back(v); }
   void u32(std::uint32_t v);
   void u64(std::uint64_t v);
   void f64(double v);
@@ -25,6 +26,8 @@ class ByteWriter {
   /// u32 rows, u32 cols, then column-major doubles.
   void matrix(const Eigen::MatrixXd& m);
   void vector(const Eigen::VectorXd& v) { matrix(v); }
+  /// The bytes as they are (no length).
+  void raw(std::span<const std::uint8_t> bytes) { bytes_.insert(bytes_.end(), bytes.begin(), bytes.end()); }
   /// Appends the CRC-32C of everything written so far.
   void crc();
   const std::vector<std::uint8_t>& bytes() const { return bytes_; }
@@ -39,8 +42,11 @@ class ByteWriter {
 class ByteReader {
  public:
   ByteReader(std::span<const std::uint8_t> bytes, std::string context) : bytes_(bytes), context_(std::move(context)) {}
+  Result<std::uint8_t> u8(const char* what);
   Result<std::uint32_t> u32(const char* what);
   Result<std::uint64_t> u64(const char* what);
+  /// The next `count` bytes, borrowed (checked against what remains first).
+  Result<std::span<const std::uint8_t>> raw(const char* what, std::size_t count);
   Result<double> f64(const char* what);
   Result<std::int32_t> i32(const char* what);
   Result<std::string> string(const char* what, std::size_t max_length = 1 << 16);
@@ -52,6 +58,7 @@ class ByteReader {
   /// Checks that the trailing 4 bytes are the CRC-32C of all before them (call first).
   Status verify_crc();
   std::size_t remaining() const { return bytes_.size() - position_ - trailer_; }
+  std::size_t position() const { return position_; }
   /// Error unless everything up to the CRC has been read.
   Status finish() const;
 

@@ -1,0 +1,75 @@
+// Live-session latency: a 100k-vertex chess piece as a Draco scan streamed by the simulator
+// over the loopback link into SessionLoop with the real Processor; measured per scan from the
+// host storing it (SCAN_END verified, journaled, synced, ACKed) to its RESULT arriving at the
+// scanner. The reference in the same run is the Processor alone on the decoded mesh, so the
+// ratio is the session's overhead on top of the work itself.
+// Usage: bench_scan_latency [SCANS] [JOURNAL_DIR]
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <vector>
+
+#include "turnstyle/bridge/scan_result.h"
+#include "turnstyle/bridge/session_loop.h"
+#include "turnstyle/io/draco.h"
+#include "turnstyle/io/mesh_io.h"
+#include "turnstyle/synthetic.h"
+
+using namespace turnstyle;
+using namespace turnstyle::bridge;
+using Clock = std::chrono::steady_clock;
+
+int main(int argc, char** argv) {
+  const int scans = argc > 1 ? std::atoi(argv[1]) : 3;
+  const std::filesystem::path dir = argc > 2 ? argv[2] : std::filesystem::temp_directory_path();
+  const Mesh piece = synth::revolution_surface(synth::chess_profile(synth::ChessPiece::kQueen, synth::random_chess_style(3)), 250, 400);
+  auto drc = io::encode_draco(piece);
+  if (!drc.ok()) return std::fprintf(stderr, "%s\n", drc.status().to_string().c_str()), 1;
+  auto decoded = io::decode_mesh(*drc);
+  if (!decoded.ok()) return 1;
+  const Processor processor{FeatureOptions{}};
+  // Reference: the Processor alone.
+  auto t0 = Clock::now();
+  for (int i = 0; i < scans; ++i) {
+    if (!processor.process(decoded->mesh).ok()) return 1;
+  }
+  const double reference_ms = 1000 * std::chrono::duration<double>(Clock::now() - t0).count() / scans;
+
+  const auto journal_path = dir / "bench_scan_latency.journal";
+  std::filesystem::remove(journal_path);
+  auto journal = Journal::open(journal_path);
+  if (!journal.ok()) return 1;
+  LoopbackLink link;
+  ScanSender scanner({.chunk_bytes = kMaxChunkBytes});
+  for (int i = 0; i < scans; ++i) scanner.enqueue(static_cast<std::uint64_t>(i + 1), PayloadFormat::kDraco, *drc);
+  std::vector<Clock::time_point> stored_at(static_cast<std::size_t>(scans)), result_at(static_cast<std::size_t>(scans));
+  SessionLoopOptions lo;
+  lo.workers = 1;
+  SessionLoop loop(*journal, link.host(), [&](const JournalRecord& r) { return scan_result_json(r, processor); }, {}, lo);
+  std::uint64_t stored = 0;
+  std::size_t results = 0;
+  t0 = Clock::now();
+  while (results < static_cast<std::size_t>(scans)) {
+    scanner.poll(link.device());
+    if (!loop.poll().ok()) return 1;
+    link.step();
+    const auto now = Clock::now();
+    while (stored < loop.stored()) stored_at[stored++] = now;
+    while (results < scanner.results().size()) result_at[results++] = now;
+    if (now - t0 > std::chrono::minutes(10)) return std::fprintf(stderr, "timed out\n"), 1;
+  }
+  const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  double sum_ms = 0, worst_ms = 0;
+  for (int i = 0; i < scans; ++i) {
+    const double ms = 1000 * std::chrono::duration<double>(result_at[static_cast<std::size_t>(i)] - stored_at[static_cast<std::size_t>(i)]).count();
+    sum_ms += ms;
+    worst_ms = std::max(worst_ms, ms);
+  }
+  std::printf("%d scans of %lld vertices (Draco %.0f KB): stored → RESULT mean %.0f ms, worst %.0f ms; Processor alone %.0f ms; "
+              "ratio latency/processor %.2f; session %.2f s in all (%.2f s per scan)\n",
+              scans, static_cast<long long>(decoded->mesh.num_vertices()), drc->size() / 1024.0, sum_ms / scans, worst_ms,
+              reference_ms, sum_ms / scans / reference_ms, total_s, total_s / scans);
+  std::filesystem::remove(journal_path);
+  return 0;
+}
