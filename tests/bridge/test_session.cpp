@@ -291,7 +291,7 @@ TEST_CASE("session loop: processing overlaps reception, a full queue pushes back
   fs::remove(path);
 }
 
-TEST_CASE("wire recording: a captured faulty session plays back to the same journal; torn and damaged files keep their intact prefix") {
+TEST_CASE("wire recording: a captured faulty session plays back to the same journal, torn and damaged files keep their intact prefix") {
   const fs::path live_path = temp_journal("wire_live"), replay_path = temp_journal("wire_replay");
   const fs::path capture = fs::temp_directory_path() / ("turnstyle_wire_" + std::to_string(::getpid()) + ".tswr");
   std::map<std::uint64_t, std::vector<std::uint8_t>> sent;
