@@ -19,6 +19,7 @@ add_library(turnstyle STATIC
   src/parallel.cpp
   src/random.cpp
   src/reeb.cpp
+  src/skeleton.cpp
   src/repair.cpp
   src/sampling.cpp
   src/slippage.cpp

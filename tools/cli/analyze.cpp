@@ -13,6 +13,7 @@
 #include "turnstyle/io/mesh_io.h"
 #include "turnstyle/outline.h"
 #include "turnstyle/reeb.h"
+#include "turnstyle/skeleton.h"
 #include "turnstyle/repair.h"
 
 namespace turnstyle::cli {
@@ -93,14 +94,33 @@ nlohmann::json reeb_json(const ReebGraph& g, const ReebSkeleton& skeleton) {
           {"components", g.components},
           {"critical", {{"sources", g.critical.sources}, {"sinks", g.critical.sinks}, {"saddles", g.critical.saddles},
                         {"saddle_multiplicity", g.critical.saddle_multiplicity}, {"boundary", g.critical.boundary}}},
-          {"skeleton", sk},
-          {"segment_sizes", sizes}};
+          {"reeb_skeleton", sk},
+          {"edge_sizes", sizes}};
+}
+
+/// The §5.5 skeleton: joints, bones and the segment sizes.
+nlohmann::json skeleton_json(const Skeleton& s) {
+  nlohmann::json joints = nlohmann::json::array(), bones = nlohmann::json::array();
+  for (const SkeletonJoint& j : s.joints) {
+    joints.push_back({{"center", vec_json(j.center)}, {"improvement", j.improvement}, {"vertices", j.vertices},
+                      {"parent_bones", j.parent_bones}, {"child_bones", j.child_bones}});
+  }
+  for (const SkeletonBone& b : s.bones) {
+    nlohmann::json points = nlohmann::json::array();
+    for (const Eigen::Vector3d& p : b.points) points.push_back(vec_json(p));
+    bones.push_back({{"start_joint", b.start_joint}, {"end_joint", b.end_joint}, {"tip_vertex", b.tip_vertex}, {"level", b.level},
+                     {"vertices", b.vertices}, {"points", points}});
+  }
+  std::vector<std::int64_t> sizes(static_cast<std::size_t>(s.segments), 0);
+  for (std::int32_t seg : s.vertex_segment) ++sizes[static_cast<std::size_t>(seg)];
+  return {{"joints", joints}, {"bones", bones}, {"segments", s.segments}, {"segment_sizes", sizes}, {"epsilon", s.epsilon},
+          {"levels", s.levels}};
 }
 
 }  // namespace
 
 int cmd_analyze(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--samples", "--eigen", "--adf", "--t", "--gltf-out"}, {"--json", "--outline", "--reeb"});
+  auto args = parse_args(argv, {"--samples", "--eigen", "--adf", "--t", "--gltf-out", "--refine"}, {"--json", "--outline", "--reeb"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1) return usage_error("analyze takes exactly one MESH");
   const std::string& spec = args->positional[0];
@@ -157,7 +177,10 @@ int cmd_analyze(const std::vector<std::string>& argv) {
       text << (b->values.size() > 12 ? " …" : "") << '\n';
     }
     if (args->has("--adf") || args->has("--reeb")) {
-      auto b = adf_eigenbasis(L->L, *M, t);
+      // --reeb refines its skeleton at t/2, t/4, ... (§5.5.4): the basis must reach the finest.
+      const int refine = args->has("--reeb") ? std::stoi(args->value("--refine").value_or("1")) : 0;
+      if (refine < 0 || refine > 4) return usage_error("--refine takes 0 … 4");
+      auto b = adf_eigenbasis(L->L, *M, t / std::pow(2.0, refine));
       if (!b.ok()) return fail(b.status().with_context(spec));
       auto adf = auto_diffusion(*b, t);
       if (!adf.ok()) return fail(adf.status());
@@ -179,11 +202,23 @@ int cmd_analyze(const std::vector<std::string>& argv) {
         text << "  Reeb graph of the ADF: " << g->nodes.size() << " nodes, " << g->edges.size() << " edges, " << g->loops() << " loop(s); "
              << g->critical.sources << " sources, " << g->critical.sinks << " sinks, " << g->critical.saddles << " saddles ("
              << reeb_s << " s)\n";
-        // Segments (Reeb edges) as colours, the skeleton as lines.
-        overlay.vertex_colors = segment_colors(g->vertex_edge);
+        SkeletonOptions so;
+        so.t = t;
+        so.refinements = refine;
+        auto bones = adf_skeleton(*mesh, *b, so);
+        if (!bones.ok()) return fail(bones.status().with_context(spec));
+        j["reeb"]["skeleton"] = skeleton_json(*bones);
+        int tips = 0;
+        for (const SkeletonBone& bone : bones->bones) tips += bone.tip_vertex >= 0;
+        text << "  skeleton (§5.5, κ = " << so.kappa << ", " << bones->levels << " level(s)): " << bones->joints.size() << " joints, "
+             << bones->bones.size() << " bones (" << tips << " to tips), " << bones->segments << " segments\n";
+        // Segments as colours, the skeleton's bones as lines.
+        overlay.vertex_colors = segment_colors(bones->vertex_segment);
         std::vector<Eigen::Vector3d> points;
         std::vector<std::pair<int, int>> segments;
-        for (const auto& line : skeleton.edge_points) {
+        std::vector<std::vector<Eigen::Vector3d>> lines;
+        for (const SkeletonBone& bone : bones->bones) lines.push_back(bone.points);
+        for (const auto& line : lines) {
           for (std::size_t p = 0; p < line.size(); ++p) {
             if (p > 0) segments.emplace_back(static_cast<int>(points.size()) - 1, static_cast<int>(points.size()));
             points.push_back(line[p]);
