@@ -20,12 +20,13 @@ commands:
         repair would do. MESH is a .glb/.gltf/.drc/.ply/.obj/.stl/.off file or a
         built-in synth:NAME (icosphere, torus, genus2, genus3, tentacles, capsule,
         rectangle, broken)
-  analyze MESH [--outline] [--eigen K] [--adf T] [--reeb [--t T]] [--gltf-out FILE] [--json]
+  analyze MESH [--outline] [--eigen K] [--adf T] [--reeb [--t T] [--refine N]] [--gltf-out FILE] [--json]
         rotational symmetry axis, symmetry score and outline curve; the K smallest
         Laplace–Beltrami eigenvalues with timings; the Auto Diffusion Function at
         time T (statistics, and a GLB coloured by it); the Reeb graph of the ADF
-        (nodes, edges, loops, critical points, skeleton; the GLB then shows the
-        Reeb edges as coloured segments and the skeleton as lines)
+        (nodes, edges, loops, critical points) and its joint/bone skeleton and
+        segmentation (§5.5, refined N times at t/2, default 1; the GLB then shows
+        the segments as colours and the bones as lines)
   outline MESH... --svg FILE
         outline curves side by side as an SVG drawing
   train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--threads N]

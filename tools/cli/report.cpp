@@ -180,22 +180,22 @@ std::string reeb_figure(const ReebFigure& r) {
   for (const auto& [depth, t] : order) {
     const Eigen::Vector3d a = p.row(r.mesh.triangles(t, 0)), b = p.row(r.mesh.triangles(t, 1)), c = p.row(r.mesh.triangles(t, 2));
     const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
-    const std::string colour = segment_colour(r.graph.triangle_edge[static_cast<std::size_t>(t)], std::abs(n.z()));
+    const std::string colour = segment_colour(r.skeleton.vertex_segment[static_cast<std::size_t>(r.mesh.triangles(t, 0))], std::abs(n.z()));
     s << "<polygon points=\"" << fmt(sx(a.x()), 1) << ',' << fmt(sy(a.y()), 1) << ' ' << fmt(sx(b.x()), 1) << ',' << fmt(sy(b.y()), 1) << ' '
       << fmt(sx(c.x()), 1) << ',' << fmt(sy(c.y()), 1) << "\" fill=\"" << colour << "\" stroke=\"" << colour << "\" stroke-width=\"0.4\"/>";
   }
-  for (const auto& line : r.skeleton.edge_points) {
+  for (const SkeletonBone& bone : r.skeleton.bones) {
     s << "<polyline fill=\"none\" stroke=\"#111\" stroke-width=\"2\" points=\"";
-    for (const Eigen::Vector3d& q : line) {
+    for (const Eigen::Vector3d& q : bone.points) {
       const Eigen::Vector3d v = frame.axes.transpose() * (q - frame.centre);
       s << fmt(sx(v.x()), 1) << ',' << fmt(sy(v.y()), 1) << ' ';
     }
     s << "\"/>";
   }
-  for (const ReebNode& n : r.graph.nodes) {
-    const Eigen::Vector3d v = p.row(n.vertex);
-    s << "<circle cx=\"" << fmt(sx(v.x()), 1) << "\" cy=\"" << fmt(sy(v.y()), 1) << "\" r=\"3.5\" fill=\""
-      << (n.type == VertexType::kSink ? "#c0392b" : n.type == VertexType::kSource ? "#2471a3" : "#f1c40f") << "\" stroke=\"#111\"/>";
+  for (const SkeletonJoint& j : r.skeleton.joints) {
+    const Eigen::Vector3d v = frame.axes.transpose() * (j.center - frame.centre);
+    s << "<circle cx=\"" << fmt(sx(v.x()), 1) << "\" cy=\"" << fmt(sy(v.y()), 1) << "\" r=\"5\" fill=\""
+      << (j.improvement ? "#c0392b" : "#2471a3") << "\" stroke=\"#111\"/>";
   }
   s << "</svg>";
   return s.str();
@@ -229,10 +229,13 @@ Result<ReebFigure> tentacles_reeb_figure(double t) {
   r.mesh = synth::tentacles({0.7, 1.1, 1.5, 1.9}, 4, 7).mesh;
   TS_ASSIGN_OR_RETURN(CotanLaplacian L, cotan_laplacian(r.mesh));
   TS_ASSIGN_OR_RETURN(SparseMatrix M, mass_matrix(r.mesh));
-  TS_ASSIGN_OR_RETURN(Eigenbasis basis, adf_eigenbasis(L.L, M, t));
+  TS_ASSIGN_OR_RETURN(Eigenbasis basis, adf_eigenbasis(L.L, M, t / 2));
   TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, auto_diffusion(basis, t));
   TS_ASSIGN_OR_RETURN(r.graph, reeb_graph(r.mesh, adf));
-  r.skeleton = reeb_skeleton(r.mesh, adf, r.graph);
+  SkeletonOptions o;
+  o.t = t;
+  o.refinements = 1;
+  TS_ASSIGN_OR_RETURN(r.skeleton, adf_skeleton(r.mesh, basis, o));
   return r;
 }
 
@@ -285,8 +288,9 @@ Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
     << " (shorter bar = closer; red = chosen):</p>" << ranking_figure(r.teeth);
   h << "<h2>Reeb graph of the ADF: segmentation and skeleton (§2.2, §5.5)</h2><p>The tentacles shape, ADF at t = " << fmt(r.reeb.t, 2)
     << ": " << r.reeb.graph.nodes.size() << " nodes, " << r.reeb.graph.edges.size() << " edges, " << r.reeb.graph.loops()
-    << " loops. Each Reeb edge is a segment (colour); black lines are the Reeb skeleton (centroids along each edge); red nodes are "
-       "maxima of the ADF (the tips), blue minima, yellow saddles. The joint/bone simplification of §5.5.3 is not applied here.</p>"
+    << " loops; its joint/bone skeleton (§5.5.3, κ = 0.05, refined once at t/2): " << r.reeb.skeleton.joints.size() << " joint(s), "
+    << r.reeb.skeleton.bones.size() << " bones, " << r.reeb.skeleton.segments << " segments (colours). Black lines are the bones (level-set "
+       "centroids), circles the joint centres (red: improvement joints, blue: regular).</p>"
     << reeb_figure(r.reeb);
   h << "<p><small>" << escape(r.command) << "</small></p></body></html>\n";
   const std::string html = h.str();

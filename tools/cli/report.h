@@ -7,18 +7,20 @@
 #include "experiments.h"
 #include "turnstyle/mesh.h"
 #include "turnstyle/reeb.h"
+#include "turnstyle/skeleton.h"
 
 namespace turnstyle::cli {
 
-/// The Reeb graph of a shape's ADF, for the skeleton/segmentation figure.
+/// The Reeb graph of a shape's ADF and its §5.5 skeleton, for the skeleton/segmentation figure.
 struct ReebFigure {
   Mesh mesh;
   double t = 0;
   ReebGraph graph;
-  ReebSkeleton skeleton;
+  Skeleton skeleton;
 };
 
-/// Reeb graph of the ADF at `t` on the built-in tentacles shape (four protrusions).
+/// Reeb graph of the ADF at `t` on the built-in tentacles shape (four protrusions) and its
+/// joint/bone skeleton with one refinement.
 Result<ReebFigure> tentacles_reeb_figure(double t);
 
 struct DemoReport {
