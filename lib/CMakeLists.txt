@@ -20,6 +20,7 @@ add_library(turnstyle STATIC
   src/random.cpp
   src/reeb.cpp
   src/skeleton.cpp
+  src/evolution.cpp
   src/repair.cpp
   src/sampling.cpp
   src/slippage.cpp

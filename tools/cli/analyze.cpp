@@ -12,6 +12,7 @@
 #include "turnstyle/io/gltf.h"
 #include "turnstyle/io/mesh_io.h"
 #include "turnstyle/outline.h"
+#include "turnstyle/evolution.h"
 #include "turnstyle/reeb.h"
 #include "turnstyle/skeleton.h"
 #include "turnstyle/repair.h"
@@ -120,12 +121,13 @@ nlohmann::json skeleton_json(const Skeleton& s) {
 }  // namespace
 
 int cmd_analyze(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--samples", "--eigen", "--adf", "--t", "--gltf-out", "--refine"}, {"--json", "--outline", "--reeb"});
+  auto args = parse_args(argv, {"--samples", "--eigen", "--adf", "--t", "--gltf-out", "--refine", "--t-start"},
+                         {"--json", "--outline", "--reeb", "--salient"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1) return usage_error("analyze takes exactly one MESH");
   const std::string& spec = args->positional[0];
-  if (!args->has("--outline") && !args->has("--eigen") && !args->has("--adf") && !args->has("--reeb")) {
-    return usage_error("analyze needs an analysis: --outline, --eigen K, --adf T or --reeb [--t T]");
+  if (!args->has("--outline") && !args->has("--eigen") && !args->has("--adf") && !args->has("--reeb") && !args->has("--salient")) {
+    return usage_error("analyze needs an analysis: --outline, --eigen K, --adf T, --reeb [--t T] or --salient");
   }
   int samples = 256, k = 0;  // k < 1 with --eigen is refused by the solver
   double t = 0.5;
@@ -152,6 +154,51 @@ int cmd_analyze(const std::vector<std::string>& argv) {
     text << "  axis point [" << o->axis.point.transpose() << "], direction [" << o->axis.direction.transpose()
          << "]\n  height " << o->axis.height << ", rotational symmetry score " << o->axis.symmetry_score
          << "\n  outline: " << o->curve.rows() << " points, length " << curve_length(o->curve) << " (unit height)\n";
+  }
+  if (args->has("--salient")) {
+    // Chapter 6: the normalized ADF's Reeb graphs from t_start ×1.1 to 10, tracked.
+    auto mesh = prepared_mesh(spec);
+    if (!mesh.ok()) return fail(mesh.status());
+    EvolutionOptions eo;
+    try {
+      eo.t_start = std::stod(args->value("--t-start").value_or("0.01"));
+    } catch (...) {
+      return usage_error("--t-start takes a number");
+    }
+    if (!(eo.t_start > 0 && eo.t_start <= eo.t_end)) return usage_error("--t-start takes a time in (0, 10]");
+    const auto t0 = std::chrono::steady_clock::now();
+    auto L = cotan_laplacian(*mesh);
+    if (!L.ok()) return fail(L.status());
+    auto M = mass_matrix(*mesh);
+    if (!M.ok()) return fail(M.status());
+    auto b = adf_eigenbasis(L->L, *M, eo.t_start);
+    if (!b.ok()) {
+      return fail(b.status().with_context(spec + ": the ADF at t = " + args->value("--t-start").value_or("0.01") +
+                                          " needs more of the spectrum than this mesh has; a coarse mesh needs a larger --t-start"));
+    }
+    auto ev = track_reeb_evolution(*mesh, *b, eo);
+    if (!ev.ok()) return fail(ev.status().with_context(spec));
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::vector<std::int32_t> salient = salient_regions(*ev);
+    nlohmann::json regions = nlohmann::json::array();
+    for (std::int32_t i : salient) {
+      const EvolvingEdge& e = ev->tracks[static_cast<std::size_t>(i)];
+      regions.push_back({{"best_scale", e.best_sample}, {"best_t", ev->times[static_cast<std::size_t>(e.best_sample)]},
+                         {"total_edge_length", e.total_edge_length}, {"lifespan_decades", ev->lifespan(e)},
+                         {"t_birth", ev->times[static_cast<std::size_t>(e.first_sample)]}, {"t_death", ev->times[static_cast<std::size_t>(e.last_sample)]},
+                         {"vertices", e.best_region.size()}});
+    }
+    int intermediate = 0;
+    for (int x : ev->intermediate) intermediate += x;
+    j["salient"] = {{"samples", ev->times.size()}, {"t_start", eo.t_start}, {"tracks", ev->tracks.size()}, {"intermediate_graphs", intermediate},
+                    {"eigenpairs", b->size()}, {"theta", 0.5}, {"sigma", 0.01}, {"regions", regions}, {"seconds", seconds}};
+    text << "  " << ev->times.size() << " scales from t = " << eo.t_start << " (" << b->size() << " eigenpairs), " << ev->tracks.size()
+         << " evolving Reeb edges, " << salient.size() << " salient regions (θ = 1/2, σ = 0.01; " << seconds << " s):\n";
+    for (std::size_t r = 0; r < std::min<std::size_t>(salient.size(), 10); ++r) {
+      const EvolvingEdge& e = ev->tracks[static_cast<std::size_t>(salient[r])];
+      text << "    best scale " << e.best_sample << " (t = " << ev->times[static_cast<std::size_t>(e.best_sample)] << "), total edge length "
+           << e.total_edge_length << ", lifespan " << ev->lifespan(e) << " decades, " << e.best_region.size() << " vertices\n";
+    }
   }
   if (args->has("--eigen") || args->has("--adf") || args->has("--reeb")) {
     auto mesh = prepared_mesh(spec);

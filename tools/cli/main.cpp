@@ -27,6 +27,10 @@ commands:
         (nodes, edges, loops, critical points) and its joint/bone skeleton and
         segmentation (§5.5, refined N times at t/2, default 1; the GLB then shows
         the segments as colours and the bones as lines)
+  analyze MESH --salient [--t-start T] [--json]
+        the normalized ADF's Reeb graphs at t = T ×1.1 … 10 (T = 0.01: 73 scales),
+        tracked across scales; the (1/2, 0.01)-salient regions with their best
+        scale, total edge length and lifespan (chapter 6)
   outline MESH... --svg FILE
         outline curves side by side as an SVG drawing
   train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--threads N]
