@@ -1,5 +1,5 @@
 // Live-session latency: a 100k-vertex chess piece as a Draco scan streamed by the simulator
-// over the loopback link into SessionLoop with the real Processor; measured per scan from the
+// over the loopback link into SessionLoop with the real Processor, one scan at a time; measured per scan from the
 // host storing it (SCAN_END verified, journaled, synced, ACKed) to its RESULT arriving at the
 // scanner. The reference in the same run is the Processor alone on the decoded mesh, so the
 // ratio is the session's overhead on top of the work itself.
@@ -42,7 +42,9 @@ int main(int argc, char** argv) {
   if (!journal.ok()) return 1;
   LoopbackLink link;
   ScanSender scanner({.chunk_bytes = kMaxChunkBytes});
-  for (int i = 0; i < scans; ++i) scanner.enqueue(static_cast<std::uint64_t>(i + 1), PayloadFormat::kDraco, *drc);
+  // One scan at a time (the next is sent when the last result is back): the latency of a scan,
+  // not of a queue.
+  scanner.enqueue(1, PayloadFormat::kDraco, *drc);
   std::vector<Clock::time_point> stored_at(static_cast<std::size_t>(scans)), result_at(static_cast<std::size_t>(scans));
   SessionLoopOptions lo;
   lo.workers = 1;
@@ -56,7 +58,10 @@ int main(int argc, char** argv) {
     link.step();
     const auto now = Clock::now();
     while (stored < loop.stored()) stored_at[stored++] = now;
-    while (results < scanner.results().size()) result_at[results++] = now;
+    while (results < scanner.results().size()) {
+      result_at[results++] = now;
+      if (results < static_cast<std::size_t>(scans)) scanner.enqueue(results + 1, PayloadFormat::kDraco, *drc);
+    }
     if (now - t0 > std::chrono::minutes(10)) return std::fprintf(stderr, "timed out\n"), 1;
   }
   const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
