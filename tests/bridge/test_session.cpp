@@ -265,12 +265,14 @@ TEST_CASE("session loop: processing overlaps reception, a full queue pushes back
   lo.workers = 2;
   SessionLoop loop(*journal, link.host(), process, [&](std::uint64_t id, const std::string&) { callback_order.push_back(id); }, lo);
   std::uint64_t most_ahead = 0;  // scans stored but not yet processed, at most
-  for (int step = 0; step < 200000 && (!sender.idle() || loop.processed() < 8 || sender.results().size() < 8); ++step) {
+  // Steps paced in time (the workers sleep in real time), up to 20 s.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (std::chrono::steady_clock::now() < deadline && (!sender.idle() || loop.processed() < 8 || sender.results().size() < 8)) {
     sender.poll(link.device());
     REQUIRE(loop.poll().ok());
     link.step();
     most_ahead = std::max<std::uint64_t>(most_ahead, loop.stored() - std::min(loop.stored(), loop.processed()));
-    if (sender.idle()) std::this_thread::sleep_for(std::chrono::microseconds(100));
+    std::this_thread::sleep_for(std::chrono::microseconds(50));
   }
   REQUIRE(loop.finish(2000));
   for (std::uint64_t id = 1; id <= 8; ++id) CHECK(sender.outcome(id) == ScanOutcome::kStored);

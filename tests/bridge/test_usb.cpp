@@ -211,7 +211,8 @@ TEST_CASE("usb: over 50 injected faults every case ends in its error class, inta
       if (std::getenv("TURNSTYLE_USB_VERBOSE")) std::fprintf(stderr, "case %s\n", e.name.c_str());
       const CaseResult r = run_case(e.fault, std::to_string(round) + "_" + std::to_string(checked), budget_ms);
       CHECK(r.fired);
-      CHECK(r.seconds <= budget_ms / 1000.0 + 0.1);
+      // Ends within its budget; an OUT transfer already under way may finish its own timeout.
+      CHECK(r.seconds <= (budget_ms + kSendTimeoutMs) / 1000.0 + 0.1);
       CHECK(r.journal_intact);  // never a corrupted payload
       if (e.link_fault != UsbFault::kNone) {
         CHECK_MESSAGE(r.seen.count(e.link_fault) == 1, "expected ", usb_fault_name(e.link_fault));
