@@ -29,7 +29,18 @@ int main(int argc, char** argv) {
   turnstyle_session* session = NULL;
   printf("turnstyle %s\n", turnstyle_version());
 
-  /* Bad input is an error code and a message. */
+  /* Bad input is an error code and a message, never a crash. */
+  if (turnstyle_session_open_recording(NULL, NULL, &session, error, sizeof error) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
+  if (turnstyle_session_open_recording("x", NULL, NULL, NULL, 0) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
+  if (turnstyle_model_load("/nonexistent.model", NULL, NULL, 0) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
+  if (turnstyle_session_poll(NULL, 0) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
+  if (turnstyle_session_set_callback(NULL, NULL, NULL) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
+  if (strcmp(turnstyle_strerror(999), "unknown_error") != 0 || strcmp(turnstyle_strerror(TURNSTYLE_OK), "ok") != 0) return 1;
+  turnstyle_session_close(NULL);
+  turnstyle_model* no_model = NULL;
+  if (turnstyle_model_load("/nonexistent.model", &no_model, error, 4) == TURNSTYLE_OK || no_model || strlen(error) != 3) {
+    return fprintf(stderr, "a missing model loaded, or its message overflowed the buffer\n"), 1;
+  }
   int rc = turnstyle_session_open_recording("/nonexistent/recording.journal", NULL, &session, error, sizeof error);
   if (rc == TURNSTYLE_OK || session != NULL || error[0] == '\0') return fprintf(stderr, "a missing recording opened\n"), 1;
   printf("missing recording: %s: %s\n", turnstyle_strerror(rc), error);

@@ -10,6 +10,7 @@
 #include "turnstyle/evolution.h"
 #include "turnstyle/laplacian.h"
 #include "turnstyle/synthetic.h"
+#include "support/adf_basis.h"
 
 using namespace turnstyle;
 
@@ -19,9 +20,7 @@ namespace {
 constexpr double kStart = 0.05;
 
 Result<Evolution> evolution_of(const Mesh& m) {
-  TS_ASSIGN_OR_RETURN(auto L, cotan_laplacian(m));
-  TS_ASSIGN_OR_RETURN(auto M, mass_matrix(m));
-  TS_ASSIGN_OR_RETURN(auto basis, adf_eigenbasis(L.L, M, kStart));
+  TS_ASSIGN_OR_RETURN(auto basis, testing::adf_basis_of(m, kStart));
   EvolutionOptions o;
   o.t_start = kStart;
   return track_reeb_evolution(m, basis, o);
@@ -41,10 +40,7 @@ int protrusion_of(const EvolvingEdge& e, const synth::Tentacles& t) {
 
 TEST_CASE("evolution: a Reeb graph matched with itself is the identity and consistent") {
   const Mesh m = synth::tentacles({0.8, 1.4}, 3, 2).mesh;
-  auto L = cotan_laplacian(m);
-  auto M = mass_matrix(m);
-  REQUIRE(L.ok());
-  auto basis = adf_eigenbasis(L->L, *M, 0.5);
+  auto basis = testing::adf_basis_of(m, 0.5);
   REQUIRE(basis.ok());
   auto f = normalized_auto_diffusion(*basis, 0.5);
   REQUIRE(f.ok());
@@ -137,10 +133,7 @@ TEST_CASE("evolution: tracks are unchanged by rigid motion and scaling, and retr
 
 TEST_CASE("evolution: bad options and a basis that does not reach the first time are errors") {
   const Mesh m = synth::icosphere(2);
-  auto L = cotan_laplacian(m);
-  auto M = mass_matrix(m);
-  REQUIRE(L.ok());
-  auto basis = adf_eigenbasis(L->L, *M, 1.0);
+  auto basis = testing::adf_basis_of(m, 1.0);
   REQUIRE(basis.ok());
   EvolutionOptions o;
   o.phi = 0.4;

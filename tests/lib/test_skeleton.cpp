@@ -10,15 +10,14 @@
 #include "turnstyle/laplacian.h"
 #include "turnstyle/skeleton.h"
 #include "turnstyle/synthetic.h"
+#include "support/adf_basis.h"
 
 using namespace turnstyle;
 
 namespace {
 
 Result<Skeleton> skeleton_of(const Mesh& m, const SkeletonOptions& o) {
-  TS_ASSIGN_OR_RETURN(auto L, cotan_laplacian(m));
-  TS_ASSIGN_OR_RETURN(auto M, mass_matrix(m));
-  TS_ASSIGN_OR_RETURN(auto basis, adf_eigenbasis(L.L, M, o.t / std::pow(2.0, o.refinements)));
+  TS_ASSIGN_OR_RETURN(auto basis, testing::adf_basis_of(m, o.t / std::pow(2.0, o.refinements)));
   return adf_skeleton(m, basis, o);
 }
 
@@ -141,10 +140,7 @@ TEST_CASE("skeleton: unchanged under rigid motion, scaling and 1 % vertex noise"
 
 TEST_CASE("skeleton: bad input is refused with a message") {
   const Mesh sphere = synth::icosphere(2);
-  auto L = cotan_laplacian(sphere);
-  auto M = mass_matrix(sphere);
-  REQUIRE(L.ok());
-  auto basis = adf_eigenbasis(L->L, *M, 0.5);
+  auto basis = testing::adf_basis_of(sphere, 0.5);
   REQUIRE(basis.ok());
   CHECK(adf_skeleton(sphere, *basis, {.t = -1}).status().code() == ErrorCode::kInvalidArgument);
   CHECK(adf_skeleton(sphere, *basis, {.kappa = 0}).status().code() == ErrorCode::kInvalidArgument);
