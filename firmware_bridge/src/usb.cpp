@@ -227,8 +227,8 @@ struct UsbLink::State {
       }
     }
     libusb_free_device_list(list, 1);
-    char id[16];
-    std::snprintf(id, sizeof id, "%04x:%04x", options.device.vendor, options.device.product);
+    const std::string name = format_usb_device_id(options.device);
+    const char* id = name.c_str();
     if (!found) return usb_error(UsbFault::kNotFound, std::string("no device ") + id + " is connected");
     device = found;
     Status s = claim(id);
@@ -322,6 +322,12 @@ Result<UsbDeviceId> parse_usb_device_id(std::string_view text) {
   }
   return Status(ErrorCode::kInvalidArgument, "a USB device is VID:PID in hexadecimal, e.g. 1d50:6150, not '" +
                                                  std::string(text) + "'");
+}
+
+std::string format_usb_device_id(UsbDeviceId id) {
+  char text[16];
+  std::snprintf(text, sizeof text, "%04x:%04x", id.vendor, id.product);
+  return text;
 }
 
 const char* usb_fault_name(UsbFault fault) noexcept {

@@ -181,6 +181,7 @@ TEST_CASE("usb: a missing device, a bad id and bad options are errors, not crash
   o.send_timeout_ms = 0;
   CHECK(UsbLink::open(o).status().code() == ErrorCode::kInvalidArgument);
   CHECK(parse_usb_device_id("1209:0005")->product == 0x0005);
+  CHECK(format_usb_device_id(*parse_usb_device_id("0x1D50:6150")) == "1d50:6150");
   CHECK(parse_usb_device_id("0x1209:0x0005")->vendor == 0x1209);
   for (const char* bad : {"", "1209", "1209:", ":0005", "12345:1", "zz:00", "1209:0005:1"}) CHECK_FALSE(parse_usb_device_id(bad).ok());
 }

@@ -135,9 +135,7 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
   };
   bridge::SessionLoop loop(*journal, link, std::move(process), on_result, lo);
   if (usb) {
-    char id[16];
-    std::snprintf(id, sizeof id, "%04x:%04x", o.usb.device.vendor, o.usb.device.product);
-    std::cerr << "turnstyle: scanner " << id << " connected; journal " << o.journal << '\n';
+    std::cerr << "turnstyle: scanner " << bridge::format_usb_device_id(o.usb.device) << " connected; journal " << o.journal << '\n';
   }
   bool was_connected = true;
   auto unplugged_since = std::chrono::steady_clock::now();

@@ -21,6 +21,8 @@ struct UsbDeviceId {
 
 /// "1d50:6150" (hexadecimal, with or without 0x) → ids; kInvalidArgument otherwise.
 Result<UsbDeviceId> parse_usb_device_id(std::string_view text);
+/// The inverse: "1d50:6150".
+std::string format_usb_device_id(UsbDeviceId id);
 
 struct UsbOptions {
   UsbDeviceId device;
