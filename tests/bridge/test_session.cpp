@@ -368,7 +368,11 @@ TEST_CASE("wire recording: a captured faulty session plays back to the same jour
   CHECK(refused->problem.find("over the maximum") != std::string::npos);
   std::vector<std::uint8_t> wrong = bytes;
   wrong[4] = 9;  // version 9
+  LoopbackLink errors_link;
+  Link& link_for_errors = errors_link.host();
   CHECK(parse_wire_recording(wrong).status().code() == ErrorCode::kUnsupported);
+  CHECK_FALSE(read_wire_recording("/nonexistent/capture.tswr").ok());
+  CHECK_FALSE(RecordingLink::open(link_for_errors, "/nonexistent/dir/capture.tswr").ok());
   fs::remove(capture);
   fs::remove(live_path);
   fs::remove(replay_path);

@@ -144,4 +144,14 @@ TEST_CASE("evolution: bad options and a basis that does not reach the first time
   o = {};
   o.t_start = 0.05;  // needs far more eigenpairs than a basis for t = 1 holds
   CHECK_FALSE(track_reeb_evolution(m, *basis, o).ok());
+  CHECK(track_reeb_evolution(synth::icosphere(3), *basis).status().code() == ErrorCode::kInvalidArgument);  // another mesh
+  // Graphs of different meshes share no vertices to vote with: nothing is matched.
+  auto f = normalized_auto_diffusion(*basis, 1.0);
+  REQUIRE(f.ok());
+  auto g = reeb_graph(m, *f);
+  const Mesh other = synth::icosphere(1);
+  auto h = reeb_graph(other, Eigen::VectorXd::LinSpaced(other.num_vertices(), 0, 1));
+  REQUIRE(g.ok());
+  REQUIRE(h.ok());
+  for (std::int32_t x : vote_edges(*g, *h, 0.56, 0.0).match) CHECK(x == -1);
 }

@@ -149,4 +149,7 @@ TEST_CASE("skeleton: bad input is refused with a message") {
   REQUIRE(g.ok());
   CHECK_FALSE(reeb_joints_and_bones(sphere, Eigen::VectorXd::Zero(3), *g, 0.1).ok());
   CHECK_FALSE(reeb_joints_and_bones(sphere, Eigen::VectorXd::LinSpaced(sphere.num_vertices(), 0, 1), *g, -1).ok());
+  CHECK(adf_mean_scale(*basis, 0.0, 1.0).status().code() == ErrorCode::kInvalidArgument);
+  CHECK(adf_mean_scale(*basis, 0.5, 0.0).status().code() == ErrorCode::kInvalidArgument);
+  CHECK(*adf_mean_scale(*basis, 0.5, 2.0) == doctest::Approx(*adf_mean_scale(*basis, 0.5, 1.0) / 2));
 }
