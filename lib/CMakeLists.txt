@@ -14,6 +14,7 @@ add_library(turnstyle STATIC
   src/neighborhood.cpp
   src/model.cpp
   src/normalize.cpp
+  src/ordering.cpp
   src/outline.cpp
   src/processor.cpp
   src/parallel.cpp

@@ -13,12 +13,39 @@
 #include <Spectra/SymGEigsShiftSolver.h>
 
 #include "turnstyle/checksum.h"
+#include "turnstyle/ordering.h"
 #include "turnstyle/random.h"
 
 namespace turnstyle {
 namespace {
 
-using LDLT = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>>;
+/// The factorizations run on operators already permuted by nested_dissection_order (one
+/// order for every shift), so the LDLᵀ itself keeps the given order.
+using LDLT = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>>;
+
+/// L and M in the elimination order shared by every factorization of L − σM; eigenvectors
+/// are computed in this order and permuted back by `restore_order`.
+struct OrderedOperators {
+  SparseMatrix L, M;
+  std::vector<int> new_of_old;
+};
+
+OrderedOperators order_operators(const SparseMatrix& L, const SparseMatrix& M) {
+  OrderedOperators o;
+  o.new_of_old = fill_reducing_order(L);
+  o.L = permute_symmetric(L, o.new_of_old);
+  o.M = permute_symmetric(M, o.new_of_old);
+  return o;
+}
+
+/// Rows of `vectors` from the elimination order back to the vertex order, a column at a time.
+void restore_order(Eigen::MatrixXd& vectors, const std::vector<int>& new_of_old) {
+  Eigen::VectorXd column(vectors.rows());
+  for (Eigen::Index c = 0; c < vectors.cols(); ++c) {
+    column = vectors.col(c);
+    for (Eigen::Index i = 0; i < vectors.rows(); ++i) vectors(i, c) = column(new_of_old[static_cast<std::size_t>(i)]);
+  }
+}
 
 /// y = (L − σM)⁻¹ x through a sparse LDLᵀ; records a failed factorization instead of
 /// throwing (Spectra's operator interface has no error channel).
@@ -124,17 +151,32 @@ Result<Eigenbasis> solve_window(const SparseMatrix& L, const SparseMatrix& M, do
   return out;
 }
 
-/// Sorts ascending, re-M-orthonormalizes clusters of (near-)equal eigenvalues, counts zero modes.
+/// Sorts ascending (columns moved in place, one spare column), re-M-orthonormalizes clusters
+/// of (near-)equal eigenvalues, fixes signs, counts zero modes.
 void finish(Eigenbasis& b, const SparseMatrix& M) {
-  std::vector<Eigen::Index> order(static_cast<std::size_t>(b.values.size()));
+  const Eigen::Index k = b.values.size();
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(k));
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<Eigen::Index>(i);
-  std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index c) { return b.values(a) < b.values(c); });
-  Eigen::VectorXd values(b.values.size());
-  Eigen::MatrixXd vectors(b.vectors.rows(), b.vectors.cols());
-  for (std::size_t i = 0; i < order.size(); ++i) {
-    values(static_cast<Eigen::Index>(i)) = b.values(order[i]);
-    vectors.col(static_cast<Eigen::Index>(i)) = b.vectors.col(order[i]);
+  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index c) { return b.values(a) < b.values(c); });
+  // Column i takes column order[i]: follow each cycle of the permutation.
+  std::vector<bool> placed(static_cast<std::size_t>(k), false);
+  Eigen::VectorXd spare;
+  for (Eigen::Index start = 0; start < k; ++start) {
+    if (placed[static_cast<std::size_t>(start)] || order[static_cast<std::size_t>(start)] == start) continue;
+    spare = b.vectors.col(start);
+    const double spare_value = b.values(start);
+    Eigen::Index i = start;
+    for (Eigen::Index from = order[static_cast<std::size_t>(i)]; from != start; i = from, from = order[static_cast<std::size_t>(i)]) {
+      b.vectors.col(i) = b.vectors.col(from);
+      b.values(i) = b.values(from);
+      placed[static_cast<std::size_t>(i)] = true;
+    }
+    b.vectors.col(i) = spare;
+    b.values(i) = spare_value;
+    placed[static_cast<std::size_t>(i)] = true;
   }
+  Eigen::VectorXd& values = b.values;
+  Eigen::MatrixXd& vectors = b.vectors;
   const Eigen::VectorXd m = M.diagonal();
   const double area = m.sum();
   // Modified Gram–Schmidt in the M inner product within each cluster.
@@ -154,27 +196,32 @@ void finish(Eigenbasis& b, const SparseMatrix& M) {
     vectors.col(c).cwiseAbs().maxCoeff(&arg);
     if (vectors(arg, c) < 0) vectors.col(c) = -vectors.col(c);
   }
-  b.values = values;
-  b.vectors = vectors;
   b.zero_modes = static_cast<int>((b.values.array() * area < 1e-6).count());
+}
+
+/// Inertia count on operators already in elimination order.
+Result<std::int64_t> count_below(const OrderedOperators& op, double lambda) {
+  ShiftInvertOp inv(op.L, op.M);
+  inv.set_shift(lambda);
+  if (!inv.ok()) return Status(ErrorCode::kNumericalFailure, "factorization of L − λM failed at λ = " + std::to_string(lambda));
+  return inv.negative_pivots();
 }
 
 }  // namespace
 
 Result<std::int64_t> count_eigenvalues_below(const SparseMatrix& L, const SparseMatrix& M, double lambda) {
   TS_RETURN_IF_ERROR(check_operators(L, M));
-  ShiftInvertOp op(L, M);
-  op.set_shift(lambda);
-  if (!op.ok()) return Status(ErrorCode::kNumericalFailure, "factorization of L − λM failed at λ = " + std::to_string(lambda));
-  return op.negative_pivots();
+  return count_below(order_operators(L, M), lambda);
 }
 
 namespace {
 
-/// Band mode once the inertia count `total` at lambda_max is known.
-Result<Eigenbasis> band_solve(const SparseMatrix& L, const SparseMatrix& M, double lambda_max, std::int64_t total,
+/// Band mode once the inertia count `total` at lambda_max is known: the smallest `keep` of
+/// the `total` eigenpairs, still in elimination order and not yet `finish`ed.
+Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std::int64_t total, std::int64_t keep,
                               const EigenOptions& o, const Limits& limits) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const SparseMatrix& L = op.L;
+  const SparseMatrix& M = op.M;
   const double area = area_of(M);
   TS_RETURN_IF_ERROR(check_limit("eigenpairs below lambda_max", static_cast<std::uint64_t>(total), limits.max_eigenpairs));
   if (total >= L.rows()) return Status(ErrorCode::kInvalidArgument, "lambda_max lies above the whole spectrum");
@@ -223,6 +270,7 @@ Result<Eigenbasis> band_solve(const SparseMatrix& L, const SparseMatrix& M, doub
           const double v = r->values(i);
           if (v >= lo && (v < hi || (w == windows - 1 && v <= hi))) keep.push_back(i);
         }
+        std::sort(keep.begin(), keep.end(), [&](Eigen::Index a, Eigen::Index c) { return r->values(a) < r->values(c); });
         auto& p = win.pairs;
         p.values.resize(static_cast<Eigen::Index>(keep.size()));
         p.vectors.resize(L.rows(), static_cast<Eigen::Index>(keep.size()));
@@ -290,19 +338,36 @@ Result<Eigenbasis> band_solve(const SparseMatrix& L, const SparseMatrix& M, doub
     return Status(ErrorCode::kNotConverged, "band mode found " + std::to_string(count) + " eigenpairs below λ_max but the inertia count is " +
                                                 std::to_string(total));
   }
-  out.values.resize(count);
-  out.vectors.resize(L.rows(), count);
+  // Windows cover ascending, disjoint intervals and hold their pairs ascending. Each one is
+  // freed once copied, so the peak is about one copy of the result (pages of `out` are
+  // touched only as they are written).
+  const Eigen::Index kept = std::min<Eigen::Index>(count, keep);
+  out.values.resize(kept);
+  out.vectors.resize(L.rows(), kept);
   Eigen::Index at = 0;
-  for (const auto& r : results) {
-    out.values.segment(at, r.pairs.values.size()) = r.pairs.values;
-    out.vectors.middleCols(at, r.pairs.values.size()) = r.pairs.vectors;
-    at += r.pairs.values.size();
+  for (auto& r : results) {
+    const Eigen::Index take = std::min<Eigen::Index>(r.pairs.values.size(), kept - at);
+    out.values.segment(at, take) = r.pairs.values.head(take);
+    out.vectors.middleCols(at, take) = r.pairs.vectors.leftCols(take);
+    r.pairs = Eigenbasis();
+    at += take;
   }
   out.stats.windows = windows;
-  finish(out, M);
-  out.complete_below = lambda_max;
-  out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
+}
+
+}  // namespace
+
+namespace {
+
+/// The eigenpairs back in vertex order, sorted, clusters orthonormalized, signs fixed.
+void to_vertex_order(Eigenbasis& b, const OrderedOperators& op, const SparseMatrix& M) {
+  restore_order(b.vectors, op.new_of_old);
+  finish(b, M);
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace
@@ -311,9 +376,14 @@ Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseM
                                             const EigenOptions& o, const Limits& limits) {
   TS_RETURN_IF_ERROR(check_operators(L, M));
   if (!(lambda_max > 0) || !std::isfinite(lambda_max)) return Status(ErrorCode::kInvalidArgument, "lambda_max must be positive");
-  TS_ASSIGN_OR_RETURN(const std::int64_t total, count_eigenvalues_below(L, M, lambda_max));
-  TS_ASSIGN_OR_RETURN(Eigenbasis b, band_solve(L, M, lambda_max, total, o, limits));
+  const auto t0 = std::chrono::steady_clock::now();
+  const OrderedOperators op = order_operators(L, M);
+  TS_ASSIGN_OR_RETURN(const std::int64_t total, count_below(op, lambda_max));
+  TS_ASSIGN_OR_RETURN(Eigenbasis b, band_solve(op, lambda_max, total, total, o, limits));
+  to_vertex_order(b, op, M);
+  b.complete_below = lambda_max;
   b.stats.factorizations += 1;
+  b.stats.seconds = seconds_since(t0);
   return b;
 }
 
@@ -324,51 +394,51 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
     return Status(ErrorCode::kInvalidArgument, "k = " + std::to_string(o.k) + " must be in [1, n) with n = " + std::to_string(n));
   }
   TS_RETURN_IF_ERROR(check_limit("requested eigenpairs", static_cast<std::uint64_t>(o.k), limits.max_eigenpairs));
+  const auto t0 = std::chrono::steady_clock::now();
   const double area = area_of(M);
+  const OrderedOperators op = order_operators(L, M);
+  double lambda_max = 0;
+  std::int64_t count = 0;
+  int factorizations = 0;
+  std::int64_t solves = 0;
   if (o.k <= o.single_shift_up_to || o.k + 16 >= n) {
-    const auto t0 = std::chrono::steady_clock::now();
     const double sigma = std::isnan(o.sigma) ? -0.1 * 4.0 * std::numbers::pi / area : o.sigma;
-    TS_ASSIGN_OR_RETURN(Eigenbasis b, solve_window(L, M, sigma, o.k, o));
-    finish(b, M);
+    TS_ASSIGN_OR_RETURN(Eigenbasis b, solve_window(op.L, op.M, sigma, o.k, o));
     // Lanczos can miss copies of a multiple eigenvalue: the inertia count just below the
     // largest eigenvalue found must equal the number found below it (copies of the largest
     // itself may go beyond k), else band mode, which checks itself, takes over.
     const double top = b.values.maxCoeff();
     const double below_top = top - 1e-9 * std::abs(top) - 1e-12 / area;
-    TS_ASSIGN_OR_RETURN(const std::int64_t below, count_eigenvalues_below(L, M, below_top));
+    TS_ASSIGN_OR_RETURN(const std::int64_t below, count_below(op, below_top));
     b.stats.factorizations += 1;
     if (below == (b.values.array() < below_top).count()) {
+      to_vertex_order(b, op, M);
       b.complete_below = below_top;
-      b.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      b.stats.seconds = seconds_since(t0);
       return b;
     }
-    TS_ASSIGN_OR_RETURN(Eigenbasis band, laplace_eigenpairs_below(L, M, top * (1 + 1e-9), o, limits));
-    if (band.values.size() < o.k) return Status(ErrorCode::kNotConverged, "band mode returned fewer than k eigenpairs");
-    band.values.conservativeResize(o.k);
-    band.vectors.conservativeResize(Eigen::NoChange, o.k);
-    band.complete_below = band.values(o.k - 1);
-    band.stats.factorizations += b.stats.factorizations;
-    band.stats.solves += b.stats.solves;
-    band.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return band;
-  }
-  // Band mode: λ_max from Weyl's law, raised until the inertia count reaches k.
-  double lambda_max = 1.08 * 4.0 * std::numbers::pi * o.k / area;
-  int factorizations = 0;
-  std::int64_t count = 0;
-  for (int attempt = 0; attempt < 20; ++attempt) {
-    TS_ASSIGN_OR_RETURN(count, count_eigenvalues_below(L, M, lambda_max));
-    ++factorizations;
-    if (count >= o.k) break;
-    lambda_max *= std::max(1.05, 1.03 * static_cast<double>(o.k) / std::max<std::int64_t>(count, 1));
+    lambda_max = top * (1 + 1e-9);
+    TS_ASSIGN_OR_RETURN(count, count_below(op, lambda_max));
+    factorizations = b.stats.factorizations + 1;
+    solves = b.stats.solves;
+  } else {
+    // Band mode: λ_max from Weyl's law, raised until the inertia count reaches k.
+    lambda_max = 1.08 * 4.0 * std::numbers::pi * o.k / area;
+    for (int attempt = 0; attempt < 20; ++attempt) {
+      TS_ASSIGN_OR_RETURN(count, count_below(op, lambda_max));
+      ++factorizations;
+      if (count >= o.k) break;
+      lambda_max *= std::max(1.05, 1.03 * static_cast<double>(o.k) / std::max<std::int64_t>(count, 1));
+    }
   }
   if (count < o.k) return Status(ErrorCode::kNotConverged, "could not bracket the k-th eigenvalue by inertia counts");
-  TS_ASSIGN_OR_RETURN(Eigenbasis b, band_solve(L, M, lambda_max, count, o, limits));
+  TS_ASSIGN_OR_RETURN(Eigenbasis b, band_solve(op, lambda_max, count, o.k, o, limits));
   if (b.values.size() < o.k) return Status(ErrorCode::kNotConverged, "band mode returned fewer than k eigenpairs");
-  b.values.conservativeResize(o.k);
-  b.vectors.conservativeResize(Eigen::NoChange, o.k);
+  to_vertex_order(b, op, M);
   b.complete_below = b.values(o.k - 1);
   b.stats.factorizations += factorizations;
+  b.stats.solves += solves;
+  b.stats.seconds = seconds_since(t0);
   return b;
 }
 
