@@ -1,5 +1,7 @@
 #include "turnstyle/spectral.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <atomic>
@@ -47,6 +49,16 @@ void restore_order(Eigen::MatrixXd& vectors, const std::vector<int>& new_of_old)
   }
 }
 
+/// Right-hand sides per block solve in block Lanczos. A block solve costs per vector 0.5×
+/// (2 vectors), 0.36× (8) of a single one at 100k vertices, but larger blocks need more
+/// vectors to converge (Krylov degree m/b): at 50k, k = 200, blocks of 2 took 818 solves,
+/// 3 took 975, 4 took 1124, 8 took 1624; 2 was fastest.
+constexpr int kBlock = 2;
+/// Below this many vertices the single-vector solver is as fast and block Lanczos's size bound
+/// (a Krylov space of at most n/2) gets in the way.
+constexpr Eigen::Index kBlockLanczosMinRows = 4000;
+using BlockRows = Eigen::Matrix<double, Eigen::Dynamic, kBlock, Eigen::RowMajor>;
+
 /// y = (L − σM)⁻¹ x through a sparse LDLᵀ; records a failed factorization instead of
 /// throwing (Spectra's operator interface has no error channel).
 class ShiftInvertOp {
@@ -66,6 +78,37 @@ class ShiftInvertOp {
     Eigen::Map<Eigen::VectorXd> out(y, rows());
     if (ok_) out = ldlt_.solve(in);
     else out.setZero();
+  }
+  /// X ← (L − σM)⁻¹ X for a block of kBlock right-hand sides stored row by row, so each
+  /// pass over the factor serves the whole block (a single solve is bound by streaming the
+  /// factor from memory; here every factor entry is used kBlock times while in cache).
+  void solve_block(Eigen::Ref<BlockRows> X) const {
+    solves_ += kBlock;
+    const SparseMatrix& F = ldlt_.matrixL().nestedExpression();  // unit lower, strictly lower stored
+    const int* outer = F.outerIndexPtr();
+    const int* inner = F.innerIndexPtr();
+    const double* value = F.valuePtr();
+    const Eigen::VectorXd& d = ldlt_.vectorD();
+    const Eigen::Index n = X.rows();
+    for (Eigen::Index j = 0; j < n; ++j) {  // L y = x, column by column
+      const double* xj = &X(j, 0);
+      for (int p = outer[j]; p < outer[j + 1]; ++p) {
+        double* xi = &X(inner[p], 0);
+        const double v = value[p];
+        for (int c = 0; c < kBlock; ++c) xi[c] -= v * xj[c];
+      }
+    }
+    for (Eigen::Index j = 0; j < n; ++j) X.row(j) /= d(j);
+    for (Eigen::Index j = n - 1; j >= 0; --j) {  // Lᵀ x = y
+      double acc[kBlock] = {};
+      for (int p = outer[j]; p < outer[j + 1]; ++p) {
+        const double* xi = &X(inner[p], 0);
+        const double v = value[p];
+        for (int c = 0; c < kBlock; ++c) acc[c] += v * xi[c];
+      }
+      double* xj = &X(j, 0);
+      for (int c = 0; c < kBlock; ++c) xj[c] -= acc[c];
+    }
   }
   bool ok() const { return ok_; }
   std::int64_t solves() const { return solves_; }
@@ -113,8 +156,117 @@ Status check_operators(const SparseMatrix& L, const SparseMatrix& M) {
 
 double area_of(const SparseMatrix& M) { return M.diagonal().sum(); }
 
+/// M-orthonormalizes the columns of W in place by Cholesky QR, twice (W = Q R with
+/// QᵀMQ = I); false when W is numerically rank deficient (the block Krylov space broke down).
+bool m_orthonormalize(Eigen::Ref<Eigen::MatrixXd> W, const Eigen::VectorXd& m, Eigen::MatrixXd& R) {
+  R = Eigen::MatrixXd::Identity(W.cols(), W.cols());
+  for (int pass = 0; pass < 2; ++pass) {
+    const Eigen::MatrixXd G = W.transpose() * m.asDiagonal() * W;
+    Eigen::LLT<Eigen::MatrixXd> llt(G);
+    if (llt.info() != Eigen::Success) return false;
+    const Eigen::MatrixXd U = llt.matrixU();
+    if (!(U.diagonal().minCoeff() > 1e-7 * U.diagonal().maxCoeff())) return false;
+    W = llt.matrixU().solve<Eigen::OnTheRight>(W);  // W U⁻¹
+    R = U * R;
+  }
+  return true;
+}
+
+/// The `nev` eigenpairs nearest σ by block shift-invert Lanczos in the M inner product
+/// (kBlock vectors per step, the block three-term recurrence plus one full reorthogonalization
+/// pass as a matrix–matrix product, Rayleigh–Ritz on the symmetrized projection), growing the Krylov space until every
+/// Ritz pair within `needed_within` of σ has ‖(L − σM)⁻¹Mx − θx‖_M ≤ tol·|θ| (a band window
+/// keeps only those; its inertia counts catch one that has not appeared yet). Block solves and matrix–matrix
+/// orthogonalization instead of one vector at a time: the algorithmic change the single-vector
+/// stack lacks (BENCHMARKING.md); no restarts, so the space only grows (bounded by
+/// 5·nev + 16 vectors). Not converged within the size bound, or a breakdown, is an
+/// error the caller answers with the single-vector solver.
+Result<Eigenbasis> block_lanczos_window(const SparseMatrix& L, const SparseMatrix& M, double sigma, int nev, double needed_within,
+                                        const EigenOptions& o) {
+  const Eigen::Index n = L.rows();
+  const Eigen::VectorXd m = M.diagonal();
+  const int max_steps = static_cast<int>(std::min<Eigen::Index>(n / (2 * kBlock), (5 * nev) / kBlock + 8));
+  if (max_steps * kBlock < nev + kBlock) return Status(ErrorCode::kInvalidArgument, "block Lanczos: operator too small");
+  ShiftInvertOp op(L, M);
+  op.set_shift(sigma);
+  if (!op.ok()) return Status(ErrorCode::kNumericalFailure, "factorization of L − σM failed at σ = " + std::to_string(sigma));
+  Eigenbasis out;
+  try {
+    const Eigen::Index capacity = static_cast<Eigen::Index>(max_steps + 1) * kBlock;
+    Eigen::MatrixXd V(n, capacity);
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(capacity, capacity);
+    Rng rng(o.seed ^ std::bit_cast<std::uint64_t>(sigma));
+    for (Eigen::Index c = 0; c < kBlock; ++c) {
+      for (Eigen::Index i = 0; i < n; ++i) V(i, c) = rng.uniform(-1.0, 1.0);
+    }
+    Eigen::MatrixXd R;
+    if (!m_orthonormalize(V.leftCols(kBlock), m, R)) return Status(ErrorCode::kNumericalFailure, "block Lanczos: bad start block");
+    BlockRows X(n, kBlock);
+    Eigen::MatrixXd W(n, kBlock), C;
+    Eigen::MatrixXd R_previous;
+    for (int step = 0; step < max_steps; ++step) {
+      const Eigen::Index at = static_cast<Eigen::Index>(step) * kBlock, used = at + kBlock;
+      X = m.asDiagonal() * V.middleCols(at, kBlock);
+      op.solve_block(X);
+      W = X;
+      // The block three-term recurrence, then one full pass against the whole basis for what
+      // rounding left (coefficients near zero; the projection stays exact in H).
+      C.noalias() = V.middleCols(at, kBlock).transpose() * (m.asDiagonal() * W);
+      W.noalias() -= V.middleCols(at, kBlock) * C;
+      H.block(at, at, kBlock, kBlock) += C;
+      if (step > 0) {
+        W.noalias() -= V.middleCols(at - kBlock, kBlock) * R_previous.transpose();
+        H.block(at - kBlock, at, kBlock, kBlock) += R_previous.transpose();
+      }
+      C.noalias() = V.leftCols(used).transpose() * (m.asDiagonal() * W);
+      W.noalias() -= V.leftCols(used) * C;
+      H.block(0, at, used, kBlock) += C;
+      if (!m_orthonormalize(W, m, R)) return Status(ErrorCode::kNotConverged, "block Lanczos: the Krylov space broke down");
+      V.middleCols(used, kBlock) = W;
+      H.block(used, at, kBlock, kBlock) = R;
+      R_previous = R;
+      if (used < nev + kBlock) continue;
+      // Rayleigh–Ritz: T = VᵀM(L − σM)⁻¹MV, symmetric up to rounding.
+      const Eigen::MatrixXd T = 0.5 * (H.topLeftCorner(used, used) + H.topLeftCorner(used, used).transpose());
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ritz(T);
+      if (ritz.info() != Eigen::Success) return Status(ErrorCode::kNumericalFailure, "block Lanczos: Ritz problem failed");
+      std::vector<Eigen::Index> order(static_cast<std::size_t>(used));
+      for (Eigen::Index i = 0; i < used; ++i) order[static_cast<std::size_t>(i)] = i;
+      std::sort(order.begin(), order.end(),
+                [&](Eigen::Index a, Eigen::Index b) { return std::abs(ritz.eigenvalues()(a)) > std::abs(ritz.eigenvalues()(b)); });
+      // ‖T x − θ x‖_M for x = V y is ‖R · (last block of y)‖. Wanted: the Ritz values within
+      // `needed_within` of σ (with a margin), and one beyond it so the window's reach shows.
+      bool converged = std::isinf(needed_within) ||
+                       std::abs(1.0 / ritz.eigenvalues()(order[static_cast<std::size_t>(nev - 1)])) > needed_within;
+      for (int i = 0; i < nev && converged; ++i) {
+        const Eigen::Index c = order[static_cast<std::size_t>(i)];
+        const double theta = ritz.eigenvalues()(c);
+        if (std::abs(1.0 / theta) > 1.15 * needed_within) break;
+        converged = (R * ritz.eigenvectors().col(c).tail(kBlock)).norm() <= o.tolerance * std::abs(theta);
+      }
+      if (!converged) continue;
+      Eigen::MatrixXd Y(used, nev);
+      out.values.resize(nev);
+      for (int i = 0; i < nev; ++i) {
+        const Eigen::Index c = order[static_cast<std::size_t>(i)];
+        Y.col(i) = ritz.eigenvectors().col(c);
+        out.values(i) = sigma + 1.0 / ritz.eigenvalues()(c);
+      }
+      out.vectors.noalias() = V.leftCols(used) * Y;
+      out.stats.windows = 1;
+      out.stats.factorizations = 1;
+      out.stats.solves = op.solves();
+      out.zero_modes = static_cast<int>(op.negative_pivots());  // (reused: eigenvalues below σ; reset by finish)
+      return out;
+    }
+  } catch (const std::bad_alloc&) {
+    return Status(ErrorCode::kLimitExceeded, "eigensolver ran out of memory");
+  }
+  return Status(ErrorCode::kNotConverged, "block Lanczos did not converge within its Krylov size bound");
+}
+
 /// One shift-invert Lanczos run: the `nev` eigenpairs nearest σ.
-Result<Eigenbasis> solve_window(const SparseMatrix& L, const SparseMatrix& M, double sigma, int nev, const EigenOptions& o) {
+Result<Eigenbasis> spectra_window(const SparseMatrix& L, const SparseMatrix& M, double sigma, int nev, const EigenOptions& o) {
   const Eigen::Index n = L.rows();
   if (nev < 1 || nev >= n) return Status(ErrorCode::kInvalidArgument, "nev must be in [1, n)");
   const int ncv = static_cast<int>(std::min<Eigen::Index>(n, o.ncv > 0 ? std::max(o.ncv, nev + 1) : std::max(2 * nev + 1, 20)));
@@ -149,6 +301,17 @@ Result<Eigenbasis> solve_window(const SparseMatrix& L, const SparseMatrix& M, do
   out.stats.solves = op.solves();
   out.zero_modes = static_cast<int>(op.negative_pivots());  // (reused: eigenvalues below σ; reset by finish)
   return out;
+}
+
+/// The `nev` eigenpairs nearest σ: block Lanczos where the operator is large enough for it
+/// to pay (and allowed), else — or if it fails — Spectra's single-vector Lanczos.
+Result<Eigenbasis> solve_window(const SparseMatrix& L, const SparseMatrix& M, double sigma, int nev, const EigenOptions& o,
+                                double needed_within = INFINITY) {
+  if (o.block_lanczos && L.rows() >= kBlockLanczosMinRows) {
+    auto r = block_lanczos_window(L, M, sigma, nev, needed_within, o);
+    if (r.ok() || r.status().code() == ErrorCode::kLimitExceeded) return r;
+  }
+  return spectra_window(L, M, sigma, nev, o);
 }
 
 /// Sorts ascending (columns moved in place, one spare column), re-M-orthonormalizes clusters
@@ -251,10 +414,14 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
     int nev = static_cast<int>(std::ceil((1.2 + 0.6 * win.boost) * static_cast<double>(total) / windows)) + 6;
     EigenOptions wo = o;
     if (win.boost > 0) wo.ncv = 3 * nev + 1;
+    // Block Lanczos with blocks of b finds at most b copies of an exactly multiple eigenvalue
+    // (rounding aside); a window the inertia counts sent back is solved by restarted
+    // single-vector Lanczos, which rounding lets find them all.
+    if (win.boost > 0) wo.block_lanczos = false;
     for (int attempt = 0; attempt < 6; ++attempt) {
       nev = std::min<int>(nev, static_cast<int>(L.rows()) - 1);
       if (win.boost > 0) wo.ncv = static_cast<int>(std::min<Eigen::Index>(L.rows(), 3 * nev + 1));
-      auto r = solve_window(L, M, win.sigma, nev, wo);
+      auto r = solve_window(L, M, win.sigma, nev, wo, 0.5 * (hi - lo));
       if (!r.ok()) {
         win.status = r.status();
         return;

@@ -139,3 +139,27 @@ TEST_CASE("bad k, bad operators and corrupted files are errors, not exceptions")
   bytes.resize(30);
   CHECK_FALSE(deserialize_eigenbasis(bytes).ok());
 }
+
+TEST_CASE("block Lanczos and Spectra's single-vector Lanczos give the same eigenpairs") {
+  // 6k vertices: above the size where block Lanczos takes over.
+  const Ops o = ops(synth::bumpy_sphere(6000, 4));
+  for (int k : {30, 120}) {  // one shift, and band mode
+    CAPTURE(k);
+    EigenOptions block, single;
+    block.k = single.k = k;
+    single.block_lanczos = false;
+    auto a = laplace_eigenpairs(o.L, o.M, block);
+    auto b = laplace_eigenpairs(o.L, o.M, single);
+    REQUIRE(a.ok());
+    REQUIRE(b.ok());
+    check_basis(o, *a);
+    CHECK(a->stats.solves != b->stats.solves);  // really two different solvers
+    for (Eigen::Index i = 0; i < k; ++i) {
+      CHECK(a->values(i) == doctest::Approx(b->values(i)).epsilon(1e-9));
+      // The same eigenvector up to sign where the eigenvalue is simple.
+      const bool simple = (i == 0 || a->values(i) - a->values(i - 1) > 1e-4 * a->values(i)) &&
+                          (i + 1 == k || a->values(i + 1) - a->values(i) > 1e-4 * a->values(i));
+      if (simple && i > 0) CHECK(std::abs(a->vectors.col(i).dot(o.M * b->vectors.col(i))) == doctest::Approx(1.0).epsilon(1e-6));
+    }
+  }
+}

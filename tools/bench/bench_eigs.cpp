@@ -1,6 +1,6 @@
 // Eigensolver benchmark, ours against SciPy's eigsh (ARPACK + SuperLU) on the same matrices.
 //   bench_eigs make DIR --vertices N [--mesh FILE]   writes DIR/L.mtx, DIR/M.mtx (Matrix Market)
-//   bench_eigs solve DIR --k K [--threads T] [--window W]   solves, writes DIR/ours.txt, prints timings
+//   bench_eigs solve DIR --k K [--threads T] [--window W] [--solver block|spectra]   solves, writes DIR/ours.txt, prints timings
 // tools/bench/eigs.sh runs both sides under /usr/bin/time and prints the ratios.
 #include <chrono>
 #include <cstdio>
@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   int k = 100;
   unsigned threads = 0;
   int window = EigenOptions{}.window;
+  bool block = true;
   std::string mesh_path;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string f = argv[i];
@@ -35,6 +36,7 @@ int main(int argc, char** argv) {
     if (f == "--threads") threads = static_cast<unsigned>(std::atoi(argv[i + 1]));
     if (f == "--mesh") mesh_path = argv[i + 1];
     if (f == "--window") window = std::atoi(argv[i + 1]);
+    if (f == "--solver") block = std::string(argv[i + 1]) != "spectra";
   }
   if (mode == "make") {
     Mesh mesh;
@@ -70,6 +72,7 @@ int main(int argc, char** argv) {
   o.k = k;
   o.threads = threads;
   o.window = window;
+  o.block_lanczos = block;
   o.sigma = -1.0;  // unit-area mesh (BENCHMARKING.md: σ ≈ −1 keeps residuals near 1e-11)
   const auto t0 = std::chrono::steady_clock::now();
   auto b = laplace_eigenpairs(L, M, o);

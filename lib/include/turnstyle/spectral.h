@@ -1,7 +1,9 @@
 // The smallest eigenpairs of the Laplace–Beltrami operator, L φ = λ M φ (thesis §2.1.1,
-// §2.1.3), by shift-invert Lanczos (Spectra) on a sparse LDLᵀ factorization of L − σM, and
-// "band" mode: every eigenpair below λ_max, computed in shifted windows (spectrum slicing)
-// on both cores and checked for completeness by Sylvester inertia counts.
+// §2.1.3), by shift-invert Lanczos on a sparse LDLᵀ factorization of L − σM (one fill-reducing
+// order for every shift, ordering.h) — block Lanczos with multi-vector solves on large
+// operators, Spectra's single-vector Lanczos on small ones and as the fallback — and "band"
+// mode: every eigenpair below λ_max, computed in shifted windows (spectrum slicing) on both
+// cores and checked for completeness by Sylvester inertia counts.
 #pragma once
 
 #include <cmath>
@@ -19,12 +21,14 @@ struct EigenOptions {
   int k = 50;                  ///< eigenpairs wanted (1 ≤ k < n)
   double sigma = NAN;          ///< single-shift mode shift; NaN: −0.1 · 4π / area, well below λ₁
   double tolerance = 1e-10;    ///< relative accuracy of the Ritz values (Spectra's tol)
-  int max_iterations = 1000;   ///< restarts per window
-  int ncv = 0;                 ///< Krylov dimension per window; 0: min(n, max(2·nev + 1, 20))
+  int max_iterations = 1000;   ///< restarts per window (single-vector Lanczos; block Lanczos does not restart)
+  int ncv = 0;                 ///< single-vector Krylov dimension per window; 0: min(n, max(2·nev + 1, 20))
   std::uint64_t seed = 1;      ///< start vector
   unsigned threads = 0;        ///< windows solved in parallel (0 = hardware concurrency)
   int window = 24;             ///< eigenpairs per window in band mode (24 measured best at 50k, k = 200)
   int single_shift_up_to = 64; ///< k up to this uses one shift; larger k uses band mode
+  bool block_lanczos = true;   ///< block shift-invert Lanczos (8 vectors a step) on large operators;
+                               ///< false: Spectra's single-vector Lanczos everywhere
 };
 
 /// Eigenpairs, ascending, with M-orthonormal eigenvectors (φᵢᵀ M φⱼ = δᵢⱼ).
