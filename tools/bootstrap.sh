@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian package turnstyle needs to build, test and fuzz. Idempotent: packages
 # already present are left alone, and apt is not touched when nothing is missing.
+# --bench adds the benchmarks' peers (SciPy, threadpoolctl); CI does not need them.
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config git python3
@@ -11,6 +12,9 @@ packages=(
   g++-aarch64-linux-gnu qemu-user  # the core's aarch64 cross-build, tested under qemu
   chromium fonts-dejavu-core       # the demo report's screenshot test (headless)
 )
+if [ "${1:-}" = "--bench" ]; then
+  packages+=(python3-scipy python3-threadpoolctl time)  # tools/bench/eigs.sh, assignment.sh
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -200,14 +200,21 @@ class Dissection {
   int parts_ = 0;
 };
 
+Status check_square(const SparseMatrix& A) {
+  if (A.rows() != A.cols()) return Status(ErrorCode::kInvalidArgument, "ordering: the matrix is not square");
+  return Status();
+}
+
 }  // namespace
 
-std::vector<int> nested_dissection_order(const SparseMatrix& A, int leaf_size) {
+Result<std::vector<int>> nested_dissection_order(const SparseMatrix& A, int leaf_size) {
+  TS_RETURN_IF_ERROR(check_square(A));
   const Graph g = graph_of(A);
   return Dissection(g, leaf_size).run();
 }
 
-std::vector<int> minimum_degree_order(const SparseMatrix& A) {
+Result<std::vector<int>> minimum_degree_order(const SparseMatrix& A) {
+  TS_RETURN_IF_ERROR(check_square(A));
   Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> old_of_new;
   Eigen::AMDOrdering<int>()(A, old_of_new);
   std::vector<int> new_of_old(static_cast<std::size_t>(A.rows()));
@@ -215,14 +222,29 @@ std::vector<int> minimum_degree_order(const SparseMatrix& A) {
   return new_of_old;
 }
 
-std::vector<int> fill_reducing_order(const SparseMatrix& A) {
-  std::vector<int> nd = nested_dissection_order(A), amd = minimum_degree_order(A);
-  const long long nd_fill = cholesky_factor_nonzeros(permute_symmetric(A, nd));
-  const long long amd_fill = cholesky_factor_nonzeros(permute_symmetric(A, amd));
-  return nd_fill <= amd_fill ? nd : amd;
+Result<std::vector<int>> fill_reducing_order(const SparseMatrix& A) {
+  TS_ASSIGN_OR_RETURN(std::vector<int> nd, nested_dissection_order(A));
+  TS_ASSIGN_OR_RETURN(std::vector<int> amd, minimum_degree_order(A));
+  TS_ASSIGN_OR_RETURN(const SparseMatrix by_nd, permute_symmetric(A, nd));
+  TS_ASSIGN_OR_RETURN(const SparseMatrix by_amd, permute_symmetric(A, amd));
+  TS_ASSIGN_OR_RETURN(const long long nd_fill, cholesky_factor_nonzeros(by_nd));
+  TS_ASSIGN_OR_RETURN(const long long amd_fill, cholesky_factor_nonzeros(by_amd));
+  return nd_fill <= amd_fill ? std::move(nd) : std::move(amd);
 }
 
-SparseMatrix permute_symmetric(const SparseMatrix& A, std::span<const int> new_of_old) {
+Result<SparseMatrix> permute_symmetric(const SparseMatrix& A, std::span<const int> new_of_old) {
+  TS_RETURN_IF_ERROR(check_square(A));
+  if (new_of_old.size() != static_cast<std::size_t>(A.rows())) {
+    return Status(ErrorCode::kInvalidArgument, "permute_symmetric: " + std::to_string(new_of_old.size()) + " positions for " +
+                                                   std::to_string(A.rows()) + " rows");
+  }
+  std::vector<bool> taken(new_of_old.size(), false);
+  for (int p : new_of_old) {
+    if (p < 0 || static_cast<std::size_t>(p) >= taken.size() || taken[static_cast<std::size_t>(p)]) {
+      return Status(ErrorCode::kInvalidArgument, "permute_symmetric: not a permutation (position " + std::to_string(p) + ")");
+    }
+    taken[static_cast<std::size_t>(p)] = true;
+  }
   std::vector<Eigen::Triplet<double>> entries;
   entries.reserve(static_cast<std::size_t>(A.nonZeros()));
   for (int j = 0; j < A.outerSize(); ++j) {
@@ -235,7 +257,8 @@ SparseMatrix permute_symmetric(const SparseMatrix& A, std::span<const int> new_o
   return P;
 }
 
-long long cholesky_factor_nonzeros(const SparseMatrix& A) {
+Result<long long> cholesky_factor_nonzeros(const SparseMatrix& A) {
+  TS_RETURN_IF_ERROR(check_square(A));
   // Row k of the factor is the union of the elimination-tree paths from the nonzeros of
   // A(0:k−1, k) up to k (Liu's row-subtree characterization); marking visited nodes per row
   // counts each nonzero once.

@@ -21,7 +21,7 @@
 namespace turnstyle {
 namespace {
 
-/// The factorizations run on operators already permuted by nested_dissection_order (one
+/// The factorizations run on operators already permuted by fill_reducing_order (one
 /// order for every shift), so the LDLᵀ itself keeps the given order.
 using LDLT = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>>;
 
@@ -32,11 +32,12 @@ struct OrderedOperators {
   std::vector<int> new_of_old;
 };
 
-OrderedOperators order_operators(const SparseMatrix& L, const SparseMatrix& M) {
+/// (L and M passed check_operators: square, one size.)
+Result<OrderedOperators> order_operators(const SparseMatrix& L, const SparseMatrix& M) {
   OrderedOperators o;
-  o.new_of_old = fill_reducing_order(L);
-  o.L = permute_symmetric(L, o.new_of_old);
-  o.M = permute_symmetric(M, o.new_of_old);
+  TS_ASSIGN_OR_RETURN(o.new_of_old, fill_reducing_order(L));
+  TS_ASSIGN_OR_RETURN(o.L, permute_symmetric(L, o.new_of_old));
+  TS_ASSIGN_OR_RETURN(o.M, permute_symmetric(M, o.new_of_old));
   return o;
 }
 
@@ -374,7 +375,8 @@ Result<std::int64_t> count_below(const OrderedOperators& op, double lambda) {
 
 Result<std::int64_t> count_eigenvalues_below(const SparseMatrix& L, const SparseMatrix& M, double lambda) {
   TS_RETURN_IF_ERROR(check_operators(L, M));
-  return count_below(order_operators(L, M), lambda);
+  TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M));
+  return count_below(op, lambda);
 }
 
 namespace {
@@ -544,7 +546,7 @@ Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseM
   TS_RETURN_IF_ERROR(check_operators(L, M));
   if (!(lambda_max > 0) || !std::isfinite(lambda_max)) return Status(ErrorCode::kInvalidArgument, "lambda_max must be positive");
   const auto t0 = std::chrono::steady_clock::now();
-  const OrderedOperators op = order_operators(L, M);
+  TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M));
   TS_ASSIGN_OR_RETURN(const std::int64_t total, count_below(op, lambda_max));
   TS_ASSIGN_OR_RETURN(Eigenbasis b, band_solve(op, lambda_max, total, total, o, limits));
   to_vertex_order(b, op, M);
@@ -563,7 +565,7 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
   TS_RETURN_IF_ERROR(check_limit("requested eigenpairs", static_cast<std::uint64_t>(o.k), limits.max_eigenpairs));
   const auto t0 = std::chrono::steady_clock::now();
   const double area = area_of(M);
-  const OrderedOperators op = order_operators(L, M);
+  TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M));
   double lambda_max = 0;
   std::int64_t count = 0;
   int factorizations = 0;

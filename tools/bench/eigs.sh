@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Side-by-side eigensolver benchmark on the same matrices: ours vs SciPy eigsh (stock Debian
-# python3-scipy). Prints wall and CPU seconds, peak RSS, agreement and the ratios.
-# Usage: tools/bench/eigs.sh BUILD_DIR VERTICES K [MESH_FILE]
+# python3-scipy, and the same with OpenBLAS when OPENBLAS_DIR names Debian's unpacked
+# libopenblas0-pthread library folder, see get_openblas.sh). Prints wall and CPU seconds,
+# peak RSS, agreement and the ratios. Needs python3-scipy (tools/bootstrap.sh --bench).
+# Usage: [OPENBLAS_DIR=DIR] tools/bench/eigs.sh BUILD_DIR VERTICES K [MESH_FILE]
 set -euo pipefail
 build=$1; n=$2; k=$3; mesh=${4:-}
 dir=$(mktemp -d)
@@ -14,17 +16,34 @@ run() {  # run NAME CMD...: prints "NAME wall cpu rss_mb"
 }
 run ours "$build/tools/bench/bench_eigs" solve "$dir" --k "$k"
 run scipy /usr/bin/python3 "$(dirname "$0")/scipy_eigsh.py" "$dir" "$k" -1.0
-/usr/bin/python3 - "$dir" <<'PY'
+peers=(scipy)
+if [ -n "${OPENBLAS_DIR:-}" ]; then
+  # BENCHMARKING.md: time current OpenBLAS with OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE unset
+  # in this one command (the script prints the kernel threadpoolctl reports).
+  cp "$dir/scipy.txt" "$dir/scipy-stock.txt"
+  run openblas env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE LD_LIBRARY_PATH="$OPENBLAS_DIR" \
+    /usr/bin/python3 "$(dirname "$0")/scipy_eigsh.py" "$dir" "$k" -1.0
+  peers+=(openblas)
+fi
+/usr/bin/python3 - "$dir" "${peers[@]}" <<'PY'
 import sys, numpy as np
-d = sys.argv[1]
+d, peers = sys.argv[1], sys.argv[2:]
 def t(name):
     f = open(f"{d}/{name}.time").read().split()
     return float(f[1]), float(f[2]) + float(f[3]), float(f[4]) / 1024
-a, b = np.loadtxt(f"{d}/ours.txt"), np.loadtxt(f"{d}/scipy.txt")
-rel = np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b)))
-(ow, oc, om), (sw, sc, sm) = t("ours"), t("scipy")
-print(f"wall  ours {ow:8.2f} s  scipy {sw:8.2f} s  ratio scipy/ours {sw/ow:5.2f}")
-print(f"cpu   ours {oc:8.2f} s  scipy {sc:8.2f} s  ratio scipy/ours {sc/oc:5.2f}")
-print(f"rss   ours {om:8.0f} MB scipy {sm:8.0f} MB ratio ours/scipy {om/sm:5.2f}")
+a = np.loadtxt(f"{d}/ours.txt")
+ow, oc, om = t("ours")
+for peer in peers:
+    b = np.loadtxt(f"{d}/scipy.txt")  # every peer solved the same problem; the last wrote this
+    rel = np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b)))
+    sw, sc, sm = t(peer)
+    name = "scipy (stock BLAS)" if peer == "scipy" else "scipy + OpenBLAS"
+    print(f"== against {name}")
+    print(f"wall  ours {ow:8.2f} s  peer {sw:8.2f} s  ratio peer/ours {sw/ow:5.2f}")
+    print(f"cpu   ours {oc:8.2f} s  peer {sc:8.2f} s  ratio peer/ours {sc/oc:5.2f}")
+    print(f"rss   ours {om:8.0f} MB peer {sm:8.0f} MB ratio ours/peer {om/sm:5.2f}")
+if "openblas" in peers:
+    s = np.loadtxt(f"{d}/scipy-stock.txt")
+    print(f"stock and OpenBLAS SciPy agree to {np.max(np.abs(s - b) / np.maximum(1.0, np.abs(s))):.1e}")
 print(f"eigenvalues agree to {rel:.1e} (relative, max over k)")
 PY

@@ -17,4 +17,10 @@ order = np.argsort(vals)
 vals, vecs = vals[order], vecs[:, order]
 res = max(np.linalg.norm(L @ vecs[:, i] - vals[i] * (M @ vecs[:, i])) / max(1.0, abs(vals[i])) for i in range(k))
 np.savetxt(f"{d}/scipy.txt", vals, fmt="%.17g")
-print(f"scipy: k={k} in {t:.3f} s wall, max residual {res:.2e} (numpy BLAS: {np.__config__.get_info('blas_opt_info').get('libraries', '?') if hasattr(np.__config__, 'get_info') else '?'})")
+try:
+    from threadpoolctl import threadpool_info
+    blas = "; ".join(f"{p.get('internal_api')} {p.get('version') or ''} {p.get('architecture') or ''} {p.get('num_threads')} threads"
+                     for p in threadpool_info()) or "reference BLAS"
+except ImportError:
+    blas = "unknown (no threadpoolctl)"
+print(f"scipy: k={k} in {t:.3f} s wall, max residual {res:.2e} (BLAS: {blas})")
