@@ -112,6 +112,7 @@ class ShiftInvertOp {
     }
   }
   bool ok() const { return ok_; }
+  const SparseMatrix& mass() const { return M_; }
   std::int64_t solves() const { return solves_; }
   std::int64_t negative_pivots() const { return ok_ ? (ldlt_.vectorD().array() < 0).count() : -1; }
 
@@ -138,6 +139,15 @@ class DiagonalOp {
   Eigen::VectorXd d_;
 };
 
+/// What one worker reuses from window to window: the factorization's storage and the Krylov
+/// basis (fresh allocations of ~60 MB factor and ~150 MB basis per window at 100k vertices
+/// cost 9 % of the run in page faults).
+struct WindowWorkspace {
+  WindowWorkspace(const SparseMatrix& L, const SparseMatrix& M) : op(L, M) {}
+  ShiftInvertOp op;
+  Eigen::MatrixXd basis;
+};
+
 Status check_operators(const SparseMatrix& L, const SparseMatrix& M) {
   if (L.rows() != L.cols() || M.rows() != L.rows() || M.cols() != L.cols()) {
     return Status(ErrorCode::kInvalidArgument, "L and M must be square and of one size");
@@ -156,6 +166,34 @@ Status check_operators(const SparseMatrix& L, const SparseMatrix& M) {
 }
 
 double area_of(const SparseMatrix& M) { return M.diagonal().sum(); }
+
+/// Rows per chunk in the basis products: a chunk of a kBlock-column block (32 KB) stays in
+/// L1 while the basis streams past it once.
+constexpr Eigen::Index kRowChunk = 2048;
+
+/// C = Vᵀ W over the first `used` columns of V, in one pass over V. (Eigen's GEMM with a
+/// two-column right side spent more time packing V than multiplying: 14 % of the run.)
+void basis_transpose_times(const Eigen::MatrixXd& V, Eigen::Index used, const Eigen::MatrixXd& W, Eigen::MatrixXd& C) {
+  C.setZero(used, kBlock);
+  const Eigen::Index n = V.rows();
+  for (Eigen::Index r0 = 0; r0 < n; r0 += kRowChunk) {
+    const Eigen::Index r1 = std::min(n, r0 + kRowChunk);
+    for (Eigen::Index j = 0; j < used; ++j) {
+      for (int c = 0; c < kBlock; ++c) C(j, c) += V.col(j).segment(r0, r1 - r0).dot(W.col(c).segment(r0, r1 - r0));
+    }
+  }
+}
+
+/// W −= V C over the first `used` columns of V, in one pass over V.
+void subtract_basis_times(const Eigen::MatrixXd& V, Eigen::Index used, const Eigen::MatrixXd& C, Eigen::MatrixXd& W) {
+  const Eigen::Index n = V.rows();
+  for (Eigen::Index r0 = 0; r0 < n; r0 += kRowChunk) {
+    const Eigen::Index r1 = std::min(n, r0 + kRowChunk);
+    for (Eigen::Index j = 0; j < used; ++j) {
+      for (int c = 0; c < kBlock; ++c) W.col(c).segment(r0, r1 - r0) -= C(j, c) * V.col(j).segment(r0, r1 - r0);
+    }
+  }
+}
 
 /// M-orthonormalizes the columns of W in place by Cholesky QR, twice (W = Q R with
 /// QᵀMQ = I); false when W is numerically rank deficient (the block Krylov space broke down).
@@ -182,19 +220,20 @@ bool m_orthonormalize(Eigen::Ref<Eigen::MatrixXd> W, const Eigen::VectorXd& m, E
 /// stack lacks (BENCHMARKING.md); no restarts, so the space only grows (bounded by
 /// 5·nev + 16 vectors). Not converged within the size bound, or a breakdown, is an
 /// error the caller answers with the single-vector solver.
-Result<Eigenbasis> block_lanczos_window(const SparseMatrix& L, const SparseMatrix& M, double sigma, int nev, double needed_within,
-                                        const EigenOptions& o) {
-  const Eigen::Index n = L.rows();
-  const Eigen::VectorXd m = M.diagonal();
+Result<Eigenbasis> block_lanczos_window(WindowWorkspace& ws, double sigma, int nev, double needed_within, const EigenOptions& o) {
+  ShiftInvertOp& op = ws.op;
+  const Eigen::Index n = op.rows();
+  const Eigen::VectorXd m = op.mass().diagonal();
   const int max_steps = static_cast<int>(std::min<Eigen::Index>(n / (2 * kBlock), (5 * nev) / kBlock + 8));
   if (max_steps * kBlock < nev + kBlock) return Status(ErrorCode::kInvalidArgument, "block Lanczos: operator too small");
-  ShiftInvertOp op(L, M);
   op.set_shift(sigma);
   if (!op.ok()) return Status(ErrorCode::kNumericalFailure, "factorization of L − σM failed at σ = " + std::to_string(sigma));
+  const std::int64_t solves_before = op.solves();
   Eigenbasis out;
   try {
     const Eigen::Index capacity = static_cast<Eigen::Index>(max_steps + 1) * kBlock;
-    Eigen::MatrixXd V(n, capacity);
+    if (ws.basis.rows() != n || ws.basis.cols() < capacity) ws.basis.resize(n, capacity);
+    Eigen::MatrixXd& V = ws.basis;
     Eigen::MatrixXd H = Eigen::MatrixXd::Zero(capacity, capacity);
     Rng rng(o.seed ^ std::bit_cast<std::uint64_t>(sigma));
     for (Eigen::Index c = 0; c < kBlock; ++c) {
@@ -203,7 +242,7 @@ Result<Eigenbasis> block_lanczos_window(const SparseMatrix& L, const SparseMatri
     Eigen::MatrixXd R;
     if (!m_orthonormalize(V.leftCols(kBlock), m, R)) return Status(ErrorCode::kNumericalFailure, "block Lanczos: bad start block");
     BlockRows X(n, kBlock);
-    Eigen::MatrixXd W(n, kBlock), C;
+    Eigen::MatrixXd W(n, kBlock), MW(n, kBlock), C;
     Eigen::MatrixXd R_previous;
     for (int step = 0; step < max_steps; ++step) {
       const Eigen::Index at = static_cast<Eigen::Index>(step) * kBlock, used = at + kBlock;
@@ -219,8 +258,9 @@ Result<Eigenbasis> block_lanczos_window(const SparseMatrix& L, const SparseMatri
         W.noalias() -= V.middleCols(at - kBlock, kBlock) * R_previous.transpose();
         H.block(at - kBlock, at, kBlock, kBlock) += R_previous.transpose();
       }
-      C.noalias() = V.leftCols(used).transpose() * (m.asDiagonal() * W);
-      W.noalias() -= V.leftCols(used) * C;
+      MW = m.asDiagonal() * W;
+      basis_transpose_times(V, used, MW, C);
+      subtract_basis_times(V, used, C, W);
       H.block(0, at, used, kBlock) += C;
       if (!m_orthonormalize(W, m, R)) return Status(ErrorCode::kNotConverged, "block Lanczos: the Krylov space broke down");
       V.middleCols(used, kBlock) = W;
@@ -256,7 +296,7 @@ Result<Eigenbasis> block_lanczos_window(const SparseMatrix& L, const SparseMatri
       out.vectors.noalias() = V.leftCols(used) * Y;
       out.stats.windows = 1;
       out.stats.factorizations = 1;
-      out.stats.solves = op.solves();
+      out.stats.solves = op.solves() - solves_before;
       out.zero_modes = static_cast<int>(op.negative_pivots());  // (reused: eigenvalues below σ; reset by finish)
       return out;
     }
@@ -267,12 +307,13 @@ Result<Eigenbasis> block_lanczos_window(const SparseMatrix& L, const SparseMatri
 }
 
 /// One shift-invert Lanczos run: the `nev` eigenpairs nearest σ.
-Result<Eigenbasis> spectra_window(const SparseMatrix& L, const SparseMatrix& M, double sigma, int nev, const EigenOptions& o) {
-  const Eigen::Index n = L.rows();
+Result<Eigenbasis> spectra_window(WindowWorkspace& ws, double sigma, int nev, const EigenOptions& o) {
+  ShiftInvertOp& op = ws.op;
+  const std::int64_t solves_before = op.solves();
+  const Eigen::Index n = op.rows();
   if (nev < 1 || nev >= n) return Status(ErrorCode::kInvalidArgument, "nev must be in [1, n)");
   const int ncv = static_cast<int>(std::min<Eigen::Index>(n, o.ncv > 0 ? std::max(o.ncv, nev + 1) : std::max(2 * nev + 1, 20)));
-  ShiftInvertOp op(L, M);
-  DiagonalOp bop(M);
+  DiagonalOp bop(op.mass());
   Eigenbasis out;
   try {
     Spectra::SymGEigsShiftSolver<ShiftInvertOp, DiagonalOp, Spectra::GEigsMode::ShiftInvert> solver(op, bop, nev, ncv, sigma);
@@ -299,20 +340,19 @@ Result<Eigenbasis> spectra_window(const SparseMatrix& L, const SparseMatrix& M, 
   }
   out.stats.windows = 1;
   out.stats.factorizations = 1;
-  out.stats.solves = op.solves();
+  out.stats.solves = op.solves() - solves_before;
   out.zero_modes = static_cast<int>(op.negative_pivots());  // (reused: eigenvalues below σ; reset by finish)
   return out;
 }
 
 /// The `nev` eigenpairs nearest σ: block Lanczos where the operator is large enough for it
 /// to pay (and allowed), else — or if it fails — Spectra's single-vector Lanczos.
-Result<Eigenbasis> solve_window(const SparseMatrix& L, const SparseMatrix& M, double sigma, int nev, const EigenOptions& o,
-                                double needed_within = INFINITY) {
-  if (o.block_lanczos && L.rows() >= kBlockLanczosMinRows) {
-    auto r = block_lanczos_window(L, M, sigma, nev, needed_within, o);
+Result<Eigenbasis> solve_window(WindowWorkspace& ws, double sigma, int nev, const EigenOptions& o, double needed_within = INFINITY) {
+  if (o.block_lanczos && ws.op.rows() >= kBlockLanczosMinRows) {
+    auto r = block_lanczos_window(ws, sigma, nev, needed_within, o);
     if (r.ok() || r.status().code() == ErrorCode::kLimitExceeded) return r;
   }
-  return spectra_window(L, M, sigma, nev, o);
+  return spectra_window(ws, sigma, nev, o);
 }
 
 /// Sorts ascending (columns moved in place, one spare column), re-M-orthonormalizes clusters
@@ -407,7 +447,7 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
     int boost = 0;                 // retries with a larger Krylov space
   };
   std::vector<Window> results(static_cast<std::size_t>(windows));
-  auto solve = [&](int w) {
+  auto solve = [&](int w, WindowWorkspace& ws) {
     Window& win = results[static_cast<std::size_t>(w)];
     const double lo = edges[static_cast<std::size_t>(w)], hi = edges[static_cast<std::size_t>(w + 1)];
     win.sigma = 0.5 * (lo + hi);
@@ -423,7 +463,7 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
     for (int attempt = 0; attempt < 6; ++attempt) {
       nev = std::min<int>(nev, static_cast<int>(L.rows()) - 1);
       if (win.boost > 0) wo.ncv = static_cast<int>(std::min<Eigen::Index>(L.rows(), 3 * nev + 1));
-      auto r = solve_window(L, M, win.sigma, nev, wo, 0.5 * (hi - lo));
+      auto r = solve_window(ws, win.sigma, nev, wo, 0.5 * (hi - lo));
       if (!r.ok()) {
         win.status = r.status();
         return;
@@ -456,7 +496,8 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
   auto run = [&](const std::vector<int>& todo) {
     std::atomic<std::size_t> next{0};
     auto worker = [&] {
-      for (std::size_t i = next++; i < todo.size(); i = next++) solve(todo[i]);
+      WindowWorkspace ws(L, M);
+      for (std::size_t i = next++; i < todo.size(); i = next++) solve(todo[i], ws);
     };
     const unsigned threads = std::min<unsigned>(static_cast<unsigned>(todo.size()),
                                                 o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency()));
@@ -572,7 +613,8 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
   std::int64_t solves = 0;
   if (o.k <= o.single_shift_up_to || o.k + 16 >= n) {
     const double sigma = std::isnan(o.sigma) ? -0.1 * 4.0 * std::numbers::pi / area : o.sigma;
-    TS_ASSIGN_OR_RETURN(Eigenbasis b, solve_window(op.L, op.M, sigma, o.k, o));
+    WindowWorkspace ws(op.L, op.M);
+    TS_ASSIGN_OR_RETURN(Eigenbasis b, solve_window(ws, sigma, o.k, o));
     // Lanczos can miss copies of a multiple eigenvalue: the inertia count just below the
     // largest eigenvalue found must equal the number found below it (copies of the largest
     // itself may go beyond k), else band mode, which checks itself, takes over.
