@@ -404,8 +404,8 @@ void finish(Eigenbasis& b, const SparseMatrix& M) {
 }
 
 /// Inertia count on operators already in elimination order.
-Result<std::int64_t> count_below(const OrderedOperators& op, double lambda) {
-  ShiftInvertOp inv(op.L, op.M);
+/// Inertia count through `inv` (its factorization storage reused).
+Result<std::int64_t> count_below(ShiftInvertOp& inv, double lambda) {
   inv.set_shift(lambda);
   if (!inv.ok()) return Status(ErrorCode::kNumericalFailure, "factorization of L − λM failed at λ = " + std::to_string(lambda));
   return inv.negative_pivots();
@@ -416,7 +416,8 @@ Result<std::int64_t> count_below(const OrderedOperators& op, double lambda) {
 Result<std::int64_t> count_eigenvalues_below(const SparseMatrix& L, const SparseMatrix& M, double lambda) {
   TS_RETURN_IF_ERROR(check_operators(L, M));
   TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M));
-  return count_below(op, lambda);
+  ShiftInvertOp inv(op.L, op.M);
+  return count_below(inv, lambda);
 }
 
 namespace {
@@ -588,7 +589,11 @@ Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseM
   if (!(lambda_max > 0) || !std::isfinite(lambda_max)) return Status(ErrorCode::kInvalidArgument, "lambda_max must be positive");
   const auto t0 = std::chrono::steady_clock::now();
   TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M));
-  TS_ASSIGN_OR_RETURN(const std::int64_t total, count_below(op, lambda_max));
+  std::int64_t total = 0;
+  {
+    ShiftInvertOp inv(op.L, op.M);
+    TS_ASSIGN_OR_RETURN(total, count_below(inv, lambda_max));
+  }
   TS_ASSIGN_OR_RETURN(Eigenbasis b, band_solve(op, lambda_max, total, total, o, limits));
   to_vertex_order(b, op, M);
   b.complete_below = lambda_max;
@@ -615,12 +620,13 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
     const double sigma = std::isnan(o.sigma) ? -0.1 * 4.0 * std::numbers::pi / area : o.sigma;
     WindowWorkspace ws(op.L, op.M);
     TS_ASSIGN_OR_RETURN(Eigenbasis b, solve_window(ws, sigma, o.k, o));
+    ws.basis = Eigen::MatrixXd();  // the inertia counts below reuse the factor's storage only
     // Lanczos can miss copies of a multiple eigenvalue: the inertia count just below the
     // largest eigenvalue found must equal the number found below it (copies of the largest
     // itself may go beyond k), else band mode, which checks itself, takes over.
     const double top = b.values.maxCoeff();
     const double below_top = top - 1e-9 * std::abs(top) - 1e-12 / area;
-    TS_ASSIGN_OR_RETURN(const std::int64_t below, count_below(op, below_top));
+    TS_ASSIGN_OR_RETURN(const std::int64_t below, count_below(ws.op, below_top));
     b.stats.factorizations += 1;
     if (below == (b.values.array() < below_top).count()) {
       to_vertex_order(b, op, M);
@@ -629,14 +635,15 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
       return b;
     }
     lambda_max = top * (1 + 1e-9);
-    TS_ASSIGN_OR_RETURN(count, count_below(op, lambda_max));
+    TS_ASSIGN_OR_RETURN(count, count_below(ws.op, lambda_max));
     factorizations = b.stats.factorizations + 1;
     solves = b.stats.solves;
   } else {
     // Band mode: λ_max from Weyl's law, raised until the inertia count reaches k.
     lambda_max = 1.08 * 4.0 * std::numbers::pi * o.k / area;
+    ShiftInvertOp inv(op.L, op.M);
     for (int attempt = 0; attempt < 20; ++attempt) {
-      TS_ASSIGN_OR_RETURN(count, count_below(op, lambda_max));
+      TS_ASSIGN_OR_RETURN(count, count_below(inv, lambda_max));
       ++factorizations;
       if (count >= o.k) break;
       lambda_max *= std::max(1.05, 1.03 * static_cast<double>(o.k) / std::max<std::int64_t>(count, 1));
