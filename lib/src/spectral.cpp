@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <chrono>
 #include <cstring>
 #include <mutex>
@@ -561,6 +564,11 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
     out.values.segment(at, take) = r.pairs.values.head(take);
     out.vectors.middleCols(at, take) = r.pairs.vectors.leftCols(take);
     r.pairs = Eigenbasis();
+#ifdef __GLIBC__
+    // Window results (~18 MB each at 100k) come from the heap once glibc's mmap threshold has
+    // risen, and free() keeps them: hand the pages back as we go (100k, k = 500: 884 → 802 MB).
+    malloc_trim(0);
+#endif
     at += take;
   }
   out.stats.windows = windows;
