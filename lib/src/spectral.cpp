@@ -20,6 +20,7 @@
 #include "turnstyle/checksum.h"
 #include "turnstyle/ordering.h"
 #include "turnstyle/random.h"
+#include "turnstyle/topology.h"
 
 namespace turnstyle {
 namespace {
@@ -115,6 +116,7 @@ class ShiftInvertOp {
     }
   }
   bool ok() const { return ok_; }
+  const SparseMatrix& stiffness() const { return L_; }
   const SparseMatrix& mass() const { return M_; }
   std::int64_t solves() const { return solves_; }
   std::int64_t negative_pivots() const { return ok_ ? (ldlt_.vectorD().array() < 0).count() : -1; }
@@ -351,11 +353,20 @@ Result<Eigenbasis> spectra_window(WindowWorkspace& ws, double sigma, int nev, co
 /// The `nev` eigenpairs nearest σ: block Lanczos where the operator is large enough for it
 /// to pay (and allowed), else — or if it fails — Spectra's single-vector Lanczos.
 Result<Eigenbasis> solve_window(WindowWorkspace& ws, double sigma, int nev, const EigenOptions& o, double needed_within = INFINITY) {
-  if (o.block_lanczos && ws.op.rows() >= kBlockLanczosMinRows) {
-    auto r = block_lanczos_window(ws, sigma, nev, needed_within, o);
-    if (r.ok() || r.status().code() == ErrorCode::kLimitExceeded) return r;
+  Result<Eigenbasis> r = Status(ErrorCode::kUnsupported, "block Lanczos not used");
+  if (o.block_lanczos && ws.op.rows() >= kBlockLanczosMinRows) r = block_lanczos_window(ws, sigma, nev, needed_within, o);
+  if (!r.ok() && r.status().code() != ErrorCode::kLimitExceeded) r = spectra_window(ws, sigma, nev, o);
+  if (!r.ok()) return r;
+  // λ = σ + 1/θ is accurate to tol·|λ − σ| absolutely: for a pair nearer 0 than σ (the zero
+  // modes, seen from a band window's shift) the Rayleigh quotient is the better value
+  // (200k vertices: λ₀ = −4e-8 from the window, ~1e-13 as xᵀLx / xᵀMx).
+  for (Eigen::Index i = 0; i < r->values.size(); ++i) {
+    if (std::abs(r->values(i)) < std::abs(r->values(i) - sigma)) {
+      const auto x = r->vectors.col(i);
+      r->values(i) = x.dot(ws.op.stiffness() * x) / x.dot(ws.op.mass() * x);
+    }
   }
-  return spectra_window(ws, sigma, nev, o);
+  return r;
 }
 
 /// Sorts ascending (columns moved in place, one spare column), re-M-orthonormalizes clusters
@@ -579,10 +590,53 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
 
 namespace {
 
-/// The eigenpairs back in vertex order, sorted, clusters orthonormalized, signs fixed.
-void to_vertex_order(Eigenbasis& b, const OrderedOperators& op, const SparseMatrix& M) {
+/// The null space of L is known exactly: one constant per connected component (of L's
+/// pattern). When the solver found exactly that many zero modes, they become the
+/// M-normalized component indicators (what the computed ones approximate to ~tol·|σ|; at 200k
+/// vertices ‖Lφ₀‖ was 1e-8), their eigenvalues the Rayleigh quotients, and every other
+/// eigenvector is M-orthogonalized against them.
+void exact_zero_modes(Eigenbasis& b, const SparseMatrix& L, const SparseMatrix& M) {
+  if (b.zero_modes == 0) return;
+  const Eigen::Index n = L.rows();
+  UnionFind sets(static_cast<std::size_t>(n));
+  for (Eigen::Index j = 0; j < L.outerSize(); ++j) {
+    for (SparseMatrix::InnerIterator it(L, j); it; ++it) sets.unite(it.row(), j);
+  }
+  std::vector<Eigen::Index> component(static_cast<std::size_t>(n), -1), root_id(static_cast<std::size_t>(n), -1);
+  Eigen::Index count = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    auto& id = root_id[static_cast<std::size_t>(sets.find(i))];
+    if (id < 0) id = count++;
+    component[static_cast<std::size_t>(i)] = id;
+  }
+  if (count != b.zero_modes) return;  // a near-zero eigenvalue that is not a component: leave it
+  const Eigen::VectorXd m = M.diagonal();
+  Eigen::VectorXd area = Eigen::VectorXd::Zero(count);
+  for (Eigen::Index i = 0; i < n; ++i) area(component[static_cast<std::size_t>(i)]) += m(i);
+  for (Eigen::Index c = 0; c < count; ++c) {
+    auto phi = b.vectors.col(c);
+    for (Eigen::Index i = 0; i < n; ++i) phi(i) = component[static_cast<std::size_t>(i)] == c ? 1.0 / std::sqrt(area(c)) : 0.0;
+    b.values(c) = phi.dot(L * phi);
+  }
+  Eigen::VectorXd mass_per_component(count);
+  for (Eigen::Index col = count; col < b.vectors.cols(); ++col) {
+    auto x = b.vectors.col(col);
+    mass_per_component.setZero();
+    for (Eigen::Index i = 0; i < n; ++i) mass_per_component(component[static_cast<std::size_t>(i)]) += m(i) * x(i);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Index c = component[static_cast<std::size_t>(i)];
+      x(i) -= mass_per_component(c) / area(c);
+    }
+    x /= std::sqrt(x.cwiseProduct(m).dot(x));
+  }
+}
+
+/// The eigenpairs back in vertex order, sorted, clusters orthonormalized, signs fixed, the
+/// zero modes exact.
+void to_vertex_order(Eigenbasis& b, const OrderedOperators& op, const SparseMatrix& L, const SparseMatrix& M) {
   restore_order(b.vectors, op.new_of_old);
   finish(b, M);
+  exact_zero_modes(b, L, M);
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -603,7 +657,7 @@ Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseM
     TS_ASSIGN_OR_RETURN(total, count_below(inv, lambda_max));
   }
   TS_ASSIGN_OR_RETURN(Eigenbasis b, band_solve(op, lambda_max, total, total, o, limits));
-  to_vertex_order(b, op, M);
+  to_vertex_order(b, op, L, M);
   b.complete_below = lambda_max;
   b.stats.factorizations += 1;
   b.stats.seconds = seconds_since(t0);
@@ -637,7 +691,7 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
     TS_ASSIGN_OR_RETURN(const std::int64_t below, count_below(ws.op, below_top));
     b.stats.factorizations += 1;
     if (below == (b.values.array() < below_top).count()) {
-      to_vertex_order(b, op, M);
+      to_vertex_order(b, op, L, M);
       b.complete_below = below_top;
       b.stats.seconds = seconds_since(t0);
       return b;
@@ -660,7 +714,7 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
   if (count < o.k) return Status(ErrorCode::kNotConverged, "could not bracket the k-th eigenvalue by inertia counts");
   TS_ASSIGN_OR_RETURN(Eigenbasis b, band_solve(op, lambda_max, count, o.k, o, limits));
   if (b.values.size() < o.k) return Status(ErrorCode::kNotConverged, "band mode returned fewer than k eigenpairs");
-  to_vertex_order(b, op, M);
+  to_vertex_order(b, op, L, M);
   b.complete_below = b.values(o.k - 1);
   b.stats.factorizations += factorizations;
   b.stats.solves += solves;

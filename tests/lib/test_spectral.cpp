@@ -99,6 +99,16 @@ TEST_CASE("several components give several zero eigenvalues, reported") {
   REQUIRE(b.ok());
   CHECK(b->zero_modes == 2);
   check_basis(o, *b);
+  // The null space exactly: one M-normalized constant per component, eigenvalue ~0.
+  const Eigen::Index first = synth::icosphere(3).num_vertices();
+  for (int z = 0; z < 2; ++z) {
+    CHECK(std::abs(b->values(z)) < 1e-12);
+    const Eigen::VectorXd phi = b->vectors.col(z);
+    const auto a = phi.head(first), c = phi.tail(phi.size() - first);
+    CHECK(a.maxCoeff() - a.minCoeff() < 1e-14);
+    CHECK(c.maxCoeff() - c.minCoeff() < 1e-14);
+    CHECK(std::min(a.cwiseAbs().maxCoeff(), c.cwiseAbs().maxCoeff()) == 0.0);  // each lives on one component
+  }
 }
 
 TEST_CASE("bad k, bad operators and corrupted files are errors, not exceptions") {

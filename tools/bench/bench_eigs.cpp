@@ -79,14 +79,17 @@ int main(int argc, char** argv) {
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!b.ok()) return std::fprintf(stderr, "%s\n", b.status().to_string().c_str()), 1;
   double worst = 0;
+  Eigen::Index worst_at = 0;
   for (Eigen::Index i = 0; i < b->size(); ++i) {
     const Eigen::VectorXd r = L * b->vectors.col(i) - b->values(i) * (M * b->vectors.col(i));
-    worst = std::max(worst, r.norm() / std::max(1.0, std::abs(b->values(i))));
+    const double e = r.norm() / std::max(1.0, std::abs(b->values(i)));
+    if (e > worst) worst = e, worst_at = i;
   }
   std::ofstream out(dir + "/ours.txt");
   out.precision(17);
   for (Eigen::Index i = 0; i < b->size(); ++i) out << b->values(i) << '\n';
-  std::printf("ours: k=%d in %.3f s wall (%d windows, %d factorizations, %lld solves), max residual %.2e\n", k, s,
-              b->stats.windows, b->stats.factorizations, static_cast<long long>(b->stats.solves), worst);
+  std::printf("ours: k=%d in %.3f s wall (%d windows, %d factorizations, %lld solves), max residual %.2e (pair %lld, λ = %.6g)\n", k, s,
+              b->stats.windows, b->stats.factorizations, static_cast<long long>(b->stats.solves), worst,
+              static_cast<long long>(worst_at), b->values(worst_at));
   return 0;
 }
