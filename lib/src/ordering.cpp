@@ -121,7 +121,7 @@ class Dissection {
 
   /// Splits a connected part at the smallest level that leaves at least 40 % on each side
   /// (the median level if none does), keeping in the separator only the vertices with a
-  /// neighbour beyond it.
+  /// neighbour on one side of it (the side that gives the smaller separator).
   template <class Stack>
   void split(const std::vector<int>& vertices, int depth, int end, Stack& stack) {
     std::vector<int> count(static_cast<std::size_t>(depth) + 1, 0);

@@ -145,8 +145,8 @@ class DiagonalOp {
 };
 
 /// What one worker reuses from window to window: the factorization's storage and the Krylov
-/// basis (fresh allocations of ~60 MB factor and ~150 MB basis per window at 100k vertices
-/// cost 9 % of the run in page faults).
+/// basis (at 100k vertices a 58 MB factor and ~70 MB of touched basis per window; allocating
+/// them afresh cost 9 % of the run in page faults).
 struct WindowWorkspace {
   WindowWorkspace(const SparseMatrix& L, const SparseMatrix& M) : op(L, M) {}
   ShiftInvertOp op;
@@ -218,12 +218,12 @@ bool m_orthonormalize(Eigen::Ref<Eigen::MatrixXd> W, const Eigen::VectorXd& m, E
 
 /// The `nev` eigenpairs nearest σ by block shift-invert Lanczos in the M inner product
 /// (kBlock vectors per step, the block three-term recurrence plus one full reorthogonalization
-/// pass as a matrix–matrix product, Rayleigh–Ritz on the symmetrized projection), growing the Krylov space until every
-/// Ritz pair within `needed_within` of σ has ‖(L − σM)⁻¹Mx − θx‖_M ≤ tol·|θ| (a band window
-/// keeps only those; its inertia counts catch one that has not appeared yet). Block solves and matrix–matrix
-/// orthogonalization instead of one vector at a time: the algorithmic change the single-vector
-/// stack lacks (BENCHMARKING.md); no restarts, so the space only grows (bounded by
-/// 5·nev + 16 vectors). Not converged within the size bound, or a breakdown, is an
+/// pass over the whole basis, Rayleigh–Ritz on the symmetrized projection), growing the Krylov
+/// space until every Ritz pair within `needed_within` of σ has ‖(L − σM)⁻¹Mx − θx‖_M ≤ tol·|θ|
+/// (a band window keeps only those; its inertia counts catch one that has not appeared yet).
+/// Block solves and whole-block orthogonalization instead of one vector at a time: the
+/// algorithmic change the single-vector stack lacks (BENCHMARKING.md); no restarts, so the
+/// space only grows (bounded by 5·nev + 16 vectors). Not converged within the size bound, or a breakdown, is an
 /// error the caller answers with the single-vector solver.
 Result<Eigenbasis> block_lanczos_window(WindowWorkspace& ws, double sigma, int nev, double needed_within, const EigenOptions& o) {
   ShiftInvertOp& op = ws.op;
