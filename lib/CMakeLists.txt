@@ -26,6 +26,7 @@ add_library(turnstyle STATIC
   src/sampling.cpp
   src/slippage.cpp
   src/sort.cpp
+  src/sparse_ldlt.cpp
   src/spectral.cpp
   src/status.cpp
   src/style.cpp

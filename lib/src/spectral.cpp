@@ -2,7 +2,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <atomic>
 #include <bit>
@@ -20,20 +19,19 @@
 #include "turnstyle/checksum.h"
 #include "turnstyle/ordering.h"
 #include "turnstyle/random.h"
+#include "turnstyle/sparse_ldlt.h"
 #include "turnstyle/topology.h"
 
 namespace turnstyle {
 namespace {
 
-/// The factorizations run on operators already permuted by fill_reducing_order (one
-/// order for every shift), so the LDLᵀ itself keeps the given order.
-using LDLT = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>>;
-
-/// L and M in the elimination order shared by every factorization of L − σM; eigenvectors
-/// are computed in this order and permuted back by `restore_order`.
+/// L and M in the elimination order shared by every factorization of L − σM (eigenvectors
+/// are computed in this order and permuted back by `restore_order`), and the symbolic
+/// analysis of that pattern, done once and copied by every factorization's owner.
 struct OrderedOperators {
   SparseMatrix L, M;
   std::vector<int> new_of_old;
+  SupernodalLdlt analysis;
 };
 
 /// (L and M passed check_operators: square, one size.)
@@ -42,6 +40,9 @@ Result<OrderedOperators> order_operators(const SparseMatrix& L, const SparseMatr
   TS_ASSIGN_OR_RETURN(o.new_of_old, fill_reducing_order(L));
   TS_ASSIGN_OR_RETURN(o.L, permute_symmetric(L, o.new_of_old));
   TS_ASSIGN_OR_RETURN(o.M, permute_symmetric(M, o.new_of_old));
+  SparseMatrix pattern = o.L - o.M;  // the pattern of L − σM for every σ
+  pattern.makeCompressed();
+  TS_RETURN_IF_ERROR(o.analysis.analyze(pattern));
   return o;
 }
 
@@ -64,67 +65,42 @@ constexpr int kBlock = 2;
 constexpr Eigen::Index kBlockLanczosMinRows = 4000;
 using BlockRows = Eigen::Matrix<double, Eigen::Dynamic, kBlock, Eigen::RowMajor>;
 
-/// y = (L − σM)⁻¹ x through a sparse LDLᵀ; records a failed factorization instead of
+/// y = (L − σM)⁻¹ x through the supernodal LDLᵀ; records a failed factorization instead of
 /// throwing (Spectra's operator interface has no error channel).
 class ShiftInvertOp {
  public:
   using Scalar = double;
-  ShiftInvertOp(const SparseMatrix& L, const SparseMatrix& M) : L_(L), M_(M) {}
+  explicit ShiftInvertOp(const OrderedOperators& op) : L_(op.L), M_(op.M), ldlt_(op.analysis) {}
   Eigen::Index rows() const { return L_.rows(); }
   Eigen::Index cols() const { return L_.cols(); }
   void set_shift(double sigma) {
-    const SparseMatrix A = L_ - sigma * M_;
-    ldlt_.compute(A);
-    ok_ = ldlt_.info() == Eigen::Success && ldlt_.vectorD().allFinite() && ldlt_.vectorD().cwiseAbs().minCoeff() > 0;
+    SparseMatrix A = L_ - sigma * M_;
+    A.makeCompressed();
+    ok_ = ldlt_.factorize(A).ok();
   }
   void perform_op(const double* x, double* y) const {
     ++solves_;
-    Eigen::Map<const Eigen::VectorXd> in(x, rows());
-    Eigen::Map<Eigen::VectorXd> out(y, rows());
-    if (ok_) out = ldlt_.solve(in);
-    else out.setZero();
+    Eigen::Map<RowMajorMatrix> out(y, rows(), 1);
+    out = Eigen::Map<const RowMajorMatrix>(x, rows(), 1);
+    if (!ok_ || !ldlt_.solve(out).ok()) out.setZero();
   }
   /// X ← (L − σM)⁻¹ X for a block of kBlock right-hand sides stored row by row, so each
-  /// pass over the factor serves the whole block (a single solve is bound by streaming the
-  /// factor from memory; here every factor entry is used kBlock times while in cache).
-  void solve_block(Eigen::Ref<BlockRows> X) const {
+  /// pass over the factor serves the whole block. (Only called after a successful set_shift.)
+  void solve_block(BlockRows& X) const {
     solves_ += kBlock;
-    const SparseMatrix& F = ldlt_.matrixL().nestedExpression();  // unit lower, strictly lower stored
-    const int* outer = F.outerIndexPtr();
-    const int* inner = F.innerIndexPtr();
-    const double* value = F.valuePtr();
-    const Eigen::VectorXd& d = ldlt_.vectorD();
-    const Eigen::Index n = X.rows();
-    for (Eigen::Index j = 0; j < n; ++j) {  // L y = x, column by column
-      const double* xj = &X(j, 0);
-      for (int p = outer[j]; p < outer[j + 1]; ++p) {
-        double* xi = &X(inner[p], 0);
-        const double v = value[p];
-        for (int c = 0; c < kBlock; ++c) xi[c] -= v * xj[c];
-      }
-    }
-    for (Eigen::Index j = 0; j < n; ++j) X.row(j) /= d(j);
-    for (Eigen::Index j = n - 1; j >= 0; --j) {  // Lᵀ x = y
-      double acc[kBlock] = {};
-      for (int p = outer[j]; p < outer[j + 1]; ++p) {
-        const double* xi = &X(inner[p], 0);
-        const double v = value[p];
-        for (int c = 0; c < kBlock; ++c) acc[c] += v * xi[c];
-      }
-      double* xj = &X(j, 0);
-      for (int c = 0; c < kBlock; ++c) xj[c] -= acc[c];
-    }
+    Eigen::Map<RowMajorMatrix> rows_of(X.data(), X.rows(), kBlock);
+    if (!ok_ || !ldlt_.solve(rows_of).ok()) X.setZero();
   }
   bool ok() const { return ok_; }
   const SparseMatrix& stiffness() const { return L_; }
   const SparseMatrix& mass() const { return M_; }
   std::int64_t solves() const { return solves_; }
-  std::int64_t negative_pivots() const { return ok_ ? (ldlt_.vectorD().array() < 0).count() : -1; }
+  std::int64_t negative_pivots() const { return ok_ ? ldlt_.negative_pivots() : -1; }
 
  private:
   const SparseMatrix& L_;
   const SparseMatrix& M_;
-  LDLT ldlt_;
+  SupernodalLdlt ldlt_;
   bool ok_ = false;
   mutable std::int64_t solves_ = 0;
 };
@@ -148,7 +124,7 @@ class DiagonalOp {
 /// basis (at 100k vertices a 58 MB factor and ~70 MB of touched basis per window; allocating
 /// them afresh cost 9 % of the run in page faults).
 struct WindowWorkspace {
-  WindowWorkspace(const SparseMatrix& L, const SparseMatrix& M) : op(L, M) {}
+  explicit WindowWorkspace(const OrderedOperators& o) : op(o) {}
   ShiftInvertOp op;
   Eigen::MatrixXd basis;
 };
@@ -430,7 +406,7 @@ Result<std::int64_t> count_below(ShiftInvertOp& inv, double lambda) {
 Result<std::int64_t> count_eigenvalues_below(const SparseMatrix& L, const SparseMatrix& M, double lambda) {
   TS_RETURN_IF_ERROR(check_operators(L, M));
   TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M));
-  ShiftInvertOp inv(op.L, op.M);
+  ShiftInvertOp inv(op);
   return count_below(inv, lambda);
 }
 
@@ -511,7 +487,7 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
   auto run = [&](const std::vector<int>& todo) {
     std::atomic<std::size_t> next{0};
     auto worker = [&] {
-      WindowWorkspace ws(L, M);
+      WindowWorkspace ws(op);
       for (std::size_t i = next++; i < todo.size(); i = next++) solve(todo[i], ws);
     };
     const unsigned threads = std::min<unsigned>(static_cast<unsigned>(todo.size()),
@@ -653,7 +629,7 @@ Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseM
   TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M));
   std::int64_t total = 0;
   {
-    ShiftInvertOp inv(op.L, op.M);
+    ShiftInvertOp inv(op);
     TS_ASSIGN_OR_RETURN(total, count_below(inv, lambda_max));
   }
   TS_ASSIGN_OR_RETURN(Eigenbasis b, band_solve(op, lambda_max, total, total, o, limits));
@@ -680,7 +656,7 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
   std::int64_t solves = 0;
   if (o.k <= o.single_shift_up_to || o.k + 16 >= n) {
     const double sigma = std::isnan(o.sigma) ? -0.1 * 4.0 * std::numbers::pi / area : o.sigma;
-    WindowWorkspace ws(op.L, op.M);
+    WindowWorkspace ws(op);
     TS_ASSIGN_OR_RETURN(Eigenbasis b, solve_window(ws, sigma, o.k, o));
     ws.basis = Eigen::MatrixXd();  // the inertia counts below reuse the factor's storage only
     // Lanczos can miss copies of a multiple eigenvalue: the inertia count just below the
@@ -703,7 +679,7 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
   } else {
     // Band mode: λ_max from Weyl's law, raised until the inertia count reaches k.
     lambda_max = 1.08 * 4.0 * std::numbers::pi * o.k / area;
-    ShiftInvertOp inv(op.L, op.M);
+    ShiftInvertOp inv(op);
     for (int attempt = 0; attempt < 20; ++attempt) {
       TS_ASSIGN_OR_RETURN(count, count_below(inv, lambda_max));
       ++factorizations;
