@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <numeric>
 
+#include "turnstyle/parallel.h"
+
 namespace turnstyle {
 namespace {
 
@@ -222,14 +224,18 @@ Result<std::vector<int>> minimum_degree_order(const SparseMatrix& A) {
   return new_of_old;
 }
 
-Result<std::vector<int>> fill_reducing_order(const SparseMatrix& A) {
-  TS_ASSIGN_OR_RETURN(std::vector<int> nd, nested_dissection_order(A));
-  TS_ASSIGN_OR_RETURN(std::vector<int> amd, minimum_degree_order(A));
-  TS_ASSIGN_OR_RETURN(const SparseMatrix by_nd, permute_symmetric(A, nd));
-  TS_ASSIGN_OR_RETURN(const SparseMatrix by_amd, permute_symmetric(A, amd));
-  TS_ASSIGN_OR_RETURN(const long long nd_fill, cholesky_factor_nonzeros(by_nd));
-  TS_ASSIGN_OR_RETURN(const long long amd_fill, cholesky_factor_nonzeros(by_amd));
-  return nd_fill <= amd_fill ? std::move(nd) : std::move(amd);
+Result<std::vector<int>> fill_reducing_order(const SparseMatrix& A, unsigned threads) {
+  TS_RETURN_IF_ERROR(check_square(A));
+  // The two candidates are independent: ordered and measured side by side.
+  std::vector<int> order[2];
+  long long fill[2] = {0, 0};
+  TS_RETURN_IF_ERROR(parallel_for(2, threads, [&](std::size_t i) -> Status {
+    TS_ASSIGN_OR_RETURN(order[i], i == 0 ? nested_dissection_order(A) : minimum_degree_order(A));
+    TS_ASSIGN_OR_RETURN(const SparseMatrix permuted, permute_symmetric(A, order[i]));
+    TS_ASSIGN_OR_RETURN(fill[i], cholesky_factor_nonzeros(permuted));
+    return Status();
+  }));
+  return fill[0] <= fill[1] ? std::move(order[0]) : std::move(order[1]);
 }
 
 Result<SparseMatrix> permute_symmetric(const SparseMatrix& A, std::span<const int> new_of_old) {

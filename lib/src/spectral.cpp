@@ -5,13 +5,13 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <mutex>
 #include <numbers>
+#include <numeric>
+#include <span>
 #include <thread>
 
 #include <Spectra/SymGEigsShiftSolver.h>
@@ -26,23 +26,41 @@ namespace turnstyle {
 namespace {
 
 /// L and M in the elimination order shared by every factorization of L − σM (eigenvectors
-/// are computed in this order and permuted back by `restore_order`), and the symbolic
-/// analysis of that pattern, done once and copied by every factorization's owner.
+/// are computed in this order and permuted back by `restore_order`), the pattern of L − σM
+/// with L's and M's values laid out on it (so a shift only rewrites values, in place), and
+/// the symbolic analysis of that pattern, done once and copied by every factorization's owner.
 struct OrderedOperators {
   SparseMatrix L, M;
   std::vector<int> new_of_old;
+  SparseMatrix shifted;                   // the pattern of L − σM
+  Eigen::VectorXd l_values, m_values;     // shifted's values for σ: l_values − σ·m_values
   SupernodalLdlt analysis;
 };
 
+/// A's values on the pattern of `pattern` (which holds every entry of A), zeros elsewhere.
+Eigen::VectorXd values_on(const SparseMatrix& pattern, const SparseMatrix& A) {
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(pattern.nonZeros());
+  for (int j = 0; j < pattern.outerSize(); ++j) {
+    SparseMatrix::InnerIterator a(A, j);
+    for (int p = pattern.outerIndexPtr()[j]; p < pattern.outerIndexPtr()[j + 1]; ++p) {
+      while (a && a.row() < pattern.innerIndexPtr()[p]) ++a;
+      if (a && a.row() == pattern.innerIndexPtr()[p]) v(p) = a.value();
+    }
+  }
+  return v;
+}
+
 /// (L and M passed check_operators: square, one size.)
-Result<OrderedOperators> order_operators(const SparseMatrix& L, const SparseMatrix& M) {
+Result<OrderedOperators> order_operators(const SparseMatrix& L, const SparseMatrix& M, unsigned threads) {
   OrderedOperators o;
-  TS_ASSIGN_OR_RETURN(o.new_of_old, fill_reducing_order(L));
+  TS_ASSIGN_OR_RETURN(o.new_of_old, fill_reducing_order(L, threads));
   TS_ASSIGN_OR_RETURN(o.L, permute_symmetric(L, o.new_of_old));
   TS_ASSIGN_OR_RETURN(o.M, permute_symmetric(M, o.new_of_old));
-  SparseMatrix pattern = o.L - o.M;  // the pattern of L − σM for every σ
-  pattern.makeCompressed();
-  TS_RETURN_IF_ERROR(o.analysis.analyze(pattern));
+  o.shifted = o.L - o.M;  // the union of both patterns
+  o.shifted.makeCompressed();
+  o.l_values = values_on(o.shifted, o.L);
+  o.m_values = values_on(o.shifted, o.M);
+  TS_RETURN_IF_ERROR(o.analysis.analyze(o.shifted));
   return o;
 }
 
@@ -70,13 +88,12 @@ using BlockRows = Eigen::Matrix<double, Eigen::Dynamic, kBlock, Eigen::RowMajor>
 class ShiftInvertOp {
  public:
   using Scalar = double;
-  explicit ShiftInvertOp(const OrderedOperators& op) : L_(op.L), M_(op.M), ldlt_(op.analysis) {}
-  Eigen::Index rows() const { return L_.rows(); }
-  Eigen::Index cols() const { return L_.cols(); }
+  explicit ShiftInvertOp(const OrderedOperators& op) : op_(op), shifted_(op.shifted), ldlt_(op.analysis) {}
+  Eigen::Index rows() const { return op_.L.rows(); }
+  Eigen::Index cols() const { return op_.L.cols(); }
   void set_shift(double sigma) {
-    SparseMatrix A = L_ - sigma * M_;
-    A.makeCompressed();
-    ok_ = ldlt_.factorize(A).ok();
+    Eigen::Map<Eigen::VectorXd>(shifted_.valuePtr(), shifted_.nonZeros()) = op_.l_values - sigma * op_.m_values;
+    ok_ = ldlt_.factorize(shifted_).ok();
   }
   void perform_op(const double* x, double* y) const {
     ++solves_;
@@ -92,14 +109,14 @@ class ShiftInvertOp {
     if (!ok_ || !ldlt_.solve(rows_of).ok()) X.setZero();
   }
   bool ok() const { return ok_; }
-  const SparseMatrix& stiffness() const { return L_; }
-  const SparseMatrix& mass() const { return M_; }
+  const SparseMatrix& stiffness() const { return op_.L; }
+  const SparseMatrix& mass() const { return op_.M; }
   std::int64_t solves() const { return solves_; }
   std::int64_t negative_pivots() const { return ok_ ? ldlt_.negative_pivots() : -1; }
 
  private:
-  const SparseMatrix& L_;
-  const SparseMatrix& M_;
+  const OrderedOperators& op_;
+  SparseMatrix shifted_;  // L − σM for the current σ
   SupernodalLdlt ldlt_;
   bool ok_ = false;
   mutable std::int64_t solves_ = 0;
@@ -128,6 +145,28 @@ struct WindowWorkspace {
   ShiftInvertOp op;
   Eigen::MatrixXd basis;
 };
+
+/// The eigenpairs one shifted window found, nearest σ first. Block Lanczos leaves the vectors
+/// implicit — the workspace's basis times `coefficients` — so that a band window forms only
+/// the ones it keeps, in place in the answer; single-vector Lanczos gives them explicitly.
+struct WindowPairs {
+  Eigen::VectorXd values;
+  Eigen::MatrixXd vectors;       // n × nev, or empty: implicit
+  Eigen::MatrixXd coefficients;  // used × nev: vectors = basis.leftCols(used) · coefficients
+  std::int64_t solves = 0;
+  std::int64_t below_sigma = 0;  // the inertia count at σ
+};
+
+/// dest ← the eigenvectors of pairs `which` (valid until the workspace solves again).
+void form_vectors(const WindowPairs& p, const WindowWorkspace& ws, std::span<const Eigen::Index> which, Eigen::Ref<Eigen::MatrixXd> dest) {
+  if (p.vectors.size() > 0) {
+    for (std::size_t i = 0; i < which.size(); ++i) dest.col(static_cast<Eigen::Index>(i)) = p.vectors.col(which[i]);
+    return;
+  }
+  Eigen::MatrixXd Y(p.coefficients.rows(), static_cast<Eigen::Index>(which.size()));
+  for (std::size_t i = 0; i < which.size(); ++i) Y.col(static_cast<Eigen::Index>(i)) = p.coefficients.col(which[i]);
+  dest.noalias() = ws.basis.leftCols(p.coefficients.rows()) * Y;
+}
 
 Status check_operators(const SparseMatrix& L, const SparseMatrix& M) {
   if (L.rows() != L.cols() || M.rows() != L.rows() || M.cols() != L.cols()) {
@@ -201,7 +240,7 @@ bool m_orthonormalize(Eigen::Ref<Eigen::MatrixXd> W, const Eigen::VectorXd& m, E
 /// algorithmic change the single-vector stack lacks (BENCHMARKING.md); no restarts, so the
 /// space only grows (bounded by 5·nev + 16 vectors). Not converged within the size bound, or a breakdown, is an
 /// error the caller answers with the single-vector solver.
-Result<Eigenbasis> block_lanczos_window(WindowWorkspace& ws, double sigma, int nev, double needed_within, const EigenOptions& o) {
+Result<WindowPairs> block_lanczos_window(WindowWorkspace& ws, double sigma, int nev, double needed_within, const EigenOptions& o) {
   ShiftInvertOp& op = ws.op;
   const Eigen::Index n = op.rows();
   const Eigen::VectorXd m = op.mass().diagonal();
@@ -210,7 +249,7 @@ Result<Eigenbasis> block_lanczos_window(WindowWorkspace& ws, double sigma, int n
   op.set_shift(sigma);
   if (!op.ok()) return Status(ErrorCode::kNumericalFailure, "factorization of L − σM failed at σ = " + std::to_string(sigma));
   const std::int64_t solves_before = op.solves();
-  Eigenbasis out;
+  WindowPairs out;
   try {
     const Eigen::Index capacity = static_cast<Eigen::Index>(max_steps + 1) * kBlock;
     if (ws.basis.rows() != n || ws.basis.cols() < capacity) ws.basis.resize(n, capacity);
@@ -267,18 +306,15 @@ Result<Eigenbasis> block_lanczos_window(WindowWorkspace& ws, double sigma, int n
         converged = (R * ritz.eigenvectors().col(c).tail(kBlock)).norm() <= o.tolerance * std::abs(theta);
       }
       if (!converged) continue;
-      Eigen::MatrixXd Y(used, nev);
+      out.coefficients.resize(used, nev);
       out.values.resize(nev);
       for (int i = 0; i < nev; ++i) {
         const Eigen::Index c = order[static_cast<std::size_t>(i)];
-        Y.col(i) = ritz.eigenvectors().col(c);
+        out.coefficients.col(i) = ritz.eigenvectors().col(c);
         out.values(i) = sigma + 1.0 / ritz.eigenvalues()(c);
       }
-      out.vectors.noalias() = V.leftCols(used) * Y;
-      out.stats.windows = 1;
-      out.stats.factorizations = 1;
-      out.stats.solves = op.solves() - solves_before;
-      out.zero_modes = static_cast<int>(op.negative_pivots());  // (reused: eigenvalues below σ; reset by finish)
+      out.solves = op.solves() - solves_before;
+      out.below_sigma = op.negative_pivots();
       return out;
     }
   } catch (const std::bad_alloc&) {
@@ -288,14 +324,14 @@ Result<Eigenbasis> block_lanczos_window(WindowWorkspace& ws, double sigma, int n
 }
 
 /// One shift-invert Lanczos run: the `nev` eigenpairs nearest σ.
-Result<Eigenbasis> spectra_window(WindowWorkspace& ws, double sigma, int nev, const EigenOptions& o) {
+Result<WindowPairs> spectra_window(WindowWorkspace& ws, double sigma, int nev, const EigenOptions& o) {
   ShiftInvertOp& op = ws.op;
   const std::int64_t solves_before = op.solves();
   const Eigen::Index n = op.rows();
   if (nev < 1 || nev >= n) return Status(ErrorCode::kInvalidArgument, "nev must be in [1, n)");
   const int ncv = static_cast<int>(std::min<Eigen::Index>(n, o.ncv > 0 ? std::max(o.ncv, nev + 1) : std::max(2 * nev + 1, 20)));
   DiagonalOp bop(op.mass());
-  Eigenbasis out;
+  WindowPairs out;
   try {
     Spectra::SymGEigsShiftSolver<ShiftInvertOp, DiagonalOp, Spectra::GEigsMode::ShiftInvert> solver(op, bop, nev, ncv, sigma);
     if (!op.ok()) {
@@ -319,26 +355,26 @@ Result<Eigenbasis> spectra_window(WindowWorkspace& ws, double sigma, int nev, co
   } catch (const std::exception& e) {
     return Status(ErrorCode::kInternal, std::string("eigensolver: ") + e.what());
   }
-  out.stats.windows = 1;
-  out.stats.factorizations = 1;
-  out.stats.solves = op.solves() - solves_before;
-  out.zero_modes = static_cast<int>(op.negative_pivots());  // (reused: eigenvalues below σ; reset by finish)
+  out.solves = op.solves() - solves_before;
+  out.below_sigma = op.negative_pivots();
   return out;
 }
 
 /// The `nev` eigenpairs nearest σ: block Lanczos where the operator is large enough for it
 /// to pay (and allowed), else — or if it fails — Spectra's single-vector Lanczos.
-Result<Eigenbasis> solve_window(WindowWorkspace& ws, double sigma, int nev, const EigenOptions& o, double needed_within = INFINITY) {
-  Result<Eigenbasis> r = Status(ErrorCode::kUnsupported, "block Lanczos not used");
+Result<WindowPairs> solve_window(WindowWorkspace& ws, double sigma, int nev, const EigenOptions& o, double needed_within = INFINITY) {
+  Result<WindowPairs> r = Status(ErrorCode::kUnsupported, "block Lanczos not used");
   if (o.block_lanczos && ws.op.rows() >= kBlockLanczosMinRows) r = block_lanczos_window(ws, sigma, nev, needed_within, o);
   if (!r.ok() && r.status().code() != ErrorCode::kLimitExceeded) r = spectra_window(ws, sigma, nev, o);
   if (!r.ok()) return r;
   // λ = σ + 1/θ is accurate to tol·|λ − σ| absolutely: for a pair nearer 0 than σ (the zero
   // modes, seen from a band window's shift) the Rayleigh quotient is the better value
   // (200k vertices: λ₀ = −4e-8 from the window, ~1e-13 as xᵀLx / xᵀMx).
+  Eigen::VectorXd x(ws.op.rows());
   for (Eigen::Index i = 0; i < r->values.size(); ++i) {
     if (std::abs(r->values(i)) < std::abs(r->values(i) - sigma)) {
-      const auto x = r->vectors.col(i);
+      const Eigen::Index which[1] = {i};
+      form_vectors(*r, ws, which, x);
       r->values(i) = x.dot(ws.op.stiffness() * x) / x.dot(ws.op.mass() * x);
     }
   }
@@ -405,7 +441,7 @@ Result<std::int64_t> count_below(ShiftInvertOp& inv, double lambda) {
 
 Result<std::int64_t> count_eigenvalues_below(const SparseMatrix& L, const SparseMatrix& M, double lambda) {
   TS_RETURN_IF_ERROR(check_operators(L, M));
-  TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M));
+  TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M, 0));
   ShiftInvertOp inv(op);
   return count_below(inv, lambda);
 }
@@ -421,9 +457,17 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
   const double area = area_of(M);
   TS_RETURN_IF_ERROR(check_limit("eigenpairs below lambda_max", static_cast<std::uint64_t>(total), limits.max_eigenpairs));
   if (total >= L.rows()) return Status(ErrorCode::kInvalidArgument, "lambda_max lies above the whole spectrum");
+  // Each window writes the vectors it keeps straight into the answer, at the positions its
+  // inertia count gives them (pair i above σ is eigenpair below_σ + i), so no window holds a
+  // copy of its vectors. Positions ≥ keep are not needed and not written.
   Eigenbasis out;
-  out.values.resize(0);
-  out.vectors.resize(L.rows(), 0);
+  const Eigen::Index kept = std::min<std::int64_t>(total, keep);
+  try {
+    out.vectors.resize(L.rows(), kept);
+  } catch (const std::bad_alloc&) {
+    return Status(ErrorCode::kLimitExceeded, "eigensolver ran out of memory for the eigenvectors");
+  }
+  out.values = Eigen::VectorXd::Constant(kept, std::numeric_limits<double>::quiet_NaN());
   if (total == 0) return out;
   // Window edges by Weyl's law (eigenvalue density ~ area / 4π), so each holds ~window pairs.
   const int windows = std::max<int>(1, static_cast<int>(std::ceil(static_cast<double>(total) / std::max(8, o.window))));
@@ -431,7 +475,9 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
   for (int w = 0; w <= windows; ++w) edges[static_cast<std::size_t>(w)] = lambda_max * w / windows;
   edges.front() = -1.0 / area;  // below the zero modes
   struct Window {
-    Eigenbasis pairs;
+    Eigen::VectorXd values;  // the eigenvalues in [lo, hi), ascending
+    std::int64_t solves = 0;
+    int factorizations = 0;
     Status status;
     double sigma = 0;
     std::int64_t below_sigma = 0;  // inertia count at σ
@@ -459,24 +505,29 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
         win.status = r.status();
         return;
       }
-      win.below_sigma = r->zero_modes;
-      win.pairs.stats.solves += r->stats.solves;
-      win.pairs.stats.factorizations += 1;
+      win.below_sigma = r->below_sigma;
+      win.solves += r->solves;
+      win.factorizations += 1;
       const double reach = (r->values.array() - win.sigma).abs().maxCoeff();
       if (reach >= 0.5 * (hi - lo) || nev >= L.rows() - 1) {
         // Keep the eigenpairs inside [lo, hi) (the last window also keeps λ = lambda_max).
-        std::vector<Eigen::Index> keep;
+        std::vector<Eigen::Index> in;
         for (Eigen::Index i = 0; i < r->values.size(); ++i) {
           const double v = r->values(i);
-          if (v >= lo && (v < hi || (w == windows - 1 && v <= hi))) keep.push_back(i);
+          if (v >= lo && (v < hi || (w == windows - 1 && v <= hi))) in.push_back(i);
         }
-        std::sort(keep.begin(), keep.end(), [&](Eigen::Index a, Eigen::Index c) { return r->values(a) < r->values(c); });
-        auto& p = win.pairs;
-        p.values.resize(static_cast<Eigen::Index>(keep.size()));
-        p.vectors.resize(L.rows(), static_cast<Eigen::Index>(keep.size()));
-        for (std::size_t i = 0; i < keep.size(); ++i) {
-          p.values(static_cast<Eigen::Index>(i)) = r->values(keep[i]);
-          p.vectors.col(static_cast<Eigen::Index>(i)) = r->vectors.col(keep[i]);
+        std::sort(in.begin(), in.end(), [&](Eigen::Index a, Eigen::Index c) { return r->values(a) < r->values(c); });
+        win.values.resize(static_cast<Eigen::Index>(in.size()));
+        for (std::size_t i = 0; i < in.size(); ++i) win.values(static_cast<Eigen::Index>(i)) = r->values(in[i]);
+        // Positions from the inertia count at σ; a window that missed a pair writes inside
+        // its own range only and is solved again (below).
+        const auto below = static_cast<Eigen::Index>((win.values.array() < win.sigma).count());
+        const Eigen::Index start = win.below_sigma - below;
+        const Eigen::Index begin = std::max<Eigen::Index>(start, 0), end = std::min<Eigen::Index>(start + win.values.size(), kept);
+        if (end > begin) {
+          const std::span<const Eigen::Index> which(in.data() + (begin - start), static_cast<std::size_t>(end - begin));
+          form_vectors(*r, ws, which, out.vectors.middleCols(begin, end - begin));
+          out.values.segment(begin, end - begin) = win.values.segment(begin - start, end - begin);
         }
         return;
       }
@@ -509,7 +560,7 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
     }
     std::vector<double> found;
     for (const auto& r : results) {
-      for (Eigen::Index i = 0; i < r.pairs.values.size(); ++i) found.push_back(r.pairs.values(i));
+      for (Eigen::Index i = 0; i < r.values.size(); ++i) found.push_back(r.values(i));
     }
     std::sort(found.begin(), found.end());
     auto found_below = [&](double x) { return static_cast<std::int64_t>(std::lower_bound(found.begin(), found.end(), x) - found.begin()); };
@@ -531,33 +582,15 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
   }
   Eigen::Index count = 0;
   for (const auto& r : results) {
-    count += r.pairs.values.size();
-    out.stats.solves += r.pairs.stats.solves;
-    out.stats.factorizations += r.pairs.stats.factorizations;
+    count += r.values.size();
+    out.stats.solves += r.solves;
+    out.stats.factorizations += r.factorizations;
   }
   if (!todo.empty() || count != total) {
     return Status(ErrorCode::kNotConverged, "band mode found " + std::to_string(count) + " eigenpairs below λ_max but the inertia count is " +
                                                 std::to_string(total));
   }
-  // Windows cover ascending, disjoint intervals and hold their pairs ascending. Each one is
-  // freed once copied, so the peak is about one copy of the result (pages of `out` are
-  // touched only as they are written).
-  const Eigen::Index kept = std::min<Eigen::Index>(count, keep);
-  out.values.resize(kept);
-  out.vectors.resize(L.rows(), kept);
-  Eigen::Index at = 0;
-  for (auto& r : results) {
-    const Eigen::Index take = std::min<Eigen::Index>(r.pairs.values.size(), kept - at);
-    out.values.segment(at, take) = r.pairs.values.head(take);
-    out.vectors.middleCols(at, take) = r.pairs.vectors.leftCols(take);
-    r.pairs = Eigenbasis();
-#ifdef __GLIBC__
-    // Window results (~18 MB each at 100k) come from the heap once glibc's mmap threshold has
-    // risen, and free() keeps them: hand the pages back as we go (100k, k = 500: 884 → 802 MB).
-    malloc_trim(0);
-#endif
-    at += take;
-  }
+  if (!out.values.allFinite()) return Status(ErrorCode::kInternal, "band mode left an eigenpair position unwritten");
   out.stats.windows = windows;
   return out;
 }
@@ -626,7 +659,7 @@ Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseM
   TS_RETURN_IF_ERROR(check_operators(L, M));
   if (!(lambda_max > 0) || !std::isfinite(lambda_max)) return Status(ErrorCode::kInvalidArgument, "lambda_max must be positive");
   const auto t0 = std::chrono::steady_clock::now();
-  TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M));
+  TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M, o.threads));
   std::int64_t total = 0;
   {
     ShiftInvertOp inv(op);
@@ -649,7 +682,7 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
   TS_RETURN_IF_ERROR(check_limit("requested eigenpairs", static_cast<std::uint64_t>(o.k), limits.max_eigenpairs));
   const auto t0 = std::chrono::steady_clock::now();
   const double area = area_of(M);
-  TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M));
+  TS_ASSIGN_OR_RETURN(const OrderedOperators op, order_operators(L, M, o.threads));
   double lambda_max = 0;
   std::int64_t count = 0;
   int factorizations = 0;
@@ -657,7 +690,16 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
   if (o.k <= o.single_shift_up_to || o.k + 16 >= n) {
     const double sigma = std::isnan(o.sigma) ? -0.1 * 4.0 * std::numbers::pi / area : o.sigma;
     WindowWorkspace ws(op);
-    TS_ASSIGN_OR_RETURN(Eigenbasis b, solve_window(ws, sigma, o.k, o));
+    TS_ASSIGN_OR_RETURN(const WindowPairs pairs, solve_window(ws, sigma, o.k, o));
+    Eigenbasis b;
+    b.values = pairs.values;
+    b.vectors.resize(n, o.k);
+    std::vector<Eigen::Index> all(static_cast<std::size_t>(o.k));
+    std::iota(all.begin(), all.end(), Eigen::Index{0});
+    form_vectors(pairs, ws, all, b.vectors);
+    b.stats.windows = 1;
+    b.stats.factorizations = 1;
+    b.stats.solves = pairs.solves;
     ws.basis = Eigen::MatrixXd();  // the inertia counts below reuse the factor's storage only
     // Lanczos can miss copies of a multiple eigenvalue: the inertia count just below the
     // largest eigenvalue found must equal the number found below it (copies of the largest

@@ -25,8 +25,9 @@ Result<std::vector<int>> minimum_degree_order(const SparseMatrix& A);
 
 /// The order with the smaller Cholesky factor of the two above, the way CHOLMOD chooses
 /// between METIS and AMD: minimum degree wins on small meshes (below ~15k vertices on a
-/// sphere), nested dissection on large ones (13 % less fill at 100k).
-Result<std::vector<int>> fill_reducing_order(const SparseMatrix& A);
+/// sphere), nested dissection on large ones (13 % less fill at 100k). The two are computed
+/// on up to `threads` threads (0: hardware concurrency).
+Result<std::vector<int>> fill_reducing_order(const SparseMatrix& A, unsigned threads = 0);
 
 /// P A Pᵀ for the permutation new_of_old: entry (i, j) of A lands at
 /// (new_of_old[i], new_of_old[j]). Both triangles are kept. Errors: A not square, or
