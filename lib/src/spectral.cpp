@@ -138,7 +138,7 @@ class DiagonalOp {
 };
 
 /// What one worker reuses from window to window: the factorization's storage and the Krylov
-/// basis (at 100k vertices a 58 MB factor and ~70 MB of touched basis per window; allocating
+/// basis (at 100k vertices a 46 MB factor and ~65 MB of touched basis per window; allocating
 /// them afresh cost 9 % of the run in page faults).
 struct WindowWorkspace {
   explicit WindowWorkspace(const OrderedOperators& o) : op(o) {}
