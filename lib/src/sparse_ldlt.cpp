@@ -216,6 +216,7 @@ Status SupernodalLdlt::analyze(const SparseMatrix& A) {
         for (std::int64_t p = rows_start_[static_cast<std::size_t>(c)]; p < rows_start_[static_cast<std::size_t>(c) + 1]; ++p) add(rows_[static_cast<std::size_t>(p)]);
       }
       if (static_cast<std::int64_t>(rows.size()) != nodes[static_cast<std::size_t>(s)].below) {
+        *this = SupernodalLdlt();
         return Status(ErrorCode::kInternal, "LDLᵀ analysis: a supernode's structure disagrees with its column counts");
       }
       std::sort(rows.begin(), rows.end());
