@@ -101,6 +101,8 @@ TEST_CASE("nested dissection: a permutation whose fill beats a scrambled order, 
     if (vertices >= 20000) CHECK(nd < amd);
     // fill_reducing_order takes the better of the two.
     CHECK(fill(permuted(S, *fill_reducing_order(S))) == std::min(nd, amd));
+    // … and the same order whether the two candidates run on one thread or two.
+    CHECK(*fill_reducing_order(S, 1) == *fill_reducing_order(S, 2));
     CHECK(amd == fill(permuted(S, *minimum_degree_order(S))));
   }
 }
