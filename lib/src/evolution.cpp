@@ -144,7 +144,7 @@ Result<Evolution> track_reeb_evolution(const Mesh& mesh, const Eigenbasis& basis
       std::log(o.t_end / o.t_start) / std::log(o.factor) > 10000) {
     return Status(ErrorCode::kInvalidArgument, "evolution: 0 < t_start ≤ t_end, factor > 1 (≤ 10 000 samples), 1/2 < φ ≤ 1");
   }
-  if (basis.vectors.rows() != mesh.num_vertices()) return Status(ErrorCode::kInvalidArgument, "evolution: the basis is for another mesh");
+  if (basis.vertices() != mesh.num_vertices()) return Status(ErrorCode::kInvalidArgument, "evolution: the basis is for another mesh");
   Evolution out;
   for (double t = o.t_start; t <= o.t_end * (1 + 1e-9); t *= o.factor) out.times.push_back(t);
   std::vector<Sample> samples;

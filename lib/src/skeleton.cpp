@@ -546,7 +546,7 @@ Result<Skeleton> adf_skeleton(const Mesh& mesh, const Eigenbasis& basis, const S
   if (!(options.t > 0) || !(options.kappa > 0) || options.refinements < 0 || options.refinements > 8) {
     return Status(ErrorCode::kInvalidArgument, "skeleton: t and κ must be positive, refinements 0 … 8");
   }
-  if (basis.vectors.rows() != mesh.num_vertices()) return Status(ErrorCode::kInvalidArgument, "skeleton: the basis is for another mesh");
+  if (basis.vertices() != mesh.num_vertices()) return Status(ErrorCode::kInvalidArgument, "skeleton: the basis is for another mesh");
   const double area = surface_area(mesh);
   const Adjacency adj(mesh);
   std::vector<Eigen::VectorXd> level_f;

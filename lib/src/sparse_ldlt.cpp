@@ -110,18 +110,19 @@ Status SupernodalLdlt::analyze(const SparseMatrix& A) {
   if (A.rows() >= INT_MAX / 2 || A.nonZeros() >= INT_MAX) return Status(ErrorCode::kLimitExceeded, "LDLᵀ: matrix too large for 32-bit indices");
   if (!A.isCompressed()) return Status(ErrorCode::kInvalidArgument, "LDLᵀ: the matrix must be in compressed storage");
   const int n = static_cast<int>(A.rows());
+  Symbolic sym;
   try {
     const LowerRows lower = lower_rows(A);
     const std::vector<int> parent_old = elimination_tree(lower, n);
-    old_of_post_ = postorder(parent_old);
-    post_of_old_.assign(static_cast<std::size_t>(n), 0);
-    for (int k = 0; k < n; ++k) post_of_old_[static_cast<std::size_t>(old_of_post_[static_cast<std::size_t>(k)])] = k;
+    sym.old_of_post = postorder(parent_old);
+    sym.post_of_old.assign(static_cast<std::size_t>(n), 0);
+    for (int k = 0; k < n; ++k) sym.post_of_old[static_cast<std::size_t>(sym.old_of_post[static_cast<std::size_t>(k)])] = k;
     std::vector<int> parent(static_cast<std::size_t>(n), -1), children(static_cast<std::size_t>(n), 0);
     for (int j = 0; j < n; ++j) {
       const int p = parent_old[static_cast<std::size_t>(j)];
       if (p >= 0) {
-        parent[static_cast<std::size_t>(post_of_old_[static_cast<std::size_t>(j)])] = post_of_old_[static_cast<std::size_t>(p)];
-        ++children[static_cast<std::size_t>(post_of_old_[static_cast<std::size_t>(p)])];
+        parent[static_cast<std::size_t>(sym.post_of_old[static_cast<std::size_t>(j)])] = sym.post_of_old[static_cast<std::size_t>(p)];
+        ++children[static_cast<std::size_t>(sym.post_of_old[static_cast<std::size_t>(p)])];
       }
     }
     // Column counts by row subtrees: row i of L holds the etree paths from each k with
@@ -129,18 +130,18 @@ Status SupernodalLdlt::analyze(const SparseMatrix& A) {
     std::vector<std::int64_t> count(static_cast<std::size_t>(n), 0);
     std::vector<int> mark(static_cast<std::size_t>(n), -1);
     for (int i = 0; i < n; ++i) {
-      const int old_i = old_of_post_[static_cast<std::size_t>(i)];
+      const int old_i = sym.old_of_post[static_cast<std::size_t>(i)];
       mark[static_cast<std::size_t>(i)] = i;
       ++count[static_cast<std::size_t>(i)];
       for (int p = lower.start[static_cast<std::size_t>(old_i)]; p < lower.start[static_cast<std::size_t>(old_i) + 1]; ++p) {
-        for (int j = post_of_old_[static_cast<std::size_t>(lower.column[static_cast<std::size_t>(p)])]; mark[static_cast<std::size_t>(j)] != i;
+        for (int j = sym.post_of_old[static_cast<std::size_t>(lower.column[static_cast<std::size_t>(p)])]; mark[static_cast<std::size_t>(j)] != i;
              j = parent[static_cast<std::size_t>(j)]) {
           mark[static_cast<std::size_t>(j)] = i;
           ++count[static_cast<std::size_t>(j)];
         }
       }
     }
-    for (int j = 0; j < n; ++j) factor_nonzeros_ += count[static_cast<std::size_t>(j)];
+    for (int j = 0; j < n; ++j) sym.factor_nonzeros += count[static_cast<std::size_t>(j)];
     // Fundamental supernodes (a column joins its only child's supernode when its structure is
     // the child's minus the child itself), amalgamated with the last child when worth it.
     struct Node {
@@ -170,26 +171,26 @@ Status SupernodalLdlt::analyze(const SparseMatrix& A) {
       j = last + 1;
     }
     const int supernodes = static_cast<int>(nodes.size());
-    first_.resize(static_cast<std::size_t>(supernodes) + 1);
+    sym.first.resize(static_cast<std::size_t>(supernodes) + 1);
     std::vector<int> node_of_column(static_cast<std::size_t>(n));
     for (int s = 0; s < supernodes; ++s) {
-      first_[static_cast<std::size_t>(s)] = nodes[static_cast<std::size_t>(s)].first;
+      sym.first[static_cast<std::size_t>(s)] = nodes[static_cast<std::size_t>(s)].first;
       for (int c = 0; c < nodes[static_cast<std::size_t>(s)].columns; ++c) node_of_column[static_cast<std::size_t>(nodes[static_cast<std::size_t>(s)].first + c)] = s;
     }
-    first_.back() = n;
-    parent_.assign(static_cast<std::size_t>(supernodes), -1);
+    sym.first.back() = n;
+    sym.parent.assign(static_cast<std::size_t>(supernodes), -1);
     for (int s = 0; s < supernodes; ++s) {
-      const int p = parent[static_cast<std::size_t>(first_[static_cast<std::size_t>(s) + 1] - 1)];
-      if (p >= 0) parent_[static_cast<std::size_t>(s)] = node_of_column[static_cast<std::size_t>(p)];
+      const int p = parent[static_cast<std::size_t>(sym.first[static_cast<std::size_t>(s) + 1] - 1)];
+      if (p >= 0) sym.parent[static_cast<std::size_t>(s)] = node_of_column[static_cast<std::size_t>(p)];
     }
     // Row structures: a supernode's rows below it are those of its columns in A and those of
     // its children's structures, past its last column. Children precede their parent.
-    rows_start_.assign(static_cast<std::size_t>(supernodes) + 1, 0);
-    for (int s = 0; s < supernodes; ++s) rows_start_[static_cast<std::size_t>(s) + 1] = rows_start_[static_cast<std::size_t>(s)] + nodes[static_cast<std::size_t>(s)].below;
-    rows_.resize(static_cast<std::size_t>(rows_start_.back()));
+    sym.rows_start.assign(static_cast<std::size_t>(supernodes) + 1, 0);
+    for (int s = 0; s < supernodes; ++s) sym.rows_start[static_cast<std::size_t>(s) + 1] = sym.rows_start[static_cast<std::size_t>(s)] + nodes[static_cast<std::size_t>(s)].below;
+    sym.rows.resize(static_cast<std::size_t>(sym.rows_start.back()));
     std::vector<int> child_head(static_cast<std::size_t>(supernodes), -1), child_next(static_cast<std::size_t>(supernodes), -1);
     for (int s = supernodes - 1; s >= 0; --s) {
-      const int p = parent_[static_cast<std::size_t>(s)];
+      const int p = sym.parent[static_cast<std::size_t>(s)];
       if (p >= 0) {
         child_next[static_cast<std::size_t>(s)] = child_head[static_cast<std::size_t>(p)];
         child_head[static_cast<std::size_t>(p)] = s;
@@ -198,7 +199,7 @@ Status SupernodalLdlt::analyze(const SparseMatrix& A) {
     std::fill(mark.begin(), mark.end(), -1);
     std::vector<int> rows;
     for (int s = 0; s < supernodes; ++s) {
-      const int first = first_[static_cast<std::size_t>(s)], end = first_[static_cast<std::size_t>(s) + 1];
+      const int first = sym.first[static_cast<std::size_t>(s)], end = sym.first[static_cast<std::size_t>(s) + 1];
       rows.clear();
       auto add = [&](int row) {
         if (row >= end && mark[static_cast<std::size_t>(row)] != s) {
@@ -207,95 +208,107 @@ Status SupernodalLdlt::analyze(const SparseMatrix& A) {
         }
       };
       for (int c = first; c < end; ++c) {
-        const int old_c = old_of_post_[static_cast<std::size_t>(c)];
+        const int old_c = sym.old_of_post[static_cast<std::size_t>(c)];
         for (SparseMatrix::InnerIterator it(A, old_c); it; ++it) {
-          if (it.row() > old_c) add(post_of_old_[static_cast<std::size_t>(it.row())]);
+          if (it.row() > old_c) add(sym.post_of_old[static_cast<std::size_t>(it.row())]);
         }
       }
       for (int c = child_head[static_cast<std::size_t>(s)]; c != -1; c = child_next[static_cast<std::size_t>(c)]) {
-        for (std::int64_t p = rows_start_[static_cast<std::size_t>(c)]; p < rows_start_[static_cast<std::size_t>(c) + 1]; ++p) add(rows_[static_cast<std::size_t>(p)]);
+        for (std::int64_t p = sym.rows_start[static_cast<std::size_t>(c)]; p < sym.rows_start[static_cast<std::size_t>(c) + 1]; ++p) add(sym.rows[static_cast<std::size_t>(p)]);
       }
       if (static_cast<std::int64_t>(rows.size()) != nodes[static_cast<std::size_t>(s)].below) {
         *this = SupernodalLdlt();
         return Status(ErrorCode::kInternal, "LDLᵀ analysis: a supernode's structure disagrees with its column counts");
       }
       std::sort(rows.begin(), rows.end());
-      std::copy(rows.begin(), rows.end(), rows_.begin() + rows_start_[static_cast<std::size_t>(s)]);
+      std::copy(rows.begin(), rows.end(), sym.rows.begin() + sym.rows_start[static_cast<std::size_t>(s)]);
     }
     // Storage: the blocks, and the multifrontal stack replayed once for its peak.
-    values_start_.assign(static_cast<std::size_t>(supernodes) + 1, 0);
+    sym.values_start.assign(static_cast<std::size_t>(supernodes) + 1, 0);
     std::int64_t stack = 0, stack_peak = 0, update_peak = 0, product_peak = 0;
     std::vector<std::int64_t> pending;
     for (int s = 0; s < supernodes; ++s) {
-      const std::int64_t columns = first_[static_cast<std::size_t>(s) + 1] - first_[static_cast<std::size_t>(s)];
+      const std::int64_t columns = sym.first[static_cast<std::size_t>(s) + 1] - sym.first[static_cast<std::size_t>(s)];
       const std::int64_t below = nodes[static_cast<std::size_t>(s)].below;
-      values_start_[static_cast<std::size_t>(s) + 1] = values_start_[static_cast<std::size_t>(s)] + columns * (columns + below);
+      sym.values_start[static_cast<std::size_t>(s) + 1] = sym.values_start[static_cast<std::size_t>(s)] + columns * (columns + below);
       for (int c = child_head[static_cast<std::size_t>(s)]; c != -1; c = child_next[static_cast<std::size_t>(c)]) {
         const std::int64_t b = nodes[static_cast<std::size_t>(c)].below;
         stack -= b * b;
       }
       update_peak = std::max(update_peak, below * below);
-      max_below_ = std::max<Eigen::Index>(max_below_, below);
+      sym.max_below = std::max<Eigen::Index>(sym.max_below, below);
       product_peak = std::max(product_peak, below * columns);
       stack += below * below;
       stack_peak = std::max(stack_peak, stack);
     }
-    stack_size_ = stack_peak;
-    update_size_ = update_peak;
-    product_size_ = product_peak;
-    pattern_outer_.assign(A.outerIndexPtr(), A.outerIndexPtr() + n + 1);
-    pattern_inner_.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
+    sym.stack_size = stack_peak;
+    sym.update_size = update_peak;
+    sym.product_size = product_peak;
+    sym.pattern_outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + n + 1);
+    sym.pattern_inner.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
   } catch (const std::bad_alloc&) {
     *this = SupernodalLdlt();
     return Status(ErrorCode::kLimitExceeded, "LDLᵀ analysis ran out of memory");
   }
-  n_ = n;
+  sym.n = n;
+  sym_ = std::make_shared<const Symbolic>(std::move(sym));
   return Status();
 }
 
 SupernodalLdlt::Supernode SupernodalLdlt::supernode(int s) const {
   const auto i = static_cast<std::size_t>(s);
-  return {first_[i], first_[i + 1] - first_[i], rows_start_[i + 1] - rows_start_[i], rows_.data() + rows_start_[i]};
+  return {sym_->first[i], sym_->first[i + 1] - sym_->first[i], sym_->rows_start[i + 1] - sym_->rows_start[i], sym_->rows.data() + sym_->rows_start[i]};
 }
 
 Status SupernodalLdlt::factorize(const SparseMatrix& A) {
   factored_ = false;
-  if (first_.empty()) return Status(ErrorCode::kInvalidArgument, "LDLᵀ: factorize before analyze");
-  if (A.rows() != n_ || A.cols() != n_ || !A.isCompressed() ||
-      !std::equal(pattern_outer_.begin(), pattern_outer_.end(), A.outerIndexPtr()) ||
-      !std::equal(pattern_inner_.begin(), pattern_inner_.end(), A.innerIndexPtr())) {
+  if (!sym_) return Status(ErrorCode::kInvalidArgument, "LDLᵀ: factorize before analyze");
+  if (A.rows() != sym_->n || A.cols() != sym_->n || !A.isCompressed() ||
+      !std::equal(sym_->pattern_outer.begin(), sym_->pattern_outer.end(), A.outerIndexPtr()) ||
+      !std::equal(sym_->pattern_inner.begin(), sym_->pattern_inner.end(), A.innerIndexPtr())) {
     return Status(ErrorCode::kInvalidArgument, "LDLᵀ: the matrix does not have the analyzed pattern");
   }
+  return factorize(std::span<const double>(A.valuePtr(), static_cast<std::size_t>(A.nonZeros())));
+}
+
+Status SupernodalLdlt::factorize(std::span<const double> a_values) {
+  factored_ = false;
+  if (!sym_) return Status(ErrorCode::kInvalidArgument, "LDLᵀ: factorize before analyze");
+  if (a_values.size() != sym_->pattern_inner.size()) {
+    return Status(ErrorCode::kInvalidArgument, "LDLᵀ: " + std::to_string(a_values.size()) + " values for a pattern of " +
+                                                   std::to_string(sym_->pattern_inner.size()));
+  }
   try {  // the numeric storage, allocated by the first factorization (copies of an analysis share none)
-    values_.assign(static_cast<std::size_t>(values_start_.back()), 0.0);
-    d_.resize(static_cast<std::size_t>(n_));
-    stack_.resize(static_cast<std::size_t>(stack_size_));
-    update_.resize(static_cast<std::size_t>(update_size_));
-    product_.resize(static_cast<std::size_t>(product_size_));
-    local_.resize(static_cast<std::size_t>(n_));
+    values_.assign(static_cast<std::size_t>(sym_->values_start.back()), 0.0);
+    d_.resize(static_cast<std::size_t>(sym_->n));
+    stack_.resize(static_cast<std::size_t>(sym_->stack_size));
+    update_.resize(static_cast<std::size_t>(sym_->update_size));
+    product_.resize(static_cast<std::size_t>(sym_->product_size));
+    local_.resize(static_cast<std::size_t>(sym_->n));
   } catch (const std::bad_alloc&) {
     return Status(ErrorCode::kLimitExceeded, "LDLᵀ: out of memory for the factor");
   }
-  const int supernodes = static_cast<int>(first_.size()) - 1;
+  const int supernodes = static_cast<int>(sym_->first.size()) - 1;
   std::int64_t top = 0;  // end of the stack of update matrices
   // Supernodes whose update matrices are on the stack, in push order.
   std::vector<int> pushed;
   for (int s = 0; s < supernodes; ++s) {
     const auto [first, columns, below, rows] = supernode(s);
     const Eigen::Index height = columns + below;
-    ColumnBlock S(values_.data() + values_start_[static_cast<std::size_t>(s)], height, columns);
+    ColumnBlock S(values_.data() + sym_->values_start[static_cast<std::size_t>(s)], height, columns);
     ColumnBlock U(update_.data(), below, below);
     for (int c = 0; c < columns; ++c) local_[static_cast<std::size_t>(first + c)] = c;
     for (std::int64_t i = 0; i < below; ++i) local_[static_cast<std::size_t>(rows[i])] = columns + static_cast<int>(i);
     // Assemble: A's lower entries of these columns, then the children's update matrices.
     for (int c = 0; c < columns; ++c) {
-      const int old_c = old_of_post_[static_cast<std::size_t>(first + c)];
-      for (SparseMatrix::InnerIterator it(A, old_c); it; ++it) {
-        if (it.row() >= old_c) S(local_[static_cast<std::size_t>(post_of_old_[static_cast<std::size_t>(it.row())])], c) += it.value();
+      const int old_c = sym_->old_of_post[static_cast<std::size_t>(first + c)];
+      for (std::int64_t p = sym_->pattern_outer[static_cast<std::size_t>(old_c)]; p < sym_->pattern_outer[static_cast<std::size_t>(old_c) + 1]; ++p) {
+        const int row = sym_->pattern_inner[static_cast<std::size_t>(p)];
+        if (row >= old_c) S(local_[static_cast<std::size_t>(sym_->post_of_old[static_cast<std::size_t>(row)])], c) += a_values[static_cast<std::size_t>(p)];
       }
     }
     for (Eigen::Index c = 0; c < below; ++c) U.col(c).tail(below - c).setZero();
-    while (!pushed.empty() && parent_[static_cast<std::size_t>(pushed.back())] == s) {
+    while (!pushed.empty() && sym_->parent[static_cast<std::size_t>(pushed.back())] == s) {
       const int child = pushed.back();
       pushed.pop_back();
       const auto [child_first, child_columns, b, child_rows] = supernode(child);
@@ -350,13 +363,13 @@ Status SupernodalLdlt::factorize(const SparseMatrix& A) {
 template <int Width>
 void SupernodalLdlt::solve_postordered(RowMajorMatrix& Y) const {
   const int width = Width > 0 ? Width : static_cast<int>(Y.cols());
-  const int supernodes = static_cast<int>(first_.size()) - 1;
+  const int supernodes = static_cast<int>(sym_->first.size()) - 1;
   double* y = Y.data();
   // L y = x, supernode by supernode: the dense unit-triangular block, then the rows below
   // gathered into one block and subtracted once.
   for (int s = 0; s < supernodes; ++s) {
     const auto [first, columns, below, rows] = supernode(s);
-    const double* block = values_.data() + values_start_[static_cast<std::size_t>(s)];
+    const double* block = values_.data() + sym_->values_start[static_cast<std::size_t>(s)];
     const std::int64_t height = columns + below;
     double* ys = y + static_cast<std::int64_t>(first) * width;
     for (int c = 0; c < columns; ++c) {
@@ -394,14 +407,14 @@ void SupernodalLdlt::solve_postordered(RowMajorMatrix& Y) const {
       for (int k = 0; k < width; ++k) yr[k] -= g[i * width + k];
     }
   }
-  for (Eigen::Index j = 0; j < n_; ++j) {
+  for (Eigen::Index j = 0; j < sym_->n; ++j) {
     const double inverse = 1.0 / d_[static_cast<std::size_t>(j)];
     for (int k = 0; k < width; ++k) y[j * width + k] *= inverse;
   }
   // Lᵀ x = y in reverse: the rows below gathered, then the transposed triangular block.
   for (int s = supernodes - 1; s >= 0; --s) {
     const auto [first, columns, below, rows] = supernode(s);
-    const double* block = values_.data() + values_start_[static_cast<std::size_t>(s)];
+    const double* block = values_.data() + sym_->values_start[static_cast<std::size_t>(s)];
     const std::int64_t height = columns + below;
     double* ys = y + static_cast<std::int64_t>(first) * width;
     if (below > 0) {
@@ -450,15 +463,15 @@ void SupernodalLdlt::solve_postordered(RowMajorMatrix& Y) const {
 
 Status SupernodalLdlt::solve(Eigen::Ref<RowMajorMatrix> X) const {
   if (!factored_) return Status(ErrorCode::kInvalidArgument, "LDLᵀ: solve before a successful factorization");
-  if (X.rows() != n_) return Status(ErrorCode::kInvalidArgument, "LDLᵀ: right-hand side of the wrong size");
+  if (X.rows() != sym_->n) return Status(ErrorCode::kInvalidArgument, "LDLᵀ: right-hand side of the wrong size");
   const Eigen::Index width = X.cols();
-  work_.resize(n_, width);
-  gather_.resize(std::max<Eigen::Index>(1, max_below_), width);
-  for (Eigen::Index i = 0; i < n_; ++i) work_.row(post_of_old_[static_cast<std::size_t>(i)]) = X.row(i);
+  work_.resize(sym_->n, width);
+  gather_.resize(std::max<Eigen::Index>(1, sym_->max_below), width);
+  for (Eigen::Index i = 0; i < sym_->n; ++i) work_.row(sym_->post_of_old[static_cast<std::size_t>(i)]) = X.row(i);
   if (width == 1) solve_postordered<1>(work_);
   else if (width == 2) solve_postordered<2>(work_);
   else solve_postordered<0>(work_);
-  for (Eigen::Index i = 0; i < n_; ++i) X.row(i) = work_.row(post_of_old_[static_cast<std::size_t>(i)]);
+  for (Eigen::Index i = 0; i < sym_->n; ++i) X.row(i) = work_.row(sym_->post_of_old[static_cast<std::size_t>(i)]);
   return Status();
 }
 

@@ -13,6 +13,7 @@
 #include <numeric>
 #include <span>
 #include <thread>
+#include <type_traits>
 
 #include <Spectra/SymGEigsShiftSolver.h>
 
@@ -26,15 +27,22 @@ namespace turnstyle {
 namespace {
 
 /// L and M in the elimination order shared by every factorization of L − σM (eigenvectors
-/// are computed in this order and permuted back by `restore_order`), the pattern of L − σM
-/// with L's and M's values laid out on it (so a shift only rewrites values, in place), and
-/// the symbolic analysis of that pattern, done once and copied by every factorization's owner.
+/// are computed in this order and permuted back by `restore_order`), L's and M's values laid
+/// out on the pattern of L − σM (so a shift only computes values), and the symbolic analysis
+/// of that pattern, done once and shared by every factorization's owner.
 struct OrderedOperators {
+  OrderedOperators() = default;
+  // Eigen 3.4's SparseMatrix has no move constructor: moving the operators out of a Result
+  // would copy them (and keep the moved-from copies alive); swapping moves them.
+  OrderedOperators(OrderedOperators&& o) noexcept
+      : new_of_old(std::move(o.new_of_old)), l_values(std::move(o.l_values)), m_values(std::move(o.m_values)), analysis(std::move(o.analysis)) {
+    L.swap(o.L);
+    M.swap(o.M);
+  }
   SparseMatrix L, M;
   std::vector<int> new_of_old;
-  SparseMatrix shifted;                   // the pattern of L − σM
-  Eigen::VectorXd l_values, m_values;     // shifted's values for σ: l_values − σ·m_values
-  SupernodalLdlt analysis;
+  Eigen::VectorXd l_values, m_values;  // L − σM's values on the analyzed pattern: l_values − σ·m_values
+  SupernodalLdlt analysis;             // of the pattern of L − σM (the union of L's and M's)
 };
 
 /// A's values on the pattern of `pattern` (which holds every entry of A), zeros elsewhere.
@@ -56,20 +64,22 @@ Result<OrderedOperators> order_operators(const SparseMatrix& L, const SparseMatr
   TS_ASSIGN_OR_RETURN(o.new_of_old, fill_reducing_order(L, threads));
   TS_ASSIGN_OR_RETURN(o.L, permute_symmetric(L, o.new_of_old));
   TS_ASSIGN_OR_RETURN(o.M, permute_symmetric(M, o.new_of_old));
-  o.shifted = o.L - o.M;  // the union of both patterns
-  o.shifted.makeCompressed();
-  o.l_values = values_on(o.shifted, o.L);
-  o.m_values = values_on(o.shifted, o.M);
-  TS_RETURN_IF_ERROR(o.analysis.analyze(o.shifted));
+  SparseMatrix shifted = o.L - o.M;  // the union of both patterns
+  shifted.makeCompressed();
+  o.l_values = values_on(shifted, o.L);
+  o.m_values = values_on(shifted, o.M);
+  TS_RETURN_IF_ERROR(o.analysis.analyze(shifted));
   return o;
 }
 
-/// Rows of `vectors` from the elimination order back to the vertex order, a column at a time.
-void restore_order(Eigen::MatrixXd& vectors, const std::vector<int>& new_of_old) {
-  Eigen::VectorXd column(vectors.rows());
+/// Rows of `vectors` (double or float) from the elimination order back to the vertex order,
+/// a column at a time.
+template <class Matrix>
+void restore_order(Matrix& vectors, const std::vector<int>& new_of_old) {
+  std::vector<typename Matrix::Scalar> column(static_cast<std::size_t>(vectors.rows()));
   for (Eigen::Index c = 0; c < vectors.cols(); ++c) {
-    column = vectors.col(c);
-    for (Eigen::Index i = 0; i < vectors.rows(); ++i) vectors(i, c) = column(new_of_old[static_cast<std::size_t>(i)]);
+    std::copy(vectors.col(c).data(), vectors.col(c).data() + vectors.rows(), column.begin());
+    for (Eigen::Index i = 0; i < vectors.rows(); ++i) vectors(i, c) = column[static_cast<std::size_t>(new_of_old[static_cast<std::size_t>(i)])];
   }
 }
 
@@ -88,12 +98,12 @@ using BlockRows = Eigen::Matrix<double, Eigen::Dynamic, kBlock, Eigen::RowMajor>
 class ShiftInvertOp {
  public:
   using Scalar = double;
-  explicit ShiftInvertOp(const OrderedOperators& op) : op_(op), shifted_(op.shifted), ldlt_(op.analysis) {}
+  explicit ShiftInvertOp(const OrderedOperators& op) : op_(op), ldlt_(op.analysis) {}
   Eigen::Index rows() const { return op_.L.rows(); }
   Eigen::Index cols() const { return op_.L.cols(); }
   void set_shift(double sigma) {
-    Eigen::Map<Eigen::VectorXd>(shifted_.valuePtr(), shifted_.nonZeros()) = op_.l_values - sigma * op_.m_values;
-    ok_ = ldlt_.factorize(shifted_).ok();
+    shifted_ = op_.l_values - sigma * op_.m_values;
+    ok_ = ldlt_.factorize(std::span<const double>(shifted_.data(), static_cast<std::size_t>(shifted_.size()))).ok();
   }
   void perform_op(const double* x, double* y) const {
     ++solves_;
@@ -116,7 +126,7 @@ class ShiftInvertOp {
 
  private:
   const OrderedOperators& op_;
-  SparseMatrix shifted_;  // L − σM for the current σ
+  Eigen::VectorXd shifted_;  // L − σM's values for the current σ
   SupernodalLdlt ldlt_;
   bool ok_ = false;
   mutable std::int64_t solves_ = 0;
@@ -157,15 +167,32 @@ struct WindowPairs {
   std::int64_t below_sigma = 0;  // the inertia count at σ
 };
 
-/// dest ← the eigenvectors of pairs `which` (valid until the workspace solves again).
-void form_vectors(const WindowPairs& p, const WindowWorkspace& ws, std::span<const Eigen::Index> which, Eigen::Ref<Eigen::MatrixXd> dest) {
+/// Rows per piece when implicit vectors are formed into single precision: the double piece
+/// (rows × kept) stays small while the basis is still read once.
+constexpr Eigen::Index kFormRows = 2048;
+
+/// dest ← the eigenvectors of pairs `which` (valid until the workspace solves again), in
+/// dest's precision: double, or float rounded from double a piece of rows at a time.
+template <class Scalar>
+void form_vectors(const WindowPairs& p, const WindowWorkspace& ws, std::span<const Eigen::Index> which,
+                  Eigen::Ref<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>> dest) {
   if (p.vectors.size() > 0) {
-    for (std::size_t i = 0; i < which.size(); ++i) dest.col(static_cast<Eigen::Index>(i)) = p.vectors.col(which[i]);
+    for (std::size_t i = 0; i < which.size(); ++i) dest.col(static_cast<Eigen::Index>(i)) = p.vectors.col(which[i]).template cast<Scalar>();
     return;
   }
   Eigen::MatrixXd Y(p.coefficients.rows(), static_cast<Eigen::Index>(which.size()));
   for (std::size_t i = 0; i < which.size(); ++i) Y.col(static_cast<Eigen::Index>(i)) = p.coefficients.col(which[i]);
-  dest.noalias() = ws.basis.leftCols(p.coefficients.rows()) * Y;
+  const auto V = ws.basis.leftCols(p.coefficients.rows());
+  if constexpr (std::is_same_v<Scalar, double>) {
+    dest.noalias() = V * Y;
+  } else {
+    Eigen::MatrixXd piece;
+    for (Eigen::Index r0 = 0; r0 < dest.rows(); r0 += kFormRows) {
+      const Eigen::Index rows = std::min(kFormRows, dest.rows() - r0);
+      piece.noalias() = V.middleRows(r0, rows) * Y;
+      dest.middleRows(r0, rows) = piece.cast<Scalar>();
+    }
+  }
 }
 
 Status check_operators(const SparseMatrix& L, const SparseMatrix& M) {
@@ -374,7 +401,7 @@ Result<WindowPairs> solve_window(WindowWorkspace& ws, double sigma, int nev, con
   for (Eigen::Index i = 0; i < r->values.size(); ++i) {
     if (std::abs(r->values(i)) < std::abs(r->values(i) - sigma)) {
       const Eigen::Index which[1] = {i};
-      form_vectors(*r, ws, which, x);
+      form_vectors<double>(*r, ws, which, x);
       r->values(i) = x.dot(ws.op.stiffness() * x) / x.dot(ws.op.mass() * x);
     }
   }
@@ -382,41 +409,44 @@ Result<WindowPairs> solve_window(WindowWorkspace& ws, double sigma, int nev, con
 }
 
 /// Sorts ascending (columns moved in place, one spare column), re-M-orthonormalizes clusters
-/// of (near-)equal eigenvalues, fixes signs, counts zero modes.
-void finish(Eigenbasis& b, const SparseMatrix& M) {
-  const Eigen::Index k = b.values.size();
+/// of (near-)equal eigenvalues, fixes signs; vectors of either precision, inner products in
+/// double.
+template <class Matrix>
+void finish_columns(Eigen::VectorXd& values, Matrix& vectors, const Eigen::VectorXd& m) {
+  using Scalar = typename Matrix::Scalar;
+  const Eigen::Index k = values.size();
   std::vector<Eigen::Index> order(static_cast<std::size_t>(k));
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<Eigen::Index>(i);
-  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index c) { return b.values(a) < b.values(c); });
+  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index c) { return values(a) < values(c); });
   // Column i takes column order[i]: follow each cycle of the permutation.
   std::vector<bool> placed(static_cast<std::size_t>(k), false);
-  Eigen::VectorXd spare;
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> spare;
   for (Eigen::Index start = 0; start < k; ++start) {
     if (placed[static_cast<std::size_t>(start)] || order[static_cast<std::size_t>(start)] == start) continue;
-    spare = b.vectors.col(start);
-    const double spare_value = b.values(start);
+    spare = vectors.col(start);
+    const double spare_value = values(start);
     Eigen::Index i = start;
     for (Eigen::Index from = order[static_cast<std::size_t>(i)]; from != start; i = from, from = order[static_cast<std::size_t>(i)]) {
-      b.vectors.col(i) = b.vectors.col(from);
-      b.values(i) = b.values(from);
+      vectors.col(i) = vectors.col(from);
+      values(i) = values(from);
       placed[static_cast<std::size_t>(i)] = true;
     }
-    b.vectors.col(i) = spare;
-    b.values(i) = spare_value;
+    vectors.col(i) = spare;
+    values(i) = spare_value;
     placed[static_cast<std::size_t>(i)] = true;
   }
-  Eigen::VectorXd& values = b.values;
-  Eigen::MatrixXd& vectors = b.vectors;
-  const Eigen::VectorXd m = M.diagonal();
   const double area = m.sum();
+  auto m_dot = [&](Eigen::Index a, Eigen::Index c) {
+    return vectors.col(a).template cast<double>().cwiseProduct(m).dot(vectors.col(c).template cast<double>());
+  };
   // Modified Gram–Schmidt in the M inner product within each cluster.
   for (Eigen::Index i = 0; i < values.size();) {
     Eigen::Index j = i + 1;
     const double scale = std::max(std::abs(values(i)), 1e-6 / area);
     while (j < values.size() && values(j) - values(i) <= 1e-6 * scale) ++j;
     for (Eigen::Index a = i; a < j; ++a) {
-      for (Eigen::Index c = i; c < a; ++c) vectors.col(a) -= (vectors.col(c).cwiseProduct(m).dot(vectors.col(a))) * vectors.col(c);
-      vectors.col(a) /= std::sqrt(vectors.col(a).cwiseProduct(m).dot(vectors.col(a)));
+      for (Eigen::Index c = i; c < a; ++c) vectors.col(a) -= static_cast<Scalar>(m_dot(c, a)) * vectors.col(c);
+      vectors.col(a) /= static_cast<Scalar>(std::sqrt(m_dot(a, a)));
     }
     i = j;
   }
@@ -426,7 +456,17 @@ void finish(Eigenbasis& b, const SparseMatrix& M) {
     vectors.col(c).cwiseAbs().maxCoeff(&arg);
     if (vectors(arg, c) < 0) vectors.col(c) = -vectors.col(c);
   }
-  b.zero_modes = static_cast<int>((b.values.array() * area < 1e-6).count());
+}
+
+/// finish_columns on whichever precision holds the vectors, then counts zero modes.
+void finish(Eigenbasis& b, const SparseMatrix& M) {
+  const Eigen::VectorXd m = M.diagonal();
+  if (b.vectors_f32.size() > 0) {
+    finish_columns(b.values, b.vectors_f32, m);
+  } else {
+    finish_columns(b.values, b.vectors, m);
+  }
+  b.zero_modes = static_cast<int>((b.values.array() * m.sum() < 1e-6).count());
 }
 
 /// Inertia count on operators already in elimination order.
@@ -463,7 +503,11 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
   Eigenbasis out;
   const Eigen::Index kept = std::min<std::int64_t>(total, keep);
   try {
-    out.vectors.resize(L.rows(), kept);
+    if (o.float_vectors) {
+      out.vectors_f32.resize(L.rows(), kept);
+    } else {
+      out.vectors.resize(L.rows(), kept);
+    }
   } catch (const std::bad_alloc&) {
     return Status(ErrorCode::kLimitExceeded, "eigensolver ran out of memory for the eigenvectors");
   }
@@ -526,7 +570,11 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
         const Eigen::Index begin = std::max<Eigen::Index>(start, 0), end = std::min<Eigen::Index>(start + win.values.size(), kept);
         if (end > begin) {
           const std::span<const Eigen::Index> which(in.data() + (begin - start), static_cast<std::size_t>(end - begin));
-          form_vectors(*r, ws, which, out.vectors.middleCols(begin, end - begin));
+          if (o.float_vectors) {
+            form_vectors<float>(*r, ws, which, out.vectors_f32.middleCols(begin, end - begin));
+          } else {
+            form_vectors<double>(*r, ws, which, out.vectors.middleCols(begin, end - begin));
+          }
           out.values.segment(begin, end - begin) = win.values.segment(begin - start, end - begin);
         }
         return;
@@ -604,6 +652,32 @@ namespace {
 /// M-normalized component indicators (what the computed ones approximate to ~tol·|σ|; at 200k
 /// vertices ‖Lφ₀‖ was 1e-8), their eigenvalues the Rayleigh quotients, and every other
 /// eigenvector is M-orthogonalized against them.
+template <class Matrix>
+void exact_zero_columns(Eigen::VectorXd& values, Matrix& vectors, const SparseMatrix& L, const Eigen::VectorXd& m,
+                        const std::vector<Eigen::Index>& component, Eigen::Index count) {
+  using Scalar = typename Matrix::Scalar;
+  const Eigen::Index n = L.rows();
+  Eigen::VectorXd area = Eigen::VectorXd::Zero(count);
+  for (Eigen::Index i = 0; i < n; ++i) area(component[static_cast<std::size_t>(i)]) += m(i);
+  Eigen::VectorXd phi(n);
+  for (Eigen::Index c = 0; c < count; ++c) {
+    for (Eigen::Index i = 0; i < n; ++i) phi(i) = component[static_cast<std::size_t>(i)] == c ? 1.0 / std::sqrt(area(c)) : 0.0;
+    values(c) = phi.dot(L * phi);
+    vectors.col(c) = phi.cast<Scalar>();
+  }
+  Eigen::VectorXd mass_per_component(count);
+  for (Eigen::Index col = count; col < vectors.cols(); ++col) {
+    auto x = vectors.col(col);
+    mass_per_component.setZero();
+    for (Eigen::Index i = 0; i < n; ++i) mass_per_component(component[static_cast<std::size_t>(i)]) += m(i) * x(i);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Index c = component[static_cast<std::size_t>(i)];
+      x(i) -= static_cast<Scalar>(mass_per_component(c) / area(c));
+    }
+    x /= static_cast<Scalar>(std::sqrt(x.template cast<double>().cwiseProduct(m).dot(x.template cast<double>())));
+  }
+}
+
 void exact_zero_modes(Eigenbasis& b, const SparseMatrix& L, const SparseMatrix& M) {
   if (b.zero_modes == 0) return;
   const Eigen::Index n = L.rows();
@@ -620,30 +694,21 @@ void exact_zero_modes(Eigenbasis& b, const SparseMatrix& L, const SparseMatrix& 
   }
   if (count != b.zero_modes) return;  // a near-zero eigenvalue that is not a component: leave it
   const Eigen::VectorXd m = M.diagonal();
-  Eigen::VectorXd area = Eigen::VectorXd::Zero(count);
-  for (Eigen::Index i = 0; i < n; ++i) area(component[static_cast<std::size_t>(i)]) += m(i);
-  for (Eigen::Index c = 0; c < count; ++c) {
-    auto phi = b.vectors.col(c);
-    for (Eigen::Index i = 0; i < n; ++i) phi(i) = component[static_cast<std::size_t>(i)] == c ? 1.0 / std::sqrt(area(c)) : 0.0;
-    b.values(c) = phi.dot(L * phi);
-  }
-  Eigen::VectorXd mass_per_component(count);
-  for (Eigen::Index col = count; col < b.vectors.cols(); ++col) {
-    auto x = b.vectors.col(col);
-    mass_per_component.setZero();
-    for (Eigen::Index i = 0; i < n; ++i) mass_per_component(component[static_cast<std::size_t>(i)]) += m(i) * x(i);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Eigen::Index c = component[static_cast<std::size_t>(i)];
-      x(i) -= mass_per_component(c) / area(c);
-    }
-    x /= std::sqrt(x.cwiseProduct(m).dot(x));
+  if (b.vectors_f32.size() > 0) {
+    exact_zero_columns(b.values, b.vectors_f32, L, m, component, count);
+  } else {
+    exact_zero_columns(b.values, b.vectors, L, m, component, count);
   }
 }
 
 /// The eigenpairs back in vertex order, sorted, clusters orthonormalized, signs fixed, the
 /// zero modes exact.
 void to_vertex_order(Eigenbasis& b, const OrderedOperators& op, const SparseMatrix& L, const SparseMatrix& M) {
-  restore_order(b.vectors, op.new_of_old);
+  if (b.vectors_f32.size() > 0) {
+    restore_order(b.vectors_f32, op.new_of_old);
+  } else {
+    restore_order(b.vectors, op.new_of_old);
+  }
   finish(b, M);
   exact_zero_modes(b, L, M);
 }
@@ -696,7 +761,7 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
     b.vectors.resize(n, o.k);
     std::vector<Eigen::Index> all(static_cast<std::size_t>(o.k));
     std::iota(all.begin(), all.end(), Eigen::Index{0});
-    form_vectors(pairs, ws, all, b.vectors);
+    form_vectors<double>(pairs, ws, all, b.vectors);
     b.stats.windows = 1;
     b.stats.factorizations = 1;
     b.stats.solves = pairs.solves;
@@ -710,6 +775,10 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
     b.stats.factorizations += 1;
     if (below == (b.values.array() < below_top).count()) {
       to_vertex_order(b, op, L, M);
+      if (o.float_vectors) {
+        b.vectors_f32 = b.vectors.cast<float>();
+        b.vectors = Eigen::MatrixXd();
+      }
       b.complete_below = below_top;
       b.stats.seconds = seconds_since(t0);
       return b;
@@ -761,13 +830,17 @@ std::uint64_t get64(const std::uint8_t* p) {
 std::vector<std::uint8_t> serialize(const Eigenbasis& basis) {
   std::vector<std::uint8_t> out(kBasisMagic, kBasisMagic + 4);
   put64(out, Eigenbasis::kVersion);
-  put64(out, static_cast<std::uint64_t>(basis.vectors.rows()));
+  put64(out, static_cast<std::uint64_t>(basis.vertices()));
   put64(out, static_cast<std::uint64_t>(basis.values.size()));
   put64(out, static_cast<std::uint64_t>(basis.zero_modes));
   put64(out, std::bit_cast<std::uint64_t>(basis.complete_below));
   for (Eigen::Index i = 0; i < basis.values.size(); ++i) put64(out, std::bit_cast<std::uint64_t>(basis.values(i)));
-  for (Eigen::Index c = 0; c < basis.vectors.cols(); ++c) {
-    for (Eigen::Index r = 0; r < basis.vectors.rows(); ++r) put64(out, std::bit_cast<std::uint64_t>(basis.vectors(r, c)));
+  const bool single = basis.vectors_f32.size() > 0;
+  for (Eigen::Index c = 0; c < basis.values.size(); ++c) {
+    for (Eigen::Index r = 0; r < basis.vertices(); ++r) {
+      const double v = single ? static_cast<double>(basis.vectors_f32(r, c)) : basis.vectors(r, c);
+      put64(out, std::bit_cast<std::uint64_t>(v));
+    }
   }
   const std::uint32_t crc = crc32c(out);
   for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(crc >> (8 * i)));

@@ -71,3 +71,36 @@ TEST_CASE("normalized ADF integrates to one — HKS and heat-kernel rows agree w
   short_basis.vectors.conservativeResize(Eigen::NoChange, 3);
   CHECK(auto_diffusion(short_basis, 0.01).status().code() == ErrorCode::kInvalidArgument);
 }
+
+TEST_CASE("ADF, HKS and heat-kernel rows from a single-precision basis agree with the double one") {
+  const Mesh m = synth::tentacles({0.8, 1.3, 1.8}, 4, 9).mesh;
+  auto L = cotan_laplacian(m);
+  auto M = mass_matrix(m);
+  REQUIRE(L.ok());
+  REQUIRE(M.ok());
+  EigenOptions single;
+  single.float_vectors = true;
+  auto d = adf_eigenbasis(L->L, *M, 0.1);
+  auto f = adf_eigenbasis(L->L, *M, 0.1, kAdfDelta, single);
+  REQUIRE(d.ok());
+  REQUIRE(f.ok());
+  REQUIRE(f->vectors.size() == 0);
+  REQUIRE(f->vectors_f32.cols() == d->vectors.cols());
+  auto relative = [](const Eigen::MatrixXd& x, const Eigen::MatrixXd& y) { return (x - y).cwiseAbs().maxCoeff() / y.cwiseAbs().maxCoeff(); };
+  auto adf_d = auto_diffusion(*d, 0.1), adf_f = auto_diffusion(*f, 0.1);
+  auto n_d = normalized_auto_diffusion(*d, 0.1), n_f = normalized_auto_diffusion(*f, 0.1);
+  REQUIRE(adf_d.ok());
+  REQUIRE(adf_f.ok());
+  REQUIRE(n_d.ok());
+  REQUIRE(n_f.ok());
+  CHECK(relative(*adf_f, *adf_d) < 1e-5);
+  CHECK(relative(*n_f, *n_d) < 1e-5);
+  const double times[] = {0.5, 2.0};
+  CHECK(relative(heat_kernel_signature(*f, times), heat_kernel_signature(*d, times)) < 1e-5);
+  auto row_d = heat_kernel_row(*d, 11, 0.5), row_f = heat_kernel_row(*f, 11, 0.5);
+  REQUIRE(row_d.ok());
+  REQUIRE(row_f.ok());
+  CHECK(relative(*row_f, *row_d) < 1e-5);
+  CHECK(relative(*row_f, *row_d) > 0);  // really the rounded basis
+  CHECK_FALSE(heat_kernel_row(*f, f->vertices(), 0.5).ok());
+}

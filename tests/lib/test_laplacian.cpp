@@ -5,6 +5,7 @@
 
 #include "support/meshes.h"
 #include "turnstyle/laplacian.h"
+#include "turnstyle/spectral.h"
 #include "turnstyle/synthetic.h"
 
 using namespace turnstyle;
@@ -23,11 +24,19 @@ TEST_CASE("cotan L is symmetric, positive semi-definite and annihilates constant
     CAPTURE(name);
     auto L = cotan_laplacian(mesh);
     REQUIRE(L.ok());
-    const Eigen::MatrixXd D = Eigen::MatrixXd(L->L);
-    CHECK((D - D.transpose()).cwiseAbs().maxCoeff() < 1e-12);
-    CHECK((D * Eigen::VectorXd::Ones(D.rows())).cwiseAbs().maxCoeff() < 1e-10);
-    const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(D, Eigen::EigenvaluesOnly).eigenvalues();
-    CHECK(ev.minCoeff() > -1e-10);
+    const SparseMatrix asymmetry = L->L - SparseMatrix(L->L.transpose());
+    CHECK((asymmetry.nonZeros() == 0 || Eigen::Map<const Eigen::VectorXd>(asymmetry.valuePtr(), asymmetry.nonZeros()).cwiseAbs().maxCoeff() < 1e-12));
+    CHECK((L->L * Eigen::VectorXd::Ones(L->L.rows())).cwiseAbs().maxCoeff() < 1e-10);
+    // Positive semi-definite: every eigenvalue of the dense matrix on the small meshes (the
+    // dense solver is cubic: genus2's 5,730 vertices took minutes under the sanitizers), and
+    // on every mesh no negative pivot in LDLᵀ of L + 1e-10·I (Sylvester's law of inertia).
+    if (L->L.rows() <= 1000) {
+      const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Eigen::MatrixXd(L->L), Eigen::EigenvaluesOnly).eigenvalues();
+      CHECK(ev.minCoeff() > -1e-10);
+    }
+    SparseMatrix identity(L->L.rows(), L->L.cols());
+    identity.setIdentity();
+    CHECK(*count_eigenvalues_below(L->L, identity, -1e-10) == 0);
     CHECK(L->clamped_cotangents == 0);
     for (MassKind kind : {MassKind::kBarycentric, MassKind::kVoronoi}) {
       auto M = mass_matrix(mesh, kind);

@@ -159,6 +159,16 @@ TEST_CASE("supernodal LDLᵀ refactors new values on the analyzed pattern") {
   CHECK(below_first == 0);
   CHECK(f.negative_pivots() > 0);
   CHECK(relative_residual(f, B, random_block(B.rows(), 2, 1)) < 1e-10);
+  // The values alone (in B's storage order) give the same factorization, and a copy of the
+  // analysis factors on its own while sharing the symbolic part.
+  SupernodalLdlt copy = f;
+  REQUIRE(copy.factorize(std::span<const double>(A.valuePtr(), static_cast<std::size_t>(A.nonZeros()))).ok());
+  CHECK(copy.negative_pivots() == below_first);
+  CHECK(f.negative_pivots() > 0);
+  CHECK(relative_residual(copy, A, random_block(A.rows(), 1, 3)) < 1e-10);
+  const std::vector<double> too_few(static_cast<std::size_t>(A.nonZeros()) - 1, 1.0);
+  CHECK(copy.factorize(too_few).code() == ErrorCode::kInvalidArgument);
+  CHECK(copy.negative_pivots() == -1);
 }
 
 TEST_CASE("supernodal LDLᵀ rejects bad input with an error") {
@@ -169,6 +179,8 @@ TEST_CASE("supernodal LDLᵀ rejects bad input with an error") {
   CHECK(f.analyze(rect).code() == ErrorCode::kInvalidArgument);
   const SparseMatrix A = shifted_operator(synth::icosphere(2), -1.0);
   CHECK(f.factorize(A).code() == ErrorCode::kInvalidArgument);  // not analyzed
+  const std::vector<double> values(4, 1.0);
+  CHECK(f.factorize(values).code() == ErrorCode::kInvalidArgument);  // not analyzed
   RowMajorMatrix X = random_block(A.rows(), 2, 2);
   CHECK(f.solve(X).code() == ErrorCode::kInvalidArgument);  // not factored
   REQUIRE(f.analyze(A).ok());

@@ -173,3 +173,35 @@ TEST_CASE("block Lanczos and Spectra's single-vector Lanczos give the same eigen
     }
   }
 }
+
+TEST_CASE("float32 storage: the same eigenpairs, the vectors rounded to single precision, no double copy") {
+  const Ops o = ops(synth::bumpy_sphere(6000, 4));
+  for (int k : {30, 120}) {  // one shift, and band mode
+    CAPTURE(k);
+    EigenOptions d, f;
+    d.k = f.k = k;
+    f.float_vectors = true;
+    auto a = laplace_eigenpairs(o.L, o.M, d);
+    auto b = laplace_eigenpairs(o.L, o.M, f);
+    REQUIRE(a.ok());
+    REQUIRE(b.ok());
+    CHECK(b->vectors.size() == 0);
+    REQUIRE(b->vectors_f32.rows() == o.L.rows());
+    REQUIRE(b->vectors_f32.cols() == k);
+    CHECK(b->vertices() == o.L.rows());
+    CHECK(b->zero_modes == 1);
+    for (Eigen::Index i = 0; i < k; ++i) CHECK(b->values(i) == doctest::Approx(a->values(i)).epsilon(1e-12));
+    const Eigen::MatrixXd widened = b->vectors_f32.cast<double>();
+    const double scale = a->vectors.cwiseAbs().maxCoeff();
+    CHECK((widened - a->vectors).cwiseAbs().maxCoeff() < 1e-5 * scale);
+    CHECK((widened - a->vectors).cwiseAbs().maxCoeff() > 0);  // really rounded
+    const Eigen::MatrixXd gram = widened.transpose() * (o.M * widened);
+    CHECK((gram - Eigen::MatrixXd::Identity(k, k)).cwiseAbs().maxCoeff() < 1e-5);
+    CHECK((b->vector(7) - widened.col(7)).norm() == 0);
+    // Written widened to double, read back as double.
+    auto back = deserialize_eigenbasis(serialize(*b));
+    REQUIRE(back.ok());
+    CHECK(back->vectors == widened);
+    CHECK(back->values == b->values);
+  }
+}

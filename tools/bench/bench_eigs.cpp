@@ -1,6 +1,6 @@
 // Eigensolver benchmark, ours against SciPy's eigsh (ARPACK + SuperLU) on the same matrices.
 //   bench_eigs make DIR --vertices N [--mesh FILE]   writes DIR/L.mtx, DIR/M.mtx (Matrix Market)
-//   bench_eigs solve DIR --k K [--threads T] [--window W] [--solver block|spectra]   solves, writes DIR/ours.txt, prints timings
+//   bench_eigs solve DIR --k K [--threads T] [--window W] [--solver block|spectra] [--vectors double|float32]   solves, writes DIR/ours.txt, prints timings
 // tools/bench/eigs.sh runs both sides under /usr/bin/time and prints the ratios.
 #include <chrono>
 #include <cstdio>
@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   unsigned threads = 0;
   int window = EigenOptions{}.window;
   bool block = true;
+  bool float_vectors = false;
   std::string mesh_path;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string f = argv[i];
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
     if (f == "--mesh") mesh_path = argv[i + 1];
     if (f == "--window") window = std::atoi(argv[i + 1]);
     if (f == "--solver") block = std::string(argv[i + 1]) != "spectra";
+    if (f == "--vectors") float_vectors = std::string(argv[i + 1]) == "float32";
   }
   if (mode == "make") {
     Mesh mesh;
@@ -73,6 +75,7 @@ int main(int argc, char** argv) {
   o.threads = threads;
   o.window = window;
   o.block_lanczos = block;
+  o.float_vectors = float_vectors;
   o.sigma = -1.0;  // unit-area mesh (BENCHMARKING.md: σ ≈ −1 keeps residuals near 1e-11)
   const auto t0 = std::chrono::steady_clock::now();
   auto b = laplace_eigenpairs(L, M, o);
@@ -81,7 +84,8 @@ int main(int argc, char** argv) {
   double worst = 0;
   Eigen::Index worst_at = 0;
   for (Eigen::Index i = 0; i < b->size(); ++i) {
-    const Eigen::VectorXd r = L * b->vectors.col(i) - b->values(i) * (M * b->vectors.col(i));
+    const Eigen::VectorXd x = b->vector(i);
+    const Eigen::VectorXd r = L * x - b->values(i) * (M * x);
     const double e = r.norm() / std::max(1.0, std::abs(b->values(i)));
     if (e > worst) worst = e, worst_at = i;
   }

@@ -3,9 +3,10 @@
 # python3-scipy, and the same with OpenBLAS when OPENBLAS_DIR names Debian's unpacked
 # libopenblas0-pthread library folder, see get_openblas.sh). Prints wall and CPU seconds,
 # peak RSS, agreement and the ratios. SCIPY_SYMMETRIC=1 adds SciPy with SuperLU in symmetric
-# mode (with OpenBLAS when given); SCIPY_STOCK=0 leaves out stock SciPy (for repetitions).
+# mode (with OpenBLAS when given); SCIPY_STOCK=0 leaves out stock SciPy (for repetitions);
+# VECTORS=float32 has ours store the eigenvectors in single precision (EigenOptions::float_vectors).
 # Needs python3-scipy (tools/bootstrap.sh --bench).
-# Usage: [OPENBLAS_DIR=DIR] [SCIPY_SYMMETRIC=1] [SCIPY_STOCK=0] tools/bench/eigs.sh BUILD_DIR VERTICES K [MESH_FILE]
+# Usage: [OPENBLAS_DIR=DIR] [SCIPY_SYMMETRIC=1] [SCIPY_STOCK=0] [VECTORS=float32] tools/bench/eigs.sh BUILD_DIR VERTICES K [MESH_FILE]
 set -euo pipefail
 build=$1; n=$2; k=$3; mesh=${4:-}
 dir=$(mktemp -d)
@@ -16,7 +17,7 @@ run() {  # run NAME CMD...: prints "NAME wall cpu rss_mb"
   /usr/bin/time -f "$name %e %U %S %M" -o "$dir/$name.time" "$@" > "$dir/$name.out" 2>&1 || { cat "$dir/$name.out"; exit 1; }
   cat "$dir/$name.out"
 }
-run ours "$build/tools/bench/bench_eigs" solve "$dir" --k "$k"
+run ours "$build/tools/bench/bench_eigs" solve "$dir" --k "$k" --vectors "${VECTORS:-double}"
 peers=()
 if [ "${SCIPY_STOCK:-1}" != 0 ]; then
   run scipy /usr/bin/python3 "$(dirname "$0")/scipy_eigsh.py" "$dir" "$k" -1.0

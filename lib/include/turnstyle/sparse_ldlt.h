@@ -12,6 +12,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <span>
 #include <vector>
 
 #include "turnstyle/laplacian.h"
@@ -28,7 +30,8 @@ class SupernodalLdlt {
   /// Symbolic analysis of A's pattern (A square, both triangles stored, symmetric pattern;
   /// the lower triangle is read): elimination tree, postorder, column counts, supernodes,
   /// their row structures and the sizes of the storage the first factorization allocates.
-  /// An analyzed object may be copied (one per thread): the copies factor independently.
+  /// An analyzed object may be copied (one per thread): the copies share the (immutable)
+  /// symbolic part and factor independently.
   /// Errors: A not square or not compressed, an index count beyond 32-bit indices.
   Status analyze(const SparseMatrix& A);
 
@@ -36,6 +39,11 @@ class SupernodalLdlt {
   /// entries outside the pattern are an error). Errors: no analysis, a pattern mismatch, a
   /// zero or non-finite pivot (the factorization without pivoting does not exist).
   Status factorize(const SparseMatrix& A);
+
+  /// The same for the matrix with the analyzed pattern and these values (in the order of
+  /// its compressed storage), so that a caller changing only values keeps no matrix of its
+  /// own. Errors: as above, and a value count other than the pattern's.
+  Status factorize(std::span<const double> values);
 
   /// X ← A⁻¹ X for the factored A; X has n rows and any number of columns. Uses the
   /// object's own workspace: one solve at a time per object.
@@ -47,16 +55,16 @@ class SupernodalLdlt {
   std::int64_t negative_pivots() const;
 
   /// Size of A (0 before analysis).
-  Eigen::Index rows() const { return n_; }
+  Eigen::Index rows() const { return sym_ ? sym_->n : 0; }
 
   /// Entries stored for L, the dense supernodal blocks' explicit zeros included.
-  std::int64_t stored_entries() const { return values_start_.empty() ? 0 : values_start_.back(); }
+  std::int64_t stored_entries() const { return sym_ ? sym_->values_start.back() : 0; }
 
   /// Nonzeros of L (diagonal included) without amalgamation's explicit zeros.
-  std::int64_t factor_nonzeros() const { return factor_nonzeros_; }
+  std::int64_t factor_nonzeros() const { return sym_ ? sym_->factor_nonzeros : 0; }
 
   /// Number of supernodes.
-  Eigen::Index supernodes() const { return static_cast<Eigen::Index>(first_.size()) - 1; }
+  Eigen::Index supernodes() const { return sym_ ? static_cast<Eigen::Index>(sym_->first.size()) - 1 : 0; }
 
  private:
   struct Supernode {
@@ -68,22 +76,26 @@ class SupernodalLdlt {
   template <int Width>
   void solve_postordered(RowMajorMatrix& Y) const;
 
-  Eigen::Index n_ = 0;
+  /// What analyze computes; never changed afterwards, so copies share it.
+  struct Symbolic {
+    Eigen::Index n = 0;
+    std::int64_t factor_nonzeros = 0;
+    Eigen::Index max_below = 0;
+    std::vector<int> post_of_old, old_of_post;  // the elimination-tree postorder
+    std::vector<int> first;                     // supernode s holds columns [first[s], first[s+1])
+    std::vector<int> parent;                    // supernode parent (−1: a root)
+    std::vector<std::int64_t> rows_start;       // below-rows of s: rows[rows_start[s] …]
+    std::vector<int> rows;                      // (postordered, ascending, all past s's columns)
+    std::vector<std::int64_t> values_start;     // block of s: (columns + below) × columns, column-major
+    std::vector<std::int64_t> pattern_outer;    // A's pattern at analysis (factorize checks it
+    std::vector<int> pattern_inner;             // and reads A's entries through it)
+    // Sizes of the numeric phase's workspaces.
+    std::int64_t stack_size = 0, update_size = 0, product_size = 0;
+  };
+  std::shared_ptr<const Symbolic> sym_;
   bool factored_ = false;
-  std::int64_t factor_nonzeros_ = 0;
-  Eigen::Index max_below_ = 0;
-  std::vector<int> post_of_old_, old_of_post_;  // the elimination-tree postorder
-  std::vector<int> first_;                      // supernode s holds columns [first_[s], first_[s+1])
-  std::vector<int> parent_;                     // supernode parent (−1: a root)
-  std::vector<std::int64_t> rows_start_;        // below-rows of s: rows_[rows_start_[s] …]
-  std::vector<int> rows_;                       // (postordered, ascending, all past s's columns)
-  std::vector<std::int64_t> values_start_;      // block of s: (columns + below) × columns, column-major
   std::vector<double> values_, d_;
-  std::vector<std::int64_t> pattern_outer_;     // A's pattern at analysis, checked by factorize
-  std::vector<int> pattern_inner_;
-  // Workspaces of the numeric phase (sizes fixed by the analysis, allocated by the first
-  // factorization) and of a solve.
-  std::int64_t stack_size_ = 0, update_size_ = 0, product_size_ = 0;
+  // Workspaces of the numeric phase (allocated by the first factorization) and of a solve.
   std::vector<int> local_;
   std::vector<double> stack_, update_, product_;
   mutable RowMajorMatrix work_, gather_;

@@ -27,15 +27,21 @@ struct EigenOptions {
   unsigned threads = 0;        ///< windows solved in parallel (0 = hardware concurrency)
   int window = 24;             ///< eigenpairs per window in band mode (24 measured best at 50k, k = 200)
   int single_shift_up_to = 64; ///< k up to this uses one shift; larger k uses band mode
-  bool block_lanczos = true;   ///< block shift-invert Lanczos (8 vectors a step) on large operators;
+  bool block_lanczos = true;   ///< block shift-invert Lanczos (2 vectors a step) on large operators;
                                ///< false: Spectra's single-vector Lanczos everywhere
+  /// Store the eigenvectors in single precision (Eigenbasis::vectors_f32): half the memory of
+  /// the answer, entries rounded to ~6e-8 relative. Everything is computed in double; band
+  /// mode rounds each window's vectors as it writes them, so no double copy of the answer
+  /// exists (single-shift mode, k ≤ single_shift_up_to, forms them in double first).
+  bool float_vectors = false;
 };
 
 /// Eigenpairs, ascending, with M-orthonormal eigenvectors (φᵢᵀ M φⱼ = δᵢⱼ).
 struct Eigenbasis {
   static constexpr std::uint32_t kVersion = 1;
   Eigen::VectorXd values;
-  Eigen::MatrixXd vectors;    ///< #V by k
+  Eigen::MatrixXd vectors;    ///< #V by k (empty when EigenOptions::float_vectors asked for vectors_f32)
+  Eigen::MatrixXf vectors_f32;  ///< #V by k in single precision, or empty
   int zero_modes = 0;         ///< λ·area < 1e-6: one per connected component
   /// Every eigenvalue ≤ this is in the basis (checked by inertia counts): what a truncated
   /// sum such as the ADF may rely on.
@@ -48,6 +54,12 @@ struct Eigenbasis {
   } stats;
 
   Eigen::Index size() const { return values.size(); }
+  /// Rows of the eigenvectors (#V), whichever precision holds them.
+  Eigen::Index vertices() const { return vectors_f32.size() > 0 ? vectors_f32.rows() : vectors.rows(); }
+  /// Eigenvector i in double, whichever precision holds it.
+  Eigen::VectorXd vector(Eigen::Index i) const {
+    return vectors_f32.size() > 0 ? Eigen::VectorXd(vectors_f32.col(i).cast<double>()) : Eigen::VectorXd(vectors.col(i));
+  }
 };
 
 /// Number of eigenvalues of L φ = λ M φ below `lambda` (inertia of L − λM, Sylvester's law).
@@ -71,6 +83,7 @@ Result<Eigenbasis> laplace_eigenpairs_below(const SparseMatrix& L, const SparseM
 Result<Eigenbasis> mesh_eigenbasis(const Mesh& mesh, const EigenOptions& options = {}, MassKind mass = MassKind::kVoronoi);
 
 /// Versioned binary form ("TSEB", version, n, k, values, vectors, CRC-32C) and its reader.
+/// Single-precision vectors are written widened to double; the reader gives double vectors.
 std::vector<std::uint8_t> serialize(const Eigenbasis& basis);
 Result<Eigenbasis> deserialize_eigenbasis(std::span<const std::uint8_t> bytes, const Limits& limits = {});
 
