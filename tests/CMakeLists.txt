@@ -98,6 +98,11 @@ if(TARGET turnstyle_cli)
   set_tests_properties(cli_info_missing_file PROPERTIES WILL_FAIL TRUE)
   add_test(NAME cli_analyze_reeb COMMAND turnstyle_cli analyze synth:genus2 --reeb --t 0.5 --json)
   set_tests_properties(cli_analyze_reeb PROPERTIES PASS_REGULAR_EXPRESSION "\"loops\": 2")
+  # Single-precision eigenvectors: the same Reeb graph, and the JSON says which precision.
+  add_test(NAME cli_analyze_reeb_float32 COMMAND turnstyle_cli analyze synth:genus2 --reeb --t 0.5 --float32 --json)
+  set_tests_properties(cli_analyze_reeb_float32 PROPERTIES PASS_REGULAR_EXPRESSION "\"loops\": 2")
+  add_test(NAME cli_analyze_eigen_float32 COMMAND turnstyle_cli analyze synth:tentacles --eigen 70 --float32 --json)
+  set_tests_properties(cli_analyze_eigen_float32 PROPERTIES PASS_REGULAR_EXPRESSION "\"vectors\": \"float32\"")
   add_test(NAME cli_analyze_salient COMMAND turnstyle_cli analyze synth:tentacles --salient --json)
   set_tests_properties(cli_analyze_salient PROPERTIES PASS_REGULAR_EXPRESSION "\"samples\": 73")
   # serve / record without the scanner: a one-line message and exit code 1, promptly.

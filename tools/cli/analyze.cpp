@@ -1,4 +1,4 @@
-// `turnstyle analyze MESH [--outline] [--eigen K] [--adf T [--gltf-out FILE]] [--json]`:
+// `turnstyle analyze MESH [--outline] [--eigen K] [--adf T [--gltf-out FILE]] [--float32] [--json]`:
 // symmetry axis and outline curve; Laplace–Beltrami eigenvalues with timings; ADF statistics
 // and an ADF-coloured GLB.
 #include <chrono>
@@ -122,7 +122,7 @@ nlohmann::json skeleton_json(const Skeleton& s) {
 
 int cmd_analyze(const std::vector<std::string>& argv) {
   auto args = parse_args(argv, {"--samples", "--eigen", "--adf", "--t", "--gltf-out", "--refine", "--t-start"},
-                         {"--json", "--outline", "--reeb", "--salient"});
+                         {"--json", "--outline", "--reeb", "--salient", "--float32"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1) return usage_error("analyze takes exactly one MESH");
   const std::string& spec = args->positional[0];
@@ -209,15 +209,19 @@ int cmd_analyze(const std::vector<std::string>& argv) {
     auto M = mass_matrix(*mesh);
     if (!M.ok()) return fail(M.status());
     const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // --float32: eigenvectors stored in single precision (half the memory, EigenOptions::float_vectors).
+    EigenOptions eo;
+    eo.float_vectors = args->has("--float32");
+    const char* precision = eo.float_vectors ? "float32" : "double";
     if (args->has("--eigen")) {
-      EigenOptions eo;
       eo.k = k;
       auto b = laplace_eigenpairs(L->L, *M, eo);
       if (!b.ok()) return fail(b.status().with_context(spec));
       j["eigen"] = {{"k", k}, {"eigenvalues", std::vector<double>(b->values.data(), b->values.data() + b->values.size())},
                     {"zero_modes", b->zero_modes}, {"clamped_cotangents", L->clamped_cotangents},
                     {"timings", {{"operators_s", build_s}, {"solve_s", b->stats.seconds}}},
-                    {"windows", b->stats.windows}, {"factorizations", b->stats.factorizations}, {"solves", b->stats.solves}};
+                    {"windows", b->stats.windows}, {"factorizations", b->stats.factorizations}, {"solves", b->stats.solves},
+                    {"vectors", precision}};
       text << "  " << k << " eigenpairs in " << b->stats.seconds << " s (operators " << build_s << " s, " << b->stats.windows
            << " window(s), " << b->stats.solves << " solves); zero modes " << b->zero_modes << "\n  λ:";
       for (Eigen::Index i = 0; i < std::min<Eigen::Index>(b->values.size(), 12); ++i) text << ' ' << b->values(i);
@@ -227,12 +231,12 @@ int cmd_analyze(const std::vector<std::string>& argv) {
       // --reeb refines its skeleton at t/2, t/4, ... (§5.5.4): the basis must reach the finest.
       const int refine = args->has("--reeb") ? std::stoi(args->value("--refine").value_or("1")) : 0;
       if (refine < 0 || refine > 4) return usage_error("--refine takes 0 … 4");
-      auto b = adf_eigenbasis(L->L, *M, t / std::pow(2.0, refine));
+      auto b = adf_eigenbasis(L->L, *M, t / std::pow(2.0, refine), kAdfDelta, eo);
       if (!b.ok()) return fail(b.status().with_context(spec));
       auto adf = auto_diffusion(*b, t);
       if (!adf.ok()) return fail(adf.status());
       j["adf"] = {{"t", t}, {"eigenpairs", b->size()}, {"min", adf->minCoeff()}, {"max", adf->maxCoeff()},
-                  {"mean", M->diagonal().dot(*adf) / M->diagonal().sum()}};
+                  {"mean", M->diagonal().dot(*adf) / M->diagonal().sum()}, {"vectors", precision}};
       text << "  ADF at t = " << t << " from " << b->size() << " eigenpairs: min " << adf->minCoeff() << ", max " << adf->maxCoeff() << '\n';
       io::GlbOverlay overlay;
       overlay.vertex_colors = ramp(*adf);

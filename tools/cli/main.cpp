@@ -20,7 +20,7 @@ commands:
         repair would do. MESH is a .glb/.gltf/.drc/.ply/.obj/.stl/.off file or a
         built-in synth:NAME (icosphere, torus, genus2, genus3, tentacles, capsule,
         rectangle, broken)
-  analyze MESH [--outline] [--eigen K] [--adf T] [--reeb [--t T] [--refine N]] [--gltf-out FILE] [--json]
+  analyze MESH [--outline] [--eigen K] [--adf T] [--reeb [--t T] [--refine N]] [--gltf-out FILE] [--float32] [--json]
         rotational symmetry axis, symmetry score and outline curve; the K smallest
         Laplace–Beltrami eigenvalues with timings; the Auto Diffusion Function at
         time T (statistics, and a GLB coloured by it); the Reeb graph of the ADF
