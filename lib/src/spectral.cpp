@@ -678,6 +678,8 @@ void exact_zero_columns(Eigen::VectorXd& values, Matrix& vectors, const SparseMa
   }
 }
 
+/// The connected components of L's pattern, then exact_zero_columns on whichever precision
+/// holds the vectors.
 void exact_zero_modes(Eigenbasis& b, const SparseMatrix& L, const SparseMatrix& M) {
   if (b.zero_modes == 0) return;
   const Eigen::Index n = L.rows();
