@@ -420,10 +420,12 @@ void finish_columns(Eigen::VectorXd& values, Matrix& vectors, const Eigen::Vecto
   std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index c) { return values(a) < values(c); });
   // Column i takes column order[i]: follow each cycle of the permutation.
   std::vector<bool> placed(static_cast<std::size_t>(k), false);
-  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> spare;
+  // (A std::vector, not an Eigen vector: GCC 12's -Wuse-after-free misfires on the latter's
+  // reallocation here when cross-compiling for aarch64.)
+  std::vector<Scalar> spare(static_cast<std::size_t>(vectors.rows()));
   for (Eigen::Index start = 0; start < k; ++start) {
     if (placed[static_cast<std::size_t>(start)] || order[static_cast<std::size_t>(start)] == start) continue;
-    spare = vectors.col(start);
+    std::copy(vectors.col(start).data(), vectors.col(start).data() + vectors.rows(), spare.begin());
     const double spare_value = values(start);
     Eigen::Index i = start;
     for (Eigen::Index from = order[static_cast<std::size_t>(i)]; from != start; i = from, from = order[static_cast<std::size_t>(i)]) {
@@ -431,7 +433,7 @@ void finish_columns(Eigen::VectorXd& values, Matrix& vectors, const Eigen::Vecto
       values(i) = values(from);
       placed[static_cast<std::size_t>(i)] = true;
     }
-    vectors.col(i) = spare;
+    std::copy(spare.begin(), spare.end(), vectors.col(i).data());
     values(i) = spare_value;
     placed[static_cast<std::size_t>(i)] = true;
   }
