@@ -56,7 +56,8 @@ struct Eigenbasis {
   Eigen::Index size() const { return values.size(); }
   /// Rows of the eigenvectors (#V), whichever precision holds them.
   Eigen::Index vertices() const { return vectors_f32.size() > 0 ? vectors_f32.rows() : vectors.rows(); }
-  /// Eigenvector i in double, whichever precision holds it.
+  /// Eigenvector i (0 ≤ i < size(), unchecked like Eigen's col) in double, whichever
+  /// precision holds it.
   Eigen::VectorXd vector(Eigen::Index i) const {
     return vectors_f32.size() > 0 ? Eigen::VectorXd(vectors_f32.col(i).cast<double>()) : Eigen::VectorXd(vectors.col(i));
   }
