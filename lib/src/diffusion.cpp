@@ -14,14 +14,6 @@ Result<double> first_nonzero_eigenvalue(const Eigenbasis& basis) {
 
 namespace {
 
-/// f(V) for the eigenvector matrix, whichever precision (EigenOptions::float_vectors) holds it;
-/// f reads columns through `.template cast<double>()`.
-template <class F>
-auto on_vectors(const Eigenbasis& basis, F&& f) {
-  if (basis.vectors_f32.size() > 0) return f(basis.vectors_f32);
-  return f(basis.vectors);
-}
-
 Status check_truncation(const Eigenbasis& basis, double lambda1, double t, double delta) {
   if (!(t > 0) || !(delta > 0 && delta < 1)) return Status(ErrorCode::kInvalidArgument, "ADF needs t > 0 and 0 < δ < 1");
   const double needed = adf_lambda_max(lambda1, t, delta);
@@ -38,7 +30,7 @@ Status check_truncation(const Eigenbasis& basis, double lambda1, double t, doubl
 Result<Eigen::VectorXd> auto_diffusion(const Eigenbasis& basis, double t, double delta) {
   TS_ASSIGN_OR_RETURN(const double lambda1, first_nonzero_eigenvalue(basis));
   TS_RETURN_IF_ERROR(check_truncation(basis, lambda1, t, delta));
-  return on_vectors(basis, [&](const auto& V) {
+  return with_vectors(basis, [&](const auto& V) {
     Eigen::VectorXd adf = Eigen::VectorXd::Zero(V.rows());
     for (Eigen::Index i = basis.zero_modes; i < basis.values.size(); ++i) {
       const double w = std::exp(-t * basis.values(i) / lambda1);
@@ -52,7 +44,7 @@ Result<Eigen::VectorXd> auto_diffusion(const Eigenbasis& basis, double t, double
 Result<Eigen::VectorXd> normalized_auto_diffusion(const Eigenbasis& basis, double t, double delta) {
   TS_ASSIGN_OR_RETURN(const double lambda1, first_nonzero_eigenvalue(basis));
   TS_RETURN_IF_ERROR(check_truncation(basis, lambda1, t, delta));
-  return on_vectors(basis, [&](const auto& V) {
+  return with_vectors(basis, [&](const auto& V) {
     Eigen::VectorXd k = Eigen::VectorXd::Zero(V.rows());
     double trace = 0.0;
     for (Eigen::Index i = 0; i < basis.values.size(); ++i) {
@@ -68,7 +60,7 @@ Result<Eigen::VectorXd> normalized_auto_diffusion(const Eigenbasis& basis, doubl
 Eigen::MatrixXd heat_kernel_signature(const Eigenbasis& basis, std::span<const double> times) {
   // One eigenvector at a time (no squared copy of the basis): h(·, j) = Σ_i e^{−t_j λ_i} φ_i².
   Eigen::MatrixXd h = Eigen::MatrixXd::Zero(basis.vertices(), static_cast<Eigen::Index>(times.size()));
-  on_vectors(basis, [&](const auto& V) {
+  with_vectors(basis, [&](const auto& V) {
     for (Eigen::Index i = 0; i < basis.values.size(); ++i) {
       const auto squared = V.col(i).template cast<double>().cwiseAbs2();
       for (std::size_t j = 0; j < times.size(); ++j) {
@@ -83,7 +75,7 @@ Result<Eigen::VectorXd> heat_kernel_row(const Eigenbasis& basis, Eigen::Index x,
   if (x < 0 || x >= basis.vertices()) return Status(ErrorCode::kInvalidArgument, "vertex out of range");
   if (!(t >= 0)) return Status(ErrorCode::kInvalidArgument, "t must be non-negative");
   // K(x, ·, t) = Σ_i e^{−t λ_i} φ_i(x) φ_i.
-  return on_vectors(basis, [&](const auto& V) {
+  return with_vectors(basis, [&](const auto& V) {
     Eigen::VectorXd row = Eigen::VectorXd::Zero(V.rows());
     for (Eigen::Index i = 0; i < basis.values.size(); ++i) {
       row += (std::exp(-t * std::max(basis.values(i), 0.0)) * static_cast<double>(V(x, i))) * V.col(i).template cast<double>();

@@ -19,6 +19,7 @@
 
 #include "turnstyle/checksum.h"
 #include "turnstyle/ordering.h"
+#include "turnstyle/parallel.h"
 #include "turnstyle/random.h"
 #include "turnstyle/sparse_ldlt.h"
 #include "turnstyle/topology.h"
@@ -460,19 +461,14 @@ void finish_columns(Eigen::VectorXd& values, Matrix& vectors, const Eigen::Vecto
   }
 }
 
-/// finish_columns on whichever precision holds the vectors, then counts zero modes.
+/// finish_columns on the vectors, then counts zero modes.
 void finish(Eigenbasis& b, const SparseMatrix& M) {
   const Eigen::VectorXd m = M.diagonal();
-  if (b.vectors_f32.size() > 0) {
-    finish_columns(b.values, b.vectors_f32, m);
-  } else {
-    finish_columns(b.values, b.vectors, m);
-  }
+  with_vectors(b, [&](auto& V) { finish_columns(b.values, V, m); });
   b.zero_modes = static_cast<int>((b.values.array() * m.sum() < 1e-6).count());
 }
 
-/// Inertia count on operators already in elimination order.
-/// Inertia count through `inv` (its factorization storage reused).
+/// Inertia count on operators already in elimination order, through `inv` (its factorization storage reused).
 Result<std::int64_t> count_below(ShiftInvertOp& inv, double lambda) {
   inv.set_shift(lambda);
   if (!inv.ok()) return Status(ErrorCode::kNumericalFailure, "factorization of L − λM failed at λ = " + std::to_string(lambda));
@@ -516,7 +512,12 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
   out.values = Eigen::VectorXd::Constant(kept, std::numeric_limits<double>::quiet_NaN());
   if (total == 0) return out;
   // Window edges by Weyl's law (eigenvalue density ~ area / 4π), so each holds ~window pairs.
-  const int windows = std::max<int>(1, static_cast<int>(std::ceil(static_cast<double>(total) / std::max(8, o.window))));
+  // Once there are windows for every worker, a multiple of the worker count, so that no
+  // worker idles while another solves a last window alone (~1.6 s per window at 100k vertices).
+  const unsigned workers = worker_count(o.threads, static_cast<std::size_t>(total));
+  const double per_window = static_cast<double>(total) / std::max(8, o.window);
+  const int windows = per_window < workers ? std::max(1, static_cast<int>(std::ceil(per_window)))
+                                           : static_cast<int>(workers * std::lround(per_window / workers));
   std::vector<double> edges(static_cast<std::size_t>(windows + 1));
   for (int w = 0; w <= windows; ++w) edges[static_cast<std::size_t>(w)] = lambda_max * w / windows;
   edges.front() = -1.0 / area;  // below the zero modes
@@ -591,8 +592,7 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
       WindowWorkspace ws(op);
       for (std::size_t i = next++; i < todo.size(); i = next++) solve(todo[i], ws);
     };
-    const unsigned threads = std::min<unsigned>(static_cast<unsigned>(todo.size()),
-                                                o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency()));
+    const unsigned threads = std::min<unsigned>(static_cast<unsigned>(todo.size()), workers);
     std::vector<std::thread> pool;
     for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
     worker();
@@ -642,6 +642,7 @@ Result<Eigenbasis> band_solve(const OrderedOperators& op, double lambda_max, std
   }
   if (!out.values.allFinite()) return Status(ErrorCode::kInternal, "band mode left an eigenpair position unwritten");
   out.stats.windows = windows;
+  out.stats.computed = count;
   return out;
 }
 
@@ -698,21 +699,13 @@ void exact_zero_modes(Eigenbasis& b, const SparseMatrix& L, const SparseMatrix& 
   }
   if (count != b.zero_modes) return;  // a near-zero eigenvalue that is not a component: leave it
   const Eigen::VectorXd m = M.diagonal();
-  if (b.vectors_f32.size() > 0) {
-    exact_zero_columns(b.values, b.vectors_f32, L, m, component, count);
-  } else {
-    exact_zero_columns(b.values, b.vectors, L, m, component, count);
-  }
+  with_vectors(b, [&](auto& V) { exact_zero_columns(b.values, V, L, m, component, count); });
 }
 
 /// The eigenpairs back in vertex order, sorted, clusters orthonormalized, signs fixed, the
 /// zero modes exact.
 void to_vertex_order(Eigenbasis& b, const OrderedOperators& op, const SparseMatrix& L, const SparseMatrix& M) {
-  if (b.vectors_f32.size() > 0) {
-    restore_order(b.vectors_f32, op.new_of_old);
-  } else {
-    restore_order(b.vectors, op.new_of_old);
-  }
+  with_vectors(b, [&](auto& V) { restore_order(V, op.new_of_old); });
   finish(b, M);
   exact_zero_modes(b, L, M);
 }
@@ -767,6 +760,7 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
     std::iota(all.begin(), all.end(), Eigen::Index{0});
     form_vectors<double>(pairs, ws, all, b.vectors);
     b.stats.windows = 1;
+    b.stats.computed = o.k;
     b.stats.factorizations = 1;
     b.stats.solves = pairs.solves;
     ws.basis = Eigen::MatrixXd();  // the inertia counts below reuse the factor's storage only
@@ -800,6 +794,38 @@ Result<Eigenbasis> laplace_eigenpairs(const SparseMatrix& L, const SparseMatrix&
       ++factorizations;
       if (count >= o.k) break;
       lambda_max *= std::max(1.05, 1.03 * static_cast<double>(o.k) / std::max<std::int64_t>(count, 1));
+    }
+    // Every pair below λ_max is computed and k are kept, so a bracket well past the k-th
+    // eigenvalue (Weyl's law is a few percent off on real meshes: the bumpy 100k sphere counted
+    // 223 for k = 200, and each surplus pair costs ~0.5 % of the windows' work) is pulled in by
+    // the secant rule on the counts, from N(0) = 0 (L is positive semi-definite). The spectrum
+    // is a staircase of near-multiple clusters, so a guess may land in a gap below the k-th;
+    // two guesses per round (k + slack and k + 4·slack or less), counted on two workers, so
+    // that one round usually suffices (~0.15 s at 100k).
+    const std::int64_t slack = std::max<std::int64_t>(2, o.k / 64);
+    ShiftInvertOp other(op);
+    double lo = 0, lo_count = 0;
+    for (int round = 0; round < 2 && count > o.k + 2 * slack; ++round) {
+      const auto secant = [&](std::int64_t target) {
+        return lo + (lambda_max - lo) * (static_cast<double>(target) - lo_count) / (static_cast<double>(count) - lo_count);
+      };
+      const double guess[2] = {secant(o.k + slack), secant(std::min(o.k + 4 * slack, (o.k + count) / 2))};
+      std::int64_t found[2] = {0, 0};
+      ShiftInvertOp* const ops[2] = {&inv, &other};
+      TS_RETURN_IF_ERROR(parallel_for(2, o.threads, [&](std::size_t i) -> Status {
+        TS_ASSIGN_OR_RETURN(found[i], count_below(*ops[i], guess[i]));
+        return Status();
+      }));
+      factorizations += 2;
+      for (int i = 1; i >= 0; --i) {  // the higher guess first, so the lower one can still win
+        if (found[i] >= o.k && guess[i] < lambda_max) {
+          lambda_max = guess[i];
+          count = found[i];
+        } else if (found[i] < o.k && guess[i] > lo) {
+          lo = guess[i];
+          lo_count = static_cast<double>(found[i]);
+        }
+      }
     }
   }
   if (count < o.k) return Status(ErrorCode::kNotConverged, "could not bracket the k-th eigenvalue by inertia counts");
@@ -839,13 +865,11 @@ std::vector<std::uint8_t> serialize(const Eigenbasis& basis) {
   put64(out, static_cast<std::uint64_t>(basis.zero_modes));
   put64(out, std::bit_cast<std::uint64_t>(basis.complete_below));
   for (Eigen::Index i = 0; i < basis.values.size(); ++i) put64(out, std::bit_cast<std::uint64_t>(basis.values(i)));
-  const bool single = basis.vectors_f32.size() > 0;
-  for (Eigen::Index c = 0; c < basis.values.size(); ++c) {
-    for (Eigen::Index r = 0; r < basis.vertices(); ++r) {
-      const double v = single ? static_cast<double>(basis.vectors_f32(r, c)) : basis.vectors(r, c);
-      put64(out, std::bit_cast<std::uint64_t>(v));
+  with_vectors(basis, [&](const auto& V) {
+    for (Eigen::Index c = 0; c < basis.values.size(); ++c) {
+      for (Eigen::Index r = 0; r < V.rows(); ++r) put64(out, std::bit_cast<std::uint64_t>(static_cast<double>(V(r, c))));
     }
-  }
+  });
   const std::uint32_t crc = crc32c(out);
   for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(crc >> (8 * i)));
   return out;

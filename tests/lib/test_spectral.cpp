@@ -79,6 +79,10 @@ TEST_CASE("band mode agrees with a single solve on the overlap and with its iner
   auto band = laplace_eigenpairs(o.L, o.M, many);
   REQUIRE(band.ok());
   CHECK(band->stats.windows >= 4);
+  // The inertia-count bracket is pulled in near the 150th eigenvalue (slack max(2, k/64) = 2):
+  // Weyl's law alone would have band mode compute ~8 % more pairs than it keeps.
+  CHECK(band->stats.computed >= 150);
+  CHECK(band->stats.computed <= 150 + 4 * 2);
   check_basis(o, *band);
   for (int i = 0; i < 60; ++i) CHECK(band->values(i) == doctest::Approx(s->values(i)).epsilon(1e-8));
   // Same eigenvectors up to sign on the simple eigenvalues.

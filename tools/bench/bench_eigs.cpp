@@ -92,8 +92,8 @@ int main(int argc, char** argv) {
   std::ofstream out(dir + "/ours.txt");
   out.precision(17);
   for (Eigen::Index i = 0; i < b->size(); ++i) out << b->values(i) << '\n';
-  std::printf("ours: k=%d in %.3f s wall (%d windows, %d factorizations, %lld solves), max residual %.2e (pair %lld, λ = %.6g)\n", k, s,
-              b->stats.windows, b->stats.factorizations, static_cast<long long>(b->stats.solves), worst,
+  std::printf("ours: k=%d in %.3f s wall (%lld computed, %d windows, %d factorizations, %lld solves), max residual %.2e (pair %lld, λ = %.6g)\n",
+              k, s, static_cast<long long>(b->stats.computed), b->stats.windows, b->stats.factorizations, static_cast<long long>(b->stats.solves), worst,
               static_cast<long long>(worst_at), b->values(worst_at));
   return 0;
 }

@@ -50,6 +50,7 @@ struct Eigenbasis {
     int windows = 0;
     int factorizations = 0;
     std::int64_t solves = 0;  ///< applications of (L − σM)⁻¹
+    std::int64_t computed = 0;  ///< eigenpairs found (band mode: all below its λ_max, ≥ k)
     double seconds = 0.0;
   } stats;
 
@@ -62,6 +63,20 @@ struct Eigenbasis {
     return vectors_f32.size() > 0 ? Eigen::VectorXd(vectors_f32.col(i).cast<double>()) : Eigen::VectorXd(vectors.col(i));
   }
 };
+
+/// f(V) for the eigenvector matrix of `basis` (const or not), whichever precision
+/// (EigenOptions::float_vectors) holds it: one generic body serves Eigen::MatrixXf and
+/// Eigen::MatrixXd; f reads double through `.template cast<double>()`.
+template <class F>
+auto with_vectors(const Eigenbasis& basis, F&& f) {
+  if (basis.vectors_f32.size() > 0) return f(basis.vectors_f32);
+  return f(basis.vectors);
+}
+template <class F>
+auto with_vectors(Eigenbasis& basis, F&& f) {
+  if (basis.vectors_f32.size() > 0) return f(basis.vectors_f32);
+  return f(basis.vectors);
+}
 
 /// Number of eigenvalues of L φ = λ M φ below `lambda` (inertia of L − λM, Sylvester's law).
 Result<std::int64_t> count_eigenvalues_below(const SparseMatrix& L, const SparseMatrix& M, double lambda);
