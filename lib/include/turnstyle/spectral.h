@@ -7,8 +7,10 @@
 #pragma once
 
 #include <cmath>
+#include <concepts>
 #include <cstdint>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -67,13 +69,9 @@ struct Eigenbasis {
 /// f(V) for the eigenvector matrix of `basis` (const or not), whichever precision
 /// (EigenOptions::float_vectors) holds it: one generic body serves Eigen::MatrixXf and
 /// Eigen::MatrixXd; f reads double through `.template cast<double>()`.
-template <class F>
-auto with_vectors(const Eigenbasis& basis, F&& f) {
-  if (basis.vectors_f32.size() > 0) return f(basis.vectors_f32);
-  return f(basis.vectors);
-}
-template <class F>
-auto with_vectors(Eigenbasis& basis, F&& f) {
+template <class Basis, class F>
+  requires std::same_as<std::remove_const_t<Basis>, Eigenbasis>
+auto with_vectors(Basis& basis, F&& f) {
   if (basis.vectors_f32.size() > 0) return f(basis.vectors_f32);
   return f(basis.vectors);
 }
