@@ -38,11 +38,13 @@ SessionLoop::~SessionLoop() {
     stopping_ = true;
   }
   wake_.notify_all();
+  room_.notify_all();
   for (auto& t : workers_) t.join();
 }
 
-bool SessionLoop::has_room() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+bool SessionLoop::has_room() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (options_.wait_for_room) room_.wait(lock, [&] { return stopping_ || queue_.size() < options_.queue_capacity; });
   return queue_.size() < options_.queue_capacity;
 }
 
@@ -57,6 +59,7 @@ void SessionLoop::work() {
       queue_.pop_front();
       ++busy_workers_;
     }
+    room_.notify_one();
     std::string json;
     try {
       json = process_(scan);

@@ -4,6 +4,7 @@
 // queue and back-pressure.
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -37,6 +38,40 @@ std::vector<std::uint8_t> random_payload(Rng& rng, std::size_t max) {
   std::vector<std::uint8_t> b(1 + rng.below(max));
   for (auto& x : b) x = static_cast<std::uint8_t>(rng.below(256));
   return b;
+}
+
+/// What capture_session sent and what its capture holds.
+struct CapturedSession {
+  std::map<std::uint64_t, std::vector<std::uint8_t>> sent;  ///< by scan id
+  std::uint64_t packets = 0, faults = 0;                     ///< captured packets, injected faults
+};
+
+/// A scanner sends `scans` random payloads (ids 1…scans, up to max_payload bytes, from `seed`)
+/// to a plain receiver journaling to `journal_path`, over a loopback link with `plan`'s faults;
+/// a RecordingLink on the host's side writes the wire capture to `capture`.
+CapturedSession capture_session(const fs::path& capture, const fs::path& journal_path, const FaultPlan& plan, int scans,
+                                std::size_t chunk_bytes, std::size_t max_payload, std::uint64_t seed) {
+  CapturedSession out;
+  auto journal = Journal::open(journal_path);
+  REQUIRE(journal.ok());
+  LoopbackLink link(plan);
+  auto recording = RecordingLink::open(link.host(), capture);
+  REQUIRE(recording.ok());
+  ScanReceiver host(*journal, {});
+  ScanSender scanner({.chunk_bytes = chunk_bytes});
+  Rng rng(seed);
+  for (std::uint64_t id = 1; id <= std::uint64_t(scans); ++id) {
+    scanner.enqueue(id, PayloadFormat::kGlb, out.sent[id] = random_payload(rng, max_payload));
+  }
+  for (int step = 0; step < 100000 && !scanner.idle(); ++step) {
+    scanner.poll(link.device());
+    REQUIRE(host.poll(*recording).ok());
+    link.step();
+  }
+  REQUIRE(scanner.idle());
+  out.packets = recording->packets();
+  out.faults = link.faults().total();
+  return out;
 }
 
 }  // namespace
@@ -296,29 +331,13 @@ TEST_CASE("session loop: processing overlaps reception, a full queue pushes back
 TEST_CASE("wire recording: a captured faulty session plays back to the same journal, torn and damaged files keep their intact prefix") {
   const fs::path live_path = temp_journal("wire_live"), replay_path = temp_journal("wire_replay");
   const fs::path capture = fs::temp_directory_path() / ("turnstyle_wire_" + std::to_string(::getpid()) + ".tswr");
-  std::map<std::uint64_t, std::vector<std::uint8_t>> sent;
-  {
-    auto journal = Journal::open(live_path);
-    REQUIRE(journal.ok());
-    FaultPlan plan;
-    plan.drop = plan.duplicate = plan.bit_flip = plan.truncate = 0.03;
-    plan.seed = 5;
-    LoopbackLink link(plan);
-    auto recording = RecordingLink::open(link.host(), capture);
-    REQUIRE(recording.ok());
-    ScanReceiver host(*journal, {});
-    ScanSender scanner({.chunk_bytes = 1500});
-    Rng rng(3);
-    for (std::uint64_t id = 1; id <= 5; ++id) scanner.enqueue(id, PayloadFormat::kGlb, sent[id] = random_payload(rng, 9000));
-    for (int step = 0; step < 100000 && !scanner.idle(); ++step) {
-      scanner.poll(link.device());
-      REQUIRE(host.poll(*recording).ok());
-      link.step();
-    }
-    REQUIRE(scanner.idle());
-    CHECK(recording->packets() > 20);
-    CHECK(link.faults().total() > 0);
-  }
+  FaultPlan plan;
+  plan.drop = plan.duplicate = plan.bit_flip = plan.truncate = 0.03;
+  plan.seed = 5;
+  const CapturedSession captured = capture_session(capture, live_path, plan, 5, 1500, 9000, 3);
+  const auto& sent = captured.sent;
+  CHECK(captured.packets > 20);
+  CHECK(captured.faults > 0);
   auto wire = read_wire_recording(capture);
   REQUIRE(wire.ok());
   CHECK_FALSE(wire->damaged_tail);
@@ -337,7 +356,7 @@ TEST_CASE("wire recording: a captured faulty session plays back to the same jour
   for (std::size_t i = 0; i < live->records.size(); ++i) {
     CHECK(live->records[i].scan_id == replayed->records[i].scan_id);
     CHECK(live->records[i].payload == replayed->records[i].payload);
-    CHECK(live->records[i].payload == sent[live->records[i].scan_id]);
+    CHECK(live->records[i].payload == sent.at(live->records[i].scan_id));
   }
   // Torn at every length: never an error beyond the header, never more packets than intact.
   std::ifstream in(capture, std::ios::binary);
@@ -376,4 +395,53 @@ TEST_CASE("wire recording: a captured faulty session plays back to the same jour
   fs::remove(capture);
   fs::remove(live_path);
   fs::remove(replay_path);
+}
+
+TEST_CASE("session loop: a wire playback waits for queue room — the recorded scanner cannot resend a scan refused busy") {
+  // A clean live session captured; nothing was refused in it.
+  const fs::path capture = fs::temp_directory_path() / ("turnstyle_wire_room_" + std::to_string(::getpid()) + ".tswr");
+  const fs::path live_path = temp_journal("room_live");
+  const auto sent = capture_session(capture, live_path, FaultPlan{}, 4, 4096, 6000, 8).sent;
+  fs::remove(live_path);
+  auto wire = read_wire_recording(capture);
+  REQUIRE(wire.ok());
+  // Played back into a loop whose one worker is slow and whose queue holds one scan: the
+  // playback delivers all four scans within one poll, far faster than they are processed.
+  auto play = [&](bool wait_for_room) {
+    const fs::path path = temp_journal(wait_for_room ? "room_wait" : "room_refuse");
+    auto journal = Journal::open(path);
+    REQUIRE(journal.ok());
+    PlaybackLink playback(*wire);
+    auto process = [](const JournalRecord& scan) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      return "{\"scan_id\":" + std::to_string(scan.scan_id) + "}";
+    };
+    std::vector<std::uint64_t> results;
+    SessionLoopOptions lo;
+    lo.queue_capacity = 1;
+    lo.workers = 1;
+    lo.wait_for_room = wait_for_room;
+    SessionLoop loop(*journal, playback, process, [&](std::uint64_t id, const std::string&) { results.push_back(id); }, lo);
+    while (!playback.finished()) REQUIRE(loop.poll().ok());
+    REQUIRE(loop.finish(10'000));
+    std::sort(results.begin(), results.end());
+    if (wait_for_room) {
+      CHECK(loop.refused_busy() == 0);
+      CHECK(loop.stored() == 4);
+      CHECK(results == std::vector<std::uint64_t>{1, 2, 3, 4});
+      auto records = read_journal(path);
+      REQUIRE(records.ok());
+      REQUIRE(records->records.size() == 4);
+      for (const auto& r : records->records) CHECK(r.payload == sent.at(r.scan_id));
+    } else {
+      // What serve --playback did before: the scans refused busy are lost for good.
+      CHECK(loop.refused_busy() > 0);
+      CHECK(loop.stored() < 4);
+      CHECK(results.size() == loop.stored());
+    }
+    fs::remove(path);
+  };
+  play(true);
+  play(false);
+  fs::remove(capture);
 }

@@ -130,6 +130,7 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
   bridge::SessionLoopOptions lo;
   lo.workers = o.workers;
   lo.queue_capacity = o.queue;
+  lo.wait_for_room = playback != nullptr;  // the recorded scanner would not resend a refused scan
   auto on_result = [&](std::uint64_t, const std::string& json) {
     if (print_results) std::cout << json << std::endl;
   };

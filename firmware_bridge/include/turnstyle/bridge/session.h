@@ -75,7 +75,8 @@ struct ReceiverOptions {
   Limits limits;
   std::size_t max_open_scans = 4;  ///< scans being received at once (the oldest abandoned beyond)
   /// Back-pressure: while this returns false, a new SCAN_BEGIN and every SCAN_END are NACKed
-  /// busy (the sender waits and resends). Empty: always room.
+  /// busy (the sender waits and resends). It may block until there is room instead (for a
+  /// sender that cannot resend). Empty: always room.
   std::function<bool()> has_room;
 };
 

@@ -2,7 +2,8 @@
 // worker threads process the ones already stored, so processing one scan overlaps receiving
 // the next. The queue between them is bounded; when it is full the receiver NACKs busy and the
 // scanner waits (back-pressure). Results go back as RESULT frames and to the host's callback,
-// both on the I/O thread.
+// both on the I/O thread. A wire playback cannot resend what was refused, so there the
+// receiver waits for room instead (wait_for_room).
 #pragma once
 #include <atomic>
 #include <condition_variable>
@@ -28,6 +29,9 @@ struct SessionLoopOptions {
   std::size_t queue_capacity = 2;  ///< stored scans waiting for a worker (back-pressure beyond)
   unsigned workers = 1;            ///< processing threads (≥ 1)
   int idle_sleep_us = 200;         ///< run(): pause when a poll found nothing to do
+  /// For a source that cannot resend (a wire playback: its scanner's packets are fixed): a
+  /// completed scan waits on the I/O thread for a free queue slot instead of being NACKed busy.
+  bool wait_for_room = false;
   ReceiverOptions receiver;        ///< its has_room is the loop's own
 };
 
@@ -58,7 +62,7 @@ class SessionLoop {
 
  private:
   void work();
-  bool has_room() const;
+  bool has_room();
 
   Link& link_;
   ScanProcessor process_;
@@ -67,7 +71,8 @@ class SessionLoop {
   ScanReceiver receiver_;
 
   mutable std::mutex mutex_;
-  std::condition_variable wake_;
+  std::condition_variable wake_;  ///< a scan was queued, or stopping
+  std::condition_variable room_;  ///< a worker took a scan from the queue, or stopping
   std::deque<JournalRecord> queue_;
   std::deque<std::pair<std::uint64_t, std::string>> done_;
   std::size_t busy_workers_ = 0, peak_queue_ = 0;
