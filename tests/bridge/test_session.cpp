@@ -412,8 +412,15 @@ TEST_CASE("session loop: a wire playback waits for queue room — the recorded s
     auto journal = Journal::open(path);
     REQUIRE(journal.ok());
     PlaybackLink playback(*wire);
-    auto process = [](const JournalRecord& scan) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    // Waiting: each scan takes 200 ms. Refusing: the worker holds its first scan until the
+    // playback is over, so the queue is full for certain when the later scans arrive.
+    std::atomic<bool> released{false};
+    auto process = [&](const JournalRecord& scan) {
+      if (wait_for_room) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      } else {
+        while (!released) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
       return "{\"scan_id\":" + std::to_string(scan.scan_id) + "}";
     };
     std::vector<std::uint64_t> results;
@@ -423,6 +430,7 @@ TEST_CASE("session loop: a wire playback waits for queue room — the recorded s
     lo.wait_for_room = wait_for_room;
     SessionLoop loop(*journal, playback, process, [&](std::uint64_t id, const std::string&) { results.push_back(id); }, lo);
     while (!playback.finished()) REQUIRE(loop.poll().ok());
+    released = true;
     REQUIRE(loop.finish(10'000));
     std::sort(results.begin(), results.end());
     if (wait_for_room) {
@@ -436,7 +444,7 @@ TEST_CASE("session loop: a wire playback waits for queue room — the recorded s
     } else {
       // What serve --playback did before: the scans refused busy are lost for good.
       CHECK(loop.refused_busy() > 0);
-      CHECK(loop.stored() < 4);
+      CHECK(loop.stored() <= 2);  // one held by the worker, one queued
       CHECK(results.size() == loop.stored());
     }
     fs::remove(path);
