@@ -94,7 +94,7 @@ TEST_CASE("a .gltf may read files in its own folder only") {
 }
 
 TEST_CASE("a Draco decode runs under a hard memory bound and a deadline") {
-  auto drc = io::read_file_bytes(fs::path(TURNSTYLE_SHARED_DATA_DIR) / "draco" / "bunny_gltf.drc", 1 << 20);
+  auto drc = io::read_file_bytes(fs::path(TURNSTYLE_FIXTURES_DIR) / "draco" / "bunny_gltf.drc", 1 << 20);
   REQUIRE(drc.ok());
   SUBCASE("normal bound: decodes, and the worker stays well under 256 MiB") {
     const auto t0 = std::chrono::steady_clock::now();

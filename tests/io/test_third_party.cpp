@@ -1,4 +1,4 @@
-// Files written by tools we did not write: google/draco's own test data (shared/data/draco)
+// Files written by tools we did not write: google/draco's own test data (tests/fixtures/draco, copied from the shared test data)
 // and the glTF-Transform + draco3d fixtures of tests/fixtures (see make_fixtures.sh).
 #include <doctest/doctest.h>
 
@@ -14,7 +14,7 @@ using namespace turnstyle;
 namespace fs = std::filesystem;
 
 namespace {
-const fs::path kDraco = fs::path(TURNSTYLE_SHARED_DATA_DIR) / "draco";
+const fs::path kDraco = fs::path(TURNSTYLE_FIXTURES_DIR) / "draco";
 const fs::path kFixtures = TURNSTYLE_FIXTURES_DIR;
 }  // namespace
 

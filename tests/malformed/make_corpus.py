@@ -2,11 +2,11 @@
 """Writes the malformed-input corpus of tests/malformed (and lists it in EXPECTED.tsv with
 what each file must produce). Every file is small and hand-built here, so the corpus is
 reproducible: run `python3 make_corpus.py` in this folder. Draco cases are derived from
-google/draco's own test files in shared/data/draco."""
+google/draco's own test files in tests/fixtures/draco."""
 import json, os, random, struct, sys
 
 here = os.path.dirname(os.path.abspath(__file__))
-draco_dir = os.path.join(here, '..', '..', '..', 'shared', 'data', 'draco')
+draco_dir = os.path.join(here, '..', 'fixtures', 'draco')
 rows = []
 
 
