@@ -129,10 +129,12 @@ int cmd_analyze(const std::vector<std::string>& argv) {
   if (!args->has("--outline") && !args->has("--eigen") && !args->has("--adf") && !args->has("--reeb") && !args->has("--salient")) {
     return usage_error("analyze needs an analysis: --outline, --eigen K, --adf T, --reeb [--t T] or --salient");
   }
-  int samples = 256, k = 0;  // k < 1 with --eigen is refused by the solver
+  const auto samples_flag = count_flag(*args, "--samples", 2, kMaxOutlineSamples, 256);
+  if (!samples_flag.ok()) return usage_error(samples_flag.status().message());
+  const int samples = static_cast<int>(*samples_flag);
+  int k = 0;  // k < 1 with --eigen is refused by the solver
   double t = 0.5;
   try {
-    if (auto s = args->value("--samples")) samples = static_cast<int>(parse_number(*s, "--samples"));
     if (auto s = args->value("--eigen")) k = static_cast<int>(parse_number(*s, "--eigen"));
     if (auto s = args->value("--adf")) t = parse_number(*s, "--adf");
     if (auto s = args->value("--t")) t = parse_number(*s, "--t");

@@ -3,6 +3,7 @@
 #include "turnstyle/io/model_file.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <chrono>
 #include <cstdio>
@@ -181,12 +182,20 @@ Result<std::vector<ShapeFeatures>> payload_features(const std::vector<std::strin
 
 Result<Model> load_model(const std::string& path) { return io::read_model_file(path); }
 
-Result<unsigned> threads_flag(const Args& args) {
-  const auto v = args.value("--threads");
-  if (!v) return 0u;
+Result<long> count_flag(const Args& args, const std::string& flag, long lo, long hi, long absent) {
+  const auto v = args.value(flag);
+  if (!v) return absent;
   char* end = nullptr;
+  errno = 0;
   const long n = std::strtol(v->c_str(), &end, 10);
-  if (end == v->c_str() || *end != 0 || n < 0 || n > 1024) return Status(ErrorCode::kInvalidArgument, "--threads needs a count 0..1024");
+  if (end == v->c_str() || *end != 0 || errno != 0 || n < lo || n > hi) {
+    return Status(ErrorCode::kInvalidArgument, flag + " needs a count " + std::to_string(lo) + ".." + std::to_string(hi));
+  }
+  return n;
+}
+
+Result<unsigned> threads_flag(const Args& args) {
+  TS_ASSIGN_OR_RETURN(const long n, count_flag(args, "--threads", 0, 1024, 0));
   return static_cast<unsigned>(n);
 }
 

@@ -66,6 +66,10 @@ Result<std::vector<ShapeFeatures>> payload_features(const std::vector<std::strin
                                                     const FeatureOptions& options, unsigned threads, bool quiet);
 /// Reads and validates a model file.
 Result<Model> load_model(const std::string& path);
+/// Upper bound of --samples (points per outline curve) for analyze and outline.
+constexpr long kMaxOutlineSamples = 65536;
+/// The integer value of `flag`, checked to lie in [lo, hi]; `absent` when the flag is not given.
+Result<long> count_flag(const Args& args, const std::string& flag, long lo, long hi, long absent);
 /// Worker count from --threads (0 / absent = hardware concurrency).
 Result<unsigned> threads_flag(const Args& args);
 

@@ -1,6 +1,9 @@
 // The turnstyle command-line program.
+#include <algorithm>
 #include <iostream>
+#include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "cli.h"
@@ -10,86 +13,146 @@
 
 namespace {
 
-constexpr const char* kHelp = R"(turnstyle — scanner-side shape analysis
+/// One entry of the help: the command word(s) it documents and its text (usage lines, then
+/// what it does). `turnstyle --help` prints them all; `turnstyle COMMAND --help` its own.
+struct Usage {
+  std::string_view commands;  ///< space-separated
+  std::string_view text;
+};
 
-usage: turnstyle COMMAND [ARGS]
+constexpr std::string_view kHeader = R"(turnstyle — scanner-side shape analysis
+
+usage: turnstyle COMMAND [ARGS]   (turnstyle COMMAND --help: that command alone)
 
 commands:
-  info MESH [--json] [--weld TOL]
+)";
+
+constexpr Usage kUsages[] = {
+    {"info", R"(  info MESH [--json] [--weld TOL]
         counts, bounds, components, boundary loops, genus, problems found and what
         repair would do. MESH is a .glb/.gltf/.drc/.ply/.obj/.stl/.off file or a
         built-in synth:NAME (icosphere, torus, genus2, genus3, tentacles, capsule,
         rectangle, broken)
-  analyze MESH [--outline] [--eigen K] [--adf T] [--reeb [--t T] [--refine N]] [--gltf-out FILE] [--float32] [--json]
+)"},
+    {"analyze", R"(  analyze MESH [--outline] [--eigen K] [--adf T] [--reeb [--t T] [--refine N]] [--gltf-out FILE] [--float32] [--json]
         rotational symmetry axis, symmetry score and outline curve; the K smallest
         Laplace–Beltrami eigenvalues with timings; the Auto Diffusion Function at
         time T (statistics, and a GLB coloured by it); the Reeb graph of the ADF
         (nodes, edges, loops, critical points) and its joint/bone skeleton and
         segmentation (§5.5, refined N times at t/2, default 1; the GLB then shows
         the segments as colours and the bones as lines)
-  analyze MESH --salient [--t-start T] [--json]
+)"},
+    {"analyze", R"(  analyze MESH --salient [--t-start T] [--json]
         the normalized ADF's Reeb graphs at t = T ×1.1 … 10 (T = 0.01: 73 scales),
         tracked across scales; the (1/2, 0.01)-salient regions with their best
         scale, total edge length and lifespan (chapter 6)
-  outline MESH... --svg FILE
-        outline curves side by side as an SVG drawing
-  train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--threads N]
+)"},
+    {"outline", R"(  outline MESH... --svg FILE [--samples N]
+        outline curves side by side as an SVG drawing (each resampled to N points,
+        default 256)
+)"},
+    {"train", R"(  train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--threads N]
         every shape's outline curve and 3D descriptors, all dissimilarities and
         the consistency weights (TCF), stored as a model file
-  classify --model MODEL MESH... [--json]
+)"},
+    {"classify", R"(  classify --model MODEL MESH... [--json]
         independent style and function labels with their likelihoods
-  sort --model MODEL MANIFEST [--multistep] [--json]
+)"},
+    {"sort", R"(  sort --model MODEL MANIFEST [--multistep] [--json]
         labels under the uniqueness constraint (assignment), optionally multi-step
-  replace --model MODEL --patient MANIFEST --missing FUNCTION
+)"},
+    {"replace", R"(  replace --model MODEL --patient MANIFEST --missing FUNCTION
           [--strategy average|weighted|best] [--top N] [--json]
         the model's shapes of FUNCTION ranked as replacements for the patient
-  synth shapes -o DIR [--seed N] [--draco]
+)"},
+    {"synth", R"(  synth shapes -o DIR [--seed N] [--draco]
         writes the built-in synthetic shapes as GLB files with a manifest.csv
-  synth chess -o DIR [--seed N] [--sets 9]
+)"},
+    {"synth", R"(  synth chess -o DIR [--seed N] [--sets 9]
         chess sets (styles) × pawn, rook, bishop, queen, king (functions) as
         scanned surfaces of revolution (noise, holes, random pose), Draco GLB
-  synth teeth -o DIR [--seed N]
+)"},
+    {"synth", R"(  synth teeth -o DIR [--seed N]
         6 mouths × 2 sides (mirror images) × 10 tooth crowns; mouth F repeats D
         with another tessellation
-  experiment chess --data DIR [--descriptors outline|3d|all] [--json]
+)"},
+    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all] [--json]
         the sorting protocol of §7.5.1: every choice of one training style and
         one training function, single and multi-step assignment (Tables 7.3/7.4)
-  experiment teeth --data DIR [--json]
+)"},
+    {"experiment", R"(  experiment teeth --data DIR [--json]
         consistency weights and TCF, TCF per training subset (Table 7.10), and
         replacement queries for held-out mouths (§7.5.3)
-  replay JOURNAL [--model MODEL] [--json]
+)"},
+    {"replay", R"(  replay JOURNAL [--model MODEL] [--json]
         processes a recorded session (the bridge's journal) offline: one result
         per scan (counts, timings, and the labels when a model is given)
-  serve --usb VID:PID [--model MODEL] [--journal FILE] [--interface N]
+)"},
+    {"serve", R"(  serve --usb VID:PID [--model MODEL] [--journal FILE] [--interface N]
         [--workers N] [--queue N] [--max-scans N] [--exit-after-unplugged-ms MS]
         the live session: scans from the scanner over USB are journaled, processed
         while the next arrives and answered; one JSON result line per scan on
         stdout (the same lines replay prints); stops on SIGINT/SIGTERM
-  record --usb VID:PID -o FILE [--interface N] [--max-scans N]
+)"},
+    {"record", R"(  record --usb VID:PID -o FILE [--interface N] [--max-scans N]
         the same session without processing: FILE is a recording for replay
-  serve|record --simulate MESH... | --playback CAPTURE  [--capture FILE]
+)"},
+    {"serve record", R"(  serve|record --simulate MESH... | --playback CAPTURE  [--capture FILE]
         the scanner simulated (sending MESH files) or played back from a wire
         capture instead of USB; --capture writes every packet of the session
-  demo [--report DIR] [--quick] [--threads N] [--quiet]
+)"},
+    {"demo", R"(  demo [--report DIR] [--quick] [--threads N] [--quiet]
         the main job on built-in data: synthesizes chess sets and teeth, sends
         every scan (Draco GLB) through the Processor, sorts the chess pieces
         (outline curves and 3D descriptors, single and multi-step), learns the
         teeth's consistency weights, answers replacement queries, prints a
         summary and writes an HTML report (default ./turnstyle-report/)
-  --help, --version
+)"},
+};
+
+constexpr std::string_view kFooter = R"(  --help, --version
   (train, classify, sort and replace also take --threads N and --quiet; a
   MANIFEST is a CSV 'path,style,function' with paths relative to it)
 
 exit code 0 on success; otherwise non-zero with a one-line message on stderr.
 )";
 
+bool documents(const Usage& u, std::string_view command) {
+  std::istringstream words{std::string(u.commands)};
+  for (std::string w; words >> w;) {
+    if (w == command) return true;
+  }
+  return false;
+}
+
+/// The usage of one command ("" for all): header, its entries, footer. Empty for a command
+/// the help does not know.
+std::string usage_text(std::string_view command) {
+  std::string entries;
+  for (const Usage& u : kUsages) {
+    if (command.empty() || documents(u, command)) entries += u.text;
+  }
+  if (entries.empty()) return "";
+  return std::string(kHeader) + entries + (command.empty() ? std::string(kFooter) : "\n" + std::string(kFooter.substr(kFooter.rfind("exit code"))));
+}
+
+bool asks_for_help(const std::vector<std::string>& args) {
+  return std::any_of(args.begin(), args.end(), [](const std::string& a) { return a == "--help" || a == "-h"; });
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
-    std::cout << kHelp;
+    std::cout << usage_text("");
     return args.empty() ? 2 : 0;
+  }
+  if (asks_for_help(args)) {
+    const std::string text = usage_text(args[0]);
+    if (text.empty()) return turnstyle::cli::usage_error("unknown command '" + args[0] + "'");
+    std::cout << text;
+    return 0;
   }
   if (args[0] == "--version") {
     std::cout << "turnstyle " << turnstyle::version_string() << " (" << turnstyle::bridge::usb_backend_version() << ")\n";

@@ -41,10 +41,12 @@ int cmd_outline(const std::vector<std::string>& argv) {
   if (args->positional.empty()) return usage_error("outline needs at least one MESH");
   const auto svg = args->value("--svg");
   if (!svg) return usage_error("outline needs --svg FILE");
+  const auto samples = count_flag(*args, "--samples", 2, kMaxOutlineSamples, 256);
+  if (!samples.ok()) return usage_error(samples.status().message());
   std::vector<Curve> curves;
   std::vector<std::string> labels;
   for (const auto& spec : args->positional) {
-    auto o = outline_of(spec, 256);
+    auto o = outline_of(spec, static_cast<int>(*samples));
     if (!o.ok()) return fail(o.status());
     curves.push_back(o->curve);
     labels.push_back(std::filesystem::path(spec).filename().string());
