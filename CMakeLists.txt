@@ -4,6 +4,7 @@ project(turnstyle VERSION 0.1.0 LANGUAGES C CXX)
 set(TURNSTYLE_TOP_LEVEL ${PROJECT_IS_TOP_LEVEL})
 option(TURNSTYLE_BUILD_TESTS "Build the doctest suites" ${TURNSTYLE_TOP_LEVEL})
 option(TURNSTYLE_BUILD_TOOLS "Build the turnstyle CLI and benchmarks" ${TURNSTYLE_TOP_LEVEL})
+option(TURNSTYLE_BUILD_BENCH "Build the benchmarks (tools/bench) with the tools" ON)
 option(TURNSTYLE_BUILD_IO "Build turnstyle::io (tinygltf, Draco)" ON)
 option(TURNSTYLE_BUILD_BRIDGE "Build turnstyle::bridge (libusb)" ON)
 option(TURNSTYLE_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
@@ -29,9 +30,14 @@ target_compile_options(turnstyle_flags INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${TURNSTYLE_NATIVE}>:-march=native>
   # g++ 12 reports false -Wrestrict positives inside std::string concatenation (GCC PR 105329).
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
+# libFuzzer's coverage instrumentation for the code the fuzz targets reach: the parsers and the
+# bridge (turnstyle_io, turnstyle_bridge, the targets) and the two core units they call (CRCs,
+# byte readers; lib/CMakeLists.txt). Not the numeric core: the same tree runs the unit suites
+# under the sanitizers, and edge counters plus comparison tracing in Eigen loops would slow
+# them about threefold for edges no parser reaches. The fuzz targets add -fsanitize=fuzzer.
+add_library(turnstyle_fuzz_coverage INTERFACE)
 if(TURNSTYLE_BUILD_FUZZERS)
-  # Coverage instrumentation for everything of ours; the fuzz targets add -fsanitize=fuzzer.
-  target_compile_options(turnstyle_flags INTERFACE -fsanitize=fuzzer-no-link)
+  target_compile_options(turnstyle_fuzz_coverage INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 if(TURNSTYLE_SANITIZE)
   target_compile_options(turnstyle_flags INTERFACE -fsanitize=${TURNSTYLE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)

@@ -22,7 +22,7 @@ target_include_directories(turnstyle_io PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(turnstyle_io
   PUBLIC turnstyle
-  PRIVATE draco::draco $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> $<BUILD_INTERFACE:turnstyle_flags>)
+  PRIVATE draco::draco $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> $<BUILD_INTERFACE:turnstyle_flags> $<BUILD_INTERFACE:turnstyle_fuzz_coverage>)
 # Geometry only: no image decoding or writing, no external images, no tinygltf Draco path.
 target_compile_definitions(turnstyle_io PRIVATE
   TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)

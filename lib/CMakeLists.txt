@@ -49,6 +49,10 @@ else()
   target_link_libraries(turnstyle PRIVATE $<BUILD_INTERFACE:Spectra::Spectra>)
 endif()
 target_compile_definitions(turnstyle PRIVATE TURNSTYLE_VERSION_STRING="${PROJECT_VERSION}")
+if(TURNSTYLE_BUILD_FUZZERS)
+  # The core units the parsers call (CMakeLists.txt: turnstyle_fuzz_coverage).
+  set_source_files_properties(src/checksum.cpp src/bytes.cpp PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+endif()
 # Sanitizer link flags must reach consumers of the static library inside this build.
 if(TURNSTYLE_SANITIZE)
   target_link_options(turnstyle INTERFACE $<BUILD_INTERFACE:-fsanitize=${TURNSTYLE_SANITIZE}>)

@@ -2,11 +2,9 @@ find_package(doctest REQUIRED)
 include(doctest)
 
 # Data paths reach the tests as compile definitions, never through the working directory.
-set(TURNSTYLE_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Third-party test data (shared/data)")
 set(TURNSTYLE_TEST_DEFS
   TURNSTYLE_FIXTURES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
-  TURNSTYLE_MALFORMED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/malformed"
-  TURNSTYLE_SHARED_DATA_DIR="${TURNSTYLE_SHARED_DATA}")
+  TURNSTYLE_MALFORMED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/malformed")
 
 # turnstyle_test(NAME SOURCES...) links the core; tests of the adapters add turnstyle_io.
 # doctest_discover_tests splits test names at ';' (a CMake list), so such a case would never
@@ -20,15 +18,20 @@ function(turnstyle_check_test_names)
   endforeach()
 endfunction()
 
+# doctest's main (its whole implementation, ~7 s of compile) is built once and linked into
+# every suite, instead of once per suite.
+add_library(turnstyle_doctest_main OBJECT support/doctest_main.cpp)
+target_link_libraries(turnstyle_doctest_main PRIVATE turnstyle_flags)
+if(TURNSTYLE_HOST_HEADERS)
+  target_include_directories(turnstyle_doctest_main SYSTEM PUBLIC ${TURNSTYLE_HOST_HEADERS})
+else()
+  target_link_libraries(turnstyle_doctest_main PUBLIC doctest::doctest)
+endif()
+
 function(turnstyle_test name)
   turnstyle_check_test_names(${ARGN})
-  add_executable(${name} ${ARGN} support/doctest_main.cpp)
-  target_link_libraries(${name} PRIVATE turnstyle turnstyle_flags)
-  if(TURNSTYLE_HOST_HEADERS)
-    target_include_directories(${name} SYSTEM PRIVATE ${TURNSTYLE_HOST_HEADERS})
-  else()
-    target_link_libraries(${name} PRIVATE doctest::doctest)
-  endif()
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE turnstyle turnstyle_flags turnstyle_doctest_main)
   if(name MATCHES "^test_(roundtrip|third_party|malformed|gltf_security|manifest)$")
     target_link_libraries(${name} PRIVATE turnstyle_io)
   endif()
@@ -76,8 +79,8 @@ if(TARGET turnstyle_io)
     pkg_check_modules(UMOCKDEV REQUIRED IMPORTED_TARGET umockdev-1.0)
     find_program(UMOCKDEV_WRAPPER umockdev-wrapper REQUIRED)
     turnstyle_check_test_names(bridge/test_usb.cpp)
-    add_executable(test_usb bridge/test_usb.cpp bridge/usb_scanner_emulator.cpp support/doctest_main.cpp)
-    target_link_libraries(test_usb PRIVATE turnstyle_bridge PkgConfig::UMOCKDEV doctest::doctest turnstyle_flags)
+    add_executable(test_usb bridge/test_usb.cpp bridge/usb_scanner_emulator.cpp)
+    target_link_libraries(test_usb PRIVATE turnstyle_bridge PkgConfig::UMOCKDEV turnstyle_doctest_main turnstyle_flags)
     set_target_properties(test_usb PROPERTIES CROSSCOMPILING_EMULATOR
       "env;ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0;${UMOCKDEV_WRAPPER}")
     doctest_discover_tests(test_usb TEST_PREFIX "test_usb:")
@@ -91,11 +94,29 @@ add_test(NAME public_headers_are_dependency_free
 
 # The CLI: exit codes and one-line errors.
 if(TARGET turnstyle_cli)
+  # A CLI case that must fail: the exit code and the one line on stderr, both checked
+  # (cli_expect_error(NAME EXIT REGEX ARGS...)).
+  function(cli_expect_error name code regex)
+    add_test(NAME ${name} COMMAND sh -c "\"$0\" \"$@\" 2>&1 >/dev/null; echo exit=$?" $<TARGET_FILE:turnstyle_cli> ${ARGN})
+    set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION "^turnstyle: ${regex}\nexit=${code}\n$")
+  endfunction()
+  # The whole help lists every command; a command's --help is its own usage alone, exit 0.
   add_test(NAME cli_help COMMAND turnstyle_cli --help)
+  set_tests_properties(cli_help PROPERTIES PASS_REGULAR_EXPRESSION
+    "usage: turnstyle COMMAND.*  info MESH.*  analyze MESH.*  outline MESH.*  train MANIFEST.*  classify --model.*  sort --model.*  replace --model.*  synth shapes.*  experiment chess.*  replay JOURNAL.*  serve --usb.*  record --usb.*  demo \\[--report.*exit code 0 on success")
+  add_test(NAME cli_command_help COMMAND turnstyle_cli analyze --help)
+  set_tests_properties(cli_command_help PROPERTIES PASS_REGULAR_EXPRESSION "  analyze MESH \\[--outline\\].*  analyze MESH --salient"
+    FAIL_REGULAR_EXPRESSION "train MANIFEST|unknown option")
+  cli_expect_error(cli_unknown_command_help 2 "unknown command 'frobnicate' \\(see turnstyle --help\\)" frobnicate --help)
+  # outline --samples is honoured (the SVG path has 2 × N points) and range-checked.
+  add_test(NAME cli_outline_samples COMMAND sh -c "\"$0\" outline synth:pawn --samples 7 --svg \"$1\" && grep -o ' L' \"$1\" | wc -l"
+    $<TARGET_FILE:turnstyle_cli> ${CMAKE_CURRENT_BINARY_DIR}/outline_samples.svg)
+  set_tests_properties(cli_outline_samples PROPERTIES PASS_REGULAR_EXPRESSION "wrote 1 outline\\(s\\) to [^\n]*\n13\n$")
+  cli_expect_error(cli_outline_samples_refused 2 "--samples needs a count 2..65536 \\(see turnstyle --help\\)"
+    outline synth:pawn --samples 1 --svg ${CMAKE_CURRENT_BINARY_DIR}/unused.svg)
   add_test(NAME cli_info_builtin COMMAND turnstyle_cli info synth:genus2 --json)
   set_tests_properties(cli_info_builtin PROPERTIES PASS_REGULAR_EXPRESSION "\"genus\": 2")
-  add_test(NAME cli_info_missing_file COMMAND turnstyle_cli info /nonexistent/file.glb)
-  set_tests_properties(cli_info_missing_file PROPERTIES WILL_FAIL TRUE)
+  cli_expect_error(cli_info_missing_file 1 "not_found: '/nonexistent/file.glb' is not a readable file" info /nonexistent/file.glb)
   add_test(NAME cli_analyze_reeb COMMAND turnstyle_cli analyze synth:genus2 --reeb --t 0.5 --json)
   set_tests_properties(cli_analyze_reeb PROPERTIES PASS_REGULAR_EXPRESSION "\"loops\": 2")
   # Single-precision eigenvectors: the same Reeb graph, and the JSON says which precision.
@@ -120,14 +141,13 @@ if(TARGET turnstyle_cli)
   set_target_properties(c_api_replay PROPERTIES LINKER_LANGUAGE CXX)
   set(c_api_dir ${CMAKE_CURRENT_BINARY_DIR}/c_api)
   add_test(NAME c_api_recording
-    COMMAND sh -c "rm -rf \"$1\" && \"$0\" synth shapes -o \"$1\" && \"$0\" record --simulate \"$1\"/*.glb -o \"$1\"/session.journal"
+    COMMAND sh -c "rm -rf \"$1\" && \"$0\" synth shapes -o \"$1\" && cd \"$1\" && \"$0\" record --simulate icosphere.glb torus.glb bent_tube.glb -o session.journal"
             $<TARGET_FILE:turnstyle_cli> ${c_api_dir})
   set_tests_properties(c_api_recording PROPERTIES FIXTURES_SETUP c_api_recording)
   add_test(NAME c_api_replay COMMAND c_api_replay ${c_api_dir}/session.journal WORKING_DIRECTORY ${c_api_dir})
   set_tests_properties(c_api_replay PROPERTIES FIXTURES_REQUIRED c_api_recording
     PASS_REGULAR_EXPRESSION "missing scanner: [a-z_]+: USB.*[1-9][0-9]* results by callback \\([0-9]+ errors\\), [1-9][0-9]* by polling")
-  add_test(NAME cli_unknown_command COMMAND turnstyle_cli frobnicate)
-  set_tests_properties(cli_unknown_command PROPERTIES WILL_FAIL TRUE)
+  cli_expect_error(cli_unknown_command 2 "unknown command 'frobnicate' \\(see turnstyle --help\\)" frobnicate)
   # The main job (quick variant: 5 chess sets, 300 descriptor base points), then its report
   # opened in headless Chromium.
   add_test(NAME cli_demo COMMAND turnstyle_cli demo --quick --quiet --report ${CMAKE_CURRENT_BINARY_DIR}/demo-report)
@@ -145,9 +165,9 @@ endif()
 # The style/function commands end to end (synth chess → train → classify/sort/replace).
 if(TARGET turnstyle_cli)
   turnstyle_check_test_names(tools/test_cli_style.cpp)
-  add_executable(test_cli_style tools/test_cli_style.cpp support/doctest_main.cpp)
+  add_executable(test_cli_style tools/test_cli_style.cpp)
   find_package(nlohmann_json 3.9 REQUIRED)
-  target_link_libraries(test_cli_style PRIVATE doctest::doctest nlohmann_json::nlohmann_json turnstyle_bridge turnstyle_flags)
+  target_link_libraries(test_cli_style PRIVATE turnstyle_doctest_main nlohmann_json::nlohmann_json turnstyle_bridge turnstyle_flags)
   target_compile_definitions(test_cli_style PRIVATE TURNSTYLE_CLI_PATH="$<TARGET_FILE:turnstyle_cli>")
   add_dependencies(test_cli_style turnstyle_cli)
   doctest_discover_tests(test_cli_style TEST_PREFIX "test_cli_style:")

@@ -21,4 +21,6 @@ add_executable(turnstyle_cli
 set_target_properties(turnstyle_cli PROPERTIES OUTPUT_NAME turnstyle)
 target_link_libraries(turnstyle_cli PRIVATE turnstyle_bridge turnstyle_io turnstyle nlohmann_json::nlohmann_json turnstyle_flags)
 install(TARGETS turnstyle_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-add_subdirectory(bench)
+if(TURNSTYLE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -4,7 +4,7 @@
 # --bench adds the benchmarks' peers (SciPy, threadpoolctl); CI does not need them.
 set -euo pipefail
 packages=(
-  build-essential cmake pkg-config git python3
+  build-essential cmake ninja-build pkg-config git python3
   libeigen3-dev libspectra-dev libdraco-dev libtinygltf-dev nlohmann-json3-dev
   libusb-1.0-0-dev doctest-dev
   umockdev libumockdev-dev         # the libusb transport tested against an emulated scanner

@@ -3,7 +3,7 @@
 #    malformed corpus and the committed regressions/NAME/ inputs;
 #  - with TURNSTYLE_BUILD_FUZZERS=ON and clang, as a libFuzzer binary NAME (see .ci/run).
 set(FUZZ_TARGETS fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats)
-set(FUZZ_SEEDS ${PROJECT_SOURCE_DIR}/tests/fixtures ${PROJECT_SOURCE_DIR}/tests/malformed)
+set(FUZZ_SEEDS ${PROJECT_SOURCE_DIR}/tests/fixtures ${PROJECT_SOURCE_DIR}/tests/malformed)  # fixtures/ holds google/draco's files
 
 if(TARGET turnstyle_bridge)
   list(APPEND FUZZ_TARGETS fuzz_frames fuzz_journal fuzz_usb_stream)
@@ -25,11 +25,11 @@ foreach(t IN LISTS FUZZ_TARGETS)
   target_link_libraries(${t}_replay PRIVATE ${libs})
   target_include_directories(${t}_replay SYSTEM PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/fdp)
   add_test(NAME ${t}_replay COMMAND ${t}_replay ${FUZZ_SEEDS} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t}
-           ${TURNSTYLE_SHARED_DATA}/draco)
+           ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
   set_tests_properties(${t}_replay PROPERTIES ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1")
   if(TURNSTYLE_BUILD_FUZZERS)
     add_executable(${t} ${t}.cpp)
-    target_link_libraries(${t} PRIVATE ${libs})
+    target_link_libraries(${t} PRIVATE ${libs} turnstyle_fuzz_coverage)
     target_compile_options(${t} PRIVATE -fsanitize=fuzzer)
     target_link_options(${t} PRIVATE -fsanitize=fuzzer)
   endif()

@@ -48,7 +48,8 @@ void check_same_topology(const Mesh& original, const Mesh& decoded) {
 }  // namespace
 
 TEST_CASE("exact round trips: PLY (binary and ASCII), OBJ, OFF keep every bit") {
-  for (const auto& [name, mesh] : meshes()) {
+  for (const auto& [name_binding, mesh] : meshes()) {
+    const auto name = name_binding;  // clang 14 cannot capture a structured binding (CAPTURE is a lambda)
     CAPTURE(name);
     io::WriteOptions ascii;
     ascii.ply_ascii = true;
@@ -67,7 +68,8 @@ TEST_CASE("exact round trips: PLY (binary and ASCII), OBJ, OFF keep every bit") 
 }
 
 TEST_CASE("GLB and STL round trips keep positions to float precision") {
-  for (const auto& [name, mesh] : meshes()) {
+  for (const auto& [name_binding, mesh] : meshes()) {
+    const auto name = name_binding;  // clang 14 cannot capture a structured binding (CAPTURE is a lambda)
     CAPTURE(name);
     auto glb = io::encode_glb(mesh);
     REQUIRE(glb.ok());
@@ -93,7 +95,8 @@ TEST_CASE("GLB and STL round trips keep positions to float precision") {
 }
 
 TEST_CASE("Draco round trips (raw edgebreaker, raw sequential, Draco GLB) stay within quantization tolerance") {
-  for (const auto& [name, mesh] : meshes()) {
+  for (const auto& [name_binding, mesh] : meshes()) {
+    const auto name = name_binding;  // clang 14 cannot capture a structured binding (CAPTURE is a lambda)
     CAPTURE(name);
     const double tolerance = bounding_box(mesh).diagonal() / (1 << 14);
     for (int variant = 0; variant < 3; ++variant) {

@@ -65,11 +65,17 @@ TEST_CASE("normalized ADF integrates to one — HKS and heat-kernel rows agree w
   CHECK(hks(5, 0) - (*adf)(5) == doctest::Approx(1.0 / M->diagonal().sum()).epsilon(0.02));
   CHECK_FALSE(heat_kernel_row(*basis, -1, 1.0).ok());
   CHECK_FALSE(auto_diffusion(*basis, 0.0).ok());
-  // A basis too short for the truncation rule is an error, not a silently short sum.
+  // A basis too short for the truncation rule is an error, not a silently short sum: the
+  // first three pairs (complete up to the third eigenvalue) at the t the full basis answers.
   Eigenbasis short_basis = *basis;
   short_basis.values.conservativeResize(3);
   short_basis.vectors.conservativeResize(Eigen::NoChange, 3);
-  CHECK(auto_diffusion(short_basis, 0.01).status().code() == ErrorCode::kInvalidArgument);
+  short_basis.complete_below = short_basis.values(2);
+  const auto too_short = auto_diffusion(short_basis, 0.25);
+  CHECK(too_short.status().code() == ErrorCode::kInvalidArgument);
+  CHECK(too_short.status().message().find("needs λ up to") != std::string::npos);
+  CHECK(normalized_auto_diffusion(short_basis, 0.25).status().code() == ErrorCode::kInvalidArgument);
+  CHECK(normalized_auto_diffusion(*basis, 0.25).ok());
 }
 
 TEST_CASE("ADF, HKS and heat-kernel rows from a single-precision basis agree with the double one") {

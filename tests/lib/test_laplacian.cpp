@@ -20,7 +20,8 @@ std::vector<std::pair<const char*, Mesh>> test_meshes() {
 }  // namespace
 
 TEST_CASE("cotan L is symmetric, positive semi-definite and annihilates constants on every test mesh") {
-  for (const auto& [name, mesh] : test_meshes()) {
+  for (const auto& [name_binding, mesh] : test_meshes()) {
+    const auto name = name_binding;  // clang 14 cannot capture a structured binding (CAPTURE is a lambda)
     CAPTURE(name);
     auto L = cotan_laplacian(mesh);
     REQUIRE(L.ok());

@@ -7,6 +7,7 @@
 #include <doctest/doctest.h>
 
 #include "turnstyle/model.h"
+#include "turnstyle/parallel.h"
 #include "turnstyle/processor.h"
 #include "turnstyle/synthetic.h"
 
@@ -49,14 +50,32 @@ FeatureOptions quick_features() {
 const char* kStyles[] = {"plain", "heavy", "wide"};
 const char* kFunctions[] = {"pawn", "bishop", "rook"};
 
+/// Features of toy_piece(s, f) for every style and function, on two threads: the training
+/// scans (seed 1 + 3s + f, 48 segments) or their rescans (seed 100 + 3s + f, 44 segments:
+/// another tessellation, noise and pose), in the order 3s + f. Computed once per test run
+/// (features are a pure function of the mesh), since every case below trains on the same shapes.
+const std::vector<ShapeFeatures>& toy_features(bool rescans) {
+  static const auto compute = [](bool rescan) {
+    const Processor p(quick_features());
+    std::vector<ShapeFeatures> out(9);
+    const Status st = parallel_for(9, 2, [&](std::size_t i) -> Status {
+      const int s = static_cast<int>(i) / 3, f = static_cast<int>(i) % 3;
+      TS_ASSIGN_OR_RETURN(out[i], p.features(toy_piece(s, f, rescan ? 44 : 48, 2e-3, (rescan ? 100 : 1) + i)));
+      return Status();
+    });
+    REQUIRE_MESSAGE(st.ok(), st.message());
+    return out;
+  };
+  static const std::vector<ShapeFeatures> training = compute(false), rescanned = compute(true);
+  return rescans ? rescanned : training;
+}
+
 Model toy_model(MetricSet set) {
-  Processor p(quick_features());
   std::vector<TrainingShape> shapes;
   for (int s = 0; s < 3; ++s) {
     for (int f = 0; f < 3; ++f) {
-      auto features = p.features(toy_piece(s, f, 48, 2e-3, 1 + 3 * s + f));
-      REQUIRE(features.ok());
-      shapes.push_back({std::string(kStyles[s]) + "/" + kFunctions[f] + ".glb", kStyles[s], kFunctions[f], std::move(*features)});
+      shapes.push_back({std::string(kStyles[s]) + "/" + kFunctions[f] + ".glb", kStyles[s], kFunctions[f],
+                        toy_features(false)[static_cast<std::size_t>(3 * s + f)]});
     }
   }
   auto model = train_model(std::move(shapes), quick_features(), {.metrics = set, .threads = 2});
@@ -126,19 +145,28 @@ TEST_CASE("model: queries are labelled by style and function — save → load g
     CHECK(model.combined.rows() == 9);
     CHECK(model.weights.consistency_defined);
     CHECK((model.combined - model.combined.transpose()).cwiseAbs().maxCoeff() < 1e-12);
+    // The Processor with the model classifies a scan as classify() does its features.
     const auto shared = std::make_shared<const Model>(model);
     const Processor p(shared);
     CHECK(p.options() == quick_features());
+    auto processed = p.process(toy_piece(1, 2, 44, 2e-3, 100 + 5));
+    REQUIRE(processed.ok());
+    REQUIRE(processed->classification);
+    auto direct = classify(model, toy_features(true)[5]);
+    REQUIRE(direct.ok());
+    CHECK(processed->classification->style == direct->style);
+    CHECK(processed->classification->function == direct->function);
+    CHECK(processed->classification->likelihoods.style == direct->likelihoods.style);
     // Rescanned copies: another tessellation, noise and pose.
     int right_style = 0, right_function = 0, nearest_right = 0;
     for (int s = 0; s < 3; ++s) {
       for (int f = 0; f < 3; ++f) {
-        auto r = p.process(toy_piece(s, f, 44, 2e-3, 100 + 3 * s + f));
+        const ShapeFeatures& rescan = toy_features(true)[static_cast<std::size_t>(3 * s + f)];
+        auto r = classify(model, rescan);
         REQUIRE(r.ok());
-        REQUIRE(r->classification);
-        right_style += r->classification->style == s;
-        right_function += r->classification->function == f;
-        auto d = combined_distances(model, r->features);
+        right_style += r->style == s;
+        right_function += r->function == f;
+        auto d = combined_distances(model, rescan);
         REQUIRE(d.ok());
         Eigen::Index nearest = 0;
         d->minCoeff(&nearest);

@@ -6,6 +6,7 @@
 #include <doctest/doctest.h>
 
 #include "turnstyle/diffusion.h"
+#include "turnstyle/laplacian.h"
 #include "turnstyle/random.h"
 #include "turnstyle/reeb.h"
 #include "turnstyle/spectral.h"
@@ -130,19 +131,20 @@ TEST_CASE("reeb: closed surfaces of genus g have g loops, for heights and for th
       check_graph_invariants(m, f, *g);
     }
     if (genus == 2) {
-      auto basis = mesh_eigenbasis(m, {.k = 40});
+      // Every eigenpair the ADF at t = 0.5 needs (λ ≤ λ₁ ln(1/δ) / t), by inertia counts.
+      auto L = cotan_laplacian(m);
+      auto M = mass_matrix(m);
+      REQUIRE(L.ok());
+      REQUIRE(M.ok());
+      auto basis = adf_eigenbasis(L->L, *M, 0.5);
       REQUIRE(basis.ok());
       auto adf = auto_diffusion(*basis, 0.5);
-      if (adf.ok()) {
-        auto g = reeb_graph(m, *adf);
-        REQUIRE(g.ok());
-        CHECK(g->loops() == genus);
-        check_euler(*g, 2 - 2 * genus);
-        check_graph_invariants(m, *adf, *g);
-      } else {
-        // The ADF at t = 0.5 may need more eigenpairs than 40: compute them as it asks.
-        MESSAGE(adf.status().message());
-      }
+      REQUIRE(adf.ok());
+      auto g = reeb_graph(m, *adf);
+      REQUIRE(g.ok());
+      CHECK(g->loops() == genus);
+      check_euler(*g, 2 - 2 * genus);
+      check_graph_invariants(m, *adf, *g);
     }
   }
 }

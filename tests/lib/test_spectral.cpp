@@ -133,11 +133,18 @@ TEST_CASE("bad k, bad operators and corrupted files are errors, not exceptions")
   zero_mass.coeffRef(3, 3) = 0.0;
   opt.k = 5;
   CHECK(laplace_eigenpairs(o.L, zero_mass, opt).status().code() == ErrorCode::kDegenerateInput);
-  opt.max_iterations = 1;
-  opt.k = 40;
-  opt.tolerance = 1e-15;
-  auto nc = laplace_eigenpairs(o.L, o.M, opt);
-  if (!nc.ok()) CHECK(nc.status().message().find("converged") != std::string::npos);
+  // One restart of a minimal Krylov space cannot converge 40 pairs: an error that says so.
+  // The same request with the default restart budget converges, so the budget is what failed.
+  EigenOptions tight;
+  tight.k = 40;
+  tight.ncv = 41;
+  tight.max_iterations = 1;
+  auto nc = laplace_eigenpairs(o.L, o.M, tight);
+  REQUIRE_FALSE(nc.ok());
+  CHECK(nc.status().code() == ErrorCode::kNotConverged);
+  CHECK(nc.status().message().find("converged in 1 restarts") != std::string::npos);
+  tight.max_iterations = EigenOptions{}.max_iterations;
+  CHECK(laplace_eigenpairs(o.L, o.M, tight).ok());
 
   EigenOptions fine;
   fine.k = 10;

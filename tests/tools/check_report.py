@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
-"""Checks the demo's HTML report: every figure is an inline SVG with drawing elements, and a
-headless Chromium screenshot of the page is a real rendering (not blank). Usage:
-check_report.py REPORT_DIR SCREENSHOT.png"""
+"""Checks the demo's HTML report: every figure is an inline SVG with drawing elements; every
+table holds the numbers it should, consistent with each other (cells against their means,
+counts within their totals); the main job's results are within the bounds it has reached
+(BOUNDS: a regression fails here); and a headless Chromium screenshot of the page is a real
+rendering (not blank). Usage: check_report.py REPORT_DIR SCREENSHOT.png"""
 import re
 import shutil
 import struct
@@ -10,6 +12,13 @@ import sys
 import zlib
 
 EXPECTED_FIGURES = ["outlines", "heatmap", "weights-chess", "weights-teeth", "replacement", "reeb"]
+
+# Upper bounds of the mean mismatches per run (total, function, style) of `demo --quick`, per
+# sorting table, and lower bounds of the replacement hit rates: what the main job reaches today
+# (docs/results.md) with a margin for its random scans. Tighten them when the method improves.
+MISMATCH_BOUNDS = {"Table 7.3": (3.0, 1.0, 3.0), "Table 7.4": (3.0, 1.0, 3.0),
+                   "Table 7.11": (13.0, 10.0, 6.0), "Table 7.12": (13.0, 10.0, 6.0)}
+HIT_RATE_BOUNDS = {"average": 0.85, "weighted": 0.85, "best": 0.75}
 
 
 def fail(message):
@@ -55,6 +64,68 @@ def decode_png(data):
     return width, height, bpp, rows
 
 
+def section(html, heading):
+    """The HTML from the <h2> containing `heading` to the next <h2>."""
+    m = re.search(r"<h2>[^<]*%s[^<]*</h2>(.*?)(?=<h2>|</body>)" % re.escape(heading), html, re.S)
+    if not m:
+        fail("the report lacks " + heading)
+    return m.group(1)
+
+
+def check_mismatch_table(name, body):
+    """A sorting table: one row per training style, one a/b/c cell (total/function/style
+    mismatches) per training function, and their means below."""
+    rows = re.findall(r"<tr><th>[^<]+</th>((?:<td[^>]*>[^<]*</td>)+)</tr>", body)
+    cells = [re.findall(r"<td[^>]*>([^<]*)</td>", r) for r in rows]
+    if len(cells) < 2 or any(len(r) != 5 for r in cells):
+        fail("%s: expected a row of 5 cells per training set, got %s" % (name, [len(r) for r in cells]))
+    triples = []
+    for text in (c for r in cells for c in r):
+        m = re.fullmatch(r"(\d+)/(\d+)/(\d+)", text)
+        if not m:
+            fail("%s: cell '%s' is not total/function/style" % (name, text))
+        total, function, style = map(int, m.groups())
+        # A piece is mismatched when its function or its style is wrong (or both).
+        if not (max(function, style) <= total <= function + style):
+            fail("%s: cell %s is inconsistent" % (name, text))
+        triples.append((total, function, style))
+    m = re.search(r"mean mismatches per run: <b>([0-9.]+) total / ([0-9.]+) function / ([0-9.]+) style</b>", body)
+    if not m:
+        fail("%s: the mean mismatches are missing" % name)
+    means = tuple(float(x) for x in m.groups())
+    for k, label in enumerate(["total", "function", "style"]):
+        computed = sum(t[k] for t in triples) / len(triples)
+        if abs(computed - means[k]) > 0.051:
+            fail("%s: mean %s %.1f does not match its cells (%.2f)" % (name, label, means[k], computed))
+        if means[k] > MISMATCH_BOUNDS[name][k]:
+            fail("%s: mean %s mismatches %.1f above the bound %.1f" % (name, label, means[k], MISMATCH_BOUNDS[name][k]))
+    return means
+
+
+def check_tables(html):
+    for name in MISMATCH_BOUNDS:
+        check_mismatch_table(name, section(html, "(%s)" % name))
+    tcf = section(html, "(Table 7.10)")
+    m = re.search(r"consistency-weighted ([0-9]+\.?[0-9]*), equal weights ([0-9]+\.?[0-9]*)", tcf)
+    if not m:
+        fail("Table 7.10: the TCF of the learned and of equal weights is missing")
+    learned, equal = float(m.group(1)), float(m.group(2))
+    # Consistency learning minimizes the TCF: its weights must not do worse than equal ones.
+    if not (0 < learned <= equal):
+        fail("Table 7.10: learned weights give TCF %.2f, equal weights %.2f" % (learned, equal))
+    subsets = re.findall(r"<tr><td>([A-Fa-f]+)</td><td>([0-9.]+)</td></tr>", tcf)
+    if len(subsets) < 5 or any(float(v) <= 0 for _, v in subsets):
+        fail("Table 7.10: expected positive TCF values for at least 5 training subsets, got %s" % subsets)
+    hits = dict((k, (int(a), int(b))) for k, a, b in
+                re.findall(r"<tr><td>([a-z]+)</td><td>(\d+) / (\d+)</td></tr>", section(html, "Replacing a missing tooth")))
+    for strategy, bound in HIT_RATE_BOUNDS.items():
+        if strategy not in hits:
+            fail("replacement: no hit count for strategy '%s'" % strategy)
+        got, queries = hits[strategy]
+        if queries == 0 or got > queries or got < bound * queries:
+            fail("replacement: %s strategy %d / %d hits, bound %.0f %%" % (strategy, got, queries, 100 * bound))
+
+
 def main():
     report_dir, screenshot = sys.argv[1], sys.argv[2]
     html = open(report_dir + "/index.html", encoding="utf-8").read()
@@ -65,9 +136,7 @@ def main():
         shapes = len(re.findall(r"<(polygon|rect|polyline|path|circle)\b", m.group(1)))
         if shapes < 5:
             fail("figure '%s' has %d drawing elements" % (figure, shapes))
-    for table in ["Table 7.3", "Table 7.4", "Table 7.11", "Table 7.12", "Table 7.10"]:
-        if table not in html:
-            fail("the report lacks " + table)
+    check_tables(html)
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     if not browser:
         fail("chromium is not installed (tools/bootstrap.sh installs it)")
