@@ -31,8 +31,8 @@ target_compile_options(turnstyle_flags INTERFACE -Wall -Wextra -Wpedantic
   # g++ 12 reports false -Wrestrict positives inside std::string concatenation (GCC PR 105329).
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
 # libFuzzer's coverage instrumentation for the code the fuzz targets reach: the parsers and the
-# bridge (turnstyle_io, turnstyle_bridge, the targets) and the two core units they call (CRCs,
-# byte readers; lib/CMakeLists.txt). Not the numeric core: the same tree runs the unit suites
+# bridge (turnstyle_io, turnstyle_bridge, the targets) and the core units they call (CRCs, byte
+# readers, Mesh, Status, validation; lib/CMakeLists.txt). Not the numeric core: the same tree runs the unit suites
 # under the sanitizers, and edge counters plus comparison tracing in Eigen loops would slow
 # them about threefold for edges no parser reaches. The fuzz targets add -fsanitize=fuzzer.
 add_library(turnstyle_fuzz_coverage INTERFACE)

@@ -50,8 +50,10 @@ else()
 endif()
 target_compile_definitions(turnstyle PRIVATE TURNSTYLE_VERSION_STRING="${PROJECT_VERSION}")
 if(TURNSTYLE_BUILD_FUZZERS)
-  # The core units the parsers call (CMakeLists.txt: turnstyle_fuzz_coverage).
-  set_source_files_properties(src/checksum.cpp src/bytes.cpp PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+  # The core units the parsers and the bridge call (CMakeLists.txt: turnstyle_fuzz_coverage; the
+  # fuzz targets link no other core code they execute — `nm` on them lists the rest as unreached).
+  set_source_files_properties(src/bytes.cpp src/checksum.cpp src/mesh.cpp src/status.cpp src/validate.cpp
+    PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
 endif()
 # Sanitizer link flags must reach consumers of the static library inside this build.
 if(TURNSTYLE_SANITIZE)

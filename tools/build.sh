@@ -57,18 +57,20 @@ launcher=()
 if command -v ccache >/dev/null && [ "${TURNSTYLE_CCACHE:-1}" != 0 ]; then
   launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 fi
-configure() {  # configure DIR [cmake args...]
-  local dir=$1; shift
+configure_project() {  # configure_project SOURCE_DIR BUILD_DIR [cmake args...]
+  local src=$1 dir=$2; shift 2
   # shellcheck disable=SC2046
-  cmake -S . -B "$dir" $(generator_for "$dir") "${launcher[@]}" "$@" >/dev/null
+  cmake -S "$src" -B "$dir" $(generator_for "$dir") "${launcher[@]}" "$@" >/dev/null
 }
+configure() { configure_project . "$@"; }  # configure BUILD_DIR [cmake args...]: this project
 build() {  # build DIR [targets...]
   local dir=$1; shift
   if [ $# -gt 0 ]; then cmake --build "$dir" -j "$jobs" --target "$@"; else cmake --build "$dir" -j "$jobs"; fi
 }
 
 # Sanitizer trees: clang (about half g++'s compile time on our Eigen-heavy units under the
-# sanitizers), line tables only, -O2 (-O1 builds 30 % faster but runs the suites ~3× slower: docs/benchmarks.md).
+# sanitizers), line tables only, -O2 (docs/benchmarks.md: -O1 with coverage on everything built
+# no faster and ran the suites 2.5× slower).
 sanitizer_flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
                  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DTURNSTYLE_BUILD_BENCH=OFF)
 
@@ -116,7 +118,7 @@ case "$mode" in
     stage "install + find_package consumer" 60
     rm -rf build/stage build-consumer
     cmake --install build --prefix build/stage >/dev/null
-    configure build-consumer -DCMAKE_PREFIX_PATH="$PWD/build/stage"
+    configure_project tests/consumer build-consumer -DCMAKE_PREFIX_PATH="$PWD/build/stage"
     cmake --build build-consumer -j "$jobs"
     ./build-consumer/consumer
     # The C example against the installed library, on the recording the release tests made.
