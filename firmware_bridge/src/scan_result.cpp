@@ -64,7 +64,8 @@ std::string scan_result_json(const JournalRecord& scan, const Processor& process
       return i >= 0 && static_cast<std::size_t>(i) < names.size() ? names[static_cast<std::size_t>(i)] : std::string();
     };
     out += ",\"style\":" + json_quote(name(model->style_names, c.style)) + ",\"function\":" +
-           json_quote(name(model->function_names, c.function));
+           json_quote(name(model->function_names, c.function)) + ",\"style_by\":\"" + label_source(c.likelihoods.style_by_neighbour) +
+           "\",\"function_by\":\"" + label_source(c.likelihoods.function_by_neighbour) + "\"";
   }
   return out + "}";
 }

@@ -206,6 +206,7 @@ Result<Classification> classify(const Model& model, const ShapeFeatures& query) 
   };
   c.style = best(c.likelihoods.style, c.likelihoods.style_determined);
   c.function = best(c.likelihoods.function, c.likelihoods.function_determined);
+  if (c.style < 0 || c.function < 0) return Status(ErrorCode::kInvalidArgument, "classify: the model has no labelled shapes");
   return c;
 }
 

@@ -83,9 +83,9 @@ class Sorter {
 
   /// Assigns `queries` to distinct labels of `pool` with cost −(wf·l_f + ws·l_s), honouring
   /// what is known of each query. Writes labels (unassigned queries keep their known part)
-  /// and, if given, costs.
+  /// and, if given, the result's costs and fallback flags.
   Status assign(const std::vector<int>& queries, const std::vector<Likelihoods>& lik, const std::vector<ShapeLabel>& pool,
-                double wf, double ws, std::vector<ShapeLabel>& labels, std::vector<double>* costs = nullptr) const {
+                double wf, double ws, std::vector<ShapeLabel>& labels, SortResult* result = nullptr) const {
     const auto rows = static_cast<Eigen::Index>(queries.size()), cols = static_cast<Eigen::Index>(pool.size());
     Eigen::MatrixXd cost(rows, cols);
     Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> allowed(rows, cols);
@@ -111,7 +111,11 @@ class Sorter {
       const int c = a.column_of_row[static_cast<std::size_t>(r)];
       const bool ok = c >= 0 && allowed(r, c);
       labels[q] = ok ? pool[static_cast<std::size_t>(c)] : known_[q];
-      if (costs != nullptr) (*costs)[q] = ok ? cost(r, c) : 0.0;
+      if (result != nullptr) {
+        result->cost[q] = ok ? cost(r, c) : 0.0;
+        result->style_by_neighbour[q] = known_[q].style < 0 && lik[static_cast<std::size_t>(r)].style_by_neighbour;
+        result->function_by_neighbour[q] = known_[q].function < 0 && lik[static_cast<std::size_t>(r)].function_by_neighbour;
+      }
     }
     return Status();
   }
@@ -209,8 +213,17 @@ class Sorter {
     SortResult result;
     result.labels = known_;
     result.cost.assign(static_cast<std::size_t>(n), 0.0);
+    result.style_by_neighbour.assign(static_cast<std::size_t>(n), false);
+    result.function_by_neighbour.assign(static_cast<std::size_t>(n), false);
     TS_ASSIGN_OR_RETURN(std::vector<Likelihoods> lik, likelihoods(queries, training, result.labels));
-    TS_RETURN_IF_ERROR(assign(queries, lik, pool, options_.function_weight, options_.style_weight, result.labels, &result.cost));
+    TS_RETURN_IF_ERROR(assign(queries, lik, pool, options_.function_weight, options_.style_weight, result.labels, &result));
+    const auto unplaced = std::count_if(queries.begin(), queries.end(), [&](int q) { return !result.labels[static_cast<std::size_t>(q)].complete(); });
+    if (unplaced > 0) {
+      return Status(ErrorCode::kInvalidArgument,
+                    "sorting: " + std::to_string(unplaced) + " of " + std::to_string(queries.size()) + " shapes cannot get a label: " +
+                        std::to_string(pool.size()) + " of the " + std::to_string(styles_) + " styles × " + std::to_string(functions_) +
+                        " functions are free (carried by no training shape), and each shape needs a free one that fits what is known of it");
+    }
     result.steps = 1;
     if (!options_.multistep) return result;
 
@@ -236,7 +249,7 @@ class Sorter {
       pool_left.erase(std::find(pool_left.begin(), pool_left.end(), result.labels[static_cast<std::size_t>(best)]));
       result.added.push_back(best);
       TS_ASSIGN_OR_RETURN(lik, likelihoods(queries, training, result.labels));
-      TS_RETURN_IF_ERROR(assign(queries, lik, pool_left, options_.function_weight, options_.style_weight, result.labels, &result.cost));
+      TS_RETURN_IF_ERROR(assign(queries, lik, pool_left, options_.function_weight, options_.style_weight, result.labels, &result));
       ++result.steps;
     }
     return result;

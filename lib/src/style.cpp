@@ -73,6 +73,24 @@ void side_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& d, std::span<cons
   }
 }
 
+/// The fallback of label_likelihoods for a side §7.2.1 leaves undetermined: −(distance to the
+/// nearest training shape carrying the label).
+void nearest_neighbour_scores(const Eigen::Ref<const Eigen::VectorXd>& d, std::span<const ShapeLabel> training, int targets,
+                              bool target_is_style, Eigen::VectorXd& out, std::vector<bool>& determined) {
+  Eigen::VectorXd nearest = Eigen::VectorXd::Constant(targets, std::numeric_limits<double>::infinity());
+  for (std::size_t t = 0; t < training.size(); ++t) {
+    const int j = target_is_style ? training[t].style : training[t].function;
+    if (j >= 0) nearest(j) = std::min(nearest(j), d(static_cast<Eigen::Index>(t)));
+  }
+  for (int j = 0; j < targets; ++j) {
+    const bool carried = std::isfinite(nearest(j));
+    out(j) = carried ? -nearest(j) : 0.0;
+    determined[static_cast<std::size_t>(j)] = carried;
+  }
+}
+
+bool none(const std::vector<bool>& flags) { return std::find(flags.begin(), flags.end(), true) == flags.end(); }
+
 }  // namespace
 
 Result<Likelihoods> label_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& distances, std::span<const ShapeLabel> training,
@@ -87,6 +105,14 @@ Result<Likelihoods> label_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& d
   Likelihoods l;
   side_likelihoods(distances, training, styles, functions, true, l.style, l.style_determined);
   side_likelihoods(distances, training, functions, styles, false, l.function, l.function_determined);
+  if (none(l.style_determined)) {
+    nearest_neighbour_scores(distances, training, styles, true, l.style, l.style_determined);
+    l.style_by_neighbour = !none(l.style_determined);
+  }
+  if (none(l.function_determined)) {
+    nearest_neighbour_scores(distances, training, functions, false, l.function, l.function_determined);
+    l.function_by_neighbour = !none(l.function_determined);
+  }
   return l;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <string>
 #include <vector>
 
 #include <doctest/doctest.h>
@@ -108,14 +109,41 @@ TEST_CASE("likelihoods: the toy matrix of Figure 7.1 — nearest neighbour picks
 }
 
 TEST_CASE("likelihoods: zero and undetermined where the training set cannot say") {
-  const std::vector<ShapeLabel> training = {{0, 0}, {0, 1}};  // one style only
-  auto l = label_likelihoods(Eigen::Vector2d(1.0, 2.0), training, 2, 2);
+  // Styles 0 and 1 are told apart within function 0; no training shape has style 2.
+  const std::vector<ShapeLabel> training = {{0, 0}, {1, 0}, {0, 1}};
+  auto l = label_likelihoods(Eigen::Vector3d(1.0, 2.0, 1.5), training, 3, 2);
   REQUIRE(l.ok());
-  CHECK_FALSE(l->style_determined[0]);
-  CHECK_FALSE(l->style_determined[1]);
-  CHECK(l->style.isZero());
-  CHECK(l->function_determined[0]);  // functions are told apart within style 0
-  CHECK(l->function(0) > l->function(1));
+  CHECK(l->style_determined[0]);
+  CHECK(l->style_determined[1]);
+  CHECK_FALSE(l->style_determined[2]);
+  CHECK(l->style(2) == 0.0);
+  CHECK(l->style(0) > l->style(1));
+  CHECK_FALSE(l->style_by_neighbour);
+  CHECK_FALSE(l->function_by_neighbour);
+}
+
+TEST_CASE("likelihoods: where §7.2.1 determines no label of a side, the nearest neighbour's distance scores it") {
+  // One training style: the styles cannot be told apart by §7.2.1, the functions can.
+  const std::vector<ShapeLabel> one_style = {{0, 0}, {0, 1}, {0, 2}};
+  auto l = label_likelihoods(Eigen::Vector3d(0.3, 0.1, 0.5), one_style, 2, 3);
+  REQUIRE(l.ok());
+  CHECK(l->style_by_neighbour);
+  CHECK(l->style_determined[0]);
+  CHECK_FALSE(l->style_determined[1]);  // no training shape carries style 1
+  CHECK(l->style(0) == doctest::Approx(-0.1));
+  CHECK_FALSE(l->function_by_neighbour);
+  // Style 0's partials for function 1: 0.3 − 0.1 and 0.5 − 0.1 → (mean + min) = 0.5, one group → 2 · 0.5.
+  CHECK(l->function(1) == doctest::Approx(1.0));
+  CHECK(argmax(l->function) == 1);
+  // One shape per style and function: neither side is defined; both fall back.
+  const std::vector<ShapeLabel> diagonal = {{0, 0}, {1, 1}};
+  auto both = label_likelihoods(Eigen::Vector2d(0.7, 0.2), diagonal, 2, 2);
+  REQUIRE(both.ok());
+  CHECK(both->style_by_neighbour);
+  CHECK(both->function_by_neighbour);
+  CHECK(argmax(both->style) == 1);
+  CHECK(argmax(both->function) == 1);
+  CHECK(both->function(0) == doctest::Approx(-0.7));
 }
 
 TEST_CASE("likelihoods: Lemma 7.2 — random metrics with the diagonal property always yield the true labels") {
@@ -243,6 +271,32 @@ TEST_CASE("sorting: a known function restricts the labels a query may get — ba
   CHECK(sort_shapes(bad, known, 3, 3).status().code() == ErrorCode::kInvalidArgument);
   known[0] = {5, 0};
   CHECK(sort_shapes(d, known, 3, 3).status().code() == ErrorCode::kInvalidArgument);
+}
+
+TEST_CASE("sorting: a new style sorted into a one-style training set's functions — a batch with no free label is refused") {
+  Rng rng(5);
+  const int styles = 2, functions = 4;
+  const Eigen::MatrixXd d = diagonal_property_metric(styles, functions, rng);
+  const std::vector<ShapeLabel> truth = grid_labels(styles, functions);
+  // Training: style 0 whole; queries: style 1 with the style known, the functions not.
+  std::vector<ShapeLabel> known = truth;
+  for (int f = 0; f < functions; ++f) known[static_cast<std::size_t>(functions + f)] = {1, kUnknownLabel};
+  for (bool multistep : {false, true}) {
+    CAPTURE(multistep);
+    auto r = sort_shapes(d, known, styles, functions, {.multistep = multistep});
+    REQUIRE(r.ok());
+    CHECK(r->labels == truth);
+    for (int f = 0; f < functions; ++f) {
+      CHECK_FALSE(r->style_by_neighbour[static_cast<std::size_t>(functions + f)]);  // the style was given
+    }
+  }
+  // The same queries without their style: the training set has taken every label of its one
+  // style, and no query may be left without a label.
+  std::vector<ShapeLabel> unknown_style = known;
+  for (int f = 0; f < functions; ++f) unknown_style[static_cast<std::size_t>(functions + f)] = {};
+  auto refused = sort_shapes(d, unknown_style, 1, functions);
+  CHECK(refused.status().code() == ErrorCode::kInvalidArgument);
+  CHECK(refused.status().message().find("4 of 4 shapes cannot get a label") != std::string::npos);
 }
 
 TEST_CASE("diagonal cost: Definition 7.3 by hand") {

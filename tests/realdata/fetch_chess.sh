@@ -16,7 +16,8 @@ out=$(cd "$out" && pwd)
 debs=$(mktemp -d)
 trap 'rm -rf "$debs"' EXIT
 chmod 777 "$debs"  # apt-get download runs as _apt where it can
-(cd "$debs" && apt-get download dreamchess-data brutalchess >/dev/null)
+# Versions pinned: the bounds of the real-data CTests were measured on these (Debian 12).
+(cd "$debs" && apt-get download dreamchess-data=0.3.0-2 brutalchess=0.5.2+dfsg-8 >/dev/null)
 for d in "$debs"/*.deb; do dpkg -x "$d" "$debs/x"; done
 pieces="$debs/x/usr/share/games/dreamchess/pieces"
 models="$debs/x/usr/share/games/brutalchess/models"

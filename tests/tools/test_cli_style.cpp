@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -104,6 +105,50 @@ TEST_CASE("cli: train, classify, sort and replace on a synthetic chess dataset")
   REQUIRE(cj["results"].size() == 1);
   CHECK(cj["results"][0]["function"] == "king");
   CHECK(cj["results"][0]["function_likelihoods"].contains("king"));
+}
+
+TEST_CASE("cli: a one-style model — classify says the style is the nearest neighbour's, a new set is sorted into its functions, a batch with no free label is refused") {
+  const fs::path d = dataset();
+  std::string train = "path,style,function\n", new_set = "path,style,function\n", no_style = "path,style,function\n";
+  const std::vector<std::string> functions = {"pawn", "rook", "bishop", "queen", "king"};
+  for (const std::string& f : functions) {
+    train += "set01_" + f + ".glb,set01," + f + "\n";
+    new_set += "set03_" + f + ".glb,set03,\n";
+    no_style += "set03_" + f + ".glb,,\n";
+  }
+  write_text(d / "one_style.csv", train);
+  write_text(d / "new_set.csv", new_set);
+  write_text(d / "no_style.csv", no_style);
+  const std::string model = (d / "one_style.model").string();
+  REQUIRE(run("train " + (d / "one_style.csv").string() + " -o " + model + " --descriptors outline --quiet").code == 0);
+
+  Run c = run("classify --model " + model + " " + (d / "set03_king.glb").string() + " --quiet --json");
+  REQUIRE(c.code == 0);
+  const auto cj = nlohmann::json::parse(c.out)["results"][0];
+  CHECK(cj["style"] == "set01");
+  CHECK(cj["style_by"] == "nearest_neighbour");
+  CHECK(cj["function_by"] == "likelihood");
+  CHECK(cj["function"] == "king");
+
+  Run s = run("sort --model " + model + " " + (d / "new_set.csv").string() + " --quiet --json");
+  REQUIRE(s.code == 0);
+  const auto sj = nlohmann::json::parse(s.out);
+  REQUIRE(sj["assignments"].size() == functions.size());
+  std::set<std::string> given;
+  int right = 0;
+  for (const auto& a : sj["assignments"]) {
+    CHECK(a["style"] == "set03");
+    CHECK(a["style_by"] == "given");
+    CHECK(a["function_by"] == "likelihood");
+    given.insert(a["function"].get<std::string>());
+    right += a["path"].get<std::string>() == "set03_" + a["function"].get<std::string>() + ".glb";
+  }
+  CHECK(given.size() == functions.size());  // one of each function: the uniqueness constraint
+  CHECK(right >= 4);
+
+  Run refused = run("sort --model " + model + " " + (d / "no_style.csv").string() + " --quiet --json");
+  CHECK(refused.code == 2);
+  CHECK(refused.out.empty());
 }
 
 TEST_CASE("cli: replace ranks the styles of a full library — bad models and manifests are refused") {

@@ -34,9 +34,15 @@ int cmd_classify(const std::vector<std::string>& argv) {
     results.push_back({{"path", entries[i].path},
                        {"style", style},
                        {"function", function},
+                       {"style_by", label_source(c->likelihoods.style_by_neighbour)},
+                       {"function_by", label_source(c->likelihoods.function_by_neighbour)},
                        {"style_likelihoods", styles},
                        {"function_likelihoods", functions}});
-    if (!args->has("--json")) std::cout << entries[i].path << ": style " << (style.empty() ? "?" : style) << ", function " << (function.empty() ? "?" : function) << '\n';
+    auto by = [](bool neighbour) { return neighbour ? " (nearest neighbour)" : ""; };
+    if (!args->has("--json")) {
+      std::cout << entries[i].path << ": style " << style << by(c->likelihoods.style_by_neighbour) << ", function " << function
+                << by(c->likelihoods.function_by_neighbour) << '\n';
+    }
   }
   if (args->has("--json")) print_json({{"version", 1}, {"results", results}});
   return 0;

@@ -1,5 +1,5 @@
-// `turnstyle experiment chess --data DIR [--descriptors outline|3d|all] [--threads N]
-// [--quiet] [--json]`: the chess sorting protocol of §7.5.1 / §7.5.6.
+// `turnstyle experiment chess --data DIR [--descriptors outline|3d|all] [--weights all|training]
+// [--threads N] [--quiet] [--json]`: the chess sorting protocol of §7.5.1 / §7.5.6.
 #include "experiments.h"
 
 #include <cstdio>
@@ -12,25 +12,52 @@
 
 namespace turnstyle::cli {
 
+namespace {
+
+/// The training labels of run `r`: style r / functions complete, function r % functions complete.
+std::vector<ShapeLabel> run_training(const std::vector<ShapeLabel>& truth, RunMismatch& run, std::size_t r, int functions) {
+  run.style = static_cast<int>(r) / functions;
+  run.function = static_cast<int>(r) % functions;
+  std::vector<ShapeLabel> known = truth;
+  for (ShapeLabel& l : known) {
+    if (l.style != run.style && l.function != run.function) l = {};
+  }
+  return known;
+}
+
+Status count_mismatches(const Eigen::MatrixXd& distances, const std::vector<ShapeLabel>& known, const std::vector<ShapeLabel>& truth,
+                        int styles, int functions, bool multistep, RunMismatch& run) {
+  TS_ASSIGN_OR_RETURN(SortResult sorted, sort_shapes(distances, known, styles, functions, {.multistep = multistep}));
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const bool f = sorted.labels[i].function != truth[i].function, s = sorted.labels[i].style != truth[i].style;
+    run.function_wrong += f;
+    run.style_wrong += s;
+    run.total += f || s;
+  }
+  return Status();
+}
+
+}  // namespace
+
 Result<std::vector<RunMismatch>> chess_protocol(const Eigen::MatrixXd& distances, const std::vector<ShapeLabel>& truth, int styles,
                                                 int functions, bool multistep, unsigned threads) {
   std::vector<RunMismatch> runs(static_cast<std::size_t>(styles) * static_cast<std::size_t>(functions));
   TS_RETURN_IF_ERROR(parallel_for(runs.size(), threads, [&](std::size_t r) -> Status {
-    RunMismatch& run = runs[r];
-    run.style = static_cast<int>(r) / functions;
-    run.function = static_cast<int>(r) % functions;
-    std::vector<ShapeLabel> known = truth;
-    for (ShapeLabel& l : known) {
-      if (l.style != run.style && l.function != run.function) l = {};
-    }
-    TS_ASSIGN_OR_RETURN(SortResult sorted, sort_shapes(distances, known, styles, functions, {.multistep = multistep}));
-    for (std::size_t i = 0; i < truth.size(); ++i) {
-      const bool f = sorted.labels[i].function != truth[i].function, s = sorted.labels[i].style != truth[i].style;
-      run.function_wrong += f;
-      run.style_wrong += s;
-      run.total += f || s;
-    }
-    return Status();
+    const std::vector<ShapeLabel> known = run_training(truth, runs[r], r, functions);
+    return count_mismatches(distances, known, truth, styles, functions, multistep, runs[r]);
+  }));
+  return runs;
+}
+
+Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vector<Eigen::MatrixXd>& metrics,
+                                                                 const std::vector<ShapeLabel>& truth, int styles, int functions,
+                                                                 bool multistep, unsigned threads) {
+  std::vector<RunMismatch> runs(static_cast<std::size_t>(styles) * static_cast<std::size_t>(functions));
+  TS_RETURN_IF_ERROR(parallel_for(runs.size(), threads, [&](std::size_t r) -> Status {
+    const std::vector<ShapeLabel> known = run_training(truth, runs[r], r, functions);
+    TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(metrics, known, functions));
+    TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, combine_metrics(metrics, w));
+    return count_mismatches(d, known, truth, styles, functions, multistep, runs[r]);
   }));
   return runs;
 }
@@ -109,7 +136,7 @@ Result<std::vector<TrainingShape>> labelled_features(const std::string& manifest
 }
 
 Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, MetricSet metrics,
-                                         unsigned threads) {
+                                         unsigned threads, ChessWeights weights) {
   ChessExperiment e;
   TS_ASSIGN_OR_RETURN(e.model, train_model(std::move(shapes), features, {.metrics = metrics, .threads = threads}));
   const int styles = static_cast<int>(e.model.style_names.size()), functions = static_cast<int>(e.model.function_names.size());
@@ -117,21 +144,28 @@ Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, cons
     return Status(ErrorCode::kInvalidArgument, "the chess protocol needs every style × function exactly once (" + std::to_string(styles) + " × " +
                                                    std::to_string(functions) + " labels, " + std::to_string(e.model.size()) + " shapes)");
   }
-  TS_ASSIGN_OR_RETURN(e.single, chess_protocol(e.model.combined, e.model.labels, styles, functions, false, threads));
-  TS_ASSIGN_OR_RETURN(e.multistep, chess_protocol(e.model.combined, e.model.labels, styles, functions, true, threads));
+  if (weights == ChessWeights::kAllLabels) {
+    TS_ASSIGN_OR_RETURN(e.single, chess_protocol(e.model.combined, e.model.labels, styles, functions, false, threads));
+    TS_ASSIGN_OR_RETURN(e.multistep, chess_protocol(e.model.combined, e.model.labels, styles, functions, true, threads));
+    return e;
+  }
+  TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> per_metric, training_metrics(e.model, threads));
+  TS_ASSIGN_OR_RETURN(e.single, chess_protocol_training_weights(per_metric, e.model.labels, styles, functions, false, threads));
+  TS_ASSIGN_OR_RETURN(e.multistep, chess_protocol_training_weights(per_metric, e.model.labels, styles, functions, true, threads));
   return e;
 }
 
-Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet) {
+Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet,
+                                             ChessWeights weights) {
   FeatureOptions options;
   options.outline = metrics != MetricSet::kDescriptors;
   options.descriptors = metrics != MetricSet::kOutline;
   TS_ASSIGN_OR_RETURN(std::vector<TrainingShape> shapes, labelled_features(manifest, options, threads, quiet));
-  return chess_experiment(std::move(shapes), options, metrics, threads);
+  return chess_experiment(std::move(shapes), options, metrics, threads, weights);
 }
 
 int cmd_experiment(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--data", "--descriptors", "--threads"}, {"--quiet", "--json"});
+  auto args = parse_args(argv, {"--data", "--descriptors", "--threads", "--weights"}, {"--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1 || !args->value("--data")) return usage_error("experiment needs chess|teeth and --data DIR");
   auto threads = threads_flag(*args);
@@ -141,19 +175,35 @@ int cmd_experiment(const std::vector<std::string>& argv) {
   if (args->positional[0] != "chess") return usage_error("unknown experiment '" + args->positional[0] + "' (chess, teeth)");
   auto set = parse_metric_set(args->value("--descriptors").value_or("outline"));
   if (!set.ok()) return fail(set.status());
-  auto e = run_chess_experiment(manifest, *set, *threads, args->has("--quiet"));
+  const std::string weights_name = args->value("--weights").value_or("all");
+  if (weights_name != "all" && weights_name != "training") return usage_error("--weights is all or training, not '" + weights_name + "'");
+  const ChessWeights weights = weights_name == "all" ? ChessWeights::kAllLabels : ChessWeights::kTrainingLabels;
+  auto e = run_chess_experiment(manifest, *set, *threads, args->has("--quiet"), weights);
   if (!e.ok()) return fail(e.status());
   const auto& styles = e->model.style_names;
   const auto& functions = e->model.function_names;
   if (args->has("--json")) {
+    nlohmann::json shapes = nlohmann::json::array(), distances = nlohmann::json::array();
+    for (std::size_t i = 0; i < e->model.size(); ++i) {
+      const ShapeLabel& l = e->model.labels[i];
+      shapes.push_back({{"path", e->model.paths[i]},
+                        {"style", styles[static_cast<std::size_t>(l.style)]},
+                        {"function", functions[static_cast<std::size_t>(l.function)]}});
+      const auto row = e->model.combined.row(static_cast<Eigen::Index>(i));
+      distances.push_back(std::vector<double>(row.begin(), row.end()));
+    }
     print_json({{"version", 1},
                 {"experiment", "chess"},
                 {"descriptors", metric_set_name(*set)},
+                {"weights", weights_name},
+                {"shapes", shapes},
+                {"distances", distances},
                 {"single", mismatch_json(e->single, styles, functions)},
                 {"multistep", mismatch_json(e->multistep, styles, functions)}});
     return 0;
   }
-  std::cout << "chess sorting, descriptors: " << metric_set_name(*set) << ", " << e->model.size() << " pieces, "
+  std::cout << "chess sorting, descriptors: " << metric_set_name(*set) << ", consistency weights from "
+            << (weights == ChessWeights::kAllLabels ? "every label (§7.5.6)" : "each run's training labels") << ", " << e->model.size() << " pieces, "
             << e->single.size() << " runs (one training style and one training function each)\n\n"
             << "single-step assignment (Table 7.3 form)\n" << mismatch_table(e->single, styles, functions) << '\n'
             << "multi-step assignment (Table 7.4 form)\n" << mismatch_table(e->multistep, styles, functions);

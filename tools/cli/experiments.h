@@ -24,6 +24,17 @@ struct RunMismatch {
 Result<std::vector<RunMismatch>> chess_protocol(const Eigen::MatrixXd& distances, const std::vector<ShapeLabel>& truth, int styles,
                                                 int functions, bool multistep, unsigned threads);
 
+/// The same protocol with D_f learned in each run from that run's training labels alone (eq. 7.5
+/// on the known shapes; `metrics` are the per-metric matrices), so that no label of an unknown
+/// shape reaches the weights.
+Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vector<Eigen::MatrixXd>& metrics,
+                                                                 const std::vector<ShapeLabel>& truth, int styles, int functions,
+                                                                 bool multistep, unsigned threads);
+
+/// Where the chess experiment's consistency weights come from: every label (the thesis's
+/// §7.5.6) or each run's training labels.
+enum class ChessWeights { kAllLabels, kTrainingLabels };
+
 /// Mean of the three counts over runs.
 Eigen::Vector3d mean_mismatches(const std::vector<RunMismatch>& runs);
 
@@ -35,14 +46,16 @@ nlohmann::json mismatch_json(const std::vector<RunMismatch>& runs, const std::ve
                              const std::vector<std::string>& functions);
 
 /// The chess experiment on a dataset folder: features of every piece, a model over all of them
-/// (consistency weights learned with all labels known, as §7.5.6 does), then the protocol.
+/// (consistency weights learned with all labels known, as §7.5.6 does, or per run from its
+/// training labels), then the protocol.
 struct ChessExperiment {
   Model model;  ///< its `combined` is the D_f every run sorts with
   std::vector<RunMismatch> single, multistep;
 };
 Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, MetricSet metrics,
-                                         unsigned threads);
-Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet);
+                                         unsigned threads, ChessWeights weights = ChessWeights::kAllLabels);
+Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet,
+                                             ChessWeights weights = ChessWeights::kAllLabels);
 /// Labelled shapes with features of every manifest row (features as `options`).
 Result<std::vector<TrainingShape>> labelled_features(const std::string& manifest, const FeatureOptions& options, unsigned threads,
                                                      bool quiet);

@@ -76,9 +76,10 @@ constexpr Usage kUsages[] = {
         6 mouths × 2 sides (mirror images) × 10 tooth crowns; mouth F repeats D
         with another tessellation
 )"},
-    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all] [--json]
+    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all] [--weights all|training] [--json]
         the sorting protocol of §7.5.1: every choice of one training style and
-        one training function, single and multi-step assignment (Tables 7.3/7.4)
+        one training function, single and multi-step assignment (Tables 7.3/7.4);
+        consistency weights from every label (§7.5.6) or each run's training labels
 )"},
     {"experiment", R"(  experiment teeth --data DIR [--json]
         consistency weights and TCF, TCF per training subset (Table 7.10), and

@@ -2,6 +2,7 @@
 // labels under the uniqueness constraint (§7.2.2), the model's shapes as the training set.
 // A label given in the manifest restricts that shape; a row with both labels joins the
 // training set.
+#include <algorithm>
 #include <iostream>
 
 #include "cli.h"
@@ -18,29 +19,47 @@ int cmd_sort(const std::vector<std::string>& argv) {
   if (!model.ok()) return fail(model.status());
   auto entries = io::read_manifest(args->positional[0]);
   if (!entries.ok()) return fail(entries.status());
+  // A style the model does not know, named in the manifest, joins the label space (a new
+  // set or patient whose shapes are sorted into the model's functions).
+  std::vector<std::string> style_names = model->style_names;
   std::vector<ShapeLabel> labels = model->labels;
   for (const io::ManifestEntry& e : *entries) {
-    auto s = model->style_id(e.style);
+    int s = kUnknownLabel;
+    if (!e.style.empty()) {
+      const auto it = std::find(style_names.begin(), style_names.end(), e.style);
+      s = static_cast<int>(it - style_names.begin());
+      if (it == style_names.end()) style_names.push_back(e.style);
+    }
     auto f = model->function_id(e.function);
-    if (!s.ok()) return fail(s.status().with_context("manifest line " + std::to_string(e.line)));
     if (!f.ok()) return fail(f.status().with_context("manifest line " + std::to_string(e.line)));
-    labels.push_back({*s, *f});
+    labels.push_back({s, *f});
   }
   auto features = manifest_features(*entries, model->features, *threads, args->has("--quiet"));
   if (!features.ok()) return fail(features.status());
   auto d = combined_matrix(*model, *features, *threads);
   if (!d.ok()) return fail(d.status());
-  auto sorted = sort_shapes(*d, labels, static_cast<int>(model->style_names.size()), static_cast<int>(model->function_names.size()),
+  auto sorted = sort_shapes(*d, labels, static_cast<int>(style_names.size()), static_cast<int>(model->function_names.size()),
                             {.multistep = args->has("--multistep")});
   if (!sorted.ok()) return fail(sorted.status());
   nlohmann::json assignments = nlohmann::json::array();
   for (std::size_t i = 0; i < entries->size(); ++i) {
     const ShapeLabel& l = sorted->labels[model->size() + i];
-    const std::string style = l.style >= 0 ? model->style_names[static_cast<std::size_t>(l.style)] : "";
+    const std::string style = l.style >= 0 ? style_names[static_cast<std::size_t>(l.style)] : "";
     const std::string function = l.function >= 0 ? model->function_names[static_cast<std::size_t>(l.function)] : "";
     const double cost = sorted->cost[model->size() + i];
-    assignments.push_back({{"path", (*entries)[i].path}, {"style", style}, {"function", function}, {"cost", cost}});
-    if (!args->has("--json")) std::cout << (*entries)[i].path << ": style " << (style.empty() ? "?" : style) << ", function " << (function.empty() ? "?" : function) << "  (cost " << cost << ")\n";
+    const bool style_nn = sorted->style_by_neighbour[model->size() + i], function_nn = sorted->function_by_neighbour[model->size() + i];
+    const ShapeLabel& given = labels[model->size() + i];
+    assignments.push_back({{"path", (*entries)[i].path},
+                           {"style", style},
+                           {"function", function},
+                           {"cost", cost},
+                           {"style_by", given.style >= 0 ? "given" : label_source(style_nn)},
+                           {"function_by", given.function >= 0 ? "given" : label_source(function_nn)}});
+    auto by = [](bool neighbour) { return neighbour ? " (nearest neighbour)" : ""; };
+    if (!args->has("--json")) {
+      std::cout << (*entries)[i].path << ": style " << style << by(style_nn) << ", function " << function << by(function_nn)
+                << "  (cost " << cost << ")\n";
+    }
   }
   if (args->has("--json")) {
     print_json({{"version", 1}, {"multistep", args->has("--multistep")}, {"steps", sorted->steps}, {"assignments", assignments}});

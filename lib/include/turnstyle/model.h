@@ -73,7 +73,8 @@ Result<Eigen::VectorXd> combined_distances(const Model& model, const ShapeFeatur
 Result<Eigen::MatrixXd> combined_matrix(const Model& model, std::span<const ShapeFeatures> queries, unsigned threads = 0);
 
 /// Independent style/function labels of one query (§7.2.1): the most likely of each, from
-/// D_f to the model's shapes; kUnknownLabel where no likelihood is determined.
+/// D_f to the model's shapes, or the nearest neighbour's where the model cannot determine a
+/// likelihood (`likelihoods.*_by_neighbour`, see label_likelihoods).
 struct Classification {
   int style = kUnknownLabel, function = kUnknownLabel;
   Likelihoods likelihoods;

@@ -23,11 +23,17 @@ struct ShapeLabel {
 
 /// Likelihoods of one query shape (§7.2.1). style(j) = l^{s=j}(x), function(i) = l_{f=i}(x);
 /// 0 where the training set cannot say (no function with both a shape of style j and one of
-/// another style), which the `*_determined` flags record.
+/// another style), which the `*_determined` flags record. `*_by_neighbour`: §7.2.1 determined
+/// no label of that side, and its scores are the nearest-neighbour fallback instead.
 struct Likelihoods {
   Eigen::VectorXd style, function;
   std::vector<bool> style_determined, function_determined;
+  bool style_by_neighbour = false, function_by_neighbour = false;
 };
+
+/// How a label was reached, as the JSON outputs name it: "likelihood" (§7.2.1) or
+/// "nearest_neighbour" (the fallback of label_likelihoods).
+inline const char* label_source(bool by_neighbour) { return by_neighbour ? "nearest_neighbour" : "likelihood"; }
 
 /// Likelihoods of a query from its distances to the training shapes (`distances(t)` is
 /// d(x, training[t])). Within a function group i: partials d(x, S_i^k) − d(x, S_i^j) over the
@@ -35,6 +41,10 @@ struct Likelihoods {
 /// several training shapes carry (i, j), d(x, S_i^j) is the smallest of their distances.
 /// Training shapes without both labels are ignored. The function likelihood is the same with
 /// the roles of style and function exchanged.
+/// Fallback (ours, where §7.2.1 is undefined): when no label of one side is determined — one
+/// training style, one training function, or one shape per style — that side scores a label by
+/// −min d(x, t) over the training shapes t carrying it (nearest neighbour on the distances),
+/// determined for the labels some training shape carries, and sets `*_by_neighbour`.
 Result<Likelihoods> label_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& distances, std::span<const ShapeLabel> training,
                                       int styles, int functions);
 
@@ -61,12 +71,16 @@ struct SortResult {
   std::vector<double> cost;        ///< assignment cost of each query's label (0 for training)
   std::vector<int> added;          ///< multi-step: queries added to the training set, in order
   int steps = 0;                   ///< assignments solved in the multi-step loop
+  /// Per shape: its style / function came from the nearest-neighbour fallback of
+  /// label_likelihoods (false for training shapes and for a label part known beforehand).
+  std::vector<bool> style_by_neighbour, function_by_neighbour;
 };
 
 /// Sorts the queries among `labels` (n shapes, `distances` n × n symmetric) into distinct free
 /// (style, function) pairs: the labels not carried by a training shape. Costs are negated
 /// likelihoods l_{f=i}(x) + l^{s=j}(x) (§7.2.1); multi-step as §7.2.2.1 (see sort.cpp for the
-/// choices made where the thesis is terse).
+/// choices made where the thesis is terse). Error when some query cannot get a label: fewer
+/// free labels fit the queries than there are queries (never a query left without one).
 Result<SortResult> sort_shapes(const Eigen::MatrixXd& distances, std::span<const ShapeLabel> labels, int styles, int functions,
                                const SortOptions& options = {});
 
