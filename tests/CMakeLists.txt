@@ -159,10 +159,11 @@ if(TARGET turnstyle_cli)
               ${CMAKE_CURRENT_BINARY_DIR}/demo-report/screenshot.png)
     set_tests_properties(demo_report_in_chromium PROPERTIES FIXTURES_REQUIRED demo_report)
   endif()
-  # Real data (issue 18): chess pieces made by others (DreamChess, BrutalChess), fetched from
-  # Debian's archive by tests/realdata/fetch_chess.sh (nothing of them is committed), sorted by
-  # the thesis's protocol; fails when the mean mismatches rise above the levels reached
-  # (docs/results.md, "Real data"). The 3D experiment (~20 s release) runs unsanitized only.
+  # Real data (issue 18): chess pieces made by others (DreamChess, BrutalChess, POV-Ray's glass
+  # chess), fetched from Debian's archive by tests/realdata/fetch_chess.sh (nothing of them is
+  # committed), sorted by the thesis's protocol; fails when the mean mismatches rise above the
+  # levels reached (docs/results.md, "Real data"). The 3D experiment (~20 s release, weights
+  # learned per run from its training labels) runs unsanitized only.
   option(TURNSTYLE_REAL_DATA_TESTS "Fetch real chess pieces from Debian's archive and guard the accuracy on them" ON)
   if(TURNSTYLE_REAL_DATA_TESTS AND Python3_Interpreter_FOUND)
     set(realchess ${CMAKE_CURRENT_BINARY_DIR}/realchess)
@@ -170,12 +171,12 @@ if(TARGET turnstyle_cli)
     set_tests_properties(realdata_chess_fetch PROPERTIES FIXTURES_SETUP realchess TIMEOUT 300)
     add_test(NAME realdata_chess_outline
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
-              outline "4.8,2.8,3.5/4.9,3.5,3.3")
+              outline all "1.9,1.5,1.2/1.6,1.4,0.8")
     set_tests_properties(realdata_chess_outline PROPERTIES FIXTURES_REQUIRED realchess)
     if(NOT TURNSTYLE_SANITIZE)
       add_test(NAME realdata_chess_3d
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
-                3d "1.2,0.4,1.2/1.6,0.4,1.6")
+                3d training "1.7,1.7,0.7/2.0,2.0,0.7")
       set_tests_properties(realdata_chess_3d PROPERTIES FIXTURES_REQUIRED realchess TIMEOUT 600)
     endif()
   endif()

@@ -15,6 +15,11 @@ double elapsed_ms(Clock::time_point since) {
   return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
 }
 
+/// Components smaller than this fraction of the largest one's area, or away from it, are
+/// debris; the others are parts of the piece (BrutalChess's pawn head is 21 % of its body, its
+/// bishop's tip 0.2 %).
+constexpr double kMinPartArea = 1e-3;
+
 /// The stages after prepare, on a prepared mesh; fills `result`.
 Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResult& result) {
   auto start = Clock::now();
@@ -56,7 +61,8 @@ Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResu
 Result<Mesh> prepare_mesh(const Mesh& mesh, std::vector<std::string>* actions) {
   RepairOptions ro;
   ro.weld_tolerance = 1e-9 * bounding_box(mesh).diagonal();
-  ro.keep_largest_component = true;
+  ro.min_component_area = kMinPartArea;
+  ro.drop_detached_components = true;
   TS_ASSIGN_OR_RETURN(RepairedMesh repaired, repair_mesh(mesh, ro));
   if (actions != nullptr) *actions = repaired.report.actions();
   TS_ASSIGN_OR_RETURN(NormalizedMesh normalized, normalize_mesh(repaired.mesh, ScaleMode::kUnitRadius));

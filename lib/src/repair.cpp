@@ -1,7 +1,10 @@
 #include "turnstyle/repair.h"
 
+#include <algorithm>
 #include <cmath>
 #include <unordered_map>
+
+#include <Eigen/Geometry>
 
 #include "face_classes.h"
 #include "turnstyle/topology.h"
@@ -77,7 +80,7 @@ std::vector<std::string> RepairReport::actions() const {
   add(duplicate_faces_dropped, "dropped duplicate faces:");
   add(faces_flipped, "flipped faces to a consistent orientation:");
   add(non_orientable_components, "left non-orientable components as they are:");
-  add(components_dropped, "dropped components other than the largest:");
+  add(components_dropped, "dropped components (all but the largest, or debris: small or detached):");
   add(unreferenced_vertices_dropped, "dropped unreferenced vertices:");
   return out;
 }
@@ -170,22 +173,43 @@ Result<RepairedMesh> repair_mesh(const Mesh& input, const RepairOptions& options
     }
   }
 
-  // 5. Largest component by face count.
-  if (options.keep_largest_component && comps.count > 1) {
+  // 5. Largest component by face count, or the debris: components too small by area or
+  // detached from the largest one.
+  if ((options.keep_largest_component || options.min_component_area > 0 || options.drop_detached_components) && comps.count > 1) {
     std::vector<std::int64_t> faces_per(static_cast<std::size_t>(comps.count), 0);
-    for (std::int64_t f = 0; f < mesh.num_faces(); ++f) ++faces_per[comps.component[mesh.triangles(f, 0)]];
-    std::int32_t best = 0;
-    for (std::int32_t c = 1; c < comps.count; ++c) {
-      if (faces_per[c] > faces_per[best]) best = c;
+    std::vector<double> area_per(static_cast<std::size_t>(comps.count), 0.0);
+    const Eigen::VectorXd areas = face_areas(mesh);
+    for (std::int64_t f = 0; f < mesh.num_faces(); ++f) {
+      const std::int32_t c = comps.component[mesh.triangles(f, 0)];
+      ++faces_per[c];
+      area_per[c] += areas(f);
+    }
+    std::vector<std::uint8_t> keep_component(static_cast<std::size_t>(comps.count), 0);
+    if (options.keep_largest_component) {
+      keep_component[std::max_element(faces_per.begin(), faces_per.end()) - faces_per.begin()] = 1;
+    } else {
+      const auto largest = static_cast<std::int32_t>(std::max_element(area_per.begin(), area_per.end()) - area_per.begin());
+      std::vector<Eigen::AlignedBox3d> box(static_cast<std::size_t>(comps.count));
+      for (std::int64_t v = 0; v < n; ++v) {
+        if (comps.component[v] >= 0) box[comps.component[v]].extend(mesh.positions.row(v).transpose());
+      }
+      Eigen::AlignedBox3d reach = box[largest];
+      const double margin = 0.05 * reach.diagonal().norm();
+      reach.extend(reach.min() - Eigen::Vector3d::Constant(margin)).extend(reach.max() + Eigen::Vector3d::Constant(margin));
+      for (std::int32_t c = 0; c < comps.count; ++c) {
+        const bool big = area_per[c] >= options.min_component_area * area_per[largest];
+        const bool attached = !options.drop_detached_components || reach.intersects(box[c]);
+        keep_component[c] = big && attached;
+      }
     }
     std::vector<std::uint8_t> keep(static_cast<std::size_t>(mesh.num_faces()), 1);
     for (std::int64_t f = 0; f < mesh.num_faces(); ++f) {
-      if (comps.component[mesh.triangles(f, 0)] != best) {
+      if (!keep_component[comps.component[mesh.triangles(f, 0)]]) {
         keep[f] = 0;
         ++rep.faces_in_dropped_components;
       }
     }
-    rep.components_dropped = comps.count - 1;
+    rep.components_dropped = std::count(keep_component.begin(), keep_component.end(), 0);
     mesh.triangles = select_faces(mesh.triangles, keep);
   }
 

@@ -117,7 +117,7 @@ TEST_CASE("processor: every stage runs, timings are reported, and concurrent sca
   CHECK(*a->features.shape_dna == *b->features.shape_dna);
 }
 
-TEST_CASE("processor: the prepare stage keeps the largest component and refuses an empty mesh") {
+TEST_CASE("processor: the prepare stage drops detached debris and refuses an empty mesh") {
   Mesh two = toy_piece(0, 0);
   const Mesh debris = synth::transform_mesh(synth::icosphere(1), {Eigen::Matrix3d::Identity(), Eigen::Vector3d(30, 0, 0), 0.05});
   const Eigen::Index n = two.num_vertices();

@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include "support/meshes.h"
+#include "turnstyle/processor.h"
 #include "turnstyle/random.h"
 #include "turnstyle/repair.h"
 #include "turnstyle/synthetic.h"
@@ -131,6 +132,39 @@ TEST_CASE("keep_largest_component drops the rest") {
   REQUIRE(r.ok());
   CHECK(r->report.components_dropped == 1);
   CHECK(r->mesh.num_faces() == synth::icosphere(3).num_faces());
+}
+
+TEST_CASE("debris is dropped by area and by distance, the parts of a multi-part model stay") {
+  // A body, a separate head a quarter of its size (a CAD pawn's ball) and a speck of debris.
+  const Mesh body = synth::icosphere(3);
+  const Mesh head = synth::transform_mesh(synth::icosphere(2), {Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 1.6), 0.5});
+  const Mesh speck = synth::transform_mesh(synth::icosphere(1), {Eigen::Matrix3d::Identity(), Eigen::Vector3d(4, 0, 0), 0.01});
+  const Mesh m = concatenate(concatenate(body, head), speck);
+  RepairOptions o;
+  o.min_component_area = 1e-3;
+  auto r = repair_mesh(m, o);
+  REQUIRE(r.ok());
+  CHECK(r->report.components_dropped == 1);
+  CHECK(r->report.faces_in_dropped_components == speck.num_faces());
+  CHECK(r->mesh.num_faces() == body.num_faces() + head.num_faces());
+  CHECK(surface_area(r->mesh) == doctest::Approx(surface_area(body) + surface_area(head)));
+  // The face-count rule would have lost the head as well.
+  o.keep_largest_component = true;
+  auto largest = repair_mesh(m, o);
+  REQUIRE(largest.ok());
+  CHECK(largest->mesh.num_faces() == body.num_faces());
+  // The prepare stage uses the area rule: the head stays, the speck goes.
+  auto prepared = prepare_mesh(m);
+  REQUIRE(prepared.ok());
+  CHECK(prepared->num_faces() == body.num_faces() + head.num_faces());
+  // A piece as large as the head but away from the body is detached debris.
+  const Mesh away = synth::transform_mesh(synth::icosphere(2), {Eigen::Matrix3d::Identity(), Eigen::Vector3d(6, 0, 0), 0.5});
+  o.keep_largest_component = false;
+  o.drop_detached_components = true;
+  auto detached = repair_mesh(concatenate(concatenate(body, head), away), o);
+  REQUIRE(detached.ok());
+  CHECK(detached->report.components_dropped == 1);
+  CHECK(detached->mesh.num_faces() == body.num_faces() + head.num_faces());
 }
 
 TEST_CASE("repair of a mesh with no usable face is an error") {

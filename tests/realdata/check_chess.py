@@ -2,7 +2,7 @@
 """Real-data guard (issue 18): runs `turnstyle experiment chess` on the pieces fetched by
 fetch_chess.sh and fails when a mean mismatch count rises above its bound.
 
-Usage: check_chess.py TURNSTYLE DATA_DIR outline|3d BOUNDS
+Usage: check_chess.py TURNSTYLE DATA_DIR outline|3d all|training BOUNDS
 BOUNDS: six numbers "total,function,style/total,function,style" for single-step/multi-step,
 the levels reached (docs/results.md) plus a margin of 0.4 mismatch per run (six runs of the
 fifteen one mismatch worse) for floating-point ties that break differently on other builds.
@@ -13,16 +13,17 @@ import sys
 
 
 def main(argv):
-    if len(argv) != 5:
+    if len(argv) != 6:
         print(__doc__, file=sys.stderr)
         return 2
-    cli, data, descriptors, bounds_text = argv[1:]
+    cli, data, descriptors, weights, bounds_text = argv[1:]
     steps = bounds_text.split("/")
     if len(steps) != 2:
         print("BOUNDS needs single/multi", file=sys.stderr)
         return 2
     bounds = {name: [float(x) for x in text.split(",")] for name, text in zip(("single", "multistep"), steps)}
-    run = subprocess.run([cli, "experiment", "chess", "--data", data, "--descriptors", descriptors, "--json", "--quiet"],
+    run = subprocess.run([cli, "experiment", "chess", "--data", data, "--descriptors", descriptors, "--weights", weights,
+                          "--json", "--quiet"],
                          capture_output=True, text=True, check=False)
     if run.returncode != 0:
         print(f"experiment failed ({run.returncode}): {run.stderr.strip()}", file=sys.stderr)
@@ -33,7 +34,7 @@ def main(argv):
         print(f"expected 15 runs (3 sets x 5 functions), got {runs}", file=sys.stderr)
         return 1
     failed = False
-    print(f"real chess, {descriptors}: mean mismatches per run of 8 unknowns (measured / bound)")
+    print(f"real chess, {descriptors}, weights from {weights} labels: mean mismatches per run of 8 unknowns (measured / bound)")
     for name in ("single", "multistep"):
         mean = result[name]["mean"]
         measured = [mean["total"], mean["function_mismatches"], mean["style_mismatches"]]

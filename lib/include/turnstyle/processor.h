@@ -64,8 +64,10 @@ struct ProcessResult {
 };
 
 /// Prepare stage: welds (tolerance 1e-9 of the bounding-box diagonal), drops invalid,
-/// degenerate and duplicate faces, orients, keeps the largest component (scan debris) and
-/// drops unreferenced vertices. Error for a mesh with nothing usable left.
+/// degenerate and duplicate faces, orients, drops scan debris — components under 0.1 % of the
+/// largest one's area or outside its bounding box (see RepairOptions) — while the separate
+/// parts of a multi-part model stay, and drops unreferenced vertices. Error for a mesh with
+/// nothing usable left.
 Result<Mesh> prepare_mesh(const Mesh& mesh, std::vector<std::string>* actions = nullptr);
 
 class Processor {

@@ -18,6 +18,12 @@ struct RepairOptions {
   double weld_tolerance = 0.0;
   bool orient_consistently = true;       ///< BFS over manifold edges, per component
   bool keep_largest_component = false;   ///< by face count
+  /// Otherwise, scan debris: drop the components whose surface area is below this fraction of
+  /// the largest component's (0: none by area) and, if `drop_detached_components`, those whose
+  /// bounding box does not meet the largest one's grown by 5 % of its diagonal. The parts of a
+  /// multi-part model (a CAD piece's separate head or cross) stay.
+  double min_component_area = 0.0;
+  bool drop_detached_components = false;
   bool drop_unreferenced_vertices = true;
 };
 

@@ -13,7 +13,8 @@ namespace turnstyle::bridge {
 
 /// Decodes the scan's payload, runs the processor and renders
 /// {"version":1,"scan_id":…,"bytes":…,"vertices":…,"faces":…,"symmetry_score":…,
-///  "timings_ms":{…},"style":…,"function":…} (labels only with a model), or
+///  "timings_ms":{…},"style":…,"function":…,"style_by":…,"function_by":…} (labels and how
+///  each was reached — "likelihood" or "nearest_neighbour" — only with a model), or
 /// {"version":1,"scan_id":…,"bytes":…,"error":"…"}. One line, no trailing newline.
 std::string scan_result_json(const JournalRecord& scan, const Processor& processor);
 
