@@ -107,7 +107,7 @@ TEST_CASE("cli: train, classify, sort and replace on a synthetic chess dataset")
   CHECK(cj["results"][0]["function_likelihoods"].contains("king"));
 }
 
-TEST_CASE("cli: a one-style model — classify says the style is the nearest neighbour's, a new set is sorted into its functions, a batch with no free label is refused") {
+TEST_CASE("cli: a one-style model — classify says the style is the nearest neighbour's, a new set is sorted into its functions, a batch with no free label and an unanswerable replacement are refused") {
   const fs::path d = dataset();
   std::string train = "path,style,function\n", new_set = "path,style,function\n", no_style = "path,style,function\n";
   const std::vector<std::string> functions = {"pawn", "rook", "bishop", "queen", "king"};
@@ -149,6 +149,19 @@ TEST_CASE("cli: a one-style model — classify says the style is the nearest nei
   Run refused = run("sort --model " + model + " " + (d / "no_style.csv").string() + " --quiet --json");
   CHECK(refused.code == 2);
   CHECK(refused.out.empty());
+
+  // A replacement query no style of the model can answer (its only king belongs to a style that
+  // shares no function with the patient) is an error, not an empty list.
+  write_text(d / "sparse.csv", "path,style,function\nset01_pawn.glb,set01,pawn\nset01_rook.glb,set01,rook\nset02_king.glb,set02,king\n");
+  write_text(d / "patient_pawn.csv", "path,style,function\nset03_pawn.glb,,pawn\n");
+  const std::string sparse = (d / "sparse.model").string();
+  REQUIRE(run("train " + (d / "sparse.csv").string() + " -o " + sparse + " --descriptors outline --quiet").code == 0);
+  Run none = run("replace --model " + sparse + " --patient " + (d / "patient_pawn.csv").string() + " --missing king --strategy average --json");
+  CHECK(none.code == 1);
+  CHECK(none.out.empty());
+  Run some = run("replace --model " + model + " --patient " + (d / "patient_pawn.csv").string() + " --missing king --strategy average --json");
+  REQUIRE(some.code == 0);
+  CHECK(nlohmann::json::parse(some.out)["candidates"][0]["style"] == "set01");
 }
 
 TEST_CASE("cli: replace ranks the styles of a full library — bad models and manifests are refused") {

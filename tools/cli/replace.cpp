@@ -46,6 +46,10 @@ int cmd_replace(const std::vector<std::string>& argv) {
   }
   auto ranked = rank_replacements(to_library, functions, model->labels, model->function_consistency, *missing, *strategy);
   if (!ranked.ok()) return fail(ranked.status());
+  if (ranked->empty()) {
+    return fail(Status(ErrorCode::kNotFound, "replace: no style of the model has a '" + *args->value("--missing") +
+                                                 "' together with one of the patient's functions, so no candidate can be ranked"));
+  }
   nlohmann::json candidates = nlohmann::json::array();
   for (std::size_t i = 0; i < std::min<std::size_t>(static_cast<std::size_t>(top), ranked->size()); ++i) {
     const ReplacementCandidate& c = (*ranked)[i];
