@@ -598,6 +598,31 @@ std::vector<ProfilePoint> chess_profile(ChessPiece piece, const ChessStyle& st) 
   return p;
 }
 
+namespace {
+
+/// The surface of a piece: one surface of revolution, or for the pawn of a `separate_head`
+/// style two closed parts — the body, whose neck runs to where the one-part pawn's ball begins
+/// and on inside the ball to its centre, and the ball — with the one-part pawn's silhouette.
+Mesh chess_piece_surface(ChessPiece piece, const ChessStyle& st, int angular, int profile) {
+  std::vector<ProfilePoint> full = chess_profile(piece, st);
+  if (!st.separate_head || st.outlier || piece != ChessPiece::kPawn) return revolution_surface(full, angular, profile);
+  constexpr int kBallArc = 10;  // the points chess_profile's pawn head appends
+  const double top = full.back().height, rr = 0.17 * st.head_scale;
+  std::vector<ProfilePoint> body(full.begin(), full.end() - kBallArc);
+  // chess_profile's ball arc runs from −π/2 + 0.7 to π/2; its first point, where the stem's
+  // line meets the ball, is one step in.
+  const double joint = 0.7 + (std::numbers::pi - 0.7) / kBallArc;
+  body.push_back({rr * std::sin(joint), top - rr - rr * std::cos(joint)});
+  body.push_back({0.5 * rr * std::sin(joint), top - rr});
+  body.push_back({0.0, top - rr});
+  std::vector<ProfilePoint> ball = {{0.0, top - 2 * rr}};
+  append_arc(ball, top - rr, rr, rr, -std::numbers::pi / 2, std::numbers::pi / 2, 16);
+  ball.back().radius = 0.0;
+  return concatenate(revolution_surface(body, angular, profile), revolution_surface(ball, angular, std::max(8, profile / 4)));
+}
+
+}  // namespace
+
 Mesh scanned_chess_piece(ChessPiece piece, const ChessStyle& style, std::uint64_t seed, int holes) {
   Rng rng(seed);
   const int angular = 48 + static_cast<int>(rng.below(49));
@@ -608,7 +633,7 @@ Mesh scanned_chess_piece(ChessPiece piece, const ChessStyle& style, std::uint64_
   for (double* v : {&own.base_radius, &own.base_height, &own.stem_bottom, &own.stem_taper, &own.collar, &own.proportion, &own.head_scale}) {
     *v *= 1.0 + 0.05 * (2.0 * rng.uniform() - 1.0);
   }
-  Mesh m = revolution_surface(chess_profile(piece, own), angular, profile);
+  Mesh m = chess_piece_surface(piece, own, angular, profile);
   const double height = m.positions.col(2).maxCoeff() - m.positions.col(2).minCoeff();
   m = add_vertex_noise(m, 0.0015 * height, rng.next_u64());
   // Holes: drop the faces within a small radius of random vertices on the side.

@@ -2,7 +2,11 @@
 
 #include <cmath>
 
+#include "turnstyle/curves.h"
+#include "turnstyle/outline.h"
+#include "turnstyle/processor.h"
 #include "turnstyle/repair.h"
+#include "turnstyle/topology.h"
 #include "turnstyle/synthetic.h"
 #include "turnstyle/validate.h"
 
@@ -78,4 +82,41 @@ TEST_CASE("tentacle tips are the farthest vertices along their directions, order
     const double r = t.mesh.positions.row(t.tips[i]).norm();
     CHECK(r == doctest::Approx(1.0 + 0.5 * (i + 1)).epsilon(0.03));
   }
+}
+
+TEST_CASE("a separate-head pawn is two closed parts that the prepare stage keeps, with the one-part pawn's outline") {
+  synth::ChessStyle style = synth::random_chess_style(4);
+  style.separate_head = true;
+  const Mesh two = synth::scanned_chess_piece(synth::ChessPiece::kPawn, style, 17, 0);
+  style.separate_head = false;
+  const Mesh one = synth::scanned_chess_piece(synth::ChessPiece::kPawn, style, 17, 0);
+  CHECK(vertex_components(two.num_vertices(), two.triangles).count == 2);
+  CHECK(vertex_components(one.num_vertices(), one.triangles).count == 1);
+  auto prepared = prepare_mesh(two);
+  REQUIRE(prepared.ok());
+  CHECK(prepared->num_faces() == two.num_faces());
+  CHECK(vertex_components(prepared->num_vertices(), prepared->triangles).count == 2);
+  // The silhouette of the union is the one-part pawn's: closer to it than a rescan of the
+  // one-part pawn (another tessellation and noise) is, while the body without its ball — what
+  // keeping the largest component made of it — is not.
+  auto curve_of = [](const Mesh& m) {
+    auto p = prepare_mesh(m);
+    REQUIRE(p.ok());
+    auto o = outline(*p);
+    REQUIRE(o.ok());
+    return o->curve;
+  };
+  auto distance = [](const Curve& a, const Curve& b) {
+    auto d = ctiw_distance(a, b);
+    REQUIRE(d.ok());
+    return d->distance;
+  };
+  const Curve one_curve = curve_of(one);
+  const double rescan = distance(one_curve, curve_of(synth::scanned_chess_piece(synth::ChessPiece::kPawn, style, 18, 0)));
+  CHECK(distance(curve_of(two), one_curve) < rescan);
+  RepairOptions largest;
+  largest.keep_largest_component = true;
+  auto headless = repair_mesh(two, largest);
+  REQUIRE(headless.ok());
+  CHECK(distance(curve_of(headless->mesh), one_curve) > 1.5 * rescan);
 }

@@ -74,8 +74,10 @@ Result<long> count_flag(const Args& args, const std::string& flag, long lo, long
 Result<unsigned> threads_flag(const Args& args);
 
 /// Writes `sets` synthetic chess sets × 5 pieces as Draco GLB scans with a manifest.csv into
-/// `dir`; returns the manifest's entries.
-Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem::path& dir, std::uint64_t seed, int sets);
+/// `dir` (`multipart`: every pawn's ball a separate part, ChessStyle::separate_head); returns
+/// the manifest's entries.
+Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem::path& dir, std::uint64_t seed, int sets,
+                                                           bool multipart = false);
 
 /// Writes the synthetic teeth (6 mouths A–F × 2 sides, the second side as a–f mirrored, × 10
 /// tooth types; mouth F is mouth D meshed differently) as Draco GLB with a manifest.csv.

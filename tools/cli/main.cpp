@@ -68,9 +68,10 @@ constexpr Usage kUsages[] = {
     {"synth", R"(  synth shapes -o DIR [--seed N] [--draco]
         writes the built-in synthetic shapes as GLB files with a manifest.csv
 )"},
-    {"synth", R"(  synth chess -o DIR [--seed N] [--sets 9]
+    {"synth", R"(  synth chess -o DIR [--seed N] [--sets 9] [--multipart]
         chess sets (styles) × pawn, rook, bishop, queen, king (functions) as
-        scanned surfaces of revolution (noise, holes, random pose), Draco GLB
+        scanned surfaces of revolution (noise, holes, random pose), Draco GLB;
+        --multipart: each pawn's ball a separate part, as CAD sets have it
 )"},
     {"synth", R"(  synth teeth -o DIR [--seed N]
         6 mouths × 2 sides (mirror images) × 10 tooth crowns; mouth F repeats D

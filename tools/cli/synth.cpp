@@ -44,12 +44,14 @@ class DatasetWriter {
 
 }  // namespace
 
-Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem::path& dir, std::uint64_t seed, int sets) {
+Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem::path& dir, std::uint64_t seed, int sets,
+                                                           bool multipart) {
   if (sets < 2 || sets > 99) return Status(ErrorCode::kInvalidArgument, "--sets needs 2..99 sets");
   TS_ASSIGN_OR_RETURN(DatasetWriter out, DatasetWriter::create(dir));
   const int outlier = sets / 2;  // one "babushka" set, as the thesis's 024
   for (int s = 0; s < sets; ++s) {
-    const synth::ChessStyle style = synth::random_chess_style(seed * 1000 + static_cast<std::uint64_t>(s), s == outlier);
+    synth::ChessStyle style = synth::random_chess_style(seed * 1000 + static_cast<std::uint64_t>(s), s == outlier);
+    style.separate_head = multipart;
     const std::string name = (s < 9 ? "set0" : "set") + std::to_string(s + 1);
     for (int f = 0; f < synth::kChessPieces; ++f) {
       const auto piece = static_cast<synth::ChessPiece>(f);
@@ -93,7 +95,7 @@ Result<std::uint64_t> seed_flag(const Args& args) {
 }  // namespace
 
 int cmd_synth(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"-o", "--seed", "--sets"}, {"--draco"});
+  auto args = parse_args(argv, {"-o", "--seed", "--sets"}, {"--draco", "--multipart"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1) return usage_error("synth needs a dataset name (shapes, chess)");
   if (args->positional[0] == "chess") {
@@ -102,7 +104,7 @@ int cmd_synth(const std::vector<std::string>& argv) {
     auto seed = seed_flag(*args);
     if (!seed.ok()) return fail(seed.status());
     const int sets = args->value("--sets") ? std::atoi(args->value("--sets")->c_str()) : 9;
-    auto entries = write_chess_dataset(*out, *seed, sets);
+    auto entries = write_chess_dataset(*out, *seed, sets, args->has("--multipart"));
     if (!entries.ok()) return fail(entries.status());
     std::cerr << "wrote " << entries->size() << " chess pieces (" << sets << " sets × 5) and manifest.csv to " << *out << '\n';
     return 0;

@@ -103,15 +103,19 @@ struct ChessStyle {
   double proportion = 1.0;         ///< height scale
   double head_scale = 1.0;
   bool outlier = false;
+  /// The pawn's ball is a separate closed part set onto a neck, as CAD sets model it (Debian's
+  /// BrutalChess: 18 % of the pawn's area): a scan pipeline must keep both parts.
+  bool separate_head = false;
 };
-/// A random style; `outlier` forces the bulbous outlier kind.
+/// A random style (one-part pieces); `outlier` forces the bulbous outlier kind.
 ChessStyle random_chess_style(std::uint64_t seed, bool outlier = false);
 /// Profile (radius, height) of a piece from the bottom axis point to the top axis point.
 std::vector<ProfilePoint> chess_profile(ChessPiece piece, const ChessStyle& style);
 
 /// A "scanned" piece: the style's parameters varied by up to ±5 % for this piece, the surface
-/// of revolution at a random angular (48–96) and profile (160–320) resolution, vertex noise of 0.15 % of the height, `holes` small holes punched out,
-/// then a random rigid motion and scale.
+/// of revolution at a random angular (48–96) and profile (160–320) resolution (two parts for the
+/// pawn of a `separate_head` style), vertex noise of 0.15 % of the height, `holes` small holes
+/// punched out, then a random rigid motion and scale.
 Mesh scanned_chess_piece(ChessPiece piece, const ChessStyle& style, std::uint64_t seed, int holes = 2);
 
 /// The ten tooth types of the thesis's dataset (§7.5.2), upper case = upper jaw: 7M, 6M
