@@ -117,6 +117,8 @@ if(TARGET turnstyle_cli)
   add_test(NAME cli_info_builtin COMMAND turnstyle_cli info synth:genus2 --json)
   set_tests_properties(cli_info_builtin PROPERTIES PASS_REGULAR_EXPRESSION "\"genus\": 2")
   cli_expect_error(cli_info_missing_file 1 "not_found: '/nonexistent/file.glb' is not a readable file" info /nonexistent/file.glb)
+  cli_expect_error(cli_experiment_bad_weights 2 "--weights is all or training, not 'bogus' \\(see turnstyle --help\\)"
+                   experiment chess --data /nonexistent --weights bogus)
   add_test(NAME cli_analyze_reeb COMMAND turnstyle_cli analyze synth:genus2 --reeb --t 0.5 --json)
   set_tests_properties(cli_analyze_reeb PROPERTIES PASS_REGULAR_EXPRESSION "\"loops\": 2")
   # Single-precision eigenvectors: the same Reeb graph, and the JSON says which precision.
