@@ -94,11 +94,11 @@ case "$mode" in
     stage "release tests (CTest, demo report in Chromium)" 180
     (cd build && ctest --output-on-failure --timeout 1200 -j "$jobs")
 
-    stage "address + undefined sanitizers: build (clang)" 600
+    stage "address + undefined sanitizers: build (clang)" 570
     CC=clang CXX=clang++ configure build-asan "${sanitizer_flags[@]}" -DTURNSTYLE_SANITIZE=address,undefined \
       -DTURNSTYLE_BUILD_FUZZERS=ON -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build-asan
-    stage "address + undefined sanitizers: tests" 420
+    stage "address + undefined sanitizers: tests" 450
     # The demo itself runs in the Release build above; under the sanitizers its stages are
     # covered by the unit and CLI suites (a quick demo takes over 15 minutes there on 2 cores).
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --timeout 1200 -j "$jobs" -E "^(cli_demo|demo_report_in_chromium)$")
