@@ -35,7 +35,7 @@ function(turnstyle_test name)
   if(name MATCHES "^test_(roundtrip|third_party|malformed|gltf_security|manifest)$")
     target_link_libraries(${name} PRIVATE turnstyle_io)
   endif()
-  if(name MATCHES "^test_(protocol|session|crash_recovery)$")
+  if(name MATCHES "^test_(protocol|session|session_file|crash_recovery)$")
     target_link_libraries(${name} PRIVATE turnstyle_bridge)
   endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -72,6 +72,7 @@ if(TARGET turnstyle_io)
   if(TARGET turnstyle_bridge)
     turnstyle_test(test_protocol bridge/test_protocol.cpp)
     turnstyle_test(test_session bridge/test_session.cpp)
+    turnstyle_test(test_session_file bridge/test_session_file.cpp)
     turnstyle_test(test_crash_recovery bridge/test_crash_recovery.cpp)
     # The libusb transport against a umockdev-emulated scanner, run under umockdev-wrapper
     # (its LD_PRELOAD cannot come before the sanitizer runtime, hence verify_asan_link_order).
@@ -148,7 +149,7 @@ if(TARGET turnstyle_cli)
   set_tests_properties(c_api_recording PROPERTIES FIXTURES_SETUP c_api_recording)
   add_test(NAME c_api_replay COMMAND c_api_replay ${c_api_dir}/session.journal WORKING_DIRECTORY ${c_api_dir})
   set_tests_properties(c_api_replay PROPERTIES FIXTURES_REQUIRED c_api_recording
-    PASS_REGULAR_EXPRESSION "missing scanner: [a-z_]+: USB.*[1-9][0-9]* results by callback \\([0-9]+ errors\\), [1-9][0-9]* by polling")
+    PASS_REGULAR_EXPRESSION "missing scanner: [a-z_]+: USB.*foreign journal: parse_error: journal .*foreign.stl' refused, left as it is.*[1-9][0-9]* results by callback \\([0-9]+ errors\\), [1-9][0-9]* by polling")
   cli_expect_error(cli_unknown_command 2 "unknown command 'frobnicate' \\(see turnstyle --help\\)" frobnicate)
   # The main job (quick variant: 5 chess sets, 300 descriptor base points), then its report
   # opened in headless Chromium.

@@ -65,11 +65,16 @@ typedef struct turnstyle_session_options {
 void turnstyle_session_options_default(turnstyle_session_options* options);
 
 /* A live session with the scanner VENDOR:PRODUCT; every scan is journaled to journal_path
- * before it is acknowledged. TURNSTYLE_E_NOT_FOUND without such a device. */
+ * before it is acknowledged. The journal is created, or appended to when it is a turnstyle
+ * journal; any other file is refused and left byte-identical (TURNSTYLE_E_PARSE;
+ * TURNSTYLE_E_UNSUPPORTED for a journal of another format), and so is a journal another
+ * session is writing (TURNSTYLE_E_IO, naming its process). TURNSTYLE_E_NOT_FOUND without such
+ * a device. */
 int turnstyle_session_open_usb(uint16_t vendor, uint16_t product, const char* journal_path,
                                const turnstyle_session_options* options, turnstyle_session** out, char* error,
                                size_t error_capacity);
-/* A session over a recording: each poll processes the next recorded scan. */
+/* A session over a recording (a journal; any other file is refused): each poll processes the
+ * next recorded scan. */
 int turnstyle_session_open_recording(const char* recording_path, const turnstyle_session_options* options,
                                      turnstyle_session** out, char* error, size_t error_capacity);
 
@@ -79,9 +84,11 @@ typedef void (*turnstyle_result_fn)(void* user, uint64_t scan_id, const char* js
 int turnstyle_session_set_callback(turnstyle_session* session, turnstyle_result_fn callback, void* user);
 
 /* Does the session's work for about timeout_ms at most (0: what is ready now): USB I/O and
- * finished results, or the next scan of a recording. Errors from the journal or a broken link;
- * an unplugged scanner is not an error here (the session waits for it; see
- * turnstyle_session_connected). */
+ * finished results, or the next scan of a recording. An unplugged scanner is not an error here
+ * (the session waits for it; see turnstyle_session_connected). Once the journal could not
+ * store a scan (disk full: TURNSTYLE_E_IO), every poll returns that error — the scan was
+ * not acknowledged and the scanner keeps it — while the scans already stored go on being
+ * processed and delivered. */
 int turnstyle_session_poll(turnstyle_session* session, int timeout_ms);
 
 /* The oldest queued result: copies its JSON with a terminating NUL into buffer and sets

@@ -11,6 +11,7 @@
 
 #include "turnstyle/bridge/scan_result.h"
 #include "turnstyle/bridge/session_loop.h"
+#include "turnstyle/version.h"
 #include "turnstyle/bridge/usb.h"
 #include "turnstyle/io/model_file.h"
 #include "turnstyle/model.h"
@@ -137,6 +138,10 @@ int turnstyle_session_open_usb(uint16_t vendor, uint16_t product, const char* jo
         const turnstyle_session_options o = options_or_default(options);
         auto session = std::make_unique<turnstyle_session>();
         session->processor = processor_for(o);
+        // The journal first: a file that is not ours is refused before the device is opened.
+        auto journal = turnstyle::bridge::Journal::open(journal_path, {}, std::string("turnstyle ") + turnstyle::version_string() + " C API");
+        if (!journal.ok()) return report(journal.status(), error, error_capacity);
+        session->journal = std::make_unique<turnstyle::bridge::Journal>(std::move(*journal));
         turnstyle::bridge::UsbOptions uo;
         uo.device = {vendor, product};
         uo.interface_number = o.usb_interface;
@@ -144,9 +149,6 @@ int turnstyle_session_open_usb(uint16_t vendor, uint16_t product, const char* jo
         auto usb = turnstyle::bridge::UsbLink::open(uo);
         if (!usb.ok()) return report(usb.status(), error, error_capacity);
         session->usb = std::move(*usb);
-        auto journal = turnstyle::bridge::Journal::open(journal_path);
-        if (!journal.ok()) return report(journal.status(), error, error_capacity);
-        session->journal = std::make_unique<turnstyle::bridge::Journal>(std::move(*journal));
         turnstyle::bridge::SessionLoopOptions lo;
         lo.workers = std::max(1u, o.workers);
         lo.queue_capacity = std::max(1u, o.queue_capacity);
@@ -210,6 +212,12 @@ int turnstyle_session_poll(turnstyle_session* s, int timeout_ms) {
       }
       if (timeout_ms > 0) std::this_thread::sleep_for(std::chrono::microseconds(200));
     } while (std::chrono::steady_clock::now() < until);
+    // A journal that stopped storing: scans already stored go on being processed and
+    // delivered by later polls, but the host hears of it on every poll from now on.
+    if (const Status& storage = s->loop->storage_error(); !storage.ok()) {
+      s->last_error = storage.to_string();
+      return code(storage);
+    }
     return TURNSTYLE_OK;
   });
 }

@@ -44,6 +44,9 @@ bool parse_record(std::span<const std::uint8_t> b, std::size_t at, const Limits&
 
 Status errno_status(const std::string& what) { return Status(ErrorCode::kIoError, what + ": " + std::strerror(errno)); }
 
+/// The largest journal file read whole (64 payloads at the limit).
+std::size_t max_journal_bytes(const Limits& limits) { return limits.max_input_bytes * 64; }
+
 }  // namespace
 
 std::vector<std::uint8_t> encode_journal_record(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload,
@@ -64,9 +67,30 @@ std::vector<std::uint8_t> encode_journal_record(std::uint64_t scan_id, PayloadFo
   return out;
 }
 
-JournalContents parse_journal(std::span<const std::uint8_t> b, const Limits& limits) {
+std::vector<std::uint8_t> encode_journal_header(const FileHeader& header) { return encode_file_header("TSJF", header); }
+
+Result<JournalContents> parse_journal(std::span<const std::uint8_t> b, const Limits& limits) {
   JournalContents c;
   std::size_t at = 0;
+  if (b.empty()) return Status(ErrorCode::kParseError, "empty file: not a turnstyle journal");
+  if (b.size() >= 4 && std::memcmp(b.data(), "TSJF", 4) == 0) {
+    auto header = parse_file_header(b, "TSJF", at);
+    if (!header.ok()) return Status(header.status().code(), "journal " + header.status().message());
+    if (header->format != kJournalFormat) {
+      return Status(ErrorCode::kUnsupported, "journal format " + std::to_string(header->format) + " (this build reads 1 and 2)");
+    }
+    c.header = std::move(*header);
+  } else {
+    // Format 1 had no file header: it is one only when it starts with an intact record.
+    JournalRecord first;
+    std::size_t size = 0;
+    std::string why;
+    if (!parse_record(b, 0, limits, first, size, why)) {
+      return Status(ErrorCode::kParseError, "not a turnstyle journal (no TSJF file header, nor a format-1 record at its start)");
+    }
+    c.header.format = 1;
+  }
+  c.valid_bytes = at;
   while (at < b.size()) {
     JournalRecord r;
     std::size_t size = 0;
@@ -115,57 +139,57 @@ Result<JournalContents> read_journal(const std::filesystem::path& path, const Li
       return errno_status("journal '" + path.string() + "'");
     }
     if (n == 0) break;
-    if (bytes.size() + static_cast<std::size_t>(n) > limits.max_input_bytes * 64) {
+    if (bytes.size() + static_cast<std::size_t>(n) > max_journal_bytes(limits)) {
       ::close(fd);
       return Status(ErrorCode::kLimitExceeded, "journal '" + path.string() + "' is larger than 64 × the payload limit");
     }
     bytes.insert(bytes.end(), buffer, buffer + n);
   }
   ::close(fd);
-  return parse_journal(bytes, limits);
+  auto contents = parse_journal(bytes, limits);
+  if (!contents.ok()) return contents.status().with_context("'" + path.string() + "'");
+  return contents;
 }
 
-Result<Journal> Journal::open(const std::filesystem::path& path, const Limits& limits) {
-  Journal j;
-  if (std::filesystem::exists(path)) {
-    TS_ASSIGN_OR_RETURN(j.recovered_, read_journal(path, limits));
+Result<Journal> Journal::open(const std::filesystem::path& path, const Limits& limits, std::string_view creator) {
+  bool created = false;
+  TS_ASSIGN_OR_RETURN(LockedFile file, LockedFile::open(path, "journal", &created));
+  TS_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> bytes, file.read_all(max_journal_bytes(limits)));
+  Journal j(std::move(file));
+  if (bytes.empty()) {
+    // New (or empty): the header first, synced with the file's name, before any record.
+    j.recovered_.header = new_file_header(kJournalFormat, creator);
+    const std::vector<std::uint8_t> header = encode_journal_header(j.recovered_.header);
+    TS_RETURN_IF_ERROR(j.file_.write_all(header));
+    TS_RETURN_IF_ERROR(j.file_.sync(created));
+    j.recovered_.valid_bytes = j.end_ = header.size();
+    return j;
   }
-  j.fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (j.fd_ < 0) return errno_status("journal '" + path.string() + "'");
-  if (j.recovered_.torn_tail && ::ftruncate(j.fd_, static_cast<off_t>(j.recovered_.valid_bytes)) != 0) return errno_status("journal truncate");
-  if (::lseek(j.fd_, 0, SEEK_END) < 0) return errno_status("journal seek");
+  auto contents = parse_journal(bytes, limits);
+  const std::string name = "journal '" + path.string() + "'";
+  if (!contents.ok()) return contents.status().with_context(name + " refused, left as it is");
+  if (contents->header.format != kJournalFormat) {
+    return Status(ErrorCode::kUnsupported, name + " is a format-1 journal (no file header, written by turnstyle 0.1): replay reads it, "
+                                                  "but a session appends only to a format-2 journal; left as it is, choose a new file");
+  }
+  j.recovered_ = std::move(*contents);
+  j.end_ = j.recovered_.valid_bytes;
+  TS_RETURN_IF_ERROR(j.file_.end_at(j.end_));  // a torn tail (after a valid header) is cut off
   for (const JournalRecord& r : j.recovered_.records) j.ids_.push_back(r.scan_id);
   std::sort(j.ids_.begin(), j.ids_.end());
   return j;
 }
 
-Journal::Journal(Journal&& o) noexcept : fd_(o.fd_), recovered_(std::move(o.recovered_)), ids_(std::move(o.ids_)) { o.fd_ = -1; }
-
-Journal& Journal::operator=(Journal&& o) noexcept {
-  if (this != &o) {
-    if (fd_ >= 0) ::close(fd_);
-    fd_ = o.fd_, o.fd_ = -1;
-    recovered_ = std::move(o.recovered_);
-    ids_ = std::move(o.ids_);
-  }
-  return *this;
-}
-
-Journal::~Journal() {
-  if (fd_ >= 0) ::close(fd_);
-}
-
 Status Journal::append(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload, const Digest* digest) {
-  if (fd_ < 0) return Status(ErrorCode::kIoError, "journal is not open");
+  if (file_.fd() < 0) return Status(ErrorCode::kIoError, "journal is not open");
   const std::vector<std::uint8_t> record = encode_journal_record(scan_id, format, payload, digest);
-  std::size_t written = 0;
-  while (written < record.size()) {
-    const ssize_t n = ::write(fd_, record.data() + written, record.size() - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) return errno_status("journal append");
-    written += static_cast<std::size_t>(n);
+  Status s = file_.write_all(record);
+  if (s.ok()) s = file_.sync();
+  if (!s.ok()) {
+    (void)file_.end_at(end_);  // no partial record stays behind (the next append starts clean)
+    return s;
   }
-  if (::fdatasync(fd_) != 0) return errno_status("journal sync");
+  end_ += record.size();
   ids_.insert(std::upper_bound(ids_.begin(), ids_.end(), scan_id), scan_id);
   return Status();
 }

@@ -43,6 +43,7 @@ void ScanSender::start_frame(FrameType type, std::vector<std::uint8_t> payload) 
   in_flight_ = Frame{type, next_sequence_++, std::move(payload)};
   in_flight_bytes_ = encode_frame(*in_flight_).value();
   attempts_ = 0;
+  storage_refused_ = false;
   waited_ = options_.timeout_steps;  // send at once
 }
 
@@ -84,6 +85,7 @@ void ScanSender::handle(const Frame& f) {
       case NackReason::kChecksum: phase_ = Phase::kChunks, offset_ = 0; break;
       case NackReason::kGap: offset_ = std::min<std::uint64_t>(n->next_offset, s.payload.size()); phase_ = Phase::kChunks; break;
       case NackReason::kBusy: attempts_ = 0; return;  // the host is alive but full: resend after the timeout
+      case NackReason::kStorage: storage_refused_ = true; return;  // resend after the timeout, attempts counted
     }
     if (phase_ == Phase::kChunks && offset_ >= s.payload.size()) phase_ = Phase::kEnd;
     need_send_ = true;
@@ -109,6 +111,10 @@ void ScanSender::poll(Link& link) {
   }
   if (++waited_ < options_.timeout_steps) return;
   if (attempts_ >= options_.max_attempts) {
+    if (storage_refused_) {
+      storage_refused_ = false;
+      return finish(ScanOutcome::kFailed, "the host could not store it (its journal failed) after " + std::to_string(attempts_) + " attempts");
+    }
     return finish(ScanOutcome::kFailed, "no answer after " + std::to_string(attempts_) + " attempts of " + frame_type_name(in_flight_->type));
   }
   const Status sent = link.send(in_flight_bytes_);
@@ -199,8 +205,14 @@ Status ScanReceiver::handle(const Frame& f, Link& link) {
       if (options_.has_room && !options_.has_room()) {
         return ++refused_busy_, nack(*id, p.data.size(), NackReason::kBusy), Status();  // END again later
       }
-      // Journal (synced) first; only then is the scan acknowledged as ours.
-      TS_RETURN_IF_ERROR(journal_.append(*id, p.begin.format, p.data, &p.begin.sha256));
+      // Journal (synced) first; only then is the scan acknowledged as ours. A scan the journal
+      // cannot take (disk full, I/O error) is not acknowledged: the sender keeps it and may
+      // resend it; what is already stored goes on being processed.
+      if (Status s = journal_.append(*id, p.begin.format, p.data, &p.begin.sha256); !s.ok()) {
+        storage_error_ = s;
+        ++refused_storage_;
+        return nack(*id, p.data.size(), NackReason::kStorage), Status();
+      }
       ++stored_;
       JournalRecord record{*id, p.begin.format, p.begin.sha256, std::move(p.data), 0};
       open_.erase(it);

@@ -1,5 +1,7 @@
 #include "turnstyle/bridge/wire_recording.h"
 
+#include <sys/stat.h>
+
 #include <chrono>
 #include <utility>
 
@@ -10,7 +12,6 @@
 namespace turnstyle::bridge {
 namespace {
 
-constexpr std::uint32_t kVersion = 1;
 constexpr std::size_t kRecordOverhead = 1 + 8 + 4 + 4;
 
 std::uint64_t now_us() {
@@ -21,14 +22,21 @@ std::uint64_t now_us() {
 }  // namespace
 
 Result<WireRecording> parse_wire_recording(std::span<const std::uint8_t> bytes) {
-  ByteReader header(bytes, "wire recording");
-  TS_RETURN_IF_ERROR(header.magic("TSWR"));
-  TS_ASSIGN_OR_RETURN(const std::uint32_t version, header.u32("version"));
-  if (version != kVersion) {
-    return Status(ErrorCode::kUnsupported, "wire recording: version " + std::to_string(version) + " (this build reads 1)");
-  }
+  ByteReader start(bytes, "wire recording");
+  if (!start.magic("TSWR").ok()) return Status(ErrorCode::kParseError, "not a wire recording (no TSWR header)");
+  TS_ASSIGN_OR_RETURN(const std::uint32_t format, start.u32("format"));
   WireRecording out;
-  std::size_t at = header.position();
+  if (format == 1) {
+    out.header.format = 1;
+    out.header_bytes = start.position();
+  } else if (format == kWireRecordingFormat) {
+    auto header = parse_file_header(bytes, "TSWR", out.header_bytes);
+    if (!header.ok()) return Status(header.status().code(), "wire recording " + header.status().message());
+    out.header = std::move(*header);
+  } else {
+    return Status(ErrorCode::kUnsupported, "wire recording: format " + std::to_string(format) + " (this build reads 1 and 2)");
+  }
+  std::size_t at = out.header_bytes;
   while (at < bytes.size()) {
     const auto rest = bytes.subspan(at);
     ByteReader r(rest, "wire recording packet at byte " + std::to_string(at));
@@ -69,26 +77,17 @@ Result<WireRecording> read_wire_recording(const std::filesystem::path& path, con
   return r;
 }
 
-RecordingLink::RecordingLink(Link& inner, std::FILE* file) : inner_(&inner), file_(file), start_us_(now_us()) {}
+RecordingLink::RecordingLink(Link& inner, LockedFile file) : inner_(&inner), file_(std::move(file)), start_us_(now_us()) {}
 
-RecordingLink::RecordingLink(RecordingLink&& o) noexcept
-    : inner_(o.inner_), file_(std::exchange(o.file_, nullptr)), start_us_(o.start_us_), packets_(o.packets_) {}
-
-RecordingLink::~RecordingLink() {
-  if (file_) std::fclose(file_);
-}
-
-Result<RecordingLink> RecordingLink::open(Link& inner, const std::filesystem::path& path) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) return Status(ErrorCode::kIoError, "wire recording '" + path.string() + "': cannot create it");
-  ByteWriter w;
-  w.magic("TSWR");
-  w.u32(kVersion);
-  if (std::fwrite(w.bytes().data(), 1, w.bytes().size(), f) != w.bytes().size() || std::fflush(f) != 0) {
-    std::fclose(f);
-    return Status(ErrorCode::kIoError, "wire recording '" + path.string() + "': cannot write it");
+Result<RecordingLink> RecordingLink::open(Link& inner, const std::filesystem::path& path, std::string_view creator) {
+  TS_ASSIGN_OR_RETURN(LockedFile file, LockedFile::open(path, "wire recording"));
+  struct stat st {};
+  if (::fstat(file.fd(), &st) != 0 || st.st_size != 0) {
+    return Status(ErrorCode::kIoError, "wire recording '" + path.string() + "' already exists (" + std::to_string(st.st_size) +
+                                           " bytes): a capture never writes over a file; left as it is, choose a new name");
   }
-  return RecordingLink(inner, f);
+  TS_RETURN_IF_ERROR(file.write_all(encode_file_header("TSWR", new_file_header(kWireRecordingFormat, creator))));
+  return RecordingLink(inner, std::move(file));
 }
 
 Status RecordingLink::write(WireDirection direction, std::span<const std::uint8_t> packet) {
@@ -99,9 +98,7 @@ Status RecordingLink::write(WireDirection direction, std::span<const std::uint8_
   w.u32(static_cast<std::uint32_t>(packet.size()));
   w.raw(packet);
   w.crc();
-  if (!file_ || std::fwrite(w.bytes().data(), 1, w.bytes().size(), file_) != w.bytes().size() || std::fflush(file_) != 0) {
-    return Status(ErrorCode::kIoError, "wire recording: write failed");
-  }
+  TS_RETURN_IF_ERROR(file_.write_all(w.bytes()));
   ++packets_;
   return Status();
 }

@@ -261,9 +261,13 @@ TEST_CASE("journal: a torn last record is detected, reported and cut off, a dama
   // A declared size over the limit is refused without allocating.
   auto record = encode_journal_record(9, PayloadFormat::kGlb, std::vector<std::uint8_t>(10, 1));
   for (int k = 0; k < 8; ++k) record[20 + static_cast<std::size_t>(k)] = 0xFF;
-  const JournalContents huge = parse_journal(record);
-  CHECK(huge.records.empty());
-  CHECK(huge.torn_tail);
+  std::vector<std::uint8_t> huge_file = encode_journal_header(new_file_header(kJournalFormat, "test"));
+  huge_file.insert(huge_file.end(), record.begin(), record.end());
+  const auto huge = parse_journal(huge_file);
+  REQUIRE(huge.ok());
+  CHECK(huge->records.empty());
+  CHECK(huge->torn_tail);
+  CHECK(huge->problems.at(0).find("declared size over the limit") != std::string::npos);
   fs::remove(path);
 }
 
@@ -362,7 +366,9 @@ TEST_CASE("wire recording: a captured faulty session plays back to the same jour
   std::ifstream in(capture, std::ios::binary);
   const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   std::size_t previous = 0;
-  for (std::size_t n = 8; n <= std::min<std::size_t>(bytes.size(), 3000); ++n) {
+  CHECK(wire->header.format == kWireRecordingFormat);
+  CHECK(wire->header.creator.find("turnstyle") == 0);
+  for (std::size_t n = wire->header_bytes; n <= std::min<std::size_t>(bytes.size(), 3000); ++n) {
     auto torn = parse_wire_recording(std::span(bytes).first(n));
     REQUIRE(torn.ok());
     CHECK(torn->packets.size() >= previous);
@@ -370,7 +376,7 @@ TEST_CASE("wire recording: a captured faulty session plays back to the same jour
     if (torn->damaged_tail) CHECK(torn->packets.size() < wire->packets.size());
     previous = torn->packets.size();
   }
-  CHECK_FALSE(parse_wire_recording(std::span(bytes).first(7)).ok());
+  for (std::size_t n = 0; n < wire->header_bytes; ++n) CHECK_FALSE(parse_wire_recording(std::span(bytes).first(n)).ok());
   // A flipped byte in the middle: the packets before it survive, the damage is named.
   std::vector<std::uint8_t> flipped = bytes;
   flipped[bytes.size() / 2] ^= 0x40;
@@ -380,7 +386,7 @@ TEST_CASE("wire recording: a captured faulty session plays back to the same jour
   CHECK(damaged->packets.size() < wire->packets.size());
   CHECK(damaged->packets.size() > 0);
   // A declared length of 4 GiB is refused before anything is allocated.
-  std::vector<std::uint8_t> huge(bytes.begin(), bytes.begin() + 8);
+  std::vector<std::uint8_t> huge(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(wire->header_bytes));
   for (std::uint8_t b : {1, 0, 0, 0, 0, 0, 0, 0, 0, 0xff, 0xff, 0xff, 0xff}) huge.push_back(b);
   auto refused = parse_wire_recording(huge);
   REQUIRE(refused.ok());

@@ -1,6 +1,7 @@
 /* A host application in C using turnstyle.h: replays a recording twice (results by callback,
  * then by polling into a caller-owned buffer that starts too small), optionally with a model,
- * and checks that a missing recording and a missing scanner are error codes with messages.
+ * and checks that a missing recording, a missing scanner and a file that is not a journal are
+ * error codes with messages (the file left as it was).
  * Usage: replay_c RECORDING [MODEL]. Exit code 0 when everything behaved. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -47,6 +48,21 @@ int main(int argc, char** argv) {
   rc = turnstyle_session_open_usb(0x1209, 0x0005, "unused.journal", NULL, &session, error, sizeof error);
   if (rc != TURNSTYLE_E_NOT_FOUND && rc != TURNSTYLE_E_DEVICE) return fprintf(stderr, "no scanner, but rc %d\n", rc), 1;
   printf("missing scanner: %s: %s\n", turnstyle_strerror(rc), error);
+  /* A file that is not a journal is refused by both doors and left byte-identical. */
+  static const char foreign_text[] = "solid not_a_journal\nendsolid\n";
+  FILE* f = fopen("foreign.stl", "wb");
+  if (!f || fwrite(foreign_text, 1, sizeof foreign_text - 1, f) != sizeof foreign_text - 1 || fclose(f) != 0) return 1;
+  rc = turnstyle_session_open_usb(0x1209, 0x0005, "foreign.stl", NULL, &session, error, sizeof error);
+  if (rc != TURNSTYLE_E_PARSE || session) return fprintf(stderr, "a foreign journal: rc %d\n", rc), 1;
+  printf("foreign journal: %s: %s\n", turnstyle_strerror(rc), error);
+  rc = turnstyle_session_open_recording("foreign.stl", NULL, &session, error, sizeof error);
+  if (rc != TURNSTYLE_E_PARSE || session) return fprintf(stderr, "a foreign recording: rc %d\n", rc), 1;
+  char after[sizeof foreign_text + 16];
+  f = fopen("foreign.stl", "rb");
+  const size_t got = f ? fread(after, 1, sizeof after, f) : 0;
+  if (f) fclose(f);
+  if (got != sizeof foreign_text - 1 || memcmp(after, foreign_text, got) != 0) return fprintf(stderr, "the foreign file changed\n"), 1;
+  remove("foreign.stl");
 
   turnstyle_session_options options;
   turnstyle_session_options_default(&options);

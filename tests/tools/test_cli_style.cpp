@@ -23,9 +23,9 @@ struct Run {
   std::string out;
 };
 
-/// Runs the CLI with `args` (stderr discarded), capturing stdout and the exit code.
-Run run(const std::string& args) {
-  const std::string command = std::string(TURNSTYLE_CLI_PATH) + " " + args + " 2>/dev/null";
+/// Runs a shell command (its stderr discarded), capturing stdout and the exit code.
+Run run_shell(const std::string& shell_command) {
+  const std::string command = "{ " + shell_command + "; } 2>/dev/null";
   Run r;
   FILE* pipe = popen(command.c_str(), "r");
   REQUIRE(pipe != nullptr);
@@ -36,6 +36,9 @@ Run run(const std::string& args) {
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }
+
+/// Runs the CLI with `args`.
+Run run(const std::string& args) { return run_shell(std::string(TURNSTYLE_CLI_PATH) + " " + args); }
 
 void write_text(const fs::path& p, const std::string& text) {
   std::ofstream(p) << text;
@@ -220,7 +223,7 @@ TEST_CASE("cli: replay processes a recorded session, with and without a model, a
     REQUIRE(journal->append(id++, turnstyle::bridge::PayloadFormat::kGlb, junk).ok());  // not a mesh
   }
   Run r = run("replay " + journal_path.string() + " --json");
-  REQUIRE(r.code == 0);
+  REQUIRE(r.code == 3);  // ran, but a scan failed
   std::istringstream lines(r.out);
   std::string line;
   std::vector<nlohmann::json> results;
@@ -233,11 +236,11 @@ TEST_CASE("cli: replay processes a recorded session, with and without a model, a
   const std::string model = (d / "replay.model").string();
   REQUIRE(run("train " + (d / "manifest.csv").string() + " -o " + model + " --descriptors outline --quiet").code == 0);
   Run m = run("replay " + journal_path.string() + " --model " + model + " --json");
-  REQUIRE(m.code == 0);
+  REQUIRE(m.code == 3);
   const auto first = nlohmann::json::parse(m.out.substr(0, m.out.find('\n')));
   CHECK(first["function"] == "pawn");
   CHECK(first["style"] == "set01");
-  // A torn last record: the intact scans are still replayed.
+  // A torn last record (the junk scan): the intact scans are still replayed, all of them meshes.
   fs::resize_file(journal_path, fs::file_size(journal_path) - 2);
   Run torn = run("replay " + journal_path.string() + " --json");
   REQUIRE(torn.code == 0);
@@ -285,4 +288,87 @@ TEST_CASE("cli: serve through the simulated scanner gives the results replay giv
   fs::remove(recording);
   REQUIRE(run("record --simulate " + files + " -o " + recording.string()).code == 0);
   CHECK(lines(run("replay " + recording.string() + " --model " + model + " --json").out) == b);
+}
+
+namespace {
+
+std::vector<std::uint8_t> bytes_of(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::size_t count_lines(const std::string& text) { return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')); }
+
+}  // namespace
+
+TEST_CASE("cli: serve, record and replay refuse a file that is not theirs and leave it byte-identical") {
+  const fs::path d = dataset();
+  const fs::path foreign = d / "foreign.glb";
+  fs::copy_file(d / "set02_rook.glb", foreign, fs::copy_options::overwrite_existing);
+  const auto before = bytes_of(foreign);
+  const std::string pawn = (d / "set01_pawn.glb").string();
+  const fs::path fresh = d / "fresh.journal";
+  fs::remove(fresh);
+  const std::vector<std::string> commands = {
+      "serve --simulate " + pawn + " --journal " + foreign.string(),
+      "record --simulate " + pawn + " -o " + foreign.string(),
+      "replay " + foreign.string(),
+      "serve --playback " + foreign.string() + " --journal " + fresh.string(),
+      "serve --simulate " + pawn + " --journal " + fresh.string() + " --capture " + foreign.string(),
+  };
+  for (const std::string& command : commands) {
+    CAPTURE(command);
+    Run r = run(command);
+    CHECK(r.code == 1);
+    CHECK(r.out.empty());
+    CHECK(bytes_of(foreign) == before);
+  }
+  // A journal of its own is appended to: a second session adds its scan after the first's.
+  const fs::path journal = d / "twice.journal";
+  fs::remove(journal);
+  REQUIRE(run("serve --simulate " + pawn + " --journal " + journal.string()).code == 0);
+  const auto first = bytes_of(journal);
+  REQUIRE(run("record --simulate " + (d / "set02_queen.glb").string() + " -o " + journal.string()).code == 0);
+  const auto both = bytes_of(journal);
+  CHECK(std::equal(first.begin(), first.end(), both.begin()));
+  CHECK(both.size() > first.size());
+  // The simulated scanner's second session numbers its scan after the journal's last one.
+  auto contents = turnstyle::bridge::read_journal(journal);
+  REQUIRE(contents.ok());
+  REQUIRE(contents->records.size() == 2);
+  CHECK(contents->records[0].scan_id == 1);
+  CHECK(contents->records[1].scan_id == 2);
+  CHECK(contents->header.creator.find(" serve") != std::string::npos);
+}
+
+TEST_CASE("cli: serve exits 3 when a scan fails to decode, and a full disk stops it with exit 1 after the stored scans' results") {
+  const fs::path d = dataset();
+  const fs::path junk = d / "junk.bin";
+  write_text(junk, "not a mesh at all");
+  const fs::path journal = d / "exit.journal";
+  fs::remove(journal);
+  Run r = run("serve --simulate " + (d / "set01_pawn.glb").string() + " " + junk.string() + " --journal " + journal.string());
+  CHECK(r.code == 3);
+  CHECK(count_lines(r.out) == 2);
+  CHECK(r.out.find("\"error\"") != std::string::npos);
+  // Disk full: a file-size limit (ulimit -f, 512-byte blocks) that lets the journal take the
+  // pawn but not the queen. The pawn's result is printed, the queen is not acknowledged, the
+  // exit code is 1, and the journal replays to the pawn alone.
+  const fs::path pawn = d / "set01_pawn.glb", queen = d / "set02_queen.glb", king = d / "set03_king.glb";
+  REQUIRE(fs::file_size(queen) > 4096);
+  const std::uintmax_t limit_blocks = (fs::file_size(pawn) + 1024 + fs::file_size(queen) / 2) / 512;
+  const fs::path full = d / "full.journal";
+  fs::remove(full);
+  Run stopped = run_shell("ulimit -f " + std::to_string(limit_blocks) + "; " + std::string(TURNSTYLE_CLI_PATH) + " serve --simulate " +
+                          pawn.string() + " " + queen.string() + " " + king.string() + " --journal " + full.string());
+  CHECK(stopped.code == 1);
+  CHECK(count_lines(stopped.out) == 1);
+  CHECK(stopped.out.find("\"scan_id\":1,") != std::string::npos);
+  Run replayed = run("replay " + full.string() + " --json");
+  CHECK(replayed.code == 0);
+  CHECK(count_lines(replayed.out) == 1);
+  auto contents = turnstyle::bridge::read_journal(full);
+  REQUIRE(contents.ok());
+  CHECK(contents->problems.empty());
+  CHECK(contents->records.size() == 1);
 }

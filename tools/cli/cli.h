@@ -91,6 +91,10 @@ int cmd_classify(const std::vector<std::string>& args);
 int cmd_sort(const std::vector<std::string>& args);
 int cmd_replace(const std::vector<std::string>& args);
 
+/// The exit code of serve, record and replay when the session ran but not every scan came
+/// through (a scan failed to decode, process or transfer, or processing did not finish).
+inline constexpr int kExitScansFailed = 3;
+
 /// Prints "turnstyle: <message>" to stderr and returns the exit code for it.
 int fail(const Status& status);
 int usage_error(const std::string& message);

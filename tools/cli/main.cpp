@@ -116,7 +116,8 @@ constexpr std::string_view kFooter = R"(  --help, --version
   (train, classify, sort and replace also take --threads N and --quiet; a
   MANIFEST is a CSV 'path,style,function' with paths relative to it)
 
-exit code 0 on success; otherwise non-zero with a one-line message on stderr.
+exit code 0 on success; otherwise non-zero with a one-line message on stderr
+(serve, record and replay: 3 when they ran but a scan failed, 1 when they could not).
 )";
 
 bool documents(const Usage& u, std::string_view command) {

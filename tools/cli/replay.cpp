@@ -1,5 +1,6 @@
 // `turnstyle replay JOURNAL [--model MODEL] [--json] [--threads N]`: processes a recorded
-// session (the bridge's journal) offline with the Processor, one result per scan, in order.
+// session (the bridge's journal) offline with the Processor, one result per scan, in order. A
+// file that is not a journal is refused; exit kExitScansFailed when a scan failed.
 #include <cstdio>
 #include <iostream>
 
@@ -46,8 +47,8 @@ int cmd_replay(const std::vector<std::string>& argv) {
       else std::cout << j["vertices"] << " vertices" << (j.contains("style") ? ", style " + j["style"].get<std::string>() + ", function " + j["function"].get<std::string>() : "") << '\n';
     }
   }
-  if (!args->has("--json")) std::cerr << records.size() << " scans replayed, " << failed << " failed\n";
-  return 0;
+  if (!args->has("--json") || failed > 0) std::cerr << "turnstyle: " << records.size() << " scans replayed, " << failed << " failed\n";
+  return failed > 0 ? kExitScansFailed : 0;
 }
 
 }  // namespace turnstyle::cli

@@ -17,6 +17,7 @@
 #include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/bridge/usb.h"
 #include "turnstyle/bridge/wire_recording.h"
+#include "turnstyle/version.h"
 
 namespace turnstyle::cli {
 namespace {
@@ -76,15 +77,17 @@ Result<LiveOptions> live_options(const Args& args, const std::string& default_jo
 }
 
 /// The scanner side when --simulate FILE... replaces the device: the firmware simulator
-/// sends the files over an in-process loopback link.
+/// sends the files over an in-process loopback link, numbered from first_id on.
 struct Simulation {
   bridge::LoopbackLink link;
   bridge::ScanSender sender;
+  std::uint64_t first_id = 1;
 };
 
-Result<std::unique_ptr<Simulation>> simulation(const std::vector<std::string>& files) {
+Result<std::unique_ptr<Simulation>> simulation(const std::vector<std::string>& files, std::uint64_t first_id) {
   auto sim = std::make_unique<Simulation>();
-  std::uint64_t id = 1;
+  sim->first_id = first_id;
+  std::uint64_t id = first_id;
   for (const std::string& f : files) {
     std::ifstream in(f, std::ios::binary);
     if (!in) return Status(ErrorCode::kNotFound, "cannot open " + f);
@@ -94,9 +97,16 @@ Result<std::unique_ptr<Simulation>> simulation(const std::vector<std::string>& f
   return sim;
 }
 
-/// Runs the session until a signal, --max-scans, --exit-after-unplugged-ms or the end of a
-/// simulation; exit code.
-int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bridge::ScanProcessor process, bool print_results) {
+/// Runs the session until a signal, --max-scans, --exit-after-unplugged-ms, the end of a
+/// simulation or a journal that cannot store a scan; exit code: 0 when every scan came through,
+/// kExitScansFailed when the session ran but a scan failed (or processing did not finish), 1
+/// when the session itself failed (the journal refused or stopped storing).
+int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bridge::ScanProcessor process, bool print_results,
+             const std::string& program) {
+  // The journal first: a file that is not ours is refused before anything else is opened.
+  auto journal = bridge::Journal::open(o.journal, {}, std::string("turnstyle ") + version_string() + " " + program);
+  if (!journal.ok()) return fail(journal.status());
+  for (const std::string& p : journal->recovered().problems) std::cerr << "turnstyle: " << o.journal << ": " << p << '\n';
   std::unique_ptr<bridge::UsbLink> usb;
   std::unique_ptr<Simulation> sim;
   std::unique_ptr<bridge::PlaybackLink> playback;
@@ -110,28 +120,32 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     if (!opened.ok()) return fail(opened.status());
     usb = std::move(*opened);
   } else {
-    auto made = simulation(simulate);
+    // A simulated scanner keeps no count across sessions: its scans are numbered after the
+    // journal's last, so a second session's scans are new ones, not resends of the first's.
+    std::uint64_t last_id = 0;
+    for (const bridge::JournalRecord& r : journal->recovered().records) last_id = std::max(last_id, r.scan_id);
+    auto made = simulation(simulate, last_id + 1);
     if (!made.ok()) return fail(made.status());
     sim = std::move(*made);
   }
   bridge::Link* source = usb ? static_cast<bridge::Link*>(usb.get()) : playback ? static_cast<bridge::Link*>(playback.get()) : &sim->link.host();
   std::optional<bridge::RecordingLink> capture;
   if (!o.capture.empty()) {
-    auto opened = bridge::RecordingLink::open(*source, o.capture);
+    auto opened = bridge::RecordingLink::open(*source, o.capture, std::string("turnstyle ") + version_string() + " " + program);
     if (!opened.ok()) return fail(opened.status());
     capture.emplace(std::move(*opened));
   }
   bridge::Link& link = capture ? static_cast<bridge::Link&>(*capture) : *source;
-  auto journal = bridge::Journal::open(o.journal);
-  if (!journal.ok()) return fail(journal.status());
-  for (const std::string& p : journal->recovered().problems) std::cerr << "turnstyle: " << o.journal << ": " << p << '\n';
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGXFSZ, SIG_IGN);  // a file-size limit fails the append (a storage error), not the process
   bridge::SessionLoopOptions lo;
   lo.workers = o.workers;
   lo.queue_capacity = o.queue;
   lo.wait_for_room = playback != nullptr;  // the recorded scanner would not resend a refused scan
+  std::uint64_t failed_results = 0;
   auto on_result = [&](std::uint64_t, const std::string& json) {
+    failed_results += nlohmann::json::parse(json, nullptr, false).contains("error");
     if (print_results) std::cout << json << std::endl;
   };
   bridge::SessionLoop loop(*journal, link, std::move(process), on_result, lo);
@@ -148,6 +162,11 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     }
     Status s = loop.poll();
     if (!s.ok()) return fail(s);
+    if (!loop.storage_error().ok()) {
+      std::cerr << "turnstyle: the journal cannot store scans (" << loop.storage_error().message() << "); the scanner keeps the refused "
+                << "scan; finishing the " << loop.stored() << " stored\n";
+      break;
+    }
     const bool connected = !usb || usb->connected();
     if (connected != was_connected) {
       std::cerr << "turnstyle: scanner " << (connected ? "reconnected" : "unplugged; waiting for it to come back") << '\n';
@@ -168,16 +187,27 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     if (playback && playback->finished()) break;
     if (usb) std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
-  loop.finish(usb ? 5'000 : 600'000);
+  const int finish_ms = usb ? 5'000 : 600'000;
+  const bool finished = loop.finish(finish_ms);
+  std::uint64_t not_stored = 0;
   if (sim) {
-    for (std::uint64_t id = 1; id <= simulate.size(); ++id) {
-      if (sim->sender.outcome(id) != bridge::ScanOutcome::kStored) {
-        std::cerr << "turnstyle: simulated scan " << id << " (" << simulate[id - 1] << ") failed: " << sim->sender.failure(id) << '\n';
-      }
+    for (std::size_t i = 0; i < simulate.size(); ++i) {
+      const std::uint64_t id = sim->first_id + i;
+      if (sim->sender.outcome(id) == bridge::ScanOutcome::kStored) continue;
+      ++not_stored;
+      const std::string why = sim->sender.outcome(id) == bridge::ScanOutcome::kFailed ? sim->sender.failure(id) : "the session stopped first";
+      std::cerr << "turnstyle: simulated scan " << id << " (" << simulate[i] << ") not stored: " << why << '\n';
     }
   }
-  std::cerr << "turnstyle: " << loop.stored() << " scans stored, " << loop.processed() << " processed\n";
-  return 0;
+  std::cerr << "turnstyle: " << loop.stored() << " scans stored, " << loop.processed() << " processed";
+  if (failed_results > 0) std::cerr << ", " << failed_results << " failed";
+  std::cerr << '\n';
+  if (!loop.storage_error().ok()) return fail(loop.storage_error());
+  if (!finished) {
+    std::cerr << "turnstyle: processing did not finish within " << finish_ms / 1000 << " s: " << loop.stored() - loop.processed()
+              << " stored scans unprocessed (replay the journal)\n";
+  }
+  return !finished || failed_results > 0 || not_stored > 0 ? kExitScansFailed : 0;
 }
 
 const std::vector<std::string> kLiveFlags = {"--usb", "--interface", "--journal", "--max-scans", "--exit-after-unplugged-ms",
@@ -199,7 +229,8 @@ int cmd_serve(const std::vector<std::string>& argv) {
     model = std::make_shared<const Model>(std::move(*loaded));
   }
   auto processor = std::make_shared<const Processor>(model ? Processor(model) : Processor(FeatureOptions{}));
-  return run_live(*o, args->positional, [processor](const bridge::JournalRecord& scan) { return bridge::scan_result_json(scan, *processor); }, true);
+  return run_live(*o, args->positional, [processor](const bridge::JournalRecord& scan) { return bridge::scan_result_json(scan, *processor); }, true,
+                  "serve");
 }
 
 int cmd_record(const std::vector<std::string>& argv) {
@@ -211,7 +242,7 @@ int cmd_record(const std::vector<std::string>& argv) {
   auto o = live_options(*args, "");
   if (!o.ok()) return usage_error(o.status().message());
   // Recording only: every scan is journaled and acknowledged; no result goes back.
-  return run_live(*o, args->positional, [](const bridge::JournalRecord&) { return std::string(); }, false);
+  return run_live(*o, args->positional, [](const bridge::JournalRecord&) { return std::string(); }, false, "record");
 }
 
 }  // namespace turnstyle::cli

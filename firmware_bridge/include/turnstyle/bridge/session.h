@@ -63,6 +63,7 @@ class ScanSender {
   std::vector<std::uint8_t> in_flight_bytes_;
   int waited_ = 0, attempts_ = 0;
   bool link_down_ = false, need_send_ = true;
+  bool storage_refused_ = false;  ///< the host's last answer to the frame in flight: NACK storage
   FrameReader reader_;
   std::map<std::uint64_t, std::string> results_;
 };
@@ -86,10 +87,14 @@ struct ReceiverOptions {
 class ScanReceiver {
  public:
   ScanReceiver(Journal& journal, ScanHandler on_scan, ReceiverOptions options = {});
-  /// Reads what arrived and answers; call once per step. Errors only from the journal.
+  /// Reads what arrived and answers; call once per step. A journal that cannot store a scan
+  /// is not an error here: that scan is NACKed (storage) and storage_error() keeps the cause.
   Status poll(Link& link);
   std::uint64_t stored() const { return stored_; }
   std::uint64_t refused_busy() const { return refused_busy_; }
+  /// Scans NACKed because the journal failed, and the last failure (ok while none).
+  std::uint64_t refused_storage() const { return refused_storage_; }
+  const Status& storage_error() const { return storage_error_; }
   /// Sends a RESULT frame for a scan whose processing finished after its poll (the session
   /// loop's workers); the handler then returns "".
   void send_result(Link& link, std::uint64_t scan_id, std::string json);
@@ -109,7 +114,8 @@ class ScanReceiver {
   std::map<std::uint64_t, Partial> open_;
   FrameReader reader_;
   std::uint32_t next_sequence_ = 1;
-  std::uint64_t stored_ = 0, refused_busy_ = 0;
+  std::uint64_t stored_ = 0, refused_busy_ = 0, refused_storage_ = 0;
+  Status storage_error_;
 };
 
 }  // namespace turnstyle::bridge

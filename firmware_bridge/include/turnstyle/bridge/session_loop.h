@@ -46,9 +46,10 @@ class SessionLoop {
   SessionLoop& operator=(const SessionLoop&) = delete;
 
   /// One I/O step, never blocking: receive and answer frames, journal and queue completed
-  /// scans, send finished results. Errors only from the journal.
+  /// scans, send finished results. A journal failure refuses that scan (storage_error()) and
+  /// is not an error of the step.
   Status poll();
-  /// Polls until `stop` is set (or the journal fails).
+  /// Polls until `stop` is set.
   Status run(const std::atomic<bool>& stop);
   /// Polls until every stored scan has been processed and its result sent, at most
   /// timeout_ms; true when that happened.
@@ -57,6 +58,8 @@ class SessionLoop {
   std::uint64_t stored() const { return receiver_.stored(); }
   std::uint64_t processed() const;
   std::uint64_t refused_busy() const { return receiver_.refused_busy(); }
+  /// Why the journal last refused a scan (ok while it never did).
+  const Status& storage_error() const { return receiver_.storage_error(); }
   /// The most scans that were ever waiting in the queue at once (≤ queue_capacity).
   std::size_t peak_queue() const;
 

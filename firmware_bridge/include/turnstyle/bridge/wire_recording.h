@@ -5,12 +5,12 @@
 // the recording of *what* arrived; this is the recording of *how*.)
 #pragma once
 #include <cstdint>
-#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "turnstyle/bridge/link.h"
+#include "turnstyle/bridge/session_file.h"
 #include "turnstyle/limits.h"
 
 namespace turnstyle::bridge {
@@ -29,34 +29,41 @@ struct WirePacket {
 /// What reading a wire recording found: the intact packets in order, and a torn or damaged
 /// tail (reading stops there; every packet before it is kept).
 struct WireRecording {
+  FileHeader header;             ///< format 1 (turnstyle 0.1) carried no creation time or creator
+  std::size_t header_bytes = 0;  ///< where the packets start
   std::vector<WirePacket> packets;
   bool damaged_tail = false;
   std::string problem;
 };
 
-/// Parses a wire recording ("TSWR", version 1; per packet: u8 direction, u64 time in µs,
-/// u32 length ≤ kMaxRecordedPacketBytes, the bytes, CRC-32C of the record).
+/// Parses a wire recording: the "TSWR" file header (session_file.h; format 2; format 1 was the
+/// magic and u32 1 alone), then per packet: u8 direction, u64 time in µs, u32 length ≤
+/// kMaxRecordedPacketBytes, the bytes, CRC-32C of the record.
 Result<WireRecording> parse_wire_recording(std::span<const std::uint8_t> bytes);
 Result<WireRecording> read_wire_recording(const std::filesystem::path& path, const Limits& limits = {});
 
-/// Passes send/receive through to `inner` and appends each packet to the file (flushed per
+/// The wire-recording format this build writes.
+inline constexpr std::uint32_t kWireRecordingFormat = 2;
+
+/// Passes send/receive through to `inner` and appends each packet to the file (written per
 /// packet, not synced: a capture, not the journal).
 class RecordingLink final : public Link {
  public:
-  static Result<RecordingLink> open(Link& inner, const std::filesystem::path& path);
-  RecordingLink(RecordingLink&& other) noexcept;
+  /// Creates the capture at `path`, held under LockedFile's lock. An existing non-empty file
+  /// (a capture included: one capture is one session) is refused and left as it was.
+  static Result<RecordingLink> open(Link& inner, const std::filesystem::path& path, std::string_view creator = {});
+  RecordingLink(RecordingLink&& other) noexcept = default;
   RecordingLink& operator=(RecordingLink&&) = delete;
   RecordingLink(const RecordingLink&) = delete;
-  ~RecordingLink() override;
   Status send(std::span<const std::uint8_t> packet) override;
   Result<std::optional<Packet>> receive() override;
   std::uint64_t packets() const { return packets_; }
 
  private:
-  RecordingLink(Link& inner, std::FILE* file);
+  RecordingLink(Link& inner, LockedFile file);
   Status write(WireDirection direction, std::span<const std::uint8_t> packet);
   Link* inner_;
-  std::FILE* file_;
+  LockedFile file_;
   std::uint64_t start_us_, packets_ = 0;
 };
 
