@@ -85,6 +85,9 @@ if(TARGET turnstyle_io)
     set_target_properties(test_usb PROPERTIES CROSSCOMPILING_EMULATOR
       "env;ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0;${UMOCKDEV_WRAPPER}")
     doctest_discover_tests(test_usb TEST_PREFIX "test_usb:")
+    # Discovery that found no case would leave nothing to fail: the suite's own count is a test.
+    add_test(NAME test_usb_case_count COMMAND test_usb --count)
+    set_tests_properties(test_usb_case_count PROPERTIES PASS_REGULAR_EXPRESSION "test cases passing the current filters: [4-9]")
   endif()
   add_subdirectory(fuzz)
 endif()

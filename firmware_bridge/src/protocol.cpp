@@ -1,5 +1,7 @@
 #include "turnstyle/bridge/protocol.h"
 
+#include <algorithm>
+
 #include <cstring>
 
 #include "turnstyle/checksum.h"
@@ -179,6 +181,14 @@ std::vector<std::uint8_t> encode(const ScanResult& v) {
   return out;
 }
 
+std::vector<std::uint8_t> encode(const ErrorReport& v) {
+  const std::size_t n = std::min(v.message.size(), kMaxErrorMessageBytes);
+  std::vector<std::uint8_t> out(4 + n);
+  for (int i = 0; i < 4; ++i) out[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v.code >> (8 * i));
+  std::copy_n(v.message.begin(), n, out.begin() + 4);
+  return out;
+}
+
 Result<ScanBegin> decode_scan_begin(std::span<const std::uint8_t> payload) {
   Cursor c(payload, "SCAN_BEGIN");
   ScanBegin v;
@@ -237,6 +247,15 @@ Result<Hello> decode_hello(std::span<const std::uint8_t> payload) {
   if (!c.get(v.lowest) || !c.get(v.highest) || !c.get(v.max_chunk) || !c.get(n)) return c.error();
   if (n > 255 || c.rest().size() != n) return Status(ErrorCode::kParseError, "HELLO: bad device name length");
   v.device.assign(c.rest().begin(), c.rest().end());
+  return v;
+}
+
+Result<ErrorReport> decode_error(std::span<const std::uint8_t> payload) {
+  Cursor c(payload, "ERROR");
+  ErrorReport v;
+  if (!c.get(v.code)) return c.error();
+  if (c.rest().size() > kMaxErrorMessageBytes) return Status(ErrorCode::kParseError, "ERROR: message over 1 KiB");
+  v.message.assign(c.rest().begin(), c.rest().end());
   return v;
 }
 

@@ -67,6 +67,16 @@ void ScanSender::handle(const Frame& f) {
     if (auto r = decode_result(f.payload); r.ok()) results_[r->scan_id] = r->json;
     return;
   }
+  if (f.type == FrameType::kError) {
+    if (auto e = decode_error(f.payload); e.ok()) host_error_ = e->message;
+    return;
+  }
+  if (f.type == FrameType::kAck && pings_ > 0) {
+    if (auto a = decode_ack(f.payload); a.ok() && a->sequence == ping_sequence_ && a->scan_id == 0) {
+      unanswered_pings_ = 0;
+      return;
+    }
+  }
   if (idle() || !in_flight_) return;
   const Scan& s = queue_[current_];
   if (f.type == FrameType::kAck) {
@@ -104,7 +114,16 @@ void ScanSender::poll(Link& link) {
     while (auto f = reader_.next()) handle(*f);
     reader_.end_transfer();
   }
-  if (idle()) return;
+  if (idle()) {
+    // Keep-alive: an idle scanner PINGs; the host ACKs the PING's sequence number.
+    if (options_.ping_steps <= 0 || ++idle_steps_ < options_.ping_steps) return;
+    idle_steps_ = 0;
+    ping_sequence_ = next_sequence_++;
+    if (auto ping = encode_frame(Frame{FrameType::kPing, ping_sequence_, {}}); ping.ok() && !link.send(*ping).ok()) link_down_ = true;
+    ++pings_;
+    ++unanswered_pings_;
+    return;
+  }
   if (need_send_) {
     send_next();
     need_send_ = false;
@@ -113,7 +132,8 @@ void ScanSender::poll(Link& link) {
   if (attempts_ >= options_.max_attempts) {
     if (storage_refused_) {
       storage_refused_ = false;
-      return finish(ScanOutcome::kFailed, "the host could not store it (its journal failed) after " + std::to_string(attempts_) + " attempts");
+      return finish(ScanOutcome::kFailed, "the host could not store it (" + (host_error_.empty() ? std::string("its journal failed") : host_error_) +
+                                              ") after " + std::to_string(attempts_) + " attempts");
     }
     return finish(ScanOutcome::kFailed, "no answer after " + std::to_string(attempts_) + " attempts of " + frame_type_name(in_flight_->type));
   }
@@ -211,6 +231,7 @@ Status ScanReceiver::handle(const Frame& f, Link& link) {
       if (Status s = journal_.append(*id, p.begin.format, p.data, &p.begin.sha256); !s.ok()) {
         storage_error_ = s;
         ++refused_storage_;
+        reply(link, FrameType::kError, encode(ErrorReport{static_cast<std::uint32_t>(s.code()), s.message()}));
         return nack(*id, p.data.size(), NackReason::kStorage), Status();
       }
       ++stored_;

@@ -112,15 +112,40 @@ TEST_CASE("protocol: payloads round-trip and truncated or oversized payloads are
   auto r2 = decode_result(encode(ScanResult{42, "{\"style\":\"a\"}"}));
   REQUIRE(r2.ok());
   CHECK(r2->json == "{\"style\":\"a\"}");
-  // Every truncation of every fixed-size payload is an error, never a value.
-  for (const auto& p : {encode(b), encode(a), encode(Nack{3, 42, 100, NackReason::kGap}), encode_scan_end(5)}) {
-    for (std::size_t cut = 0; cut < p.size(); ++cut) {
-      const std::span<const std::uint8_t> s(p.data(), cut);
-      CHECK_FALSE((decode_scan_begin(s).ok() && p.size() == encode(b).size()));
-      CHECK_FALSE((decode_ack(s).ok() && p.size() == encode(a).size()));
-      CHECK_FALSE((decode_scan_end(s).ok() && p.size() == 8));
-    }
+  auto e2 = decode_error(encode(ErrorReport{5, "journal: write: No space left on device"}));
+  REQUIRE(e2.ok());
+  CHECK((e2->code == 5 && e2->message == "journal: write: No space left on device"));
+  CHECK(encode(ErrorReport{5, std::string(5000, 'x')}).size() == 4 + kMaxErrorMessageBytes);
+  CHECK_FALSE(decode_error(std::vector<std::uint8_t>(4 + kMaxErrorMessageBytes + 1, 'x')).ok());
+  for (std::uint8_t reason = 1; reason <= 6; ++reason) {
+    auto n = encode(Nack{3, 42, 100, static_cast<NackReason>(reason)});
+    CHECK(decode_nack(n).ok());
+    n.back() = 0;
+    CHECK_FALSE(decode_nack(n).ok());
   }
+  // Every truncation of every payload with a fixed part is an error under its own decoder,
+  // never a value; and one byte more than a fixed-size payload is an error too.
+  using Decoder = bool (*)(std::span<const std::uint8_t>);
+  const std::vector<std::pair<std::vector<std::uint8_t>, Decoder>> payloads = {
+      {encode(b), [](std::span<const std::uint8_t> s) { return decode_scan_begin(s).ok(); }},
+      {encode(a), [](std::span<const std::uint8_t> s) { return decode_ack(s).ok(); }},
+      {encode(Nack{3, 42, 100, NackReason::kGap}), [](std::span<const std::uint8_t> s) { return decode_nack(s).ok(); }},
+      {encode(Nack{3, 42, 100, NackReason::kStorage}), [](std::span<const std::uint8_t> s) { return decode_nack(s).ok(); }},
+      {encode_scan_end(5), [](std::span<const std::uint8_t> s) { return decode_scan_end(s).ok(); }},
+      {encode(Hello{1, 1, 65536, "scanner-7"}), [](std::span<const std::uint8_t> s) { return decode_hello(s).ok(); }},
+  };
+  for (const auto& [p, decodes] : payloads) {
+    CHECK(decodes(p));
+    for (std::size_t cut = 0; cut < p.size(); ++cut) CHECK_FALSE(decodes(std::span(p).first(cut)));
+    std::vector<std::uint8_t> longer = p;
+    longer.push_back(0);
+    CHECK_FALSE(decodes(longer));
+  }
+  // Variable-size payloads: cut inside their fixed part, refused.
+  const auto chunk = encode(ScanChunk{42, 4096, {9}}), result = encode(ScanResult{42, "{}"}), error = encode(ErrorReport{5, "m"});
+  for (std::size_t cut = 0; cut < 16; ++cut) CHECK_FALSE(decode_scan_chunk(std::span(chunk).first(cut)).ok());
+  for (std::size_t cut = 0; cut < 8; ++cut) CHECK_FALSE(decode_result(std::span(result).first(cut)).ok());
+  for (std::size_t cut = 0; cut < 4; ++cut) CHECK_FALSE(decode_error(std::span(error).first(cut)).ok());
   std::vector<std::uint8_t> bad_format = encode(b);
   bad_format[8] = 99;
   CHECK(decode_scan_begin(bad_format).status().code() == ErrorCode::kParseError);

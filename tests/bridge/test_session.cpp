@@ -111,6 +111,42 @@ TEST_CASE("session: scans arrive byte-exact and journaled over a clean link") {
   fs::remove(path);
 }
 
+TEST_CASE("session: an idle scanner PINGs, the host answers each, and unanswered PINGs count up once the host stops") {
+  const fs::path path = temp_journal("ping");
+  auto journal = Journal::open(path);
+  REQUIRE(journal.ok());
+  ScanReceiver receiver(*journal, {});
+  ScanSender sender({.chunk_bytes = 8192, .ping_steps = 5});
+  LoopbackLink link;
+  sender.enqueue(1, PayloadFormat::kGlb, std::vector<std::uint8_t>(20000, 3));
+  for (int step = 0; step < 200; ++step) {
+    sender.poll(link.device());
+    REQUIRE(receiver.poll(link.host()).ok());
+    link.step();
+  }
+  REQUIRE(sender.outcome(1) == ScanOutcome::kStored);
+  CHECK(sender.pings() >= 20);  // idle for most of the 200 steps, one PING per 5
+  CHECK(sender.unanswered_pings() <= 1);
+  // The host stops answering: every later PING goes unanswered.
+  const std::uint64_t before = sender.pings();
+  for (int step = 0; step < 50; ++step) sender.poll(link.device()), link.step();
+  CHECK(sender.pings() == before + 10);
+  CHECK(sender.unanswered_pings() >= 10);
+  // It answers again: the count resets; a scan sent after PINGs is not confused by late ACKs.
+  sender.enqueue(2, PayloadFormat::kGlb, std::vector<std::uint8_t>(30000, 4));
+  for (int step = 0; step < 400; ++step) {
+    sender.poll(link.device());
+    REQUIRE(receiver.poll(link.host()).ok());
+    link.step();
+  }
+  CHECK(sender.outcome(2) == ScanOutcome::kStored);
+  CHECK(sender.unanswered_pings() <= 1);
+  ScanSender quiet({.chunk_bytes = 8192});
+  for (int step = 0; step < 50; ++step) quiet.poll(link.device());
+  CHECK(quiet.pings() == 0);  // ping_steps 0: never
+  fs::remove(path);
+}
+
 TEST_CASE("session: over 10 000 injected faults, every scan is stored byte-exact or reported failed, none corrupted or lost") {
   const fs::path path = temp_journal("faults");
   auto journal = Journal::open(path);

@@ -1,12 +1,14 @@
 // The files a session writes are safe to point at anything: a file that is not a journal or a
 // capture is refused and left byte-identical; a journal has one writer at a time, and the
 // refused second one is told who holds it; a format-1 journal is still read but not appended
-// to; an append the disk cannot take leaves the journal as it was.
+// to; an append the disk cannot take leaves the journal as it was, and its scan is refused
+// (NACK storage, ERROR frame), not acknowledged.
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -15,6 +17,7 @@
 
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/link.h"
+#include "turnstyle/bridge/session.h"
 #include "turnstyle/bridge/session_file.h"
 #include "turnstyle/bridge/wire_recording.h"
 #include "turnstyle/random.h"
@@ -245,5 +248,83 @@ TEST_CASE("wire recording: a capture never writes over an existing file, foreign
   REQUIRE(old.ok());
   CHECK(old->header.format == 1);
   CHECK(old->packets.empty());
+  fs::remove(path);
+}
+
+TEST_CASE("session: a scan the journal cannot store is NACKed, the scanner is told why and keeps it, the stored one stays stored") {
+  const fs::path path = temp_file("storage");
+  const std::vector<std::uint8_t> small(3000, 7), large(200000, 8);
+  // In a child whose file-size limit the large scan runs into (EFBIG, like ENOSPC).
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    ::signal(SIGXFSZ, SIG_IGN);
+    struct rlimit limit {};
+    limit.rlim_cur = limit.rlim_max = 50000;
+    if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) _exit(10);
+    auto journal = Journal::open(path);
+    if (!journal.ok()) _exit(11);
+    LoopbackLink link;
+    ScanSender sender({.chunk_bytes = 8192, .timeout_steps = 3, .max_attempts = 5});
+    sender.enqueue(1, PayloadFormat::kGlb, small);
+    sender.enqueue(2, PayloadFormat::kGlb, large);
+    sender.enqueue(3, PayloadFormat::kGlb, small);
+    ScanReceiver receiver(*journal, {});
+    for (int step = 0; step < 100000 && !sender.idle(); ++step) {
+      sender.poll(link.device());
+      if (!receiver.poll(link.host()).ok()) _exit(12);  // a journal failure is not a receiver error
+      link.step();
+    }
+    if (!sender.idle()) _exit(13);
+    if (sender.outcome(1) != ScanOutcome::kStored || sender.outcome(3) != ScanOutcome::kStored) _exit(14);
+    if (sender.outcome(2) != ScanOutcome::kFailed) _exit(15);
+    if (sender.failure(2).find("could not store it") == std::string::npos) _exit(16);
+    if (sender.host_error().find("File too large") == std::string::npos) _exit(17);  // the ERROR frame
+    if (receiver.storage_error().ok() || receiver.refused_storage() < 1 || receiver.stored() != 2) _exit(18);
+    _exit(0);
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  auto contents = read_journal(path);
+  REQUIRE(contents.ok());
+  CHECK(contents->problems.empty());
+  REQUIRE(contents->records.size() == 2);
+  CHECK(contents->records[0].scan_id == 1);
+  CHECK(contents->records[1].scan_id == 3);
+  CHECK(contents->records[1].payload == small);
+  fs::remove(path);
+}
+
+TEST_CASE("journal: cut at every length, a prefix shorter than the header is refused, a longer one keeps its whole records") {
+  const fs::path path = temp_file("every_cut");
+  Rng rng(13);
+  std::vector<std::uint64_t> ends;  // file size after each record
+  {
+    auto j = Journal::open(path);
+    REQUIRE(j.ok());
+    ends.push_back(j->recovered().valid_bytes);
+    for (std::uint64_t id = 1; id <= 4; ++id) {
+      REQUIRE(j->append(id, PayloadFormat::kDraco, random_bytes(rng, 40 + rng.below(200))).ok());
+      ends.push_back(fs::file_size(path));
+    }
+  }
+  const auto bytes = file_bytes(path);
+  const std::size_t header = ends.front();
+  for (std::size_t n = 0; n <= bytes.size(); ++n) {
+    CAPTURE(n);
+    auto c = parse_journal(std::span(bytes).first(n));
+    if (n < header) {
+      REQUIRE_FALSE(c.ok());
+      CHECK_FALSE(c.status().message().empty());
+      continue;
+    }
+    REQUIRE(c.ok());
+    const auto whole = static_cast<std::size_t>(std::upper_bound(ends.begin(), ends.end(), n) - ends.begin()) - 1;
+    CHECK(c->records.size() == whole);
+    CHECK(c->valid_bytes == ends[whole]);
+    CHECK(c->torn_tail == (n != ends[whole]));
+  }
   fs::remove(path);
 }

@@ -201,6 +201,8 @@ TEST_CASE("usb: over 50 injected faults every case ends in its error class, inta
   const std::vector<Expectation> cases = fault_matrix();
   REQUIRE(cases.size() >= 50);
   const int rounds = std::getenv("TURNSTYLE_USB_ROUNDS") ? std::atoi(std::getenv("TURNSTYLE_USB_ROUNDS")) : 1;
+  REQUIRE_MESSAGE(rounds >= 1, "TURNSTYLE_USB_ROUNDS must be a positive count");
+  const char* only = std::getenv("TURNSTYLE_USB_CASE");
   int checked = 0;
   for (int round = 0; round < rounds; ++round) {
     for (const Expectation& e : cases) {
@@ -208,7 +210,7 @@ TEST_CASE("usb: over 50 injected faults every case ends in its error class, inta
       CAPTURE(round);
       // The budget: the OUT timeout (at most one per case) and a replug, plus one second.
       const int budget_ms = kSendTimeoutMs + 150 + 1000;
-      if (const char* only = std::getenv("TURNSTYLE_USB_CASE"); only && e.name.find(only) == std::string::npos) continue;
+      if (only && e.name.find(only) == std::string::npos) continue;
       if (std::getenv("TURNSTYLE_USB_VERBOSE")) std::fprintf(stderr, "case %s\n", e.name.c_str());
       const CaseResult r = run_case(e.fault, std::to_string(round) + "_" + std::to_string(checked), budget_ms);
       CHECK(r.fired);
@@ -232,4 +234,7 @@ TEST_CASE("usb: over 50 injected faults every case ends in its error class, inta
     }
   }
   MESSAGE(checked, " fault cases checked");
+  // A filter that matches nothing, or a matrix that lost its cases, fails instead of passing.
+  REQUIRE_MESSAGE(checked > 0, "no fault case ran", only ? std::string(" (TURNSTYLE_USB_CASE='") + only + "')" : std::string());
+  if (!only) CHECK(checked == static_cast<int>(cases.size()) * rounds);
 }

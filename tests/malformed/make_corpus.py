@@ -67,7 +67,7 @@ put('glb_deep_json.glb', glb(None, b, raw_json=b'{"asset":{"version":"2.0"},"ext
 d, b = triangle_doc(count=1000000)
 put('glb_accessor_count_lies.glb', glb(d, b), 'error:runs past its bufferView')
 d, b = triangle_doc(count=4294967295)
-put('glb_huge_count.glb', glb(d, b), 'error:')
+put('glb_huge_count.glb', glb(d, b), 'error:(4294967295 elements) runs past its bufferView')
 d, b = triangle_doc(view_len=100000)
 put('glb_bufferview_outside.glb', glb(d, b), 'error:outside')
 d, b = triangle_doc(index_value=7)
@@ -81,7 +81,7 @@ put('glb_node_cycle.glb', glb(d, b), 'error:cycle')
 d, b = triangle_doc(extra=lambda doc: doc['scenes'][0].update(nodes=[5]))
 put('glb_missing_node.glb', glb(d, b), 'error:node 5 does not exist')
 d, b = triangle_doc(extra=lambda doc: doc['meshes'][0]['primitives'][0].update(attributes={'POSITION': 9}))
-put('glb_missing_accessor.glb', glb(d, b), 'error:')
+put('glb_missing_accessor.glb', glb(d, b), 'error:accessor 9 does not exist')
 # the tinygltf 2.7 out-of-bounds image: a valid mesh plus an image from a lying bufferView
 d, b = triangle_doc(extra=lambda doc: (doc['bufferViews'].append({'buffer': 0, 'byteOffset': 4000000, 'byteLength': 64}),
                                         doc.update(images=[{'bufferView': 2, 'mimeType': 'image/png'}])))
@@ -110,7 +110,7 @@ put('gltf_outside_folder.gltf', json.dumps(doc), "error:leaves the glTF's folder
 doc['buffers'] = [{'byteLength': 42, 'uri': '/etc/passwd'}]
 put('gltf_absolute_uri.gltf', json.dumps(doc), "error:leaves the glTF's folder")
 doc['buffers'] = [{'byteLength': 42, 'uri': 'data:application/octet-stream;base64,AAAA'}]
-put('gltf_short_data_uri.gltf', json.dumps(doc), 'error:')
+put('gltf_short_data_uri.gltf', json.dumps(doc), 'error:Failed to decode \'uri\'')
 put('gltf_not_object.gltf', '[1, 2, 3]', 'error:nor glTF JSON')
 # ---- PLY
 put('ply_no_end_header.ply', 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n', 'error:no end_header')

@@ -86,6 +86,13 @@ struct ScanResult {
   std::uint64_t scan_id = 0;
   std::string json;
 };
+/// ERROR: a failure of the host that the scanner should show, beyond one frame's NACK (its
+/// journal cannot store scans: disk full) — a turnstyle ErrorCode and a message.
+struct ErrorReport {
+  std::uint32_t code = 0;
+  std::string message;
+};
+inline constexpr std::size_t kMaxErrorMessageBytes = 1024;
 
 std::vector<std::uint8_t> encode(const ScanBegin& v);
 std::vector<std::uint8_t> encode(const ScanChunk& v);
@@ -94,6 +101,7 @@ std::vector<std::uint8_t> encode(const Ack& v);
 std::vector<std::uint8_t> encode(const Nack& v);
 std::vector<std::uint8_t> encode(const Hello& v);
 std::vector<std::uint8_t> encode(const ScanResult& v);
+std::vector<std::uint8_t> encode(const ErrorReport& v);  ///< the message cut to kMaxErrorMessageBytes
 Result<ScanBegin> decode_scan_begin(std::span<const std::uint8_t> payload);
 Result<ScanChunk> decode_scan_chunk(std::span<const std::uint8_t> payload);
 Result<std::uint64_t> decode_scan_end(std::span<const std::uint8_t> payload);
@@ -101,5 +109,6 @@ Result<Ack> decode_ack(std::span<const std::uint8_t> payload);
 Result<Nack> decode_nack(std::span<const std::uint8_t> payload);
 Result<Hello> decode_hello(std::span<const std::uint8_t> payload);
 Result<ScanResult> decode_result(std::span<const std::uint8_t> payload);
+Result<ErrorReport> decode_error(std::span<const std::uint8_t> payload);
 
 }  // namespace turnstyle::bridge

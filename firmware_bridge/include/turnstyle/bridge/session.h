@@ -20,6 +20,7 @@ struct SenderOptions {
   std::size_t chunk_bytes = 16 * 1024;  ///< at most kMaxChunkBytes
   int timeout_steps = 6;                ///< resend an unanswered frame after this many polls
   int max_attempts = 400;               ///< sends of one frame before the scan is failed
+  int ping_steps = 0;                   ///< while idle, PING the host every this many polls (0: never)
 };
 
 enum class ScanOutcome { kPending, kStored, kFailed };
@@ -37,6 +38,12 @@ class ScanSender {
   ScanOutcome outcome(std::uint64_t scan_id) const;
   const std::map<std::uint64_t, std::string>& results() const { return results_; }
   std::string failure(std::uint64_t scan_id) const;
+  /// PINGs sent while idle, and how many of the latest went unanswered in a row (the host or
+  /// the link is gone when that grows).
+  std::uint64_t pings() const { return pings_; }
+  std::uint64_t unanswered_pings() const { return unanswered_pings_; }
+  /// The message of the host's last ERROR frame ("" while none came).
+  const std::string& host_error() const { return host_error_; }
 
  private:
   enum class Phase { kBegin, kChunks, kEnd };
@@ -64,6 +71,10 @@ class ScanSender {
   int waited_ = 0, attempts_ = 0;
   bool link_down_ = false, need_send_ = true;
   bool storage_refused_ = false;  ///< the host's last answer to the frame in flight: NACK storage
+  int idle_steps_ = 0;
+  std::uint32_t ping_sequence_ = 0;
+  std::uint64_t pings_ = 0, unanswered_pings_ = 0;
+  std::string host_error_;
   FrameReader reader_;
   std::map<std::uint64_t, std::string> results_;
 };
