@@ -153,6 +153,9 @@ if(TARGET turnstyle_cli)
   add_test(NAME c_api_replay COMMAND c_api_replay ${c_api_dir}/session.journal WORKING_DIRECTORY ${c_api_dir})
   set_tests_properties(c_api_replay PROPERTIES FIXTURES_REQUIRED c_api_recording
     PASS_REGULAR_EXPRESSION "missing scanner: [a-z_]+: USB.*foreign journal: parse_error: journal .*foreign.stl' refused, left as it is.*[1-9][0-9]* results by callback \\([0-9]+ errors\\), [1-9][0-9]* by polling")
+  # --link-fd takes only a connected SOCK_SEQPACKET socket (descriptor 9 is not open here).
+  cli_expect_error(cli_serve_link_fd_refused 2 "invalid_argument: file descriptor 9 is not a SOCK_SEQPACKET socket"
+                   serve --link-fd 9 --journal ${CMAKE_CURRENT_BINARY_DIR}/unused.journal)
   cli_expect_error(cli_unknown_command 2 "unknown command 'frobnicate' \\(see turnstyle --help\\)" frobnicate)
   # The main job (quick variant: 5 chess sets, 300 descriptor base points), then its report
   # opened in headless Chromium.
@@ -198,4 +201,11 @@ if(TARGET turnstyle_cli)
   target_compile_definitions(test_cli_style PRIVATE TURNSTYLE_CLI_PATH="$<TARGET_FILE:turnstyle_cli>")
   add_dependencies(test_cli_style turnstyle_cli)
   doctest_discover_tests(test_cli_style TEST_PREFIX "test_cli_style:")
+  # `serve` SIGKILLed at random points with a scanner on a socket (issue 20).
+  turnstyle_check_test_names(tools/test_serve_crash.cpp)
+  add_executable(test_serve_crash tools/test_serve_crash.cpp)
+  target_link_libraries(test_serve_crash PRIVATE turnstyle_doctest_main turnstyle_bridge turnstyle_flags)
+  target_compile_definitions(test_serve_crash PRIVATE TURNSTYLE_CLI_PATH="$<TARGET_FILE:turnstyle_cli>")
+  add_dependencies(test_serve_crash turnstyle_cli)
+  doctest_discover_tests(test_serve_crash TEST_PREFIX "test_serve_crash:")
 endif()

@@ -1,3 +1,4 @@
+#include <fcntl.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -85,6 +86,16 @@ Result<std::pair<SocketLink, SocketLink>> SocketLink::pair() {
   return std::pair<SocketLink, SocketLink>(SocketLink(fds[0]), SocketLink(fds[1]));
 }
 
+Result<SocketLink> SocketLink::adopt(int fd) {
+  int type = 0;
+  socklen_t length = sizeof type;
+  if (fd < 0 || ::getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &length) != 0 || type != SOCK_SEQPACKET) {
+    return Status(ErrorCode::kInvalidArgument, "file descriptor " + std::to_string(fd) + " is not a SOCK_SEQPACKET socket");
+  }
+  ::fcntl(fd, F_SETFD, FD_CLOEXEC);
+  return SocketLink(fd);
+}
+
 Status SocketLink::send(std::span<const std::uint8_t> packet) {
   if (fd_ < 0) return Status(ErrorCode::kDeviceError, "socket link is closed");
   while (true) {
@@ -105,7 +116,10 @@ Result<std::optional<Packet>> SocketLink::receive() {
       p.resize(static_cast<std::size_t>(n));
       return std::optional<Packet>(std::move(p));
     }
-    if (n == 0) return Status(ErrorCode::kDeviceError, "socket link: the peer closed it");
+    if (n == 0) {
+      peer_closed_ = true;
+      return Status(ErrorCode::kDeviceError, "socket link: the peer closed it");
+    }
     if (errno == EINTR) continue;
     if (errno == EAGAIN || errno == EWOULDBLOCK) return std::optional<Packet>();
     return Status(ErrorCode::kDeviceError, std::string("socket link: ") + std::strerror(errno));

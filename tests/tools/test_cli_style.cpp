@@ -322,6 +322,8 @@ TEST_CASE("cli: serve, record and replay refuse a file that is not theirs and le
     CHECK(r.code == 1);
     CHECK(r.out.empty());
     CHECK(bytes_of(foreign) == before);
+    // A wire capture to play back is read before the journal is created.
+    if (command.rfind("serve --playback", 0) == 0) CHECK_FALSE(fs::exists(fresh));
   }
   // A journal of its own is appended to: a second session adds its scan after the first's.
   const fs::path journal = d / "twice.journal";

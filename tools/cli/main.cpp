@@ -99,9 +99,10 @@ constexpr Usage kUsages[] = {
     {"record", R"(  record --usb VID:PID -o FILE [--interface N] [--max-scans N]
         the same session without processing: FILE is a recording for replay
 )"},
-    {"serve record", R"(  serve|record --simulate MESH... | --playback CAPTURE  [--capture FILE]
-        the scanner simulated (sending MESH files) or played back from a wire
-        capture instead of USB; --capture writes every packet of the session
+    {"serve record", R"(  serve|record --simulate MESH... | --playback CAPTURE | --link-fd N  [--capture FILE]
+        the scanner simulated (sending MESH files), played back from a wire
+        capture, or on the other end of a SOCK_SEQPACKET socket passed on file
+        descriptor N, instead of USB; --capture writes every packet of the session
 )"},
     {"demo", R"(  demo [--report DIR] [--quick] [--threads N] [--quiet]
         the main job on built-in data: synthesizes chess sets and teeth, sends

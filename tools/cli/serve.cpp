@@ -3,7 +3,9 @@
 // to the scanner and on stdout as JSON lines. `turnstyle record --usb VID:PID -o FILE`: the
 // same session without processing; the journal it writes is the recording `replay` reads.
 // With --simulate FILE... the scanner is the firmware simulator over a loopback link; with
-// --playback CAPTURE it is a wire recording that --capture FILE made of an earlier session.
+// --playback CAPTURE it is a wire recording that --capture FILE made of an earlier session;
+// with --link-fd N it is whatever holds the other end of the SOCK_SEQPACKET socket a supervisor
+// passed on descriptor N (the session ends when that end closes).
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -31,6 +33,7 @@ struct LiveOptions {
   std::string journal;
   std::string capture;   // --capture: a wire recording of everything the host received and sent
   std::string playback;  // --playback: the scanner's side of such a recording instead of USB
+  int link_fd = -1;      // --link-fd: an inherited socket to the scanner instead of USB
   std::uint64_t max_scans = 0;  // stop after this many processed (0: until a signal)
   int idle_exit_ms = 0;         // stop after this long without the device (0: wait forever)
   unsigned workers = 1;
@@ -40,9 +43,10 @@ struct LiveOptions {
 Result<LiveOptions> live_options(const Args& args, const std::string& default_journal) {
   LiveOptions o;
   auto usb = args.value("--usb");
-  if (int(usb.has_value()) + int(args.has("--simulate")) + int(args.value("--playback").has_value()) != 1) {
+  if (int(usb.has_value()) + int(args.has("--simulate")) + int(args.value("--playback").has_value()) +
+          int(args.value("--link-fd").has_value()) != 1) {
     return Status(ErrorCode::kInvalidArgument,
-                  "needs one of --usb VID:PID (the scanner's USB id, e.g. 1209:0005), --simulate FILE... or --playback CAPTURE");
+                  "needs one of --usb VID:PID (the scanner's USB id, e.g. 1209:0005), --simulate FILE..., --playback CAPTURE or --link-fd N");
   }
   o.capture = args.value("--capture").value_or("");
   o.playback = args.value("--playback").value_or("");
@@ -67,6 +71,8 @@ Result<LiveOptions> live_options(const Args& args, const std::string& default_jo
   TS_ASSIGN_OR_RETURN(const long long idle_exit, integer("--exit-after-unplugged-ms", 0, 1LL << 30, 0));
   TS_ASSIGN_OR_RETURN(const long long workers, integer("--workers", 1, 64, 1));
   TS_ASSIGN_OR_RETURN(const long long queue, integer("--queue", 1, 64, 2));
+  TS_ASSIGN_OR_RETURN(const long long link_fd, integer("--link-fd", 0, 1 << 20, -1));
+  o.link_fd = static_cast<int>(link_fd);
   o.usb.interface_number = static_cast<int>(interface_number);
   o.max_scans = static_cast<std::uint64_t>(max_scans);
   o.idle_exit_ms = static_cast<int>(idle_exit);
@@ -103,23 +109,26 @@ Result<std::unique_ptr<Simulation>> simulation(const std::vector<std::string>& f
 /// when the session itself failed (the journal refused or stopped storing).
 int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bridge::ScanProcessor process, bool print_results,
              const std::string& program) {
-  // The journal first: a file that is not ours is refused before anything else is opened.
+  // What only reads comes first (an inherited socket, a wire capture), then the journal, then
+  // the device: a file that is not ours is refused before anything is created or claimed.
+  std::unique_ptr<bridge::SocketLink> socket;
+  std::unique_ptr<bridge::PlaybackLink> playback;
+  if (o.link_fd >= 0) {
+    auto adopted = bridge::SocketLink::adopt(o.link_fd);
+    if (!adopted.ok()) return fail(adopted.status());
+    socket = std::make_unique<bridge::SocketLink>(std::move(*adopted));
+  } else if (!o.playback.empty()) {
+    auto wire = bridge::read_wire_recording(o.playback);
+    if (!wire.ok()) return fail(wire.status());
+    if (wire->damaged_tail) std::cerr << "turnstyle: " << o.playback << ": " << wire->problem << '\n';
+    playback = std::make_unique<bridge::PlaybackLink>(std::move(*wire));
+  }
   auto journal = bridge::Journal::open(o.journal, {}, std::string("turnstyle ") + version_string() + " " + program);
   if (!journal.ok()) return fail(journal.status());
   for (const std::string& p : journal->recovered().problems) std::cerr << "turnstyle: " << o.journal << ": " << p << '\n';
   std::unique_ptr<bridge::UsbLink> usb;
   std::unique_ptr<Simulation> sim;
-  std::unique_ptr<bridge::PlaybackLink> playback;
-  if (!o.playback.empty()) {
-    auto wire = bridge::read_wire_recording(o.playback);
-    if (!wire.ok()) return fail(wire.status());
-    if (wire->damaged_tail) std::cerr << "turnstyle: " << o.playback << ": " << wire->problem << '\n';
-    playback = std::make_unique<bridge::PlaybackLink>(std::move(*wire));
-  } else if (simulate.empty()) {
-    auto opened = bridge::UsbLink::open(o.usb);
-    if (!opened.ok()) return fail(opened.status());
-    usb = std::move(*opened);
-  } else {
+  if (!simulate.empty()) {
     // A simulated scanner keeps no count across sessions: its scans are numbered after the
     // journal's last, so a second session's scans are new ones, not resends of the first's.
     std::uint64_t last_id = 0;
@@ -127,8 +136,15 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     auto made = simulation(simulate, last_id + 1);
     if (!made.ok()) return fail(made.status());
     sim = std::move(*made);
+  } else if (!socket && !playback) {
+    auto opened = bridge::UsbLink::open(o.usb);
+    if (!opened.ok()) return fail(opened.status());
+    usb = std::move(*opened);
   }
-  bridge::Link* source = usb ? static_cast<bridge::Link*>(usb.get()) : playback ? static_cast<bridge::Link*>(playback.get()) : &sim->link.host();
+  bridge::Link* source = usb        ? static_cast<bridge::Link*>(usb.get())
+                         : playback ? static_cast<bridge::Link*>(playback.get())
+                         : socket   ? static_cast<bridge::Link*>(socket.get())
+                                    : &sim->link.host();
   std::optional<bridge::RecordingLink> capture;
   if (!o.capture.empty()) {
     auto opened = bridge::RecordingLink::open(*source, o.capture, std::string("turnstyle ") + version_string() + " " + program);
@@ -185,7 +201,8 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     if (o.max_scans > 0 && loop.stored() >= o.max_scans && loop.finish(60'000)) break;
     if (sim && sim->sender.idle()) break;
     if (playback && playback->finished()) break;
-    if (usb) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    if (socket && socket->peer_closed()) break;
+    if (usb || socket) std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
   const int finish_ms = usb ? 5'000 : 600'000;
   const bool finished = loop.finish(finish_ms);
@@ -211,7 +228,7 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
 }
 
 const std::vector<std::string> kLiveFlags = {"--usb", "--interface", "--journal", "--max-scans", "--exit-after-unplugged-ms",
-                                             "--workers", "--queue", "--capture", "--playback"};
+                                             "--workers", "--queue", "--capture", "--playback", "--link-fd"};
 
 }  // namespace
 

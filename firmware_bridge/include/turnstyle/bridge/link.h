@@ -79,11 +79,15 @@ class LoopbackLink {
 };
 
 /// A Link over a SOCK_SEQPACKET socket (packet boundaries kept), e.g. one end of a
-/// socketpair between two processes: what the crash-recovery test runs the host in.
+/// socketpair between two processes: what the crash-recovery tests run the host in, and what
+/// `serve --link-fd` takes from a supervisor.
 class SocketLink final : public Link {
  public:
   explicit SocketLink(int fd) : fd_(fd) {}
-  SocketLink(SocketLink&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
+  SocketLink(SocketLink&& o) noexcept : fd_(o.fd_), peer_closed_(o.peer_closed_) { o.fd_ = -1; }
+  /// Takes over an inherited descriptor after checking that it is a connected SOCK_SEQPACKET
+  /// socket (kInvalidArgument otherwise); it is made close-on-exec.
+  static Result<SocketLink> adopt(int fd);
   SocketLink& operator=(SocketLink&&) = delete;
   SocketLink(const SocketLink&) = delete;
   ~SocketLink() override;
@@ -92,9 +96,12 @@ class SocketLink final : public Link {
   Status send(std::span<const std::uint8_t> packet) override;
   Result<std::optional<Packet>> receive() override;
   int release() { const int fd = fd_; fd_ = -1; return fd; }
+  /// The other end closed the socket (a receive saw its end).
+  bool peer_closed() const { return peer_closed_; }
 
  private:
   int fd_ = -1;
+  bool peer_closed_ = false;
 };
 
 }  // namespace turnstyle::bridge

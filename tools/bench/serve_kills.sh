@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Crash safety, the full count (issue 20): `turnstyle serve --link-fd` SIGKILLed at random points
+# KILLS times (default 100; CI's test runs 20) while a scanner on a socket streams scans; prints
+# the kills, the acknowledged scans checked after them, and any scan lost (there must be none).
+# Usage: tools/bench/serve_kills.sh BUILD_DIR [KILLS]
+set -euo pipefail
+build=$1; kills=${2:-100}
+SECONDS=0
+TURNSTYLE_SERVE_KILLS=$kills "$build/tests/test_serve_crash" --success=false 2>&1 | grep -E "MESSAGE|ERROR|test cases|assertions"
+echo "wall ${SECONDS} s for $kills kills"
