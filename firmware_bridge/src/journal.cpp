@@ -175,8 +175,8 @@ Result<Journal> Journal::open(const std::filesystem::path& path, const Limits& l
   j.recovered_ = std::move(*contents);
   j.end_ = j.recovered_.valid_bytes;
   TS_RETURN_IF_ERROR(j.file_.end_at(j.end_));  // a torn tail (after a valid header) is cut off
-  for (const JournalRecord& r : j.recovered_.records) j.ids_.push_back(r.scan_id);
-  std::sort(j.ids_.begin(), j.ids_.end());
+  for (const JournalRecord& r : j.recovered_.records) j.stored_.emplace_back(r.scan_id, r.sha256);
+  std::stable_sort(j.stored_.begin(), j.stored_.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   return j;
 }
 
@@ -190,10 +190,14 @@ Status Journal::append(std::uint64_t scan_id, PayloadFormat format, std::span<co
     return s;
   }
   end_ += record.size();
-  ids_.insert(std::upper_bound(ids_.begin(), ids_.end(), scan_id), scan_id);
+  const auto at = std::upper_bound(stored_.begin(), stored_.end(), scan_id, [](std::uint64_t id, const auto& e) { return id < e.first; });
+  stored_.insert(at, {scan_id, digest != nullptr ? *digest : sha256(payload)});
   return Status();
 }
 
-bool Journal::contains(std::uint64_t scan_id) const { return std::binary_search(ids_.begin(), ids_.end(), scan_id); }
+const Digest* Journal::digest_of(std::uint64_t scan_id) const {
+  const auto at = std::lower_bound(stored_.begin(), stored_.end(), scan_id, [](const auto& e, std::uint64_t id) { return e.first < id; });
+  return at != stored_.end() && at->first == scan_id ? &at->second : nullptr;
+}
 
 }  // namespace turnstyle::bridge

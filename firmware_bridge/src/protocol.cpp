@@ -234,7 +234,7 @@ Result<Nack> decode_nack(std::span<const std::uint8_t> payload) {
   Nack v;
   std::uint8_t reason = 0;
   if (!c.get(v.sequence) || !c.get(v.scan_id) || !c.get(v.next_offset) || !c.get(reason)) return c.error();
-  if (reason < 1 || reason > 6) return Status(ErrorCode::kParseError, "NACK: unknown reason");
+  if (reason < 1 || reason > 7) return Status(ErrorCode::kParseError, "NACK: unknown reason");
   v.reason = static_cast<NackReason>(reason);
   TS_RETURN_IF_ERROR(c.finish());
   return v;

@@ -96,6 +96,8 @@ void ScanSender::handle(const Frame& f) {
       case NackReason::kGap: offset_ = std::min<std::uint64_t>(n->next_offset, s.payload.size()); phase_ = Phase::kChunks; break;
       case NackReason::kBusy: attempts_ = 0; return;  // the host is alive but full: resend after the timeout
       case NackReason::kStorage: storage_refused_ = true; return;  // resend after the timeout, attempts counted
+      case NackReason::kIdInUse:
+        return finish(ScanOutcome::kFailed, "the host already stored another scan under id " + std::to_string(s.id) + ": it needs a new id");
     }
     if (phase_ == Phase::kChunks && offset_ >= s.payload.size()) phase_ = Phase::kEnd;
     need_send_ = true;
@@ -178,7 +180,15 @@ Status ScanReceiver::handle(const Frame& f, Link& link) {
     case FrameType::kScanBegin: {
       auto b = decode_scan_begin(f.payload);
       if (!b.ok()) break;
-      if (journal_.contains(b->scan_id)) return ack(b->scan_id, b->total_size, true), Status();
+      if (const Digest* stored = journal_.digest_of(b->scan_id)) {
+        if (*stored == b->sha256) return ack(b->scan_id, b->total_size, true), Status();  // a resend: already ours
+        // Another payload under a stored id: never acknowledged as the stored one.
+        ++refused_id_in_use_;
+        reply(link, FrameType::kError,
+              encode(ErrorReport{static_cast<std::uint32_t>(ErrorCode::kInvalidArgument),
+                                 "scan id " + std::to_string(b->scan_id) + " is already stored with another payload; send it under a new id"}));
+        return nack(b->scan_id, 0, NackReason::kIdInUse), Status();
+      }
       if (b->total_size > options_.limits.max_input_bytes) return nack(b->scan_id, 0, NackReason::kTooLarge), Status();
       auto it = open_.find(b->scan_id);
       if (it != open_.end() && (it->second.begin.total_size != b->total_size || it->second.begin.sha256 != b->sha256)) {

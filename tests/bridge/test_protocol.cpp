@@ -117,10 +117,12 @@ TEST_CASE("protocol: payloads round-trip and truncated or oversized payloads are
   CHECK((e2->code == 5 && e2->message == "journal: write: No space left on device"));
   CHECK(encode(ErrorReport{5, std::string(5000, 'x')}).size() == 4 + kMaxErrorMessageBytes);
   CHECK_FALSE(decode_error(std::vector<std::uint8_t>(4 + kMaxErrorMessageBytes + 1, 'x')).ok());
-  for (std::uint8_t reason = 1; reason <= 6; ++reason) {
+  for (std::uint8_t reason = 1; reason <= 7; ++reason) {
     auto n = encode(Nack{3, 42, 100, static_cast<NackReason>(reason)});
     CHECK(decode_nack(n).ok());
     n.back() = 0;
+    CHECK_FALSE(decode_nack(n).ok());
+    n.back() = 8;
     CHECK_FALSE(decode_nack(n).ok());
   }
   // Every truncation of every payload with a fixed part is an error under its own decoder,

@@ -328,3 +328,42 @@ TEST_CASE("journal: cut at every length, a prefix shorter than the header is ref
   }
   fs::remove(path);
 }
+
+TEST_CASE("session: a scan id the journal holds with another payload is refused, not acknowledged as the stored scan") {
+  const fs::path path = temp_file("id_in_use");
+  const std::vector<std::uint8_t> first(5000, 1), second(6000, 2);
+  {
+    auto journal = Journal::open(path);
+    REQUIRE(journal.ok());
+    REQUIRE(journal->append(7, PayloadFormat::kGlb, first).ok());
+  }
+  auto journal = Journal::open(path);
+  REQUIRE(journal.ok());
+  ScanReceiver receiver(*journal, {});
+  LoopbackLink link;
+  // A scanner whose counter restarted sends a new scan under id 7, then the old scan again.
+  ScanSender sender({.chunk_bytes = 4096, .timeout_steps = 3, .max_attempts = 20});
+  sender.enqueue(7, PayloadFormat::kGlb, second);
+  sender.enqueue(8, PayloadFormat::kGlb, second);
+  ScanSender resend({.chunk_bytes = 4096, .timeout_steps = 3, .max_attempts = 20});
+  resend.enqueue(7, PayloadFormat::kGlb, first);
+  for (int step = 0; step < 2000 && !(sender.idle() && resend.idle()); ++step) {
+    sender.idle() ? resend.poll(link.device()) : sender.poll(link.device());
+    REQUIRE(receiver.poll(link.host()).ok());
+    link.step();
+  }
+  REQUIRE(sender.idle());
+  REQUIRE(resend.idle());
+  CHECK(sender.outcome(7) == ScanOutcome::kFailed);
+  CHECK(sender.failure(7).find("already stored another scan under id 7") != std::string::npos);
+  CHECK(sender.host_error().find("send it under a new id") != std::string::npos);
+  CHECK(sender.outcome(8) == ScanOutcome::kStored);
+  CHECK(resend.outcome(7) == ScanOutcome::kStored);  // the same payload again: a resend, already stored
+  CHECK(receiver.refused_id_in_use() == 1);
+  auto contents = read_journal(path);
+  REQUIRE(contents.ok());
+  REQUIRE(contents->records.size() == 2);
+  CHECK(contents->records[0].payload == first);
+  CHECK(contents->records[1].scan_id == 8);
+  fs::remove(path);
+}

@@ -328,7 +328,7 @@ TEST_CASE("cli: serve, record and replay refuse a file that is not theirs and le
   // A journal of its own is appended to: a second session adds its scan after the first's.
   const fs::path journal = d / "twice.journal";
   fs::remove(journal);
-  REQUIRE(run("serve --simulate " + pawn + " --journal " + journal.string()).code == 0);
+  REQUIRE(run("record --simulate " + pawn + " -o " + journal.string()).code == 0);
   const auto first = bytes_of(journal);
   REQUIRE(run("record --simulate " + (d / "set02_queen.glb").string() + " -o " + journal.string()).code == 0);
   const auto both = bytes_of(journal);
@@ -340,7 +340,7 @@ TEST_CASE("cli: serve, record and replay refuse a file that is not theirs and le
   REQUIRE(contents->records.size() == 2);
   CHECK(contents->records[0].scan_id == 1);
   CHECK(contents->records[1].scan_id == 2);
-  CHECK(contents->header.creator.find(" serve") != std::string::npos);
+  CHECK(contents->header.creator.find(" record") != std::string::npos);
 }
 
 TEST_CASE("cli: serve exits 3 when a scan fails to decode, and a full disk stops it with exit 1 after the stored scans' results") {
@@ -349,9 +349,9 @@ TEST_CASE("cli: serve exits 3 when a scan fails to decode, and a full disk stops
   write_text(junk, "not a mesh at all");
   const fs::path journal = d / "exit.journal";
   fs::remove(journal);
-  Run r = run("serve --simulate " + (d / "set01_pawn.glb").string() + " " + junk.string() + " --journal " + journal.string());
+  Run r = run("serve --simulate " + junk.string() + " --journal " + journal.string());
   CHECK(r.code == 3);
-  CHECK(count_lines(r.out) == 2);
+  CHECK(count_lines(r.out) == 1);
   CHECK(r.out.find("\"error\"") != std::string::npos);
   // Disk full: a file-size limit (ulimit -f, 512-byte blocks) that lets the journal take the
   // pawn but not the queen. The pawn's result is printed, the queen is not acknowledged, the

@@ -69,14 +69,17 @@ class Journal {
   Status append(std::uint64_t scan_id, PayloadFormat format, std::span<const std::uint8_t> payload, const Digest* digest = nullptr);
   /// What open() found (records, a torn tail, damage).
   const JournalContents& recovered() const { return recovered_; }
-  bool contains(std::uint64_t scan_id) const;
+  bool contains(std::uint64_t scan_id) const { return digest_of(scan_id) != nullptr; }
+  /// The SHA-256 of the payload stored under `scan_id` (the first, should a format-1 journal
+  /// hold two), or nullptr.
+  const Digest* digest_of(std::uint64_t scan_id) const;
 
  private:
   explicit Journal(LockedFile file) : file_(std::move(file)) {}
   LockedFile file_;
   std::uint64_t end_ = 0;  ///< file size after the last intact record
   JournalContents recovered_;
-  std::vector<std::uint64_t> ids_;
+  std::vector<std::pair<std::uint64_t, Digest>> stored_;  ///< by scan id
 };
 
 }  // namespace turnstyle::bridge

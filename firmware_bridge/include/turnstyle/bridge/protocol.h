@@ -66,7 +66,7 @@ struct ScanChunk {
   std::uint64_t scan_id = 0, offset = 0;
   std::vector<std::uint8_t> data;
 };
-enum class NackReason : std::uint8_t { kGap = 1, kChecksum, kTooLarge, kUnknownScan, kBusy, kStorage };
+enum class NackReason : std::uint8_t { kGap = 1, kChecksum, kTooLarge, kUnknownScan, kBusy, kStorage, kIdInUse };
 struct Ack {
   std::uint32_t sequence = 0;
   std::uint64_t scan_id = 0, next_offset = 0;

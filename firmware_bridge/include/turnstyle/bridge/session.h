@@ -105,6 +105,8 @@ class ScanReceiver {
   std::uint64_t refused_busy() const { return refused_busy_; }
   /// Scans NACKed because the journal failed, and the last failure (ok while none).
   std::uint64_t refused_storage() const { return refused_storage_; }
+  /// SCAN_BEGINs NACKed because their id is stored with another payload.
+  std::uint64_t refused_id_in_use() const { return refused_id_in_use_; }
   const Status& storage_error() const { return storage_error_; }
   /// Sends a RESULT frame for a scan whose processing finished after its poll (the session
   /// loop's workers); the handler then returns "".
@@ -125,7 +127,7 @@ class ScanReceiver {
   std::map<std::uint64_t, Partial> open_;
   FrameReader reader_;
   std::uint32_t next_sequence_ = 1;
-  std::uint64_t stored_ = 0, refused_busy_ = 0, refused_storage_ = 0;
+  std::uint64_t stored_ = 0, refused_busy_ = 0, refused_storage_ = 0, refused_id_in_use_ = 0;
   Status storage_error_;
 };
 
