@@ -88,7 +88,7 @@ case "$mode" in
     stage "bootstrap" 120
     tools/bootstrap.sh
 
-    stage "release build (g++, warnings as errors)" 420
+    stage "release build (g++, warnings as errors)" 460
     configure build -DCMAKE_BUILD_TYPE=Release -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build
     stage "release tests (CTest, demo report in Chromium)" 180
@@ -98,7 +98,7 @@ case "$mode" in
     CC=clang CXX=clang++ configure build-asan "${sanitizer_flags[@]}" -DTURNSTYLE_SANITIZE=address,undefined \
       -DTURNSTYLE_BUILD_FUZZERS=ON -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build-asan
-    stage "address + undefined sanitizers: tests" 450
+    stage "address + undefined sanitizers: tests" 510
     # The demo itself runs in the Release build above; under the sanitizers its stages are
     # covered by the unit and CLI suites (a quick demo takes over 15 minutes there on 2 cores).
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --timeout 1200 -j "$jobs" -E "^(cli_demo|demo_report_in_chromium)$")
@@ -109,13 +109,13 @@ case "$mode" in
       tests/fuzz/run_fuzzers.sh build-asan "$seconds"
     fi
 
-    stage "thread sanitizer: the session loop and the bridge" 300
+    stage "thread sanitizer: the session loop and the bridge" 200
     CC=clang CXX=clang++ configure build-tsan "${sanitizer_flags[@]}" -DTURNSTYLE_SANITIZE=thread -DTURNSTYLE_BUILD_TOOLS=OFF
     build build-tsan test_session test_protocol
     ./build-tsan/tests/test_session
     ./build-tsan/tests/test_protocol
 
-    stage "install + find_package consumer" 60
+    stage "install + find_package consumer" 30
     rm -rf build/stage build-consumer
     cmake --install build --prefix build/stage >/dev/null
     configure_project tests/consumer build-consumer -DCMAKE_PREFIX_PATH="$PWD/build/stage"
@@ -124,7 +124,7 @@ case "$mode" in
     # The C example against the installed library, on the recording the release tests made.
     (cd build/tests/c_api && "$OLDPWD"/build-consumer/replay_c session.journal | tail -1)
 
-    stage "aarch64 cross-build of the core, quick suites under qemu-user" 300
+    stage "aarch64 cross-build of the core, quick suites under qemu-user" 240
     # The quick suites (emulation is ~20× slower; the heavy numerics run natively above); only
     # the core library and those suites are built.
     quick=(checksum mesh validate repair normalize synthetic curves outline slippage)
