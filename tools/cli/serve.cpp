@@ -123,7 +123,8 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     if (wire->damaged_tail) std::cerr << "turnstyle: " << o.playback << ": " << wire->problem << '\n';
     playback = std::make_unique<bridge::PlaybackLink>(std::move(*wire));
   }
-  auto journal = bridge::Journal::open(o.journal, {}, std::string("turnstyle ") + version_string() + " " + program);
+  const std::string creator = std::string("turnstyle ") + version_string() + " " + program;  // in the files' headers
+  auto journal = bridge::Journal::open(o.journal, {}, creator);
   if (!journal.ok()) return fail(journal.status());
   for (const std::string& p : journal->recovered().problems) std::cerr << "turnstyle: " << o.journal << ": " << p << '\n';
   std::unique_ptr<bridge::UsbLink> usb;
@@ -147,7 +148,7 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
                                     : &sim->link.host();
   std::optional<bridge::RecordingLink> capture;
   if (!o.capture.empty()) {
-    auto opened = bridge::RecordingLink::open(*source, o.capture, std::string("turnstyle ") + version_string() + " " + program);
+    auto opened = bridge::RecordingLink::open(*source, o.capture, creator);
     if (!opened.ok()) return fail(opened.status());
     capture.emplace(std::move(*opened));
   }
