@@ -44,6 +44,25 @@ void write_bytes(const fs::path& p, const std::vector<std::uint8_t>& b) {
   out.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
 }
 
+/// Runs `body` in a forked child whose file-size limit is `max_file_bytes` (writes past it fail
+/// with EFBIG, as a full disk fails them with ENOSPC; SIGXFSZ ignored); the child's exit code
+/// (`body`'s return value: 0 when all its checks held, else the number of the one that failed).
+template <typename Body>
+int in_child_with_file_limit(std::uint64_t max_file_bytes, Body body) {
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    ::signal(SIGXFSZ, SIG_IGN);
+    struct rlimit limit {};
+    limit.rlim_cur = limit.rlim_max = max_file_bytes;
+    _exit(::setrlimit(RLIMIT_FSIZE, &limit) != 0 ? 100 : body());
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  REQUIRE(WIFEXITED(status));
+  return WEXITSTATUS(status);
+}
+
 std::vector<std::uint8_t> random_bytes(Rng& rng, std::size_t n) {
   std::vector<std::uint8_t> b(n);
   for (auto& x : b) x = static_cast<std::uint8_t>(rng.below(256));
@@ -184,27 +203,18 @@ TEST_CASE("journal: an append the disk cannot take fails and leaves the journal 
     REQUIRE(j->append(1, PayloadFormat::kGlb, std::vector<std::uint8_t>(1000, 1)).ok());
   }
   const auto before = file_bytes(path);
-  // A child whose file-size limit stops writes 20 000 bytes past the journal's end (EFBIG, as a
-  // full disk stops them with ENOSPC): a 100 000-byte scan fails part-way and is cut off.
-  const pid_t child = ::fork();
-  REQUIRE(child >= 0);
-  if (child == 0) {
-    ::signal(SIGXFSZ, SIG_IGN);
-    struct rlimit limit {};
-    limit.rlim_cur = limit.rlim_max = before.size() + 20000;
-    if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) _exit(10);
+  // A child whose file-size limit stops writes 20 000 bytes past the journal's end: a 100 000-byte
+  // scan fails part-way and is cut off.
+  const int failed_check = in_child_with_file_limit(before.size() + 20000, [&] {
     auto j = Journal::open(path);
-    if (!j.ok()) _exit(11);
+    if (!j.ok()) return 11;
     Status big = j->append(2, PayloadFormat::kGlb, std::vector<std::uint8_t>(100000, 2));
-    if (big.ok() || big.code() != ErrorCode::kIoError) _exit(12);
-    if (j->contains(2)) _exit(13);
-    if (!j->append(3, PayloadFormat::kGlb, std::vector<std::uint8_t>(5000, 3)).ok()) _exit(14);
-    _exit(0);
-  }
-  int status = 0;
-  ::waitpid(child, &status, 0);
-  REQUIRE(WIFEXITED(status));
-  CHECK(WEXITSTATUS(status) == 0);
+    if (big.ok() || big.code() != ErrorCode::kIoError) return 12;
+    if (j->contains(2)) return 13;
+    if (!j->append(3, PayloadFormat::kGlb, std::vector<std::uint8_t>(5000, 3)).ok()) return 14;
+    return 0;
+  });
+  CHECK(failed_check == 0);
   auto after = read_journal(path);
   REQUIRE(after.ok());
   CHECK(after->problems.empty());
@@ -254,16 +264,10 @@ TEST_CASE("wire recording: a capture never writes over an existing file, foreign
 TEST_CASE("session: a scan the journal cannot store is NACKed, the scanner is told why and keeps it, the stored one stays stored") {
   const fs::path path = temp_file("storage");
   const std::vector<std::uint8_t> small(3000, 7), large(200000, 8);
-  // In a child whose file-size limit the large scan runs into (EFBIG, like ENOSPC).
-  const pid_t child = ::fork();
-  REQUIRE(child >= 0);
-  if (child == 0) {
-    ::signal(SIGXFSZ, SIG_IGN);
-    struct rlimit limit {};
-    limit.rlim_cur = limit.rlim_max = 50000;
-    if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) _exit(10);
+  // In a child whose file-size limit the large scan runs into.
+  const int failed_check = in_child_with_file_limit(50000, [&] {
     auto journal = Journal::open(path);
-    if (!journal.ok()) _exit(11);
+    if (!journal.ok()) return 11;
     LoopbackLink link;
     ScanSender sender({.chunk_bytes = 8192, .timeout_steps = 3, .max_attempts = 5});
     sender.enqueue(1, PayloadFormat::kGlb, small);
@@ -272,21 +276,18 @@ TEST_CASE("session: a scan the journal cannot store is NACKed, the scanner is to
     ScanReceiver receiver(*journal, {});
     for (int step = 0; step < 100000 && !sender.idle(); ++step) {
       sender.poll(link.device());
-      if (!receiver.poll(link.host()).ok()) _exit(12);  // a journal failure is not a receiver error
+      if (!receiver.poll(link.host()).ok()) return 12;  // a journal failure is not a receiver error
       link.step();
     }
-    if (!sender.idle()) _exit(13);
-    if (sender.outcome(1) != ScanOutcome::kStored || sender.outcome(3) != ScanOutcome::kStored) _exit(14);
-    if (sender.outcome(2) != ScanOutcome::kFailed) _exit(15);
-    if (sender.failure(2).find("could not store it") == std::string::npos) _exit(16);
-    if (sender.host_error().find("File too large") == std::string::npos) _exit(17);  // the ERROR frame
-    if (receiver.storage_error().ok() || receiver.refused_storage() < 1 || receiver.stored() != 2) _exit(18);
-    _exit(0);
-  }
-  int status = 0;
-  ::waitpid(child, &status, 0);
-  REQUIRE(WIFEXITED(status));
-  CHECK(WEXITSTATUS(status) == 0);
+    if (!sender.idle()) return 13;
+    if (sender.outcome(1) != ScanOutcome::kStored || sender.outcome(3) != ScanOutcome::kStored) return 14;
+    if (sender.outcome(2) != ScanOutcome::kFailed) return 15;
+    if (sender.failure(2).find("could not store it") == std::string::npos) return 16;
+    if (sender.host_error().find("File too large") == std::string::npos) return 17;  // the ERROR frame
+    if (receiver.storage_error().ok() || receiver.refused_storage() < 1 || receiver.stored() != 2) return 18;
+    return 0;
+  });
+  CHECK(failed_check == 0);
   auto contents = read_journal(path);
   REQUIRE(contents.ok());
   CHECK(contents->problems.empty());
