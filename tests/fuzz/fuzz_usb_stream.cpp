@@ -120,7 +120,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     options.limits.max_input_bytes = 1 << 20;
     ScanReceiver receiver(*journal, [](const JournalRecord&) { return std::string(); }, options);
     for (int polls = 0; !link.pending.empty() && polls < 100000; ++polls) {
-      if (!receiver.poll(link).ok()) std::abort();  // only the journal can fail, and it must not here
+      if (!receiver.poll(link).ok()) std::abort();  // the receiver reports journal failures through storage_error(), never here
       if (receiver.reader().buffered() > 2 * (kMaxPayloadBytes + kFrameHeaderBytes + kFrameTrailerBytes)) std::abort();
     }
   }
