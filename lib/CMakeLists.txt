@@ -8,6 +8,7 @@ add_library(turnstyle STATIC
   src/descriptors.cpp
   src/diffusion.cpp
   src/face_classes.cpp
+  src/group.cpp
   src/laplacian.cpp
   src/local_shape.cpp
   src/mesh.cpp

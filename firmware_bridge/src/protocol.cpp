@@ -60,6 +60,7 @@ const char* frame_type_name(FrameType type) {
     case FrameType::kResult: return "RESULT";
     case FrameType::kError: return "ERROR";
     case FrameType::kPing: return "PING";
+    case FrameType::kGroupEnd: return "GROUP_END";
   }
   return "?";
 }
@@ -108,7 +109,7 @@ std::optional<Frame> FrameReader::next() {
              static_cast<std::uint32_t>(p[at + 3]) << 24;
     };
     const std::uint32_t length = u32(12);
-    const bool header_ok = std::memcmp(p, kMagic, 4) == 0 && p[4] == kProtocolVersion && p[5] >= 1 && p[5] <= 9 && length <= kMaxPayloadBytes;
+    const bool header_ok = std::memcmp(p, kMagic, 4) == 0 && p[4] == kProtocolVersion && p[5] >= 1 && p[5] <= static_cast<std::uint8_t>(FrameType::kGroupEnd) && length <= kMaxPayloadBytes;
     if (!header_ok) {
       ++start_, ++dropped_bytes_;
       continue;
@@ -129,12 +130,22 @@ std::optional<Frame> FrameReader::next() {
   return std::nullopt;
 }
 
-std::vector<std::uint8_t> encode(const ScanBegin& v) {
+std::vector<std::uint8_t> encode(const ScanBegin& v, std::uint16_t version) {
   std::vector<std::uint8_t> out;
   put(out, v.scan_id);
   put(out, static_cast<std::uint8_t>(v.format));
   put(out, v.total_size);
   out.insert(out.end(), v.sha256.begin(), v.sha256.end());
+  if (version >= 2) put(out, v.group);
+  return out;
+}
+
+std::vector<std::uint8_t> encode(const GroupEnd& v) {
+  std::vector<std::uint8_t> out;
+  put(out, v.group), put(out, v.declared_scans);
+  const std::size_t n = std::min<std::size_t>(v.name.size(), 255);
+  put<std::uint16_t>(out, static_cast<std::uint16_t>(n));
+  out.insert(out.end(), v.name.begin(), v.name.begin() + static_cast<std::ptrdiff_t>(n));
   return out;
 }
 
@@ -196,7 +207,19 @@ Result<ScanBegin> decode_scan_begin(std::span<const std::uint8_t> payload) {
   if (!c.get(v.scan_id) || !c.get(format) || !c.get(v.total_size) || !c.bytes(v.sha256.data(), 32)) return c.error();
   if (format > static_cast<std::uint8_t>(PayloadFormat::kOff)) return Status(ErrorCode::kParseError, "SCAN_BEGIN: unknown format " + std::to_string(format));
   v.format = static_cast<PayloadFormat>(format);
+  if (!c.rest().empty() && !c.get(v.group)) return c.error();  // version 2's group id
   TS_RETURN_IF_ERROR(c.finish());
+  return v;
+}
+
+Result<GroupEnd> decode_group_end(std::span<const std::uint8_t> payload) {
+  Cursor c(payload, "GROUP_END");
+  GroupEnd v;
+  std::uint16_t n = 0;
+  if (!c.get(v.group) || !c.get(v.declared_scans) || !c.get(n)) return c.error();
+  if (n > 255 || c.rest().size() != n) return Status(ErrorCode::kParseError, "GROUP_END: bad name length");
+  if (v.group == 0) return Status(ErrorCode::kParseError, "GROUP_END: group 0 is no group");
+  v.name.assign(c.rest().begin(), c.rest().end());
   return v;
 }
 

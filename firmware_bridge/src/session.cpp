@@ -10,16 +10,36 @@ ScanSender::ScanSender(SenderOptions options) : options_(options) {
   options_.chunk_bytes = std::clamp<std::size_t>(options_.chunk_bytes, 1, kMaxChunkBytes);
 }
 
-void ScanSender::enqueue(std::uint64_t scan_id, PayloadFormat format, std::vector<std::uint8_t> payload) {
+void ScanSender::enqueue(std::uint64_t scan_id, PayloadFormat format, std::vector<std::uint8_t> payload, std::uint64_t group) {
   const Digest d = sha256(payload);
-  queue_.push_back({scan_id, format, std::move(payload), d, ScanOutcome::kPending, {}});
+  Scan scan{scan_id, format, std::move(payload), d};
+  scan.group = group;
+  queue_.push_back(std::move(scan));
+}
+
+void ScanSender::end_group(std::uint64_t group, std::string name) {
+  Scan end{group, PayloadFormat::kAuto, {}, {}};
+  end.group_end = true;
+  end.name = std::move(name);
+  for (const Scan& s : queue_) end.declared_scans += !s.group_end && s.group == group;
+  queue_.push_back(std::move(end));
+}
+
+const ScanSender::Scan* ScanSender::find(std::uint64_t id, bool group_end) const {
+  for (const Scan& s : queue_) {
+    if (s.id == id && s.group_end == group_end) return &s;
+  }
+  return nullptr;
 }
 
 ScanOutcome ScanSender::outcome(std::uint64_t scan_id) const {
-  for (const Scan& s : queue_) {
-    if (s.id == scan_id) return s.outcome;
-  }
-  return ScanOutcome::kPending;
+  const Scan* s = find(scan_id, false);
+  return s ? s->outcome : ScanOutcome::kPending;
+}
+
+ScanOutcome ScanSender::group_outcome(std::uint64_t group) const {
+  const Scan* s = find(group, true);
+  return s ? s->outcome : ScanOutcome::kPending;
 }
 
 std::string ScanSender::failure(std::uint64_t scan_id) const {
@@ -49,8 +69,16 @@ void ScanSender::start_frame(FrameType type, std::vector<std::uint8_t> payload) 
 
 void ScanSender::send_next() {
   const Scan& s = queue_[current_];
+  if (s.group_end) {
+    if (version_ < 2) return finish(ScanOutcome::kFailed, "the host speaks protocol version 1, which has no groups");
+    return start_frame(FrameType::kGroupEnd, encode(GroupEnd{s.id, s.declared_scans, s.name}));
+  }
   switch (phase_) {
-    case Phase::kBegin: start_frame(FrameType::kScanBegin, encode(ScanBegin{s.id, s.format, s.payload.size(), s.digest})); break;
+    case Phase::kBegin: {
+      const std::uint64_t group = version_ >= 2 ? s.group : 0;
+      start_frame(FrameType::kScanBegin, encode(ScanBegin{s.id, s.format, s.payload.size(), s.digest, group}, version_));
+      break;
+    }
     case Phase::kChunks: {
       const std::size_t n = std::min<std::size_t>(options_.chunk_bytes, s.payload.size() - offset_);
       ScanChunk c{s.id, offset_, std::vector<std::uint8_t>(s.payload.begin() + static_cast<std::ptrdiff_t>(offset_),
@@ -63,6 +91,13 @@ void ScanSender::send_next() {
 }
 
 void ScanSender::handle(const Frame& f) {
+  if (f.type == FrameType::kHello) {
+    auto h = decode_hello(f.payload);
+    if (!h.ok() || version_ != 0) return;
+    const std::uint16_t highest = std::min(h->highest, options_.highest_version);
+    version_ = highest >= std::max<std::uint16_t>(h->lowest, kLowestSessionVersion) ? highest : 1;
+    return;
+  }
   if (f.type == FrameType::kResult) {
     if (auto r = decode_result(f.payload); r.ok()) results_[r->scan_id] = r->json;
     return;
@@ -97,11 +132,30 @@ void ScanSender::handle(const Frame& f) {
       case NackReason::kBusy: attempts_ = 0; return;  // the host is alive but full: resend after the timeout
       case NackReason::kStorage: storage_refused_ = true; return;  // resend after the timeout, attempts counted
       case NackReason::kIdInUse:
+        if (s.group_end) return finish(ScanOutcome::kFailed, "the host already ended group " + std::to_string(s.id) + " otherwise");
         return finish(ScanOutcome::kFailed, "the host already stored another scan under id " + std::to_string(s.id) + ": it needs a new id");
     }
     if (phase_ == Phase::kChunks && offset_ >= s.payload.size()) phase_ = Phase::kEnd;
     need_send_ = true;
   }
+}
+
+bool ScanSender::negotiate(Link& link) {
+  if (version_ != 0) return true;
+  if (++hello_waited_ < options_.timeout_steps && hello_attempts_ > 0) return false;
+  if (hello_attempts_ >= options_.max_attempts) {
+    version_ = 1;  // a host that never answers HELLO is taken for one of version 1
+    return true;
+  }
+  hello_sequence_ = next_sequence_++;
+  if (auto hello = encode_frame(Frame{FrameType::kHello, hello_sequence_, encode(Hello{kLowestSessionVersion, options_.highest_version,
+                                                                                      static_cast<std::uint32_t>(kMaxChunkBytes), "turnstyle-sim"})});
+      hello.ok()) {
+    link.send(*hello).ok();  // lost: resent after the timeout
+  }
+  ++hello_attempts_;
+  hello_waited_ = 0;
+  return false;
 }
 
 void ScanSender::poll(Link& link) {
@@ -116,6 +170,7 @@ void ScanSender::poll(Link& link) {
     while (auto f = reader_.next()) handle(*f);
     reader_.end_transfer();
   }
+  if (!idle() && !negotiate(link)) return;
   if (idle()) {
     // Keep-alive: an idle scanner PINGs; the host ACKs the PING's sequence number.
     if (options_.ping_steps <= 0 || ++idle_steps_ < options_.ping_steps) return;
@@ -127,9 +182,10 @@ void ScanSender::poll(Link& link) {
     return;
   }
   if (need_send_) {
-    send_next();
     need_send_ = false;
+    send_next();
   }
+  if (!in_flight_) return;  // finished without a frame (a group end a version-1 host cannot take)
   if (++waited_ < options_.timeout_steps) return;
   if (attempts_ >= options_.max_attempts) {
     if (storage_refused_) {
@@ -153,14 +209,29 @@ void ScanSender::poll(Link& link) {
     if (in_flight_->type != FrameType::kScanBegin) {
       phase_ = Phase::kBegin;
       send_next();
-      link.send(in_flight_bytes_).ok();
+      if (in_flight_) link.send(in_flight_bytes_).ok();
       ++attempts_;
     }
   }
 }
 
-ScanReceiver::ScanReceiver(Journal& journal, ScanHandler on_scan, ReceiverOptions options)
-    : journal_(journal), on_scan_(std::move(on_scan)), options_(options) {}
+ScanReceiver::ScanReceiver(Journal& journal, ScanHandler on_scan, ReceiverOptions options, GroupEndHandler on_group_end)
+    : journal_(journal), on_scan_(std::move(on_scan)), options_(std::move(options)), on_group_end_(std::move(on_group_end)) {}
+
+Status ScanReceiver::end_group(const JournalGroupEnd& end) {
+  if (end.group == 0) return Status(ErrorCode::kInvalidArgument, "group 0 is no group");
+  if (const JournalGroupEnd* stored = journal_.group_end_of(end.group)) {
+    if (stored->name == end.name.substr(0, kMaxGroupNameBytes) && stored->declared_scans == end.declared_scans) return Status();  // a repeat
+    return Status(ErrorCode::kInvalidArgument, "group " + std::to_string(end.group) + " already ended with another name or scan count");
+  }
+  if (Status s = journal_.append_group_end(end); !s.ok()) {
+    storage_error_ = s;
+    ++refused_storage_;
+    return s;
+  }
+  if (on_group_end_) on_group_end_(*journal_.group_end_of(end.group));
+  return Status();
+}
 
 void ScanReceiver::send_result(Link& link, std::uint64_t scan_id, std::string json) {
   reply(link, FrameType::kResult, encode(ScanResult{scan_id, std::move(json)}));
@@ -175,7 +246,23 @@ Status ScanReceiver::handle(const Frame& f, Link& link) {
   auto ack = [&](std::uint64_t id, std::uint64_t next, bool stored) { reply(link, FrameType::kAck, encode(Ack{f.sequence, id, next, stored})); };
   auto nack = [&](std::uint64_t id, std::uint64_t next, NackReason r) { reply(link, FrameType::kNack, encode(Nack{f.sequence, id, next, r})); };
   switch (f.type) {
-    case FrameType::kHello: reply(link, FrameType::kHello, encode(Hello{kProtocolVersion, kProtocolVersion, kMaxChunkBytes, "turnstyle"})); break;
+    case FrameType::kHello: {
+      // The session speaks the highest version both ends have; the answer lists ours.
+      if (auto h = decode_hello(f.payload); h.ok()) {
+        const std::uint16_t highest = std::min(h->highest, kHighestSessionVersion);
+        version_ = highest >= std::max(h->lowest, kLowestSessionVersion) ? highest : 1;
+      }
+      reply(link, FrameType::kHello, encode(Hello{kLowestSessionVersion, kHighestSessionVersion, kMaxChunkBytes, "turnstyle"}));
+      break;
+    }
+    case FrameType::kGroupEnd: {
+      auto g = decode_group_end(f.payload);
+      if (!g.ok()) break;
+      const Status s = end_group(JournalGroupEnd{g->group, g->name, g->declared_scans, 0});
+      if (s.ok()) return ack(g->group, 0, true), Status();
+      reply(link, FrameType::kError, encode(ErrorReport{static_cast<std::uint32_t>(s.code()), s.message()}));
+      return nack(g->group, 0, s.code() == ErrorCode::kInvalidArgument ? NackReason::kIdInUse : NackReason::kStorage), Status();
+    }
     case FrameType::kPing: ack(0, 0, false); break;
     case FrameType::kScanBegin: {
       auto b = decode_scan_begin(f.payload);
@@ -238,14 +325,15 @@ Status ScanReceiver::handle(const Frame& f, Link& link) {
       // Journal (synced) first; only then is the scan acknowledged as ours. A scan the journal
       // cannot take (disk full, I/O error) is not acknowledged: the sender keeps it and may
       // resend it; what is already stored goes on being processed.
-      if (Status s = journal_.append(*id, p.begin.format, p.data, &p.begin.sha256); !s.ok()) {
+      const std::uint64_t group = p.begin.group != 0 ? p.begin.group : host_group_;
+      if (Status s = journal_.append(*id, p.begin.format, p.data, &p.begin.sha256, group); !s.ok()) {
         storage_error_ = s;
         ++refused_storage_;
         reply(link, FrameType::kError, encode(ErrorReport{static_cast<std::uint32_t>(s.code()), s.message()}));
         return nack(*id, p.data.size(), NackReason::kStorage), Status();
       }
       ++stored_;
-      JournalRecord record{*id, p.begin.format, p.begin.sha256, std::move(p.data), 0};
+      JournalRecord record{*id, p.begin.format, p.begin.sha256, std::move(p.data), 0, group};
       open_.erase(it);
       ack(*id, record.payload.size(), true);
       if (on_scan_) {

@@ -16,18 +16,24 @@ SessionLoop::SessionLoop(Journal& journal, Link& link, ScanProcessor process, Re
       receiver_(
           journal,
           [this](const JournalRecord& scan) {
-            std::lock_guard<std::mutex> lock(mutex_);
-            queue_.push_back(scan);
-            peak_queue_ = std::max(peak_queue_, queue_.size());
-            wake_.notify_one();
+            queue_scan(scan);
             return std::string();  // the result follows from a worker
           },
           [this] {
             ReceiverOptions r = options_.receiver;
             r.has_room = [this] { return has_room(); };
             return r;
-          }()) {
+          }(),
+          [this](const JournalGroupEnd& end) { group_ended(end); }),
+      journal_(journal) {
   options_.queue_capacity = std::max<std::size_t>(options_.queue_capacity, 1);
+  // Host group ids continue after the journal's (a second session into one journal).
+  for (const JournalRecord& r : journal.recovered().records) {
+    if (r.group & kHostGroupBit) next_host_group_ = std::max(next_host_group_, r.group + 1);
+  }
+  for (const JournalGroupEnd& g : journal.recovered().group_ends) {
+    if (g.group & kHostGroupBit) next_host_group_ = std::max(next_host_group_, g.group + 1);
+  }
   const unsigned n = std::max(1u, options_.workers);
   for (unsigned i = 0; i < n; ++i) workers_.emplace_back([this] { work(); });
 }
@@ -60,33 +66,134 @@ void SessionLoop::work() {
       ++busy_workers_;
     }
     room_.notify_one();
-    std::string json;
+    ProcessedScan out;
+    auto threw = [&](const std::string& why) {
+      out = ProcessedScan(error_result_json(scan.scan_id, why));
+      out.error = why;
+    };
     try {
-      json = process_(scan);
+      out = process_(scan);
     } catch (const std::exception& e) {
-      json = error_result_json(scan.scan_id, std::string("processing threw: ") + e.what());
+      threw(std::string("processing threw: ") + e.what());
     } catch (...) {
-      json = error_result_json(scan.scan_id, "processing threw");
+      threw("processing threw");
     }
     std::lock_guard<std::mutex> lock(mutex_);
-    done_.emplace_back(scan.scan_id, std::move(json));
+    done_.push_back(Done{scan.scan_id, scan.group, std::move(out)});
     --busy_workers_;
     ++processed_;
   }
 }
 
+void SessionLoop::queue_scan(const JournalRecord& scan) {
+  if (scan.group != 0) {
+    OpenGroup& g = groups_[scan.group];
+    g.waiting.push_back(scan.scan_id);
+    ++g.stored;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  queue_.push_back(scan);
+  peak_queue_ = std::max(peak_queue_, queue_.size());
+  wake_.notify_one();
+}
+
+void SessionLoop::group_ended(const JournalGroupEnd& end) {
+  OpenGroup& g = groups_[end.group];
+  g.ended = true;
+  g.group.end = end;
+  // Scans of the group stored before this session (the host restarted within the group) are
+  // in the journal, not in memory: they are processed again so that the decision has them.
+  for (const JournalRecord& r : journal_.recovered().records) {
+    if (r.group != end.group || std::find(g.waiting.begin(), g.waiting.end(), r.scan_id) != g.waiting.end()) continue;
+    const bool known = std::find(g.group.scan_ids.begin(), g.group.scan_ids.end(), r.scan_id) != g.group.scan_ids.end() ||
+                       std::any_of(g.group.failed.begin(), g.group.failed.end(), [&](const auto& f) { return f.first == r.scan_id; });
+    if (known) continue;
+    g.waiting.push_back(r.scan_id);
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(r);
+    wake_.notify_one();
+  }
+}
+
+void SessionLoop::decide_ready() {
+  for (auto it = groups_.begin(); it != groups_.end();) {
+    OpenGroup& g = it->second;
+    if (!g.ended || !g.waiting.empty()) {
+      ++it;
+      continue;
+    }
+    // Members in scan order: the decision does not depend on the order results came in.
+    SessionGroup& group = g.group;
+    std::vector<std::size_t> order(group.scan_ids.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return group.scan_ids[a] < group.scan_ids[b]; });
+    SessionGroup sorted{group.end, {}, {}, std::move(group.failed)};
+    for (std::size_t i : order) {
+      sorted.scan_ids.push_back(group.scan_ids[i]);
+      sorted.members.push_back(std::move(group.members[i]));
+    }
+    std::sort(sorted.failed.begin(), sorted.failed.end());
+    if (options_.decide) {
+      for (const std::string& line : options_.decide(sorted)) {
+        ++decisions_;
+        if (options_.on_decision) options_.on_decision(it->first, line);
+      }
+    }
+    it = groups_.erase(it);
+  }
+}
+
+Result<std::uint64_t> SessionLoop::begin_group(std::string name) {
+  if (name.size() > kMaxGroupNameBytes) return Status(ErrorCode::kInvalidArgument, "group name over 255 bytes");
+  if (host_group_ != 0) TS_RETURN_IF_ERROR(end_group(host_group_));
+  host_group_ = next_host_group_++;
+  groups_[host_group_].host_name = std::move(name);
+  receiver_.set_host_group(host_group_);
+  return host_group_;
+}
+
+Status SessionLoop::end_group(std::uint64_t group) {
+  if (group == 0) return Status(ErrorCode::kInvalidArgument, "group 0 is no group");
+  if (journal_.group_end_of(group)) return Status();  // ended already
+  const auto it = groups_.find(group);
+  if (group & kHostGroupBit) {
+    if (it == groups_.end()) return Status(ErrorCode::kNotFound, "no open host group " + std::to_string(group));
+    if (group == host_group_) host_group_ = 0, receiver_.set_host_group(0);
+  }
+  const std::uint32_t stored = it != groups_.end() ? it->second.stored : 0;
+  const std::string name = it != groups_.end() ? it->second.host_name : std::string();
+  TS_RETURN_IF_ERROR(receiver_.end_group(JournalGroupEnd{group, name, stored, 0}));
+  decide_ready();
+  return Status();
+}
+
+std::size_t SessionLoop::pending_groups() const {
+  return static_cast<std::size_t>(std::count_if(groups_.begin(), groups_.end(), [](const auto& g) { return g.second.ended; }));
+}
+
 Status SessionLoop::poll() {
   TS_RETURN_IF_ERROR(receiver_.poll(link_));
-  std::deque<std::pair<std::uint64_t, std::string>> finished;
+  std::deque<Done> finished;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     finished.swap(done_);
   }
-  for (auto& [id, json] : finished) {
-    if (json.empty()) continue;
-    receiver_.send_result(link_, id, json);
-    if (on_result_) on_result_(id, json);
+  for (Done& d : finished) {
+    if (d.group != 0) {
+      OpenGroup& g = groups_[d.group];
+      g.waiting.erase(std::remove(g.waiting.begin(), g.waiting.end(), d.scan_id), g.waiting.end());
+      if (d.out.member) {
+        g.group.scan_ids.push_back(d.scan_id);
+        g.group.members.push_back(std::move(*d.out.member));
+      } else {
+        g.group.failed.emplace_back(d.scan_id, d.out.error.empty() ? "not classified (no model)" : d.out.error);
+      }
+    }
+    if (d.out.json.empty()) continue;
+    receiver_.send_result(link_, d.scan_id, d.out.json);
+    if (on_result_) on_result_(d.scan_id, d.out.json);
   }
+  decide_ready();
   return Status();
 }
 

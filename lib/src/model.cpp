@@ -193,9 +193,16 @@ Result<Eigen::MatrixXd> combined_matrix(const Model& model, std::span<const Shap
 }
 
 Result<Classification> classify(const Model& model, const ShapeFeatures& query) {
-  TS_ASSIGN_OR_RETURN(Eigen::VectorXd d, combined_distances(model, query));
+  TS_ASSIGN_OR_RETURN(Eigen::MatrixXd per_metric, metric_distances(model, query));
   Classification c;
-  TS_ASSIGN_OR_RETURN(c.likelihoods, label_likelihoods(d, model.labels, static_cast<int>(model.style_names.size()),
+  c.distances = per_metric.transpose() * model.weights.weight;
+  if (c.distances.size() > 0) {
+    Eigen::Index nearest = 0;
+    c.distances.minCoeff(&nearest);
+    c.nearest = static_cast<int>(nearest);
+    c.nearest_contributions = per_metric.col(nearest).cwiseProduct(model.weights.weight);
+  }
+  TS_ASSIGN_OR_RETURN(c.likelihoods, label_likelihoods(c.distances, model.labels, static_cast<int>(model.style_names.size()),
                                                        static_cast<int>(model.function_names.size())));
   auto best = [](const Eigen::VectorXd& l, const std::vector<bool>& determined) {
     int arg = kUnknownLabel;

@@ -59,6 +59,48 @@ bool compatible(const ShapeLabel& known, const ShapeLabel& candidate) {
   return (known.style < 0 || known.style == candidate.style) && (known.function < 0 || known.function == candidate.function);
 }
 
+/// Rows (queries with their likelihoods and what is known of them) assigned to distinct
+/// columns of `pool` at cost −(wf·l_f + ws·l_s); a row gets −1 when no label fits it.
+struct RowAssignment {
+  std::vector<int> column;
+  std::vector<double> cost;
+};
+
+Result<RowAssignment> assign_rows(std::span<const Likelihoods> lik, std::span<const ShapeLabel> known, std::span<const ShapeLabel> pool,
+                                  double wf, double ws) {
+  auto at = [](const Eigen::VectorXd& v, int i) { return i >= 0 && i < v.size() ? v(i) : 0.0; };
+  const auto rows = static_cast<Eigen::Index>(known.size()), cols = static_cast<Eigen::Index>(pool.size());
+  RowAssignment out{std::vector<int>(known.size(), -1), std::vector<double>(known.size(), 0.0)};
+  if (rows == 0 || cols == 0) return out;
+  Eigen::MatrixXd cost(rows, cols);
+  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> allowed(rows, cols);
+  double largest = 0;
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    const ShapeLabel& k = known[static_cast<std::size_t>(r)];
+    const Likelihoods& l = lik[static_cast<std::size_t>(r)];
+    for (Eigen::Index c = 0; c < cols; ++c) {
+      const ShapeLabel& p = pool[static_cast<std::size_t>(c)];
+      allowed(r, c) = compatible(k, p);
+      cost(r, c) = -(wf * at(l.function, p.function) + ws * at(l.style, p.style));
+      largest = std::max(largest, std::abs(cost(r, c)));
+    }
+  }
+  const double forbidden = 4.0 * (largest + 1.0) * static_cast<double>(rows + cols + 1);
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    for (Eigen::Index c = 0; c < cols; ++c) {
+      if (!allowed(r, c)) cost(r, c) = forbidden;
+    }
+  }
+  TS_ASSIGN_OR_RETURN(Assignment a, solve_assignment(cost));
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    const int c = a.column_of_row[static_cast<std::size_t>(r)];
+    if (c < 0 || !allowed(r, c)) continue;
+    out.column[static_cast<std::size_t>(r)] = c;
+    out.cost[static_cast<std::size_t>(r)] = cost(r, c);
+  }
+  return out;
+}
+
 /// Shared state of one sorting call: the distances, the input labels (what is known of every
 /// shape) and the options.
 class Sorter {
@@ -86,35 +128,17 @@ class Sorter {
   /// and, if given, the result's costs and fallback flags.
   Status assign(const std::vector<int>& queries, const std::vector<Likelihoods>& lik, const std::vector<ShapeLabel>& pool,
                 double wf, double ws, std::vector<ShapeLabel>& labels, SortResult* result = nullptr) const {
-    const auto rows = static_cast<Eigen::Index>(queries.size()), cols = static_cast<Eigen::Index>(pool.size());
-    Eigen::MatrixXd cost(rows, cols);
-    Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> allowed(rows, cols);
-    double largest = 0;
-    for (Eigen::Index r = 0; r < rows; ++r) {
-      const ShapeLabel& k = known_[static_cast<std::size_t>(queries[static_cast<std::size_t>(r)])];
-      for (Eigen::Index c = 0; c < cols; ++c) {
-        const ShapeLabel& l = pool[static_cast<std::size_t>(c)];
-        allowed(r, c) = compatible(k, l);
-        cost(r, c) = -(wf * lik[static_cast<std::size_t>(r)].function(l.function) + ws * lik[static_cast<std::size_t>(r)].style(l.style));
-        largest = std::max(largest, std::abs(cost(r, c)));
-      }
-    }
-    const double forbidden = 4.0 * (largest + 1.0) * static_cast<double>(rows + cols + 1);
-    for (Eigen::Index r = 0; r < rows; ++r) {
-      for (Eigen::Index c = 0; c < cols; ++c) {
-        if (!allowed(r, c)) cost(r, c) = forbidden;
-      }
-    }
-    TS_ASSIGN_OR_RETURN(Assignment a, solve_assignment(cost));
-    for (Eigen::Index r = 0; r < rows; ++r) {
-      const auto q = static_cast<std::size_t>(queries[static_cast<std::size_t>(r)]);
-      const int c = a.column_of_row[static_cast<std::size_t>(r)];
-      const bool ok = c >= 0 && allowed(r, c);
-      labels[q] = ok ? pool[static_cast<std::size_t>(c)] : known_[q];
+    std::vector<ShapeLabel> known;
+    for (int q : queries) known.push_back(known_[static_cast<std::size_t>(q)]);
+    TS_ASSIGN_OR_RETURN(RowAssignment a, assign_rows(lik, known, pool, wf, ws));
+    for (std::size_t r = 0; r < queries.size(); ++r) {
+      const auto q = static_cast<std::size_t>(queries[r]);
+      const int c = a.column[r];
+      labels[q] = c >= 0 ? pool[static_cast<std::size_t>(c)] : known_[q];
       if (result != nullptr) {
-        result->cost[q] = ok ? cost(r, c) : 0.0;
-        result->style_by_neighbour[q] = known_[q].style < 0 && lik[static_cast<std::size_t>(r)].style_by_neighbour;
-        result->function_by_neighbour[q] = known_[q].function < 0 && lik[static_cast<std::size_t>(r)].function_by_neighbour;
+        result->cost[q] = c >= 0 ? a.cost[r] : 0.0;
+        result->style_by_neighbour[q] = known_[q].style < 0 && lik[r].style_by_neighbour;
+        result->function_by_neighbour[q] = known_[q].function < 0 && lik[r].function_by_neighbour;
       }
     }
     return Status();
@@ -123,6 +147,11 @@ class Sorter {
   /// Free labels: every (style, function) that no completely labelled input shape carries.
   std::vector<ShapeLabel> free_labels() const {
     std::vector<bool> used(static_cast<std::size_t>(styles_) * static_cast<std::size_t>(functions_), false);
+    for (const ShapeLabel& l : options_.unavailable) {
+      if (l.style >= 0 && l.style < styles_ && l.function >= 0 && l.function < functions_) {
+        used[static_cast<std::size_t>(l.style) * static_cast<std::size_t>(functions_) + static_cast<std::size_t>(l.function)] = true;
+      }
+    }
     for (const ShapeLabel& l : known_) {
       if (l.complete()) used[static_cast<std::size_t>(l.style) * static_cast<std::size_t>(functions_) + static_cast<std::size_t>(l.function)] = true;
     }
@@ -263,6 +292,29 @@ class Sorter {
 };
 
 }  // namespace
+
+Result<LabelAssignment> assign_labels(std::span<const Likelihoods> likelihoods, std::span<const ShapeLabel> known,
+                                      std::span<const ShapeLabel> pool, const SortOptions& options) {
+  if (likelihoods.size() != known.size()) return Status(ErrorCode::kInvalidArgument, "assign_labels: one likelihood per query needed");
+  if (!(options.style_weight >= 0) || !(options.function_weight >= 0)) return Status(ErrorCode::kInvalidArgument, "assign_labels: negative weight");
+  for (const Likelihoods& l : likelihoods) {
+    if (!l.style.allFinite() || !l.function.allFinite()) return Status(ErrorCode::kInvalidArgument, "assign_labels: non-finite likelihood");
+  }
+  TS_ASSIGN_OR_RETURN(RowAssignment a, assign_rows(likelihoods, known, pool, options.function_weight, options.style_weight));
+  LabelAssignment out;
+  std::size_t unplaced = 0;
+  for (std::size_t r = 0; r < known.size(); ++r) {
+    unplaced += a.column[r] < 0;
+    out.labels.push_back(a.column[r] >= 0 ? pool[static_cast<std::size_t>(a.column[r])] : known[r]);
+    out.cost.push_back(a.cost[r]);
+  }
+  if (unplaced > 0) {
+    return Status(ErrorCode::kInvalidArgument, "sorting: " + std::to_string(unplaced) + " of " + std::to_string(known.size()) +
+                                                   " shapes cannot get a label: " + std::to_string(pool.size()) +
+                                                   " labels are free, and each shape needs a distinct one that fits what is known of it");
+  }
+  return out;
+}
 
 double diagonal_cost(const Eigen::MatrixXd& distances, std::span<const ShapeLabel> labels) {
   std::vector<int> all(labels.size());

@@ -89,13 +89,24 @@ TEST_CASE("protocol: garbage, bit flips, truncation and oversized lengths are dr
 }
 
 TEST_CASE("protocol: payloads round-trip and truncated or oversized payloads are refused") {
-  const ScanBegin b{42, PayloadFormat::kGlb, 123456, sha256(std::vector<std::uint8_t>{1, 2, 3})};
+  const ScanBegin b{42, PayloadFormat::kGlb, 123456, sha256(std::vector<std::uint8_t>{1, 2, 3}), 77};
   auto b2 = decode_scan_begin(encode(b));
   REQUIRE(b2.ok());
   CHECK(b2->scan_id == 42);
   CHECK(b2->format == PayloadFormat::kGlb);
   CHECK(b2->total_size == 123456);
   CHECK(b2->sha256 == b.sha256);
+  CHECK(b2->group == 77);
+  // Version 1's form: 8 bytes shorter, no group; a version-1 host never sees the group id.
+  const auto v1 = encode(ScanBegin{42, PayloadFormat::kGlb, 123456, b.sha256}, 1);
+  CHECK(v1.size() + 8 == encode(b).size());
+  REQUIRE(decode_scan_begin(v1).ok());
+  CHECK(decode_scan_begin(v1)->group == 0);
+  auto g2 = decode_group_end(encode(GroupEnd{9, 32, "set 7"}));
+  REQUIRE(g2.ok());
+  CHECK((g2->group == 9 && g2->declared_scans == 32 && g2->name == "set 7"));
+  CHECK(encode(GroupEnd{9, 1, std::string(400, 'n')}).size() == 8 + 4 + 2 + 255);
+  CHECK_FALSE(decode_group_end(encode(GroupEnd{0, 1, "x"})).ok());  // group 0 is no group
   const Ack a{9, 42, 65536, true};
   auto a2 = decode_ack(encode(a));
   REQUIRE(a2.ok());
@@ -129,7 +140,8 @@ TEST_CASE("protocol: payloads round-trip and truncated or oversized payloads are
   // never a value; and one byte more than a fixed-size payload is an error too.
   using Decoder = bool (*)(std::span<const std::uint8_t>);
   const std::vector<std::pair<std::vector<std::uint8_t>, Decoder>> payloads = {
-      {encode(b), [](std::span<const std::uint8_t> s) { return decode_scan_begin(s).ok(); }},
+      {v1, [](std::span<const std::uint8_t> s) { return decode_scan_begin(s).ok(); }},
+      {encode(GroupEnd{9, 32, ""}), [](std::span<const std::uint8_t> s) { return decode_group_end(s).ok(); }},
       {encode(a), [](std::span<const std::uint8_t> s) { return decode_ack(s).ok(); }},
       {encode(Nack{3, 42, 100, NackReason::kGap}), [](std::span<const std::uint8_t> s) { return decode_nack(s).ok(); }},
       {encode(Nack{3, 42, 100, NackReason::kStorage}), [](std::span<const std::uint8_t> s) { return decode_nack(s).ok(); }},
@@ -143,6 +155,9 @@ TEST_CASE("protocol: payloads round-trip and truncated or oversized payloads are
     longer.push_back(0);
     CHECK_FALSE(decodes(longer));
   }
+  // Version 2's SCAN_BEGIN: every cut is refused but the one at version 1's length.
+  const auto v2 = encode(b);
+  for (std::size_t cut = 0; cut < v2.size(); ++cut) CHECK(decode_scan_begin(std::span(v2).first(cut)).ok() == (cut == v1.size()));
   // Variable-size payloads: cut inside their fixed part, refused.
   const auto chunk = encode(ScanChunk{42, 4096, {9}}), result = encode(ScanResult{42, "{}"}), error = encode(ErrorReport{5, "m"});
   for (std::size_t cut = 0; cut < 16; ++cut) CHECK_FALSE(decode_scan_chunk(std::span(chunk).first(cut)).ok());

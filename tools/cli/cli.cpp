@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <functional>
 #include <iostream>
+#include <sstream>
 #include <mutex>
 #include <unistd.h>
 
@@ -192,6 +193,30 @@ Result<long> count_flag(const Args& args, const std::string& flag, long lo, long
     return Status(ErrorCode::kInvalidArgument, flag + " needs a count " + std::to_string(lo) + ".." + std::to_string(hi));
   }
   return n;
+}
+
+Result<bridge::GroupDecisions> group_decisions_flags(const Args& args, const Model* model) {
+  bridge::GroupDecisions d;
+  d.sort = args.has("--sort");
+  d.multistep = args.has("--multistep");
+  if (d.multistep && !d.sort) return Status(ErrorCode::kInvalidArgument, "--multistep goes with --sort");
+  if (auto missing = args.value("--replace")) {
+    std::string name;
+    std::istringstream in(*missing);
+    while (std::getline(in, name, ',')) {
+      if (name.empty()) return Status(ErrorCode::kInvalidArgument, "--replace needs FUNCTION[,FUNCTION…] without empty names");
+      d.replace.push_back(name);
+    }
+    if (d.replace.empty()) return Status(ErrorCode::kInvalidArgument, "--replace needs FUNCTION[,FUNCTION…]");
+  }
+  if ((args.value("--strategy") || args.value("--top")) && d.replace.empty()) {
+    return Status(ErrorCode::kInvalidArgument, "--strategy and --top go with --replace");
+  }
+  TS_ASSIGN_OR_RETURN(d.strategy, parse_strategy(args.value("--strategy").value_or("weighted").c_str()));
+  TS_ASSIGN_OR_RETURN(const long top, count_flag(args, "--top", 1, 1 << 20, 5));
+  d.top = static_cast<std::size_t>(top);
+  TS_RETURN_IF_ERROR(bridge::check_group_decisions(d, model));
+  return d;
 }
 
 Result<unsigned> threads_flag(const Args& args) {

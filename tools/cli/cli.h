@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "turnstyle/bridge/group_decision.h"
 #include "turnstyle/io/format.h"
 #include "turnstyle/io/manifest.h"
 #include "turnstyle/model.h"
@@ -70,6 +71,12 @@ Result<Model> load_model(const std::string& path);
 constexpr long kMaxOutlineSamples = 65536;
 /// The integer value of `flag`, checked to lie in [lo, hi]; `absent` when the flag is not given.
 Result<long> count_flag(const Args& args, const std::string& flag, long lo, long hi, long absent);
+/// Flags of serve and replay that ask for group decisions, and the switches.
+inline const std::vector<std::string> kGroupDecisionFlags = {"--replace", "--strategy", "--top"};
+inline const std::vector<std::string> kGroupDecisionSwitches = {"--sort", "--multistep"};
+/// The group decisions those flags ask for (--sort [--multistep], --replace F[,F…]
+/// [--strategy S] [--top N]), checked against the model (null: none loaded).
+Result<bridge::GroupDecisions> group_decisions_flags(const Args& args, const Model* model);
 /// Worker count from --threads (0 / absent = hardware concurrency).
 Result<unsigned> threads_flag(const Args& args);
 

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <thread>
 
@@ -38,6 +39,8 @@ struct LiveOptions {
   int idle_exit_ms = 0;         // stop after this long without the device (0: wait forever)
   unsigned workers = 1;
   std::size_t queue = 2;
+  long group_size = -1;    // --simulate: meshes per group (-1: all in one, 0: no groups)
+  std::string group_name;  // --simulate: the groups' name (their set's or patient's style)
 };
 
 Result<LiveOptions> live_options(const Args& args, const std::string& default_journal) {
@@ -72,6 +75,13 @@ Result<LiveOptions> live_options(const Args& args, const std::string& default_jo
   TS_ASSIGN_OR_RETURN(const long long workers, integer("--workers", 1, 64, 1));
   TS_ASSIGN_OR_RETURN(const long long queue, integer("--queue", 1, 64, 2));
   TS_ASSIGN_OR_RETURN(const long long link_fd, integer("--link-fd", 0, 1 << 20, -1));
+  TS_ASSIGN_OR_RETURN(const long long group_size, integer("--group-size", 0, 1 << 20, -1));
+  if ((args.value("--group-size") || args.value("--group-name")) && !args.has("--simulate")) {
+    return Status(ErrorCode::kInvalidArgument, "--group-size and --group-name go with --simulate (a scanner groups its own scans)");
+  }
+  o.group_size = static_cast<long>(group_size);
+  o.group_name = args.value("--group-name").value_or("");
+  if (o.group_name.size() > bridge::kMaxGroupNameBytes) return Status(ErrorCode::kInvalidArgument, "--group-name over 255 bytes");
   o.link_fd = static_cast<int>(link_fd);
   o.usb.interface_number = static_cast<int>(interface_number);
   o.max_scans = static_cast<std::uint64_t>(max_scans);
@@ -83,22 +93,32 @@ Result<LiveOptions> live_options(const Args& args, const std::string& default_jo
 }
 
 /// The scanner side when --simulate FILE... replaces the device: the firmware simulator
-/// sends the files over an in-process loopback link, numbered from first_id on.
+/// sends the files over an in-process loopback link, numbered from first_id on, in groups of
+/// group_size (-1: one group; 0: none) numbered from first_group on.
 struct Simulation {
   bridge::LoopbackLink link;
   bridge::ScanSender sender;
   std::uint64_t first_id = 1;
+  std::vector<std::uint64_t> groups;
+  std::map<std::uint64_t, std::string> sources;  // scan id → file
 };
 
-Result<std::unique_ptr<Simulation>> simulation(const std::vector<std::string>& files, std::uint64_t first_id) {
+Result<std::unique_ptr<Simulation>> simulation(const std::vector<std::string>& files, std::uint64_t first_id, std::uint64_t first_group,
+                                               long group_size, const std::string& group_name) {
   auto sim = std::make_unique<Simulation>();
   sim->first_id = first_id;
   std::uint64_t id = first_id;
-  for (const std::string& f : files) {
+  const std::size_t per_group = group_size < 0 ? files.size() : static_cast<std::size_t>(group_size);
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const std::string& f = files[i];
     std::ifstream in(f, std::ios::binary);
     if (!in) return Status(ErrorCode::kNotFound, "cannot open " + f);
     std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    sim->sender.enqueue(id++, bridge::PayloadFormat::kAuto, std::move(bytes));
+    const std::uint64_t group = per_group > 0 ? first_group + i / per_group : 0;
+    if (group != 0 && (sim->groups.empty() || sim->groups.back() != group)) sim->groups.push_back(group);
+    sim->sources[id] = f;
+    sim->sender.enqueue(id++, bridge::PayloadFormat::kAuto, std::move(bytes), group);
+    if (group != 0 && (i + 1 == files.size() || (i + 1) % per_group == 0)) sim->sender.end_group(group, group_name);
   }
   return sim;
 }
@@ -108,7 +128,7 @@ Result<std::unique_ptr<Simulation>> simulation(const std::vector<std::string>& f
 /// kExitScansFailed when the session ran but a scan failed (or processing did not finish), 1
 /// when the session itself failed (the journal refused or stopped storing).
 int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bridge::ScanProcessor process, bool print_results,
-             const std::string& program) {
+             const std::string& program, const Model* model = nullptr, const bridge::GroupDecisions& decisions = {}) {
   // What only reads comes first (an inherited socket, a wire capture), then the journal, then
   // the device: a file that is not ours is refused before anything is created or claimed.
   std::unique_ptr<bridge::SocketLink> socket;
@@ -132,9 +152,15 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
   if (!simulate.empty()) {
     // A simulated scanner keeps no count across sessions: its scans are numbered after the
     // journal's last, so a second session's scans are new ones, not resends of the first's.
-    std::uint64_t last_id = 0;
-    for (const bridge::JournalRecord& r : journal->recovered().records) last_id = std::max(last_id, r.scan_id);
-    auto made = simulation(simulate, last_id + 1);
+    std::uint64_t last_id = 0, last_group = 0;
+    for (const bridge::JournalRecord& r : journal->recovered().records) {
+      last_id = std::max(last_id, r.scan_id);
+      if (!(r.group & bridge::kHostGroupBit)) last_group = std::max(last_group, r.group);
+    }
+    for (const bridge::JournalGroupEnd& g : journal->recovered().group_ends) {
+      if (!(g.group & bridge::kHostGroupBit)) last_group = std::max(last_group, g.group);
+    }
+    auto made = simulation(simulate, last_id + 1, last_group + 1, o.group_size, o.group_name);
     if (!made.ok()) return fail(made.status());
     sim = std::move(*made);
   } else if (!socket && !playback) {
@@ -165,6 +191,15 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     failed_results += nlohmann::json::parse(json, nullptr, false).contains("error");
     if (print_results) std::cout << json << std::endl;
   };
+  std::uint64_t failed_decisions = 0;
+  if (model && decisions.any()) {
+    const std::map<std::uint64_t, std::string>* sources = sim ? &sim->sources : nullptr;
+    lo.decide = [model, decisions, sources](const bridge::SessionGroup& g) { return bridge::group_decision_lines(g, *model, decisions, sources); };
+    lo.on_decision = [&](std::uint64_t, const std::string& json) {
+      failed_decisions += nlohmann::json::parse(json, nullptr, false).contains("error");
+      std::cout << json << std::endl;
+    };
+  }
   bridge::SessionLoop loop(*journal, link, std::move(process), on_result, lo);
   if (usb) {
     std::cerr << "turnstyle: scanner " << bridge::format_usb_device_id(o.usb.device) << " connected; journal " << o.journal << '\n';
@@ -216,27 +251,36 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
       const std::string why = sim->sender.outcome(id) == bridge::ScanOutcome::kFailed ? sim->sender.failure(id) : "the session stopped first";
       std::cerr << "turnstyle: simulated scan " << id << " (" << simulate[i] << ") not stored: " << why << '\n';
     }
+    for (const std::uint64_t g : sim->groups) {
+      if (sim->sender.group_outcome(g) == bridge::ScanOutcome::kStored) continue;
+      ++not_stored;
+      std::cerr << "turnstyle: the end of simulated group " << g << " not stored: " << sim->sender.failure(g) << '\n';
+    }
   }
   std::cerr << "turnstyle: " << loop.stored() << " scans stored, " << loop.processed() << " processed";
   if (failed_results > 0) std::cerr << ", " << failed_results << " failed";
+  if (loop.decisions() > 0) std::cerr << "; " << loop.decisions() << " group decisions" << (failed_decisions ? ", " + std::to_string(failed_decisions) + " failed" : "");
   std::cerr << '\n';
   if (!loop.storage_error().ok()) return fail(loop.storage_error());
   if (!finished) {
     std::cerr << "turnstyle: processing did not finish within " << finish_ms / 1000 << " s: " << loop.stored() - loop.processed()
               << " stored scans unprocessed (replay the journal)\n";
   }
-  return !finished || failed_results > 0 || not_stored > 0 ? kExitScansFailed : 0;
+  return !finished || failed_results > 0 || not_stored > 0 || failed_decisions > 0 ? kExitScansFailed : 0;
 }
 
 const std::vector<std::string> kLiveFlags = {"--usb", "--interface", "--journal", "--max-scans", "--exit-after-unplugged-ms",
-                                             "--workers", "--queue", "--capture", "--playback", "--link-fd"};
+                                             "--workers", "--queue", "--capture", "--playback", "--link-fd", "--group-size", "--group-name"};
 
 }  // namespace
 
 int cmd_serve(const std::vector<std::string>& argv) {
   std::vector<std::string> with_value = kLiveFlags;
   with_value.push_back("--model");
-  auto args = parse_args(argv, with_value, {"--simulate"});
+  with_value.insert(with_value.end(), kGroupDecisionFlags.begin(), kGroupDecisionFlags.end());
+  std::vector<std::string> switches = kGroupDecisionSwitches;
+  switches.push_back("--simulate");
+  auto args = parse_args(argv, with_value, switches);
   if (!args.ok()) return usage_error(args.status().message());
   auto o = live_options(*args, "turnstyle-session.journal");
   if (!o.ok()) return usage_error(o.status().message());
@@ -246,9 +290,12 @@ int cmd_serve(const std::vector<std::string>& argv) {
     if (!loaded.ok()) return fail(loaded.status());
     model = std::make_shared<const Model>(std::move(*loaded));
   }
+  auto decisions = group_decisions_flags(*args, model.get());
+  if (!decisions.ok()) return usage_error(decisions.status().message());
+  decisions->threads = o->workers;
   auto processor = std::make_shared<const Processor>(model ? Processor(model) : Processor(FeatureOptions{}));
-  return run_live(*o, args->positional, [processor](const bridge::JournalRecord& scan) { return bridge::scan_result_json(scan, *processor); }, true,
-                  "serve");
+  return run_live(*o, args->positional, [processor](const bridge::JournalRecord& scan) { return bridge::process_scan(scan, *processor); }, true,
+                  "serve", model.get(), *decisions);
 }
 
 int cmd_record(const std::vector<std::string>& argv) {

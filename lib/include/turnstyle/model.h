@@ -78,6 +78,11 @@ Result<Eigen::MatrixXd> combined_matrix(const Model& model, std::span<const Shap
 struct Classification {
   int style = kUnknownLabel, function = kUnknownLabel;
   Likelihoods likelihoods;
+  Eigen::VectorXd distances;  ///< D_f to each model shape (what a group decision reuses)
+  int nearest = -1;           ///< the model shape nearest on D_f
+  /// weight_k · d_k(query, nearest) per metric (metric_names order): what D_f to the nearest
+  /// shape is made of, i.e. which descriptors decided.
+  Eigen::VectorXd nearest_contributions;
 };
 Result<Classification> classify(const Model& model, const ShapeFeatures& query);
 

@@ -62,6 +62,9 @@ struct SortOptions {
   double style_weight = 1.0;  ///< cost = −(function_weight · l_f + style_weight · l_s)
   double function_weight = 1.0;
   int max_steps = 1 << 20;    ///< multi-step bound (each step adds one shape)
+  /// Labels no query may get although no training shape carries them (a patient's missing
+  /// teeth: the crowns scanned cannot be of those types).
+  std::vector<ShapeLabel> unavailable = {};
 };
 
 /// Labels of every shape after sorting. A shape is a query when its label is not complete;
@@ -83,6 +86,18 @@ struct SortResult {
 /// free labels fit the queries than there are queries (never a query left without one).
 Result<SortResult> sort_shapes(const Eigen::MatrixXd& distances, std::span<const ShapeLabel> labels, int styles, int functions,
                                const SortOptions& options = {});
+
+/// Single-step assignment (§7.2.2) from likelihoods already computed: query r gets a distinct
+/// label of `pool` compatible with what `known[r]` says of it, minimizing the sum of
+/// −(function_weight · l_f + style_weight · l_s) (a style or function beyond a likelihood
+/// vector — a new set's style — scores 0). sort_shapes' first step is this. Error when some
+/// query cannot get a label (`options.multistep` and `unavailable` are not used here).
+struct LabelAssignment {
+  std::vector<ShapeLabel> labels;  ///< per query
+  std::vector<double> cost;        ///< per query
+};
+Result<LabelAssignment> assign_labels(std::span<const Likelihoods> likelihoods, std::span<const ShapeLabel> known,
+                                      std::span<const ShapeLabel> pool, const SortOptions& options = {});
 
 /// Diagonal cost (Definition 7.3): the mean of d(a, b) over ordered pairs of completely
 /// labelled shapes that share exactly one of style and function. NaN if there is no such pair.

@@ -12,12 +12,17 @@
 
 namespace turnstyle::bridge {
 
+/// The frame format's version (the byte at offset 4 of every frame; the same in protocol
+/// versions 1 and 2).
 inline constexpr std::uint8_t kProtocolVersion = 1;
+/// The session protocol versions this build speaks (negotiated by HELLO): 2 adds groups —
+/// SCAN_BEGIN with a group id, GROUP_END.
+inline constexpr std::uint16_t kLowestSessionVersion = 1, kHighestSessionVersion = 2;
 inline constexpr std::size_t kFrameHeaderBytes = 16, kFrameTrailerBytes = 4;
 inline constexpr std::size_t kMaxChunkBytes = 64 * 1024;
 inline constexpr std::size_t kMaxPayloadBytes = kMaxChunkBytes + 64;
 
-enum class FrameType : std::uint8_t { kHello = 1, kScanBegin, kScanChunk, kScanEnd, kAck, kNack, kResult, kError, kPing };
+enum class FrameType : std::uint8_t { kHello = 1, kScanBegin, kScanChunk, kScanEnd, kAck, kNack, kResult, kError, kPing, kGroupEnd };
 const char* frame_type_name(FrameType type);
 
 struct Frame {
@@ -61,6 +66,14 @@ struct ScanBegin {
   PayloadFormat format = PayloadFormat::kAuto;
   std::uint64_t total_size = 0;
   Digest sha256{};
+  std::uint64_t group = 0;  ///< version 2: the group the scan belongs to (0: none)
+};
+/// GROUP_END (version 2): the sender put `declared_scans` scans in `group` and there are no
+/// more; `name` is the group's style (its set or patient), possibly empty.
+struct GroupEnd {
+  std::uint64_t group = 0;
+  std::uint32_t declared_scans = 0;
+  std::string name;  ///< at most 255 bytes
 };
 struct ScanChunk {
   std::uint64_t scan_id = 0, offset = 0;
@@ -94,7 +107,9 @@ struct ErrorReport {
 };
 inline constexpr std::size_t kMaxErrorMessageBytes = 1024;
 
-std::vector<std::uint8_t> encode(const ScanBegin& v);
+/// Version 1's form (no group; `v.group` must be 0) or version 2's (with the group).
+std::vector<std::uint8_t> encode(const ScanBegin& v, std::uint16_t version = kHighestSessionVersion);
+std::vector<std::uint8_t> encode(const GroupEnd& v);  ///< the name cut to 255 bytes
 std::vector<std::uint8_t> encode(const ScanChunk& v);
 std::vector<std::uint8_t> encode_scan_end(std::uint64_t scan_id);
 std::vector<std::uint8_t> encode(const Ack& v);
@@ -102,7 +117,9 @@ std::vector<std::uint8_t> encode(const Nack& v);
 std::vector<std::uint8_t> encode(const Hello& v);
 std::vector<std::uint8_t> encode(const ScanResult& v);
 std::vector<std::uint8_t> encode(const ErrorReport& v);  ///< the message cut to kMaxErrorMessageBytes
+/// Either version's form (by its length).
 Result<ScanBegin> decode_scan_begin(std::span<const std::uint8_t> payload);
+Result<GroupEnd> decode_group_end(std::span<const std::uint8_t> payload);
 Result<ScanChunk> decode_scan_chunk(std::span<const std::uint8_t> payload);
 Result<std::uint64_t> decode_scan_end(std::span<const std::uint8_t> payload);
 Result<Ack> decode_ack(std::span<const std::uint8_t> payload);

@@ -3,25 +3,47 @@
 // from a recording, so "replay gives the same results as live" holds by construction.
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 
 #include "turnstyle/bridge/journal.h"
+#include "turnstyle/group.h"
 #include "turnstyle/processor.h"
 
 namespace turnstyle::bridge {
 
+/// The scan result schema's version (docs/results.md).
+inline constexpr int kScanResultVersion = 2;
+
+/// What processing one stored scan gave: its JSON line and, when a model classified it, what a
+/// group decision needs of it (group.h). Converts from a bare JSON line (a processor without
+/// group decisions, e.g. recording only).
+struct ProcessedScan {
+  ProcessedScan() = default;
+  ProcessedScan(std::string line) : json(std::move(line)) {}  // NOLINT: implicit on purpose
+  std::string json;
+  std::string error;                  ///< why the scan gave no result ("" when it did)
+  std::optional<GroupMember> member;
+};
+
 /// Decodes the scan's payload, runs the processor and renders
-/// {"version":1,"scan_id":…,"bytes":…,"vertices":…,"faces":…,"symmetry_score":…,
-///  "timings_ms":{…},"style":…,"function":…,"style_by":…,"function_by":…} (labels and how
-///  each was reached — "likelihood" or "nearest_neighbour" — only with a model), or
-/// {"version":1,"scan_id":…,"bytes":…,"error":"…"}. One line, no trailing newline.
+/// {"version":2,"type":"scan","scan_id":…,"group":…,"bytes":…,"vertices":…,"faces":…,
+///  "symmetry_score":…,"timings_ms":{…},"style":…,"function":…,"style_by":…,"function_by":…,
+///  "evidence":{…}} (labels, how each was reached and the evidence — the top likelihoods, the
+/// nearest model shape, the metrics that made its distance — only with a model; "group" only
+/// for a scan of a group), or {"version":2,"type":"scan","scan_id":…,"bytes":…,"error":"…"}.
+/// One line, no trailing newline.
+ProcessedScan process_scan(const JournalRecord& scan, const Processor& processor);
+/// process_scan's JSON line.
 std::string scan_result_json(const JournalRecord& scan, const Processor& processor);
 
-/// {"version":1,"scan_id":…,"error":"…"}.
+/// {"version":2,"type":"scan","scan_id":…,"error":"…"}.
 std::string error_result_json(std::uint64_t scan_id, std::string_view message);
 
 /// `text` as a JSON string literal, quotes included.
 std::string json_quote(std::string_view text);
+/// The shortest text that reads back as the same double; null for NaN or infinity.
+std::string json_number(double v);
 
 }  // namespace turnstyle::bridge

@@ -21,17 +21,28 @@ struct SenderOptions {
   int timeout_steps = 6;                ///< resend an unanswered frame after this many polls
   int max_attempts = 400;               ///< sends of one frame before the scan is failed
   int ping_steps = 0;                   ///< while idle, PING the host every this many polls (0: never)
+  /// The highest session protocol version offered in HELLO (1: a scanner without groups).
+  std::uint16_t highest_version = kHighestSessionVersion;
 };
 
 enum class ScanOutcome { kPending, kStored, kFailed };
 
-/// The scanner side: sends queued scans one after the other, each frame stop-and-wait with
-/// resend on timeout, resuming from the host's offset after NACKs and reconnections. A scan
-/// is kStored only when the host ACKs its SCAN_END with state "stored".
+/// The scanner side: first HELLO (the session's protocol version is the highest both ends
+/// speak), then the queued scans and group ends one after the other, each frame stop-and-wait
+/// with resend on timeout, resuming from the host's offset after NACKs and reconnections. A
+/// scan (a group end) is kStored only when the host ACKs its SCAN_END (GROUP_END) with state
+/// "stored".
 class ScanSender {
  public:
   explicit ScanSender(SenderOptions options = {});
-  void enqueue(std::uint64_t scan_id, PayloadFormat format, std::vector<std::uint8_t> payload);
+  /// Queues a scan, in `group` when not 0 (sent as part of it only in protocol version 2).
+  void enqueue(std::uint64_t scan_id, PayloadFormat format, std::vector<std::uint8_t> payload, std::uint64_t group = 0);
+  /// Queues the end of `group` after the scans queued so far: a GROUP_END declaring how many
+  /// scans were queued in it. Fails (group_outcome) when the host speaks version 1 only.
+  void end_group(std::uint64_t group, std::string name = {});
+  ScanOutcome group_outcome(std::uint64_t group) const;
+  /// The session protocol version agreed by HELLO (0 until then).
+  std::uint16_t version() const { return version_; }
   /// Reads what arrived, reacts, and (re)sends; call once per step.
   void poll(Link& link);
   bool idle() const { return current_ >= queue_.size(); }
@@ -47,14 +58,20 @@ class ScanSender {
 
  private:
   enum class Phase { kBegin, kChunks, kEnd };
-  struct Scan {
+  struct Scan {  // a scan, or a group's end (group_end: id is the group's)
     std::uint64_t id;
     PayloadFormat format;
     std::vector<std::uint8_t> payload;
     Digest digest;
     ScanOutcome outcome = ScanOutcome::kPending;
-    std::string failure;
+    std::string failure = {};
+    std::uint64_t group = 0;
+    bool group_end = false;
+    std::string name = {};
+    std::uint32_t declared_scans = 0;
   };
+  const Scan* find(std::uint64_t id, bool group_end) const;
+  bool negotiate(Link& link);
   void handle(const Frame& f);
   void start_frame(FrameType type, std::vector<std::uint8_t> payload);
   void send_next();
@@ -77,11 +94,16 @@ class ScanSender {
   std::string host_error_;
   FrameReader reader_;
   std::map<std::uint64_t, std::string> results_;
+  std::uint16_t version_ = 0;  ///< 0 while HELLO is unanswered
+  int hello_attempts_ = 0, hello_waited_ = 0;
+  std::uint32_t hello_sequence_ = 0;
 };
 
 /// A scan the host has stored: handed to `on_scan`, whose return value (JSON) goes back to the
 /// scanner in a RESULT frame (empty: none).
 using ScanHandler = std::function<std::string(const JournalRecord& scan)>;
+/// A group end the host has stored (journaled; once per group).
+using GroupEndHandler = std::function<void(const JournalGroupEnd& end)>;
 
 struct ReceiverOptions {
   Limits limits;
@@ -97,7 +119,7 @@ struct ReceiverOptions {
 /// the journal is acknowledged as stored at once, so resends after a crash are harmless.
 class ScanReceiver {
  public:
-  ScanReceiver(Journal& journal, ScanHandler on_scan, ReceiverOptions options = {});
+  ScanReceiver(Journal& journal, ScanHandler on_scan, ReceiverOptions options = {}, GroupEndHandler on_group_end = {});
   /// Reads what arrived and answers; call once per step. A journal that cannot store a scan
   /// is not an error here: that scan is NACKed (storage) and storage_error() keeps the cause.
   Status poll(Link& link);
@@ -112,6 +134,16 @@ class ScanReceiver {
   /// loop's workers); the handler then returns "".
   void send_result(Link& link, std::uint64_t scan_id, std::string json);
   const FrameReader& reader() const { return reader_; }
+  /// The session protocol version agreed with the scanner's HELLO (1 without one: a scanner of
+  /// version 1 sends none). GROUP_END and grouped SCAN_BEGINs are accepted in any case.
+  std::uint16_t version() const { return version_; }
+  /// A group the host opened: scans stored while it is set (and whose SCAN_BEGIN names no
+  /// group) belong to it; 0 closes it.
+  void set_host_group(std::uint64_t group) { host_group_ = group; }
+  std::uint64_t host_group() const { return host_group_; }
+  /// Journals the end of a group and hands it to the handler; a repeat of a stored end (same
+  /// name and count) is ok and not handed on again, a different one is kInvalidArgument.
+  Status end_group(const JournalGroupEnd& end);
 
  private:
   struct Partial {
@@ -124,6 +156,9 @@ class ScanReceiver {
   Journal& journal_;
   ScanHandler on_scan_;
   ReceiverOptions options_;
+  GroupEndHandler on_group_end_;
+  std::uint16_t version_ = 1;
+  std::uint64_t host_group_ = 0;
   std::map<std::uint64_t, Partial> open_;
   FrameReader reader_;
   std::uint32_t next_sequence_ = 1;

@@ -3,27 +3,41 @@
 // the next. The queue between them is bounded; when it is full the receiver NACKs busy and the
 // scanner waits (back-pressure). Results go back as RESULT frames and to the host's callback,
 // both on the I/O thread. A wire playback cannot resend what was refused, so there the
-// receiver waits for room instead (wait_for_room).
+// receiver waits for room instead (wait_for_room). Scans belong to groups (the scanner's, by
+// SCAN_BEGIN and GROUP_END, or the host's, begin_group/end_group); when a group has ended and
+// its stored scans are processed, the decider turns it into decision lines (group_decision.h),
+// on the I/O thread, from what processing kept of each scan.
 #pragma once
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "turnstyle/bridge/group_decision.h"
+#include "turnstyle/bridge/scan_result.h"
 #include "turnstyle/bridge/session.h"
 
 namespace turnstyle::bridge {
 
-/// Turns one stored scan into its JSON result; runs on a worker thread, concurrently with
-/// other calls when workers > 1. An exception becomes an {"error": ...} result.
-using ScanProcessor = std::function<std::string(const JournalRecord& scan)>;
+/// Turns one stored scan into its JSON result (and what a group decision needs of it); runs
+/// on a worker thread, concurrently with other calls when workers > 1. An exception becomes an
+/// {"error": ...} result.
+using ScanProcessor = std::function<ProcessedScan(const JournalRecord& scan)>;
 /// Receives each result on the I/O thread, after its RESULT frame was sent.
 using ResultCallback = std::function<void(std::uint64_t scan_id, const std::string& json)>;
+/// Turns an ended group, its stored scans processed, into decision lines (I/O thread).
+using GroupDecider = std::function<std::vector<std::string>(const SessionGroup& group)>;
+/// Receives each decision line on the I/O thread.
+using DecisionCallback = std::function<void(std::uint64_t group, const std::string& json)>;
+
+/// Group ids with this bit are the host's (begin_group); a scanner's are below it.
+inline constexpr std::uint64_t kHostGroupBit = std::uint64_t{1} << 63;
 
 struct SessionLoopOptions {
   std::size_t queue_capacity = 2;  ///< stored scans waiting for a worker (back-pressure beyond)
@@ -33,6 +47,8 @@ struct SessionLoopOptions {
   /// completed scan waits on the I/O thread for a free queue slot instead of being NACKed busy.
   bool wait_for_room = false;
   ReceiverOptions receiver;        ///< its has_room is the loop's own
+  GroupDecider decide;             ///< empty: groups are journaled, no decisions made
+  DecisionCallback on_decision;
 };
 
 class SessionLoop {
@@ -55,6 +71,18 @@ class SessionLoop {
   /// timeout_ms; true when that happened.
   bool finish(int timeout_ms);
 
+  /// Opens a group of the host's: scans stored from now on whose SCAN_BEGIN names no group
+  /// belong to it (a group already open is ended first). Returns its id (kHostGroupBit set).
+  Result<std::uint64_t> begin_group(std::string name = {});
+  /// Ends a group — the host's, or a scanner's on the host's request: journals its end (a
+  /// host group declares the scans it stored); its decisions follow when its stored scans
+  /// are processed. A group already ended is ok.
+  Status end_group(std::uint64_t group);
+  /// Groups ended whose decisions are still to come, and decision lines delivered so far.
+  std::size_t pending_groups() const;
+  std::uint64_t decisions() const { return decisions_; }
+  const ScanReceiver& receiver() const { return receiver_; }
+
   std::uint64_t stored() const { return receiver_.stored(); }
   std::uint64_t processed() const;
   std::uint64_t refused_busy() const { return receiver_.refused_busy(); }
@@ -64,8 +92,23 @@ class SessionLoop {
   std::size_t peak_queue() const;
 
  private:
+  struct Done {
+    std::uint64_t scan_id = 0, group = 0;
+    ProcessedScan out;
+  };
+  /// A group between its first stored scan and its decision (I/O thread only).
+  struct OpenGroup {
+    std::vector<std::uint64_t> waiting;  ///< stored, result not in yet
+    SessionGroup group;                  ///< members and failures so far, then the end
+    bool ended = false;
+    std::uint32_t stored = 0;            ///< scans this session stored in it
+    std::string host_name;               ///< a host group's name until it ends
+  };
   void work();
   bool has_room();
+  void queue_scan(const JournalRecord& scan);
+  void group_ended(const JournalGroupEnd& end);
+  void decide_ready();
 
   Link& link_;
   ScanProcessor process_;
@@ -77,7 +120,10 @@ class SessionLoop {
   std::condition_variable wake_;  ///< a scan was queued, or stopping
   std::condition_variable room_;  ///< a worker took a scan from the queue, or stopping
   std::deque<JournalRecord> queue_;
-  std::deque<std::pair<std::uint64_t, std::string>> done_;
+  std::deque<Done> done_;
+  Journal& journal_;
+  std::map<std::uint64_t, OpenGroup> groups_;
+  std::uint64_t host_group_ = 0, next_host_group_ = kHostGroupBit | 1, decisions_ = 0;
   std::size_t busy_workers_ = 0, peak_queue_ = 0;
   std::uint64_t processed_ = 0;
   bool stopping_ = false;
