@@ -132,7 +132,7 @@ std::vector<SessionGroup> journal_groups(const JournalContents& contents, std::v
     g.end = end;
     std::vector<std::size_t> order;
     for (std::size_t i = 0; i < contents.records.size(); ++i) {
-      if (contents.records[i].group == end.group) order.push_back(i);
+      if (contents.records[i].group == end.group && contents.records[i].file_offset < end.file_offset) order.push_back(i);
     }
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return contents.records[a].scan_id < contents.records[b].scan_id; });
     for (std::size_t i : order) {

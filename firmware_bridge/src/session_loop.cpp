@@ -86,7 +86,9 @@ void SessionLoop::work() {
 }
 
 void SessionLoop::queue_scan(const JournalRecord& scan) {
-  if (scan.group != 0) {
+  // A scan stored after its group's end (a stale resend of one its sender gave up on) is not
+  // part of the group: the decision, live and replayed, has the scans stored before the end.
+  if (scan.group != 0 && !journal_.group_end_of(scan.group)) {
     OpenGroup& g = groups_[scan.group];
     g.waiting.push_back(scan.scan_id);
     ++g.stored;

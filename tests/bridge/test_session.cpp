@@ -15,6 +15,8 @@
 
 #include <doctest/doctest.h>
 
+#include "support/temp_path.h"
+
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/session.h"
@@ -28,11 +30,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path temp_journal(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("turnstyle_" + name + "_" + std::to_string(::getpid()) + ".journal");
-  fs::remove(p);
-  return p;
-}
+fs::path temp_journal(const std::string& name) { return test::temp_path(name); }
 
 std::vector<std::uint8_t> random_payload(Rng& rng, std::size_t max) {
   std::vector<std::uint8_t> b(1 + rng.below(max));

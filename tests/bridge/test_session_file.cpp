@@ -15,6 +15,8 @@
 
 #include <doctest/doctest.h>
 
+#include "support/temp_path.h"
+
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/session.h"
@@ -28,11 +30,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path temp_file(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("turnstyle_file_" + name + "_" + std::to_string(::getpid()));
-  fs::remove(p);
-  return p;
-}
+fs::path temp_file(const std::string& name) { return test::temp_path("file_" + name, ""); }
 
 std::vector<std::uint8_t> file_bytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -11,6 +11,8 @@
 
 #include <doctest/doctest.h>
 
+#include "support/temp_path.h"
+
 #include "turnstyle/random.h"
 #include "usb_scanner_emulator.h"
 
@@ -50,11 +52,7 @@ std::vector<std::uint8_t> payload(std::size_t n, std::uint64_t seed) {
   return p;
 }
 
-fs::path temp_journal(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("turnstyle_usb_" + std::to_string(::getpid()) + "_" + name + ".journal");
-  fs::remove(p);
-  return p;
-}
+fs::path temp_journal(const std::string& name) { return test::temp_path("usb_" + name); }
 
 struct CaseResult {
   std::set<UsbFault> seen;

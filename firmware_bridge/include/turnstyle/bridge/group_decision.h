@@ -50,7 +50,8 @@ std::vector<std::string> group_decision_lines(const SessionGroup& group, const M
                                               const std::map<std::uint64_t, std::string>* sources = nullptr);
 
 /// The groups of a journal, in the order their ends are stored, with the processed scans
-/// (`processed[i]` of `contents.records[i]`) of each: what replay decides on.
+/// (`processed[i]` of `contents.records[i]`) stored in each before its end: what replay
+/// decides on (a live session's groups hold the same scans).
 std::vector<SessionGroup> journal_groups(const JournalContents& contents, std::vector<std::optional<GroupMember>> processed,
                                          const std::vector<std::string>& errors);
 
