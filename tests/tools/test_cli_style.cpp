@@ -374,3 +374,217 @@ TEST_CASE("cli: serve exits 3 when a scan fails to decode, and a full disk stops
   CHECK(contents->problems.empty());
   CHECK(contents->records.size() == 1);
 }
+
+namespace {
+
+/// The lines of a JSON-lines output of the given "type" ("scan", "group_sort", "group_replace").
+std::vector<nlohmann::json> lines_of_type(const std::string& text, const std::string& type) {
+  std::vector<nlohmann::json> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    nlohmann::json j = nlohmann::json::parse(line);
+    if (j.value("type", "") == type) out.push_back(std::move(j));
+  }
+  return out;
+}
+
+/// "set04_rook.glb" → "rook"; "A_6M.glb" → "6M".
+std::string function_in_name(const std::string& path) {
+  const std::string file = fs::path(path).stem().string();
+  return file.substr(file.find('_') + 1);
+}
+
+/// A model of sets 1–3 of the dataset (outline), trained once: set 4 is new to it.
+std::string library_model(const fs::path& d) {
+  const fs::path model = d / "library.model";
+  if (fs::exists(model)) return model.string();
+  std::string library = "path,style,function\n";
+  for (int s = 1; s <= 3; ++s) {
+    for (const char* f : {"pawn", "rook", "bishop", "queen", "king"}) library += "set0" + std::to_string(s) + "_" + f + ".glb,set0" + std::to_string(s) + "," + f + "\n";
+  }
+  write_text(d / "library.csv", library);
+  REQUIRE(run("train " + (d / "library.csv").string() + " -o " + model.string() + " --descriptors outline --quiet").code == 0);
+  return model.string();
+}
+
+/// A group decision's assignments without the source names (replay does not know them).
+nlohmann::json without_sources(nlohmann::json decision) {
+  for (auto& a : decision["assignments"]) a.erase("source");
+  return decision;
+}
+
+}  // namespace
+
+TEST_CASE("cli: serve --sort places every piece of a chess set sent out of order, and replay --sort of its journal gives the same decision") {
+  const fs::path d = dataset();
+  // A library of sets 1–3; set 4 comes on the turntable as one group, named.
+  const std::string model = library_model(d);
+  std::string files;
+  for (const char* f : {"queen", "pawn", "king", "bishop", "rook"}) files += (d / ("set04_" + std::string(f) + ".glb")).string() + " ";
+  const fs::path journal = d / "set04.journal";
+  fs::remove(journal);
+  Run live = run("serve --simulate " + files + "--model " + model + " --journal " + journal.string() + " --sort --group-name set04 --workers 2");
+  REQUIRE(live.code == 0);
+  const auto scans = lines_of_type(live.out, "scan");
+  REQUIRE(scans.size() == 5);
+  for (const auto& s : scans) {
+    CHECK(s["version"] == 2);
+    CHECK(s["group"] == 1);
+    CHECK(s["evidence"]["function"].size() == 3);
+    CHECK(s["evidence"]["nearest"]["path"].get<std::string>().find(".glb") != std::string::npos);
+  }
+  const auto sorted = lines_of_type(live.out, "group_sort");
+  REQUIRE(sorted.size() == 1);
+  const nlohmann::json& g = sorted[0];
+  CHECK(live.out.rfind("\"group_sort\"") > live.out.rfind("\"type\":\"scan\""));  // after the group's scan lines
+  CHECK((g["declared_scans"] == 5 && g["scans"] == 5 && g["unreceived"] == 0 && g["name"] == "set04"));
+  REQUIRE(g["assignments"].size() == 5);
+  std::set<std::string> functions;
+  for (const auto& a : g["assignments"]) {
+    CHECK(a["style"] == "set04");
+    CHECK(a["style_by"] == "given");
+    CHECK(a["function"] == function_in_name(a["source"]));  // each piece placed right
+    functions.insert(a["function"].get<std::string>());
+  }
+  CHECK(functions.size() == 5);
+  Run offline = run("replay " + journal.string() + " --model " + model + " --sort --json");
+  REQUIRE(offline.code == 0);
+  const auto replayed = lines_of_type(offline.out, "group_sort");
+  REQUIRE(replayed.size() == 1);
+  CHECK(replayed[0] == without_sources(g));
+  // The thesis's batch: trained on set02 and every pawn, the other 12 pieces as one group of
+  // unknown styles, out of order; single- and multi-step place all of them.
+  std::string train = "path,style,function\n";
+  std::string queries;
+  for (int s = 1; s <= 4; ++s) {
+    for (const char* f : {"pawn", "rook", "bishop", "queen", "king"}) {
+      const std::string set = "set0" + std::to_string(s), file = set + "_" + f + ".glb";
+      if (s == 2 || std::string(f) == "pawn") train += file + "," + set + "," + f + "\n";
+      else queries = (d / file).string() + " " + queries;
+    }
+  }
+  write_text(d / "batch_train.csv", train);
+  const std::string batch_model = (d / "batch.model").string();
+  REQUIRE(run("train " + (d / "batch_train.csv").string() + " -o " + batch_model + " --descriptors outline --quiet").code == 0);
+  const fs::path batch = d / "batch.journal";
+  fs::remove(batch);
+  Run mixed = run("serve --simulate " + queries + "--model " + batch_model + " --journal " + batch.string() + " --sort");
+  REQUIRE(mixed.code == 0);
+  for (const char* step : {"", " --multistep"}) {
+    CAPTURE(step);
+    Run r = run("replay " + batch.string() + " --model " + batch_model + " --sort --json" + step);
+    REQUIRE(r.code == 0);
+    const auto decision = lines_of_type(r.out, "group_sort");
+    REQUIRE(decision.size() == 1);
+    REQUIRE(decision[0]["assignments"].size() == 12);
+    CHECK(decision[0]["multistep"] == (std::string(step).empty() ? false : true));
+    std::set<std::string> labels;
+    for (const auto& a : decision[0]["assignments"]) labels.insert(a["style"].get<std::string>() + "/" + a["function"].get<std::string>());
+    CHECK(labels.size() == 12);
+    if (std::string(step).empty()) CHECK(decision[0] == without_sources(lines_of_type(mixed.out, "group_sort").at(0)));
+    int right = 0;
+    const auto scan_lines = lines_of_type(mixed.out, "scan");
+    for (const auto& a : decision[0]["assignments"]) {
+      // The simulated scanner numbered the files in the order given (queries, reversed build).
+      std::istringstream words(queries);
+      std::string file;
+      for (std::uint64_t i = 0; i < a["scan_id"].get<std::uint64_t>(); ++i) words >> file;
+      right += fs::path(file).stem().string() == a["style"].get<std::string>() + "_" + a["function"].get<std::string>();
+    }
+    CHECK(right == 12);
+  }
+}
+
+TEST_CASE("cli: serve --replace ranks donors for a patient whose crowns are not in the library, the mirror side first, under every strategy") {
+  const fs::path d = fs::temp_directory_path() / ("turnstyle_cli_teeth_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  REQUIRE(run("synth teeth -o " + d.string() + " --seed 3").code == 0);
+  // The library: mouths B and C, both sides, and a (A's mirror side) — never A itself.
+  std::string library = "path,style,function\n";
+  std::ifstream manifest(d / "manifest.csv");
+  std::string row;
+  std::getline(manifest, row);
+  std::string patient;
+  while (std::getline(manifest, row)) {
+    const std::string style = row.substr(row.find(',') + 1, row.rfind(',') - row.find(',') - 1);
+    if (style == "a" || style == "B" || style == "b" || style == "C") library += row + "\n";
+    const std::string file = row.substr(0, row.find(','));
+    if (style == "A" && file != "A_6M.glb" && file != "A_1I.glb") patient += (d / file).string() + " ";
+  }
+  write_text(d / "library.csv", library);
+  const std::string model = (d / "library.model").string();
+  REQUIRE(run("train " + (d / "library.csv").string() + " -o " + model + " --descriptors outline --quiet").code == 0);
+  // Live with the weighted strategy; its journal replayed with each strategy.
+  const fs::path journal = d / "patient.journal";
+  Run live = run("serve --simulate " + patient + "--model " + model + " --journal " + journal.string() +
+                 " --replace 6M,1I --top 3 --group-name A --strategy weighted");
+  REQUIRE(live.code == 0);
+  for (const char* strategy : {"weighted", "average", "best"}) {
+    CAPTURE(strategy);
+    Run r = run("replay " + journal.string() + " --model " + model + " --json --replace 6M,1I --top 3 --strategy " + strategy);
+    REQUIRE(r.code == 0);
+    const auto replace = lines_of_type(r.out, "group_replace");
+    REQUIRE(replace.size() == 2);
+    CHECK(replace[0]["missing"] == "6M");
+    CHECK(replace[1]["missing"] == "1I");
+    for (const auto& line : replace) {
+      CHECK(line["strategy"] == strategy);
+      REQUIRE(line["candidates"].size() == 3);
+      CHECK(line["candidates"][0]["style"] == "a");  // the patient's own other side
+      CHECK(line["candidates"][0]["path"] == "a_" + line["missing"].get<std::string>() + ".glb");
+      CHECK(line["candidates"][0]["rank"] == 1);
+      CHECK(line["candidates"][0]["distance"].get<double>() <= line["candidates"][1]["distance"].get<double>());
+      // The patient's crowns got their types from the group sort, the missing ones excluded.
+      REQUIRE(line["functions"].size() == 8);
+    }
+    if (std::string(strategy) == "weighted") {
+      const auto live_lines = lines_of_type(live.out, "group_replace");
+      REQUIRE(live_lines.size() == 2);
+      for (const auto& f : live_lines[0]["functions"]) CHECK(f["function"] == function_in_name(f["source"]));
+      for (std::size_t k = 0; k < 2; ++k) CHECK(live_lines[k]["candidates"] == replace[k]["candidates"]);  // replay = live
+    }
+  }
+  fs::remove_all(d);
+}
+
+TEST_CASE("cli: group decisions refuse what cannot be decided — no model, an unknown missing type — and list a scan that failed to decode") {
+  const fs::path d = dataset();
+  const std::string pawn = (d / "set04_pawn.glb").string(), rook = (d / "set04_rook.glb").string();
+  CHECK(run("serve --simulate " + pawn + " --sort --journal " + (d / "nomodel.journal").string()).code == 2);
+  CHECK_FALSE(fs::exists(d / "nomodel.journal"));
+  const std::string model = library_model(d);
+  Run unknown = run_shell(std::string(TURNSTYLE_CLI_PATH) + " serve --simulate " + pawn + " --model " + model + " --replace dragon 2>&1");
+  CHECK(unknown.code == 2);
+  CHECK(unknown.out.find("'dragon' is not one of the model's functions (pawn, rook, bishop, queen, king)") != std::string::npos);
+  CHECK(run("serve --usb 1209:0005 --group-size 2").code == 2);  // groups of a real scanner are its own
+  // A group with an undecodable scan: exit 3, the decision lists it and places the others.
+  const fs::path junk = d / "junk_in_group.bin";
+  write_text(junk, "not a mesh at all");
+  const fs::path journal = d / "junk_group.journal";
+  fs::remove(journal);
+  Run r = run("serve --simulate " + pawn + " " + junk.string() + " " + rook + " --model " + model + " --journal " + journal.string() +
+              " --sort --group-name set04");
+  CHECK(r.code == 3);
+  const auto decision = lines_of_type(r.out, "group_sort");
+  REQUIRE(decision.size() == 1);
+  CHECK(decision[0]["scans"] == 2);
+  CHECK(decision[0]["declared_scans"] == 3);
+  REQUIRE(decision[0]["failed"].size() == 1);
+  CHECK(decision[0]["failed"][0]["scan_id"] == 2);
+  REQUIRE(decision[0]["assignments"].size() == 2);
+  CHECK(decision[0]["assignments"][0]["function"] == "pawn");
+  CHECK(decision[0]["assignments"][1]["function"] == "rook");
+  CHECK(run("replay " + journal.string() + " --model " + model + " --multistep").code == 2);  // --multistep without --sort
+  // More scans than the group's free functions: the decision says so, exit 3, never a partial answer.
+  std::string six;
+  for (const char* f : {"pawn", "rook", "bishop", "queen", "king", "pawn"}) six += (d / ("set04_" + std::string(f) + ".glb")).string() + " ";
+  const fs::path crowded = d / "crowded.journal";
+  fs::remove(crowded);
+  Run over = run("serve --simulate " + six + "--model " + model + " --journal " + crowded.string() + " --sort --group-name set04");
+  CHECK(over.code == 3);
+  const auto refused = lines_of_type(over.out, "group_sort");
+  REQUIRE(refused.size() == 1);
+  CHECK(refused[0]["error"].get<std::string>().find("cannot get a label") != std::string::npos);
+  CHECK_FALSE(refused[0].contains("assignments"));
+}
