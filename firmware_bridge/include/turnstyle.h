@@ -3,7 +3,11 @@
  * A session receives scans (live from the scanner over USB, or from a recording: the journal
  * `turnstyle record` or `serve` wrote) and turns each into a result: one JSON line of the
  * "scan result" schema in docs/results.md, labelled by style and function when a model is
- * loaded. Results come by callback or by polling, on the thread that calls
+ * loaded. Scans belong to groups (a chess set on the turntable, one patient's mouth): the
+ * scanner's, or the host's (turnstyle_session_group_begin/end). When a group ends and its scans
+ * are processed, the decisions the options ask for follow — "group_sort" and "group_replace"
+ * JSON lines (docs/results.md) — by their own callback or poll. Results come by callback or by
+ * polling, on the thread that calls
  * turnstyle_session_poll. Every function returns an error code (TURNSTYLE_OK = 0) and never
  * lets an exception through; turnstyle_strerror names a code, turnstyle_session_last_error
  * gives the message of a session's last failure. Objects are created by the library and freed
@@ -60,6 +64,12 @@ typedef struct turnstyle_session_options {
   unsigned queue_capacity;      /* stored scans waiting for processing (default 2) */
   int usb_interface;            /* the scanner's vendor interface (default 0) */
   int usb_send_timeout_ms;      /* one bulk OUT transfer (default 1000) */
+  /* Decisions when a group ends (they need a model): */
+  int group_sort;               /* nonzero: a group_sort line (default 0) */
+  int group_multistep;          /* nonzero: sort multi-step, §7.2.2.1 (default 0) */
+  const char* group_replace;    /* missing functions, comma-separated: a group_replace line each (NULL: none) */
+  const char* group_strategy;   /* "average", "weighted" or "best" (NULL: weighted) */
+  unsigned group_top;           /* candidates per missing function (default 5) */
 } turnstyle_session_options;
 
 void turnstyle_session_options_default(turnstyle_session_options* options);
@@ -83,8 +93,24 @@ int turnstyle_session_open_recording(const char* recording_path, const turnstyle
 typedef void (*turnstyle_result_fn)(void* user, uint64_t scan_id, const char* json, size_t json_length);
 int turnstyle_session_set_callback(turnstyle_session* session, turnstyle_result_fn callback, void* user);
 
+/* Called with each group decision line during turnstyle_session_poll (and group_end); with it
+ * set, decisions are not queued for turnstyle_session_next_decision. */
+typedef void (*turnstyle_decision_fn)(void* user, uint64_t group_id, const char* json, size_t json_length);
+int turnstyle_session_set_decision_callback(turnstyle_session* session, turnstyle_decision_fn callback, void* user);
+
+/* Opens a group of the host's (name: its style — the set, the patient — or NULL): scans stored
+ * from now on whose scanner names no group of its own belong to it; *group_id receives its id.
+ * A group of the host's that is open is ended first. Live sessions only
+ * (TURNSTYLE_E_UNSUPPORTED for a recording: its groups are recorded). */
+int turnstyle_session_group_begin(turnstyle_session* session, const char* name, uint64_t* group_id);
+/* Ends a group — the host's, or a scanner's whose end did not come — journaling its end; its
+ * decisions follow once its stored scans are processed. An ended group is fine;
+ * TURNSTYLE_E_NOT_FOUND for a host group that was never opened. */
+int turnstyle_session_group_end(turnstyle_session* session, uint64_t group_id);
+
 /* Does the session's work for about timeout_ms at most (0: what is ready now): USB I/O and
- * finished results, or the next scan of a recording. An unplugged scanner is not an error here
+ * finished results and decisions, or the next scan of a recording (and the decisions of the
+ * groups that ended before it). An unplugged scanner is not an error here
  * (the session waits for it; see turnstyle_session_connected). Once the journal could not
  * store a scan (disk full: TURNSTYLE_E_IO), every poll returns that error — the scan was
  * not acknowledged and the scanner keeps it — while the scans already stored go on being
@@ -97,7 +123,11 @@ int turnstyle_session_poll(turnstyle_session* session, int timeout_ms);
 int turnstyle_session_next_result(turnstyle_session* session, uint64_t* scan_id, char* buffer, size_t capacity,
                                   size_t* length);
 
-/* 1 when a recording has been processed to its end (never for USB), else 0. */
+/* The oldest queued decision line, as turnstyle_session_next_result (*group_id: its group). */
+int turnstyle_session_next_decision(turnstyle_session* session, uint64_t* group_id, char* buffer, size_t capacity,
+                                    size_t* length);
+
+/* 1 when a recording has been processed to its end, its groups decided (never for USB), else 0. */
 int turnstyle_session_done(const turnstyle_session* session);
 /* 1 while the scanner is connected (always for a recording). */
 int turnstyle_session_connected(const turnstyle_session* session);

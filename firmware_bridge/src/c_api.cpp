@@ -5,17 +5,19 @@
 #include <chrono>
 #include <cstring>
 #include <deque>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
+#include "turnstyle/bridge/group_decision.h"
 #include "turnstyle/bridge/scan_result.h"
 #include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/version.h"
 #include "turnstyle/bridge/usb.h"
 #include "turnstyle/io/model_file.h"
 #include "turnstyle/model.h"
-#include "turnstyle/version.h"
 
 struct turnstyle_model {
   std::shared_ptr<const turnstyle::Model> model;
@@ -27,13 +29,20 @@ struct turnstyle_session {
   std::unique_ptr<turnstyle::bridge::UsbLink> usb;
   std::unique_ptr<turnstyle::bridge::Journal> journal;
   std::unique_ptr<turnstyle::bridge::SessionLoop> loop;
-  // Recording: its scans and how far processing got.
-  std::vector<turnstyle::bridge::JournalRecord> records;
-  std::size_t next_record = 0;
-  // Results for polling, or the callback.
-  std::deque<std::pair<std::uint64_t, std::string>> results;
+  // Recording: its scans and group ends, how far processing got, and what the groups not yet
+  // decided need of the scans processed so far.
+  turnstyle::bridge::JournalContents recording;
+  std::size_t next_record = 0, next_group_end = 0;
+  std::vector<std::optional<turnstyle::GroupMember>> members;
+  std::vector<std::string> errors;
+  // Group decisions asked for (none without a model).
+  turnstyle::bridge::GroupDecisions decisions;
+  // Results and decisions for polling, or the callbacks.
+  std::deque<std::pair<std::uint64_t, std::string>> results, decided;
   turnstyle_result_fn callback = nullptr;
+  turnstyle_decision_fn decision_callback = nullptr;
   void* user = nullptr;
+  void* decision_user = nullptr;
   std::string last_error;
 
   void deliver(std::uint64_t id, const std::string& json) {
@@ -42,6 +51,16 @@ struct turnstyle_session {
     } else {
       results.emplace_back(id, json);
     }
+  }
+  void deliver_decision(std::uint64_t group, const std::string& json) {
+    if (decision_callback) {
+      decision_callback(decision_user, group, json.c_str(), json.size());
+    } else {
+      decided.emplace_back(group, json);
+    }
+  }
+  std::vector<std::string> decide(const turnstyle::bridge::SessionGroup& g) const {
+    return turnstyle::bridge::group_decision_lines(g, *processor->model(), decisions);
   }
 };
 
@@ -91,6 +110,28 @@ turnstyle_session_options options_or_default(const turnstyle_session_options* op
   return options ? *options : o;
 }
 
+/// The group decisions the options ask for, checked against the model.
+turnstyle::Result<turnstyle::bridge::GroupDecisions> decisions_for(const turnstyle_session_options& o) {
+  turnstyle::bridge::GroupDecisions d;
+  d.sort = o.group_sort != 0;
+  d.multistep = o.group_multistep != 0;
+  if (d.multistep && !d.sort) return Status(ErrorCode::kInvalidArgument, "group_multistep needs group_sort");
+  if (o.group_replace) {
+    std::string list = o.group_replace;
+    for (std::size_t at = 0; at <= list.size() && !list.empty();) {
+      const std::size_t comma = std::min(list.find(',', at), list.size());
+      if (comma == at) return Status(ErrorCode::kInvalidArgument, "group_replace: an empty function name");
+      d.replace.push_back(list.substr(at, comma - at));
+      at = comma + 1;
+    }
+  }
+  TS_ASSIGN_OR_RETURN(d.strategy, turnstyle::parse_strategy(o.group_strategy ? o.group_strategy : "weighted"));
+  d.top = o.group_top;
+  d.threads = std::max(1u, o.workers);
+  TS_RETURN_IF_ERROR(turnstyle::bridge::check_group_decisions(d, o.model ? o.model->model.get() : nullptr));
+  return d;
+}
+
 }  // namespace
 
 extern "C" {
@@ -125,6 +166,11 @@ void turnstyle_session_options_default(turnstyle_session_options* o) {
   o->queue_capacity = 2;
   o->usb_interface = 0;
   o->usb_send_timeout_ms = 1000;
+  o->group_sort = 0;
+  o->group_multistep = 0;
+  o->group_replace = nullptr;
+  o->group_strategy = nullptr;
+  o->group_top = 5;
 }
 
 int turnstyle_session_open_usb(uint16_t vendor, uint16_t product, const char* journal_path,
@@ -136,8 +182,11 @@ int turnstyle_session_open_usb(uint16_t vendor, uint16_t product, const char* jo
   return guarded(
       [&]() -> int {
         const turnstyle_session_options o = options_or_default(options);
+        auto decisions = decisions_for(o);
+        if (!decisions.ok()) return report(decisions.status(), error, error_capacity);
         auto session = std::make_unique<turnstyle_session>();
         session->processor = processor_for(o);
+        session->decisions = std::move(*decisions);
         // The journal first: a file that is not ours is refused before the device is opened.
         auto journal = turnstyle::bridge::Journal::open(journal_path, {}, std::string("turnstyle ") + turnstyle::version_string() + " C API");
         if (!journal.ok()) return report(journal.status(), error, error_capacity);
@@ -153,10 +202,14 @@ int turnstyle_session_open_usb(uint16_t vendor, uint16_t product, const char* jo
         lo.workers = std::max(1u, o.workers);
         lo.queue_capacity = std::max(1u, o.queue_capacity);
         turnstyle_session* raw = session.get();
+        if (session->decisions.any()) {
+          lo.decide = [raw](const turnstyle::bridge::SessionGroup& g) { return raw->decide(g); };
+          lo.on_decision = [raw](std::uint64_t group, const std::string& json) { raw->deliver_decision(group, json); };
+        }
         auto processor = session->processor;
         session->loop = std::make_unique<turnstyle::bridge::SessionLoop>(
             *session->journal, *session->usb,
-            [processor](const turnstyle::bridge::JournalRecord& scan) { return turnstyle::bridge::scan_result_json(scan, *processor); },
+            [processor](const turnstyle::bridge::JournalRecord& scan) { return turnstyle::bridge::process_scan(scan, *processor); },
             [raw](std::uint64_t id, const std::string& json) { raw->deliver(id, json); }, lo);
         *out = session.release();
         return report(Status(), error, error_capacity);
@@ -172,12 +225,17 @@ int turnstyle_session_open_recording(const char* recording_path, const turnstyle
   return guarded(
       [&]() -> int {
         const turnstyle_session_options o = options_or_default(options);
+        auto decisions = decisions_for(o);
+        if (!decisions.ok()) return report(decisions.status(), error, error_capacity);
         auto contents = turnstyle::bridge::read_journal(recording_path);
         if (!contents.ok()) return report(contents.status(), error, error_capacity);
         auto session = std::make_unique<turnstyle_session>();
         session->processor = processor_for(o);
-        session->records = std::move(contents->records);
-        if (!contents->problems.empty()) session->last_error = contents->problems.front();
+        session->decisions = std::move(*decisions);
+        session->recording = std::move(*contents);
+        session->members.resize(session->recording.records.size());
+        session->errors.resize(session->recording.records.size());
+        if (!session->recording.problems.empty()) session->last_error = session->recording.problems.front();
         *out = session.release();
         return report(Status(), error, error_capacity);
       },
@@ -191,19 +249,69 @@ int turnstyle_session_set_callback(turnstyle_session* s, turnstyle_result_fn cal
   return TURNSTYLE_OK;
 }
 
+int turnstyle_session_set_decision_callback(turnstyle_session* s, turnstyle_decision_fn callback, void* user) {
+  if (!s) return static_cast<int>(ErrorCode::kInvalidArgument);
+  s->decision_callback = callback;
+  s->decision_user = user;
+  return TURNSTYLE_OK;
+}
+
+int turnstyle_session_group_begin(turnstyle_session* s, const char* name, uint64_t* group_id) {
+  if (!s || !group_id) return static_cast<int>(ErrorCode::kInvalidArgument);
+  return guarded([&]() -> int {
+    if (!s->loop) {
+      s->last_error = "a recording's groups are recorded: only a live session opens groups";
+      return static_cast<int>(ErrorCode::kUnsupported);
+    }
+    auto id = s->loop->begin_group(name ? name : "");
+    if (!id.ok()) {
+      s->last_error = id.status().to_string();
+      return code(id.status());
+    }
+    *group_id = *id;
+    return TURNSTYLE_OK;
+  });
+}
+
+int turnstyle_session_group_end(turnstyle_session* s, uint64_t group_id) {
+  if (!s) return static_cast<int>(ErrorCode::kInvalidArgument);
+  return guarded([&]() -> int {
+    if (!s->loop) {
+      s->last_error = "a recording's groups are recorded: only a live session ends groups";
+      return static_cast<int>(ErrorCode::kUnsupported);
+    }
+    Status st = s->loop->end_group(group_id);
+    if (!st.ok()) s->last_error = st.to_string();
+    return code(st);
+  });
+}
+
 int turnstyle_session_poll(turnstyle_session* s, int timeout_ms) {
   if (!s || timeout_ms < 0) return static_cast<int>(ErrorCode::kInvalidArgument);
   return guarded([&]() -> int {
-    if (!s->loop) {  // a recording: the next scan
-      if (s->next_record < s->records.size()) {
-        const auto& r = s->records[s->next_record++];
-        s->deliver(r.scan_id, turnstyle::bridge::scan_result_json(r, *s->processor));
+    if (!s->loop) {  // a recording: the groups that ended before the next scan, then that scan
+      const auto& rec = s->recording;
+      const std::uint64_t next_offset =
+          s->next_record < rec.records.size() ? rec.records[s->next_record].file_offset : std::numeric_limits<std::uint64_t>::max();
+      for (; s->next_group_end < rec.group_ends.size() && rec.group_ends[s->next_group_end].file_offset < next_offset; ++s->next_group_end) {
+        const auto& end = rec.group_ends[s->next_group_end];
+        if (!s->decisions.any()) continue;
+        for (const std::string& line : s->decide(turnstyle::bridge::journal_group(rec, end, s->members, s->errors))) s->deliver_decision(end.group, line);
+      }
+      if (s->next_record < rec.records.size()) {
+        const std::size_t i = s->next_record++;
+        turnstyle::bridge::ProcessedScan out = turnstyle::bridge::process_scan(rec.records[i], *s->processor);
+        if (rec.records[i].group != 0 && s->decisions.any()) {  // kept for its group's decision
+          s->members[i] = std::move(out.member);
+          s->errors[i] = out.error;
+        }
+        s->deliver(rec.records[i].scan_id, out.json);
       }
       return TURNSTYLE_OK;
     }
     const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
     do {
-      if (s->results.size() < kMaxQueuedResults) {
+      if (s->results.size() + s->decided.size() < kMaxQueuedResults) {
         Status st = s->loop->poll();
         if (!st.ok()) {
           s->last_error = st.to_string();
@@ -234,8 +342,20 @@ int turnstyle_session_next_result(turnstyle_session* s, uint64_t* scan_id, char*
   return TURNSTYLE_OK;
 }
 
+int turnstyle_session_next_decision(turnstyle_session* s, uint64_t* group_id, char* buffer, size_t capacity, size_t* length) {
+  if (!s || !group_id || !length || (!buffer && capacity > 0)) return static_cast<int>(ErrorCode::kInvalidArgument);
+  if (s->decided.empty()) return static_cast<int>(ErrorCode::kNotFound);
+  const auto& [id, json] = s->decided.front();
+  *group_id = id;
+  *length = json.size();
+  if (capacity < json.size() + 1) return static_cast<int>(ErrorCode::kLimitExceeded);
+  std::memcpy(buffer, json.c_str(), json.size() + 1);
+  s->decided.pop_front();
+  return TURNSTYLE_OK;
+}
+
 int turnstyle_session_done(const turnstyle_session* s) {
-  return s && !s->loop && s->next_record >= s->records.size() ? 1 : 0;
+  return s && !s->loop && s->next_record >= s->recording.records.size() && s->next_group_end >= s->recording.group_ends.size() ? 1 : 0;
 }
 
 int turnstyle_session_connected(const turnstyle_session* s) {

@@ -124,28 +124,32 @@ std::vector<std::string> group_decision_lines(const SessionGroup& g, const Model
   return lines;
 }
 
+SessionGroup journal_group(const JournalContents& contents, const JournalGroupEnd& end, std::vector<std::optional<GroupMember>>& processed,
+                           const std::vector<std::string>& errors) {
+  SessionGroup g;
+  g.end = end;
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < contents.records.size(); ++i) {
+    if (contents.records[i].group == end.group && contents.records[i].file_offset < end.file_offset) order.push_back(i);
+  }
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return contents.records[a].scan_id < contents.records[b].scan_id; });
+  for (std::size_t i : order) {
+    const std::uint64_t id = contents.records[i].scan_id;
+    if (i < processed.size() && processed[i]) {
+      g.scan_ids.push_back(id);
+      g.members.push_back(std::move(*processed[i]));
+      processed[i].reset();
+    } else {
+      g.failed.emplace_back(id, i < errors.size() && !errors[i].empty() ? errors[i] : "not classified (no model)");
+    }
+  }
+  return g;
+}
+
 std::vector<SessionGroup> journal_groups(const JournalContents& contents, std::vector<std::optional<GroupMember>> processed,
                                          const std::vector<std::string>& errors) {
   std::vector<SessionGroup> groups;
-  for (const JournalGroupEnd& end : contents.group_ends) {
-    SessionGroup g;
-    g.end = end;
-    std::vector<std::size_t> order;
-    for (std::size_t i = 0; i < contents.records.size(); ++i) {
-      if (contents.records[i].group == end.group && contents.records[i].file_offset < end.file_offset) order.push_back(i);
-    }
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return contents.records[a].scan_id < contents.records[b].scan_id; });
-    for (std::size_t i : order) {
-      const std::uint64_t id = contents.records[i].scan_id;
-      if (i < processed.size() && processed[i]) {
-        g.scan_ids.push_back(id);
-        g.members.push_back(std::move(*processed[i]));
-      } else {
-        g.failed.emplace_back(id, i < errors.size() && !errors[i].empty() ? errors[i] : "not classified");
-      }
-    }
-    groups.push_back(std::move(g));
-  }
+  for (const JournalGroupEnd& end : contents.group_ends) groups.push_back(journal_group(contents, end, processed, errors));
   return groups;
 }
 

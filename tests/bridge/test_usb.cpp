@@ -4,6 +4,7 @@
 // and within its timeout + 1 s.
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <string>
 #include <thread>
@@ -13,7 +14,13 @@
 
 #include "support/temp_path.h"
 
+#include "turnstyle.h"
+#include "turnstyle/bridge/session_loop.h"
+#include "turnstyle/io/gltf.h"
+#include "turnstyle/io/mesh_io.h"
+#include "turnstyle/model.h"
 #include "turnstyle/random.h"
+#include "turnstyle/synthetic.h"
 #include "usb_scanner_emulator.h"
 
 namespace fs = std::filesystem;
@@ -65,8 +72,9 @@ struct CaseResult {
 
 constexpr int kSendTimeoutMs = 150;
 
-/// One scan of three 4 KiB chunks (five IN frames: BEGIN, 3 × CHUNK, END; five ACKs back)
-/// through the emulated scanner with `fault`, until the firmware is done or `budget_ms` passes.
+/// One scan of three 4 KiB chunks (six IN frames: HELLO, BEGIN, 3 × CHUNK, END; HELLO and five
+/// ACKs back) through the emulated scanner with `fault`, until the firmware is done or
+/// `budget_ms` passes.
 CaseResult run_case(const InjectedFault& fault, const std::string& name, int budget_ms) {
   const std::vector<std::uint8_t> scan = payload(3 * 4096, 7);
   SenderOptions so;
@@ -125,7 +133,8 @@ struct Expectation {
 
 std::vector<Expectation> fault_matrix() {
   std::vector<Expectation> cases;
-  const std::pair<int, const char*> positions[] = {{0, "first"}, {2, "middle"}, {4, "last"}};
+  // URB 0 carries the HELLOs, 1 the scan's first frame, 5 its last.
+  const std::pair<int, const char*> positions[] = {{0, "HELLO"}, {1, "first"}, {3, "middle"}, {5, "last"}};
   for (const auto& [urb, where] : positions) {
     const std::string at = std::string(" at the ") + where + " URB";
     cases.push_back({{UrbFault::kStall, true, urb}, "IN stall" + at, UsbFault::kStall, false, true});
@@ -137,7 +146,7 @@ std::vector<Expectation> fault_matrix() {
     cases.push_back({{UrbFault::kOversizeLength, true, urb}, "oversized declared length" + at, UsbFault::kNone, true, true});
     cases.push_back({{UrbFault::kDuplicate, true, urb}, "duplicated frame" + at, UsbFault::kNone, false, true});
   }
-  for (int urb = 0; urb < 5; ++urb) {
+  for (int urb = 0; urb < 6; ++urb) {
     InjectedFault in{UrbFault::kUnplug, true, urb};
     InjectedFault out{UrbFault::kUnplug, false, urb};
     cases.push_back({in, "unplug at IN URB " + std::to_string(urb), UsbFault::kUnplugged, false, false});
@@ -146,7 +155,7 @@ std::vector<Expectation> fault_matrix() {
     cases.push_back({in, "unplug at IN URB " + std::to_string(urb) + ", replug, resend", UsbFault::kUnplugged, false, true});
     cases.push_back({out, "unplug at OUT URB " + std::to_string(urb) + ", replug, resend", UsbFault::kUnplugged, false, true});
   }
-  for (int urb = 0; urb < 5; ++urb) {
+  for (int urb = 0; urb < 6; ++urb) {
     for (std::size_t byte : {std::size_t{5}, std::size_t{1000}}) {
       cases.push_back({{UrbFault::kBitFlip, true, urb, byte},
                        "bit flip in IN URB " + std::to_string(urb) + " byte " + std::to_string(byte), UsbFault::kNone, true, true});
@@ -235,4 +244,140 @@ TEST_CASE("usb: over 50 injected faults every case ends in its error class, inta
   // A filter that matches nothing, or a matrix that lost its cases, fails instead of passing.
   REQUIRE_MESSAGE(checked > 0, "no fault case ran", only ? std::string(" (TURNSTYLE_USB_CASE='") + only + "')" : std::string());
   if (!only) CHECK(checked == static_cast<int>(cases.size()) * rounds);
+}
+
+namespace {
+
+/// Set `s`'s piece `f` as a scanner would send it (GLB) and its features for training.
+std::vector<std::uint8_t> chess_scan(int s, int f) {
+  const synth::ChessStyle style = synth::random_chess_style(3000 + static_cast<std::uint64_t>(s));
+  auto glb = io::encode_glb(synth::scanned_chess_piece(static_cast<synth::ChessPiece>(f), style, 97 * static_cast<std::uint64_t>(s) + static_cast<std::uint64_t>(f)));
+  REQUIRE(glb.ok());
+  return *glb;
+}
+
+/// A model file of sets 1–3 (outline only), trained through the library's own API.
+std::string chess_model_file() {
+  FeatureOptions features;
+  features.descriptors = false;
+  const Processor processor(features);
+  std::vector<TrainingShape> shapes;
+  for (int s = 1; s <= 3; ++s) {
+    for (int f = 0; f < synth::kChessPieces; ++f) {
+      auto mesh = io::decode_mesh(chess_scan(s, f));
+      REQUIRE(mesh.ok());
+      auto shape = processor.features(mesh->mesh);
+      REQUIRE(shape.ok());
+      shapes.push_back({"set" + std::to_string(s) + "_" + synth::chess_piece_name(static_cast<synth::ChessPiece>(f)), "set" + std::to_string(s),
+                        synth::chess_piece_name(static_cast<synth::ChessPiece>(f)), std::move(*shape)});
+    }
+  }
+  auto model = train_model(std::move(shapes), features, {.metrics = MetricSet::kOutline});
+  REQUIRE(model.ok());
+  const fs::path path = test::temp_path("usb_chess", ".model");
+  const std::vector<std::uint8_t> bytes = serialize(*model);
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  return path.string();
+}
+
+/// The function a decision line gives the scan `id` ("" when it has none).
+std::string function_of_scan(const std::string& decision, std::uint64_t id) {
+  const std::size_t at = decision.find("{\"scan_id\":" + std::to_string(id) + ",");
+  if (at == std::string::npos) return {};
+  const std::size_t f = decision.find("\"function\":\"", at);
+  return f == std::string::npos ? std::string() : decision.substr(f + 12, decision.find('"', f + 12) - f - 12);
+}
+
+struct Delivered {
+  std::vector<std::string> results, decisions;
+};
+
+}  // namespace
+
+TEST_CASE("usb: the C API end to end — an emulated scanner's set is labelled by a model and sorted as a group, the scanner's own or the host's") {
+  REQUIRE(testing::umockdev_preloaded());
+  const std::string model_path = chess_model_file();
+  char error[512] = {0};
+  turnstyle_model* model = nullptr;
+  REQUIRE_MESSAGE(turnstyle_model_load(model_path.c_str(), &model, error, sizeof error) == TURNSTYLE_OK, error);
+  // Set 4, out of order: scan id → piece.
+  const std::vector<std::pair<std::uint64_t, int>> order = {{11, 3}, {12, 0}, {13, 4}, {14, 2}, {15, 1}};
+  std::vector<std::pair<std::uint64_t, std::vector<std::uint8_t>>> scans;
+  for (const auto& [id, f] : order) scans.emplace_back(id, chess_scan(4, f));
+  for (const bool host_group : {false, true}) {
+    CAPTURE(host_group);
+    SenderOptions so;
+    so.chunk_bytes = 16 * 1024;
+    so.timeout_steps = 200;
+    so.max_attempts = 100000;
+    testing::EmulatedScanner scanner(scans, {}, so, host_group ? 0 : 7, host_group ? "" : "set4");
+    turnstyle_session_options options;
+    turnstyle_session_options_default(&options);
+    options.model = model;
+    options.group_sort = 1;
+    options.workers = 2;
+    const fs::path journal = test::temp_path(host_group ? "usb_c_api_host" : "usb_c_api_scanner");
+    turnstyle_session* session = nullptr;
+    // An unknown missing function is refused before anything is opened.
+    options.group_replace = "dragon";
+    CHECK(turnstyle_session_open_usb(testing::kEmulatedVendor, testing::kEmulatedProduct, journal.c_str(), &options, &session, error,
+                                     sizeof error) == TURNSTYLE_E_INVALID_ARGUMENT);
+    CHECK(std::string(error).find("'dragon'") != std::string::npos);
+    CHECK_FALSE(fs::exists(journal));
+    options.group_replace = nullptr;
+    REQUIRE_MESSAGE(turnstyle_session_open_usb(testing::kEmulatedVendor, testing::kEmulatedProduct, journal.c_str(), &options, &session,
+                                               error, sizeof error) == TURNSTYLE_OK,
+                    error);
+    Delivered delivered;
+    turnstyle_session_set_callback(
+        session, [](void* user, uint64_t, const char* json, size_t) { static_cast<Delivered*>(user)->results.emplace_back(json); }, &delivered);
+    uint64_t group = 0;
+    if (host_group) REQUIRE(turnstyle_session_group_begin(session, "set4", &group) == TURNSTYLE_OK);
+    const auto deadline = Clock::now() + std::chrono::seconds(120);
+    while (Clock::now() < deadline && (delivered.results.size() < scans.size() || !scanner.firmware_idle())) {
+      REQUIRE(turnstyle_session_poll(session, 5) == TURNSTYLE_OK);
+      scanner.tick();
+    }
+    REQUIRE(delivered.results.size() == scans.size());
+    if (host_group) {
+      CHECK((group & kHostGroupBit) != 0);
+      REQUIRE(turnstyle_session_group_end(session, group) == TURNSTYLE_OK);
+    } else {
+      group = 7;
+      CHECK(scanner.group_outcome(7) == ScanOutcome::kStored);
+    }
+    // The decision, by polling; a buffer too small keeps it queued.
+    std::string decision;
+    for (int i = 0; i < 1000 && decision.empty(); ++i) {
+      REQUIRE(turnstyle_session_poll(session, 5) == TURNSTYLE_OK);
+      uint64_t decided_group = 0;
+      size_t length = 0;
+      char tiny[4];
+      if (turnstyle_session_next_decision(session, &decided_group, tiny, sizeof tiny, &length) != TURNSTYLE_E_LIMIT_EXCEEDED) continue;
+      std::vector<char> buffer(length + 1);
+      REQUIRE(turnstyle_session_next_decision(session, &decided_group, buffer.data(), buffer.size(), &length) == TURNSTYLE_OK);
+      CHECK(decided_group == group);
+      decision.assign(buffer.data(), length);
+    }
+    REQUIRE_FALSE(decision.empty());
+    CHECK(decision.find("\"type\":\"group_sort\"") != std::string::npos);
+    CHECK(decision.find("\"name\":\"set4\"") != std::string::npos);
+    for (const std::string& r : delivered.results) CHECK(r.find("\"style\":\"set") != std::string::npos);  // every scan labelled
+    for (const auto& [id, f] : order) CHECK(function_of_scan(decision, id) == synth::chess_piece_name(static_cast<synth::ChessPiece>(f)));
+    turnstyle_session_close(session);
+    // The recording of the session replays to the same decision through the C API.
+    options.workers = 1;
+    REQUIRE(turnstyle_session_open_recording(journal.c_str(), &options, &session, error, sizeof error) == TURNSTYLE_OK);
+    CHECK(turnstyle_session_group_begin(session, nullptr, &group) == TURNSTYLE_E_UNSUPPORTED);
+    turnstyle_session_set_callback(session, [](void*, uint64_t, const char*, size_t) {}, nullptr);
+    turnstyle_session_set_decision_callback(
+        session, [](void* user, uint64_t, const char* json, size_t) { static_cast<Delivered*>(user)->decisions.emplace_back(json); }, &delivered);
+    while (!turnstyle_session_done(session)) REQUIRE(turnstyle_session_poll(session, 0) == TURNSTYLE_OK);
+    turnstyle_session_close(session);
+    REQUIRE(delivered.decisions.size() == 1);
+    CHECK(delivered.decisions[0] == decision);
+    fs::remove(journal);
+  }
+  turnstyle_model_free(model);
+  fs::remove(model_path);
 }

@@ -255,9 +255,10 @@ struct EmulatedScanner::Impl {
 };
 
 EmulatedScanner::EmulatedScanner(std::vector<std::pair<std::uint64_t, std::vector<std::uint8_t>>> scans, InjectedFault fault,
-                                 bridge::SenderOptions sender)
+                                 bridge::SenderOptions sender, std::uint64_t group, std::string group_name)
     : impl_(std::make_unique<Impl>(fault, sender)) {
-  for (auto& [id, payload] : scans) impl_->sender.enqueue(id, bridge::PayloadFormat::kGlb, std::move(payload));
+  for (auto& [id, payload] : scans) impl_->sender.enqueue(id, bridge::PayloadFormat::kGlb, std::move(payload), group);
+  if (group != 0) impl_->sender.end_group(group, std::move(group_name));
   impl_->testbed = umockdev_testbed_new();
   impl_->handler = umockdev_ioctl_base_new();
   g_signal_connect(impl_->handler, "handle-ioctl", G_CALLBACK(Impl::on_ioctl), impl_.get());
@@ -299,6 +300,11 @@ void EmulatedScanner::tick() {
 bridge::ScanOutcome EmulatedScanner::outcome(std::uint64_t scan_id) const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   return impl_->sender.outcome(scan_id);
+}
+
+bridge::ScanOutcome EmulatedScanner::group_outcome(std::uint64_t group) const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->sender.group_outcome(group);
 }
 
 bool EmulatedScanner::firmware_idle() const {

@@ -35,9 +35,10 @@ bool umockdev_preloaded();
 
 class EmulatedScanner {
  public:
-  /// A testbed with the scanner plugged in, its firmware sending `scans` (id, payload).
+  /// A testbed with the scanner plugged in, its firmware sending `scans` (id, payload) — as
+  /// one group ending with them when `group` is not 0.
   EmulatedScanner(std::vector<std::pair<std::uint64_t, std::vector<std::uint8_t>>> scans, InjectedFault fault,
-                  bridge::SenderOptions sender = {});
+                  bridge::SenderOptions sender = {}, std::uint64_t group = 0, std::string group_name = {});
   ~EmulatedScanner();
   EmulatedScanner(const EmulatedScanner&) = delete;
   EmulatedScanner& operator=(const EmulatedScanner&) = delete;
@@ -46,6 +47,7 @@ class EmulatedScanner {
   /// asked for. Call between host polls.
   void tick();
   bridge::ScanOutcome outcome(std::uint64_t scan_id) const;
+  bridge::ScanOutcome group_outcome(std::uint64_t group) const;
   bool firmware_idle() const;
   bool fault_fired() const;
   bool plugged() const;

@@ -49,9 +49,12 @@ struct SessionGroup {
 std::vector<std::string> group_decision_lines(const SessionGroup& group, const Model& model, const GroupDecisions& decisions,
                                               const std::map<std::uint64_t, std::string>* sources = nullptr);
 
-/// The groups of a journal, in the order their ends are stored, with the processed scans
-/// (`processed[i]` of `contents.records[i]`) stored in each before its end: what replay
-/// decides on (a live session's groups hold the same scans).
+/// One group of a journal: the scans stored in it before its end, classified ones moved out
+/// of `processed` (`processed[i]` and `errors[i]` of `contents.records[i]`), the others
+/// failed with their error. What replay decides on; a live session's group holds the same.
+SessionGroup journal_group(const JournalContents& contents, const JournalGroupEnd& end, std::vector<std::optional<GroupMember>>& processed,
+                           const std::vector<std::string>& errors);
+/// journal_group of every group end, in the order they are stored.
 std::vector<SessionGroup> journal_groups(const JournalContents& contents, std::vector<std::optional<GroupMember>> processed,
                                          const std::vector<std::string>& errors);
 
