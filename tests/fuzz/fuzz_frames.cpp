@@ -27,6 +27,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         case FrameType::kAck: (void)decode_ack(p); break;
         case FrameType::kNack: (void)decode_nack(p); break;
         case FrameType::kResult: (void)decode_result(p); break;
+        case FrameType::kError: (void)decode_error(p); break;
+        case FrameType::kGroupEnd: {
+          auto g = decode_group_end(p);
+          if (g.ok() && (g->group == 0 || g->name.size() > 255)) std::abort();
+          break;
+        }
         default: break;
       }
       if (f->payload.size() > kMaxPayloadBytes) std::abort();

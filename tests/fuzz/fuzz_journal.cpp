@@ -30,6 +30,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (const JournalRecord& r : c->records) {
       if (turnstyle::sha256(r.payload) != r.sha256 || r.file_offset >= bytes.size()) std::abort();
     }
+    for (const JournalGroupEnd& g : c->group_ends) {
+      if (g.file_offset >= bytes.size() || g.name.size() > kMaxGroupNameBytes || c->header.format < 3) std::abort();
+    }
   }
   std::vector<std::uint8_t> wire = {'T', 'S', 'W', 'R', 1, 0, 0, 0};
   wire.insert(wire.end(), data, data + size);
