@@ -86,15 +86,24 @@ constexpr Usage kUsages[] = {
         consistency weights and TCF, TCF per training subset (Table 7.10), and
         replacement queries for held-out mouths (§7.5.3)
 )"},
-    {"replay", R"(  replay JOURNAL [--model MODEL] [--json]
+    {"replay", R"(  replay JOURNAL [--model MODEL] [--json] [GROUP DECISIONS]
         processes a recorded session (the bridge's journal) offline: one result
-        per scan (counts, timings, and the labels when a model is given)
+        per scan (counts, timings, and the labels when a model is given), and the
+        decisions of each group the session ended
 )"},
     {"serve", R"(  serve --usb VID:PID [--model MODEL] [--journal FILE] [--interface N]
         [--workers N] [--queue N] [--max-scans N] [--exit-after-unplugged-ms MS]
+        [GROUP DECISIONS]
         the live session: scans from the scanner over USB are journaled, processed
         while the next arrives and answered; one JSON result line per scan on
-        stdout (the same lines replay prints); stops on SIGINT/SIGTERM
+        stdout (the same lines replay prints), and a group's decision lines when
+        the scanner ends it; stops on SIGINT/SIGTERM
+)"},
+    {"serve replay", R"(  GROUP DECISIONS (serve, replay; need --model): --sort [--multistep]
+        each group's scans labelled under the uniqueness constraint (a group
+        named by its scanner keeps that style: a set, a patient), and/or
+        --replace FUNCTION[,FUNCTION...] [--strategy average|weighted|best] [--top N]
+        donors from the model for the group's missing functions
 )"},
     {"record", R"(  record --usb VID:PID -o FILE [--interface N] [--max-scans N]
         the same session without processing: FILE is a recording for replay
@@ -102,7 +111,9 @@ constexpr Usage kUsages[] = {
     {"serve record", R"(  serve|record --simulate MESH... | --playback CAPTURE | --link-fd N  [--capture FILE]
         the scanner simulated (sending MESH files), played back from a wire
         capture, or on the other end of a SOCK_SEQPACKET socket passed on file
-        descriptor N, instead of USB; --capture writes every packet of the session
+        descriptor N, instead of USB; --capture writes every packet of the session.
+        --simulate sends its meshes as one group, or groups of --group-size N
+        (0: none), named --group-name NAME
 )"},
     {"demo", R"(  demo [--report DIR] [--quick] [--threads N] [--quiet]
         the main job on built-in data: synthesizes chess sets and teeth, sends
@@ -118,7 +129,8 @@ constexpr std::string_view kFooter = R"(  --help, --version
   MANIFEST is a CSV 'path,style,function' with paths relative to it)
 
 exit code 0 on success; otherwise non-zero with a one-line message on stderr
-(serve, record and replay: 3 when they ran but a scan failed, 1 when they could not).
+(serve, record and replay: 3 when they ran but a scan or a group decision failed,
+1 when they could not).
 )";
 
 bool documents(const Usage& u, std::string_view command) {
