@@ -23,7 +23,7 @@ inline constexpr int kGroupDecisionVersion = 1;
 struct GroupDecisions {
   bool sort = false;                 ///< a group_sort line
   bool multistep = false;            ///< §7.2.2.1 for it
-  std::vector<std::string> replace;  ///< missing functions: a group_replace line each
+  std::vector<std::string> replace = {};  ///< missing functions: a group_replace line each
   ReplacementStrategy strategy = ReplacementStrategy::kWeighted;
   std::size_t top = 5;               ///< candidates per missing function
   unsigned threads = 1;              ///< multi-step distances between the group's scans
