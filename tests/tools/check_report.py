@@ -19,6 +19,11 @@ EXPECTED_FIGURES = ["outlines", "heatmap", "weights-chess", "weights-teeth", "re
 MISMATCH_BOUNDS = {"Table 7.3": (3.0, 1.0, 3.0), "Table 7.4": (3.0, 1.0, 3.0),
                    "Table 7.11": (13.0, 10.0, 6.0), "Table 7.12": (13.0, 10.0, 6.0)}
 HIT_RATE_BOUNDS = {"average": 0.85, "weighted": 0.85, "best": 0.75}
+# The live session's groups (`demo --quick`: 12 of 16 chess pieces sorted right against 6 by
+# their own labels; 6 of 8 of patient A's tooth types, the mirror crown first for 6M): lower
+# bounds of the share right, and a decision within this many milliseconds of the last scan.
+LIVE_BOUNDS = {"group_sort": 0.6, "group_replace": 0.6}
+LIVE_DECISION_MS = 100.0
 
 
 def fail(message):
@@ -126,9 +131,33 @@ def check_tables(html):
             fail("replacement: %s strategy %d / %d hits, bound %.0f %%" % (strategy, got, queries, 100 * bound))
 
 
+def check_live(html):
+    """The live session: one sorted group and one patient, each decided right often enough and
+    soon enough, the sort never worse than the scans' own labels, one table row per scan."""
+    body = section(html, "Live session")
+    groups = re.findall(r"<p>(group_sort|group_replace), ([0-9.]+) ms after the group's last scan result: (\d+) of (\d+) right "
+                        r"\(each scan alone: (\d+)\)\.</p><table class=\"live\">(.*?)</table>", body, re.S)
+    if sorted(g[0] for g in groups) != ["group_replace", "group_sort"]:
+        fail("live session: expected one group_sort and one group_replace group, got %s" % [g[0] for g in groups])
+    for kind, ms, right, total, alone, table in groups:
+        right, total, alone = int(right), int(total), int(alone)
+        rows = len(re.findall(r"<tr><td>\d+</td>", table))
+        if rows != total or total == 0:
+            fail("live session: %s lists %d scans for %d" % (kind, rows, total))
+        if right < LIVE_BOUNDS[kind] * total or right > total:
+            fail("live session: %s %d of %d right, bound %.0f %%" % (kind, right, total, 100 * LIVE_BOUNDS[kind]))
+        if kind == "group_sort" and right < alone:
+            fail("live session: the group sort (%d right) lost to the scans' own labels (%d)" % (right, alone))
+        if float(ms) > LIVE_DECISION_MS:
+            fail("live session: %s came %s ms after the last scan result (bound %.0f)" % (kind, ms, LIVE_DECISION_MS))
+    if not re.search(r"Missing 6M \(weighted\): 1\. a_6M\.glb", body):
+        fail("live session: the mirror crown a_6M.glb is not the first donor for patient A's 6M")
+
+
 def main():
     report_dir, screenshot = sys.argv[1], sys.argv[2]
     html = open(report_dir + "/index.html", encoding="utf-8").read()
+    check_live(html)
     for figure in EXPECTED_FIGURES:
         m = re.search(r'<svg class="figure" id="%s"[^>]*>(.*?)</svg>' % re.escape(figure), html, re.S)
         if not m:

@@ -11,13 +11,16 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <memory>
 
 #include "cli.h"
 #include "experiments.h"
 #include "report.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/link.h"
+#include "turnstyle/bridge/group_decision.h"
 #include "turnstyle/bridge/session.h"
+#include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/io/mesh_io.h"
 
 namespace turnstyle::cli {
@@ -90,6 +93,125 @@ Result<std::vector<TrainingShape>> transferred_features(Transfer& t, const Featu
   return std::move(t.shapes);
 }
 
+/// The label a name like "set03_rook.glb" or "A_6M.glb" carries: "set03/rook", "A/6M".
+std::string label_in_name(const std::string& name) {
+  const std::string stem = std::filesystem::path(name).stem().string();
+  const std::size_t cut = stem.find('_');
+  return cut == std::string::npos ? stem : stem.substr(0, cut) + "/" + stem.substr(cut + 1);
+}
+
+/// A live group: `scans` (index into the transfer) streamed by the simulator through the
+/// loopback link into a SessionLoop with the Processor of `model`, as one group named `name`,
+/// decided with `decisions` when it ends.
+Result<LiveGroup> live_group(const std::filesystem::path& journal_path, std::shared_ptr<const Model> model, const Transfer& t,
+                             const std::vector<std::size_t>& scans, const std::string& name, const bridge::GroupDecisions& decisions,
+                             std::string title) {
+  LiveGroup g;
+  g.title = std::move(title);
+  TS_ASSIGN_OR_RETURN(bridge::Journal journal, bridge::Journal::open(journal_path));
+  bridge::LoopbackLink link;
+  bridge::ScanSender scanner;
+  for (std::size_t k = 0; k < scans.size(); ++k) {
+    scanner.enqueue(k + 1, bridge::PayloadFormat::kGlb, t.payloads[scans[k]], 1);
+    g.names.push_back(t.names[scans[k]]);
+  }
+  scanner.end_group(1, name);
+  const Processor processor(model);
+  std::map<std::uint64_t, std::string> lines;
+  auto last_result = std::chrono::steady_clock::now();
+  bridge::SessionLoopOptions lo;
+  lo.workers = 2;
+  lo.decide = [&](const bridge::SessionGroup& group) { return bridge::group_decision_lines(group, *model, decisions); };
+  lo.on_decision = [&](std::uint64_t, const std::string& json) {
+    g.decisions.push_back(json);
+    g.decision_ms = 1000 * seconds_since(last_result);
+  };
+  bridge::SessionLoop loop(
+      journal, link.host(), [&](const bridge::JournalRecord& r) { return bridge::process_scan(r, processor); },
+      [&](std::uint64_t id, const std::string& json) {
+        lines[id] = json;
+        last_result = std::chrono::steady_clock::now();
+      },
+      lo);
+  const std::size_t expected = (decisions.sort ? 1 : 0) + decisions.replace.size();
+  const auto start = std::chrono::steady_clock::now();
+  while (g.decisions.size() < expected) {
+    scanner.poll(link.device());
+    TS_RETURN_IF_ERROR(loop.poll());
+    link.step();
+    if (seconds_since(start) > 1800) return Status(ErrorCode::kTimeout, "demo: the live group session did not finish");
+  }
+  for (const auto& [id, line] : lines) {
+    g.scan_lines.push_back(line);
+    const nlohmann::json j = nlohmann::json::parse(line);
+    if (j.contains("error")) return Status(ErrorCode::kInternal, "demo: live scan " + g.names[id - 1] + ": " + j["error"].get<std::string>());
+    g.classified_right += label_in_name(g.names[id - 1]) == j["style"].get<std::string>() + "/" + j["function"].get<std::string>();
+  }
+  const nlohmann::json d = nlohmann::json::parse(g.decisions.front());
+  if (d.contains("error")) return Status(ErrorCode::kInternal, "demo: live group decision: " + d["error"].get<std::string>());
+  for (const auto& a : d.value("assignments", d.value("functions", nlohmann::json::array()))) {
+    const std::string truth = label_in_name(g.names[a["scan_id"].get<std::size_t>() - 1]);
+    const std::string got = a.contains("style") ? a["style"].get<std::string>() + "/" + a["function"].get<std::string>()
+                                                : truth.substr(0, truth.find('/')) + "/" + a["function"].get<std::string>();
+    g.sorted_right += truth == got;
+  }
+  if (!decisions.sort) {  // a replacement: its sort labels by function (the patient's style is the group's)
+    g.classified_right = 0;
+    for (const auto& [id, line] : lines) {
+      const std::string truth = label_in_name(g.names[id - 1]);
+      g.classified_right += truth.substr(truth.find('/') + 1) == nlohmann::json::parse(line)["function"].get<std::string>();
+    }
+  }
+  return g;
+}
+
+/// A copy of `shapes` keeping only what `options` computes (the live model's processor then
+/// computes no more than its metrics need).
+std::vector<TrainingShape> restricted(const std::vector<TrainingShape>& shapes, const std::vector<std::size_t>& which, const FeatureOptions& options) {
+  std::vector<TrainingShape> out;
+  for (std::size_t i : which) {
+    TrainingShape s = shapes[i];
+    if (!options.descriptors) s.features.descriptors.reset();
+    if (!options.outline) s.features.outline.reset();
+    if (!options.spectral) s.features.shape_dna.reset();
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+/// The demo's live session: a chess group of unknown styles sorted (trained on the first set
+/// and every pawn, the thesis's protocol, outline curves), and a patient (mouth A without its
+/// 6M and 1I) whose missing crowns are replaced from a library of the other mouths.
+Result<std::vector<LiveGroup>> live_session(const std::filesystem::path& dir, const std::vector<TrainingShape>& chess, const Transfer& chess_link,
+                                            const std::vector<TrainingShape>& teeth, const Transfer& teeth_link, const FeatureOptions& teeth_options,
+                                            unsigned threads) {
+  std::vector<LiveGroup> out;
+  FeatureOptions outline_only = FeatureOptions{};
+  outline_only.descriptors = false;
+  std::vector<std::size_t> train, queries;
+  for (std::size_t i = 0; i < chess.size(); ++i) {
+    (chess[i].style == chess.front().style || chess[i].function == "pawn" ? train : queries).push_back(i);
+  }
+  TS_ASSIGN_OR_RETURN(Model chess_model, train_model(restricted(chess, train, outline_only), outline_only, {.metrics = MetricSet::kOutline, .threads = threads}));
+  TS_ASSIGN_OR_RETURN(LiveGroup sorted, live_group(dir / "live_chess.journal", std::make_shared<const Model>(std::move(chess_model)), chess_link, queries,
+                                                   "", {.sort = true},
+                                                   std::to_string(queries.size()) + " chess pieces of unknown sets, trained on " +
+                                                       chess.front().style + " and every pawn (outline curves)"));
+  out.push_back(std::move(sorted));
+  std::vector<std::size_t> library, patient;
+  for (std::size_t i = 0; i < teeth.size(); ++i) {
+    if (teeth[i].style != "A") library.push_back(i);
+    else if (teeth[i].function != "6M" && teeth[i].function != "1I") patient.push_back(i);
+  }
+  TS_ASSIGN_OR_RETURN(Model teeth_model, train_model(restricted(teeth, library, teeth_options), teeth_options, {.metrics = MetricSet::kDescriptors, .threads = threads}));
+  TS_ASSIGN_OR_RETURN(LiveGroup replaced, live_group(dir / "live_teeth.journal", std::make_shared<const Model>(std::move(teeth_model)), teeth_link, patient,
+                                                     "A", {.replace = {"6M", "1I"}, .top = 3},
+                                                     "patient A's " + std::to_string(patient.size()) + " crowns (6M and 1I missing) against a library of the " +
+                                                         std::to_string(library.size()) + " crowns of the other mouths (3D descriptors)"));
+  out.push_back(std::move(replaced));
+  return out;
+}
+
 }  // namespace
 
 int cmd_demo(const std::vector<std::string>& argv) {
@@ -140,6 +262,14 @@ int cmd_demo(const std::vector<std::string>& argv) {
   if (!teeth.ok()) return fail(teeth.status());
   report.timings.emplace_back("teeth: decode + prepare + descriptors", seconds_since(t));
 
+  // The live session with groups: scans streamed into the session loop, decided per group.
+  t = std::chrono::steady_clock::now();
+  auto live = live_session(data.path, *chess, *chess_link, *teeth, *teeth_link, teeth_options, *threads);
+  if (!live.ok()) return fail(live.status());
+  report.live = std::move(*live);
+  report.timings.emplace_back("live session: " + std::to_string(report.live[0].names.size() + report.live[1].names.size()) +
+                                  " scans in 2 groups through the session loop, sorted and replaced per group",
+                              seconds_since(t));
   t = std::chrono::steady_clock::now();
   Progress progress("experiments", 3, quiet);
   auto outline = chess_experiment(*chess, chess_options, MetricSet::kOutline, *threads);
@@ -183,6 +313,13 @@ int cmd_demo(const std::vector<std::string>& argv) {
   std::printf("teeth: TCF of D_f %.1f (equal weights %.1f); replacement top candidate is the mirror or duplicate:\n",
               total_consistency(report.teeth.model.function_consistency), report.teeth.tcf_equal_weights);
   for (const ReplacementScore& s : report.teeth.replacement) std::printf("  %-9s %3d / %d\n", s.strategy.c_str(), s.top_is_counterpart, s.queries);
+  const LiveGroup& ls = report.live[0];
+  const LiveGroup& lr = report.live[1];
+  std::printf("live session, group decisions (%.1f and %.1f ms after each group's last scan):\n", ls.decision_ms, lr.decision_ms);
+  std::printf("  group_sort of %zu chess pieces: %d right (each scan's own labels: %d)\n", ls.names.size(), ls.sorted_right, ls.classified_right);
+  const nlohmann::json donor = nlohmann::json::parse(lr.decisions.front());
+  std::printf("  group_replace for patient A: tooth types %d / %zu right; missing 6M: %s first\n", lr.sorted_right, lr.names.size(),
+              donor.value("candidates", nlohmann::json::array()).empty() ? "none" : donor["candidates"][0]["path"].get<std::string>().c_str());
   std::printf("report: %s\n", (report_dir / "index.html").string().c_str());
   return 0;
 }

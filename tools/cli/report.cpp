@@ -4,7 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "turnstyle/diffusion.h"
 #include "turnstyle/io/mesh_io.h"
@@ -239,6 +242,42 @@ Result<ReebFigure> tentacles_reeb_figure(double t) {
   return r;
 }
 
+/// The live session's groups: each scan's own labels beside the group's decision, and the
+/// replacement candidates (the JSON lines of docs/results.md, as tables).
+std::string live_session_html(const std::vector<LiveGroup>& live) {
+  std::ostringstream h;
+  h << "<h2>Live session: decisions per group (§7.2.2, §7.3.2)</h2><p>Each group's scans were streamed by the scanner simulator "
+       "through the loopback link into the session loop (journaled, processed on two workers); when the scanner ended the group, its "
+       "decision lines followed from the features and likelihoods already computed.</p>";
+  for (const LiveGroup& g : live) {
+    const nlohmann::json first = nlohmann::json::parse(g.decisions.front());
+    h << "<h3>" << escape(g.title) << "</h3><p>" << escape(first["type"].get<std::string>()) << ", " << fmt(g.decision_ms, 1)
+      << " ms after the group's last scan result: " << g.sorted_right << " of " << g.names.size() << " right (each scan alone: "
+      << g.classified_right << ").</p><table class=\"live\"><tr><th>scan</th><th>source</th><th>its own labels</th><th>group decision</th></tr>";
+    std::map<std::uint64_t, std::string> decided;
+    for (const auto& a : first.value("assignments", first.value("functions", nlohmann::json::array()))) {
+      decided[a["scan_id"].get<std::uint64_t>()] = (a.contains("style") ? a["style"].get<std::string>() + " / " : std::string()) + a["function"].get<std::string>();
+    }
+    for (std::size_t i = 0; i < g.scan_lines.size(); ++i) {
+      const nlohmann::json s = nlohmann::json::parse(g.scan_lines[i]);
+      const std::uint64_t id = s["scan_id"].get<std::uint64_t>();
+      h << "<tr><td>" << id << "</td><td>" << escape(g.names[id - 1]) << "</td><td>" << escape(s.value("style", "") + " / " + s.value("function", ""))
+        << "</td><td>" << escape(decided[id]) << "</td></tr>";
+    }
+    h << "</table>";
+    for (const std::string& line : g.decisions) {
+      const nlohmann::json d = nlohmann::json::parse(line);
+      if (d["type"] != "group_replace") continue;
+      h << "<p>Missing " << escape(d["missing"].get<std::string>()) << " (" << escape(d["strategy"].get<std::string>()) << "): ";
+      for (const auto& c : d.value("candidates", nlohmann::json::array())) {
+        h << c["rank"].get<int>() << ". " << escape(c["path"].get<std::string>()) << " (" << fmt(c["distance"].get<double>()) << ") ";
+      }
+      h << "</p>";
+    }
+  }
+  return h.str();
+}
+
 Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -252,6 +291,7 @@ Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
        "(prepare → outline → descriptors), then trained, sorted and queried as in chapter 7 of the thesis.</p><table><tr><th>step</th><th>seconds</th></tr>";
   for (const auto& [step, seconds] : r.timings) h << "<tr><td>" << escape(step) << "</td><td>" << fmt(seconds, 1) << "</td></tr>";
   h << "</table>";
+  h << live_session_html(r.live);
   const Model& co = r.chess_outline.model;
   h << "<h2>Outline curves per set (Table 7.2)</h2>" << outline_figure(co);
   h << "<h2>Outline distance D<sub>f</sub> between the pieces (Figure 7.14)</h2><p>Ordered by function, then set; darker is closer.</p>"

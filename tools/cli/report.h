@@ -23,7 +23,21 @@ struct ReebFigure {
 /// joint/bone skeleton with one refinement.
 Result<ReebFigure> tentacles_reeb_figure(double t);
 
+/// One group of the demo's live session: its scans streamed by the simulator through the
+/// loopback link into the SessionLoop with the real Processor and a model; the JSON lines it
+/// gave, and how many labels match the truth in the scans' names.
+struct LiveGroup {
+  std::string title;                     ///< what the group is, e.g. "16 chess pieces of 4 sets, unnamed"
+  std::vector<std::string> names;        ///< per scan id − 1: its source (manifest path)
+  std::vector<std::string> scan_lines;   ///< per scan, in scan id order
+  std::vector<std::string> decisions;    ///< group_sort / group_replace lines
+  int classified_right = 0;              ///< scans whose own (independent) labels are right
+  int sorted_right = 0;                  ///< scans the group_sort / the replace sort labelled right
+  double decision_ms = 0;                ///< from the group's last scan result to its last decision line
+};
+
 struct DemoReport {
+  std::vector<LiveGroup> live;
   ReebFigure reeb;
   ChessExperiment chess_outline, chess_3d;
   TeethExperiment teeth;
