@@ -185,6 +185,11 @@ if(TARGET turnstyle_cli)
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
               outline all "1.9,1.5,1.2/1.6,1.4,0.8")
     set_tests_properties(realdata_chess_outline PROPERTIES FIXTURES_REQUIRED realchess)
+    # Each real set on the turntable as one named group against a model of the other two:
+    # serve --sort places all 15 functions (outline; the pieces' own labels: 10).
+    add_test(NAME realdata_chess_groups
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_groups.py $<TARGET_FILE:turnstyle_cli> ${realchess} outline 15)
+    set_tests_properties(realdata_chess_groups PROPERTIES FIXTURES_REQUIRED realchess)
     if(NOT TURNSTYLE_SANITIZE)
       add_test(NAME realdata_chess_3d
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
