@@ -85,11 +85,33 @@ void SessionLoop::work() {
   }
 }
 
+SessionLoop::OpenGroup& SessionLoop::group(std::uint64_t id) {
+  auto it = groups_.find(id);
+  if (it != groups_.end()) return it->second;
+  if (groups_.size() >= std::max<std::size_t>(options_.max_open_groups, 1)) {
+    // Bounded memory: the group open longest (not ended) goes; its end will say so.
+    auto oldest = groups_.end();
+    for (auto g = groups_.begin(); g != groups_.end(); ++g) {
+      if (!g->second.ended && (oldest == groups_.end() || g->second.opened < oldest->second.opened)) oldest = g;
+    }
+    if (oldest != groups_.end()) {
+      dropped_.push_back(oldest->first);
+      if (dropped_.size() > 1024) dropped_.pop_front();
+      if (oldest->first == host_group_) host_group_ = 0, receiver_.set_host_group(0);
+      groups_.erase(oldest);
+    }
+  }
+  OpenGroup& g = groups_[id];
+  g.opened = opened_++;
+  return g;
+}
+
 void SessionLoop::queue_scan(const JournalRecord& scan) {
   // A scan stored after its group's end (a stale resend of one its sender gave up on) is not
   // part of the group: the decision, live and replayed, has the scans stored before the end.
-  if (scan.group != 0 && !journal_.group_end_of(scan.group)) {
-    OpenGroup& g = groups_[scan.group];
+  const bool dropped = std::find(dropped_.begin(), dropped_.end(), scan.group) != dropped_.end();
+  if (scan.group != 0 && !dropped && !journal_.group_end_of(scan.group)) {
+    OpenGroup& g = group(scan.group);
     g.waiting.push_back(scan.scan_id);
     ++g.stored;
   }
@@ -100,9 +122,23 @@ void SessionLoop::queue_scan(const JournalRecord& scan) {
 }
 
 void SessionLoop::group_ended(const JournalGroupEnd& end) {
-  OpenGroup& g = groups_[end.group];
+  if (std::find(dropped_.begin(), dropped_.end(), end.group) != dropped_.end()) {
+    if (!options_.decide) return;
+    ++decisions_;
+    if (options_.on_decision) {
+      options_.on_decision(end.group, "{\"version\":" + std::to_string(kGroupDecisionVersion) + ",\"type\":\"group_error\",\"group\":" +
+                                          std::to_string(end.group) + ",\"error\":" +
+                                          json_quote("the session dropped this group from memory: more than " +
+                                                     std::to_string(options_.max_open_groups) +
+                                                     " groups were open at once; replaying the journal decides it") +
+                                          "}");
+    }
+    return;
+  }
+  OpenGroup& g = group(end.group);
   g.ended = true;
   g.group.end = end;
+  if (!options_.decide) return;
   // Scans of the group stored before this session (the host restarted within the group) are
   // in the journal, not in memory: they are processed again so that the decision has them.
   for (const JournalRecord& r : journal_.recovered().records) {
@@ -149,7 +185,7 @@ Result<std::uint64_t> SessionLoop::begin_group(std::string name) {
   if (name.size() > kMaxGroupNameBytes) return Status(ErrorCode::kInvalidArgument, "group name over 255 bytes");
   if (host_group_ != 0) TS_RETURN_IF_ERROR(end_group(host_group_));
   host_group_ = next_host_group_++;
-  groups_[host_group_].host_name = std::move(name);
+  group(host_group_).host_name = std::move(name);
   receiver_.set_host_group(host_group_);
   return host_group_;
 }
@@ -181,10 +217,14 @@ Status SessionLoop::poll() {
     finished.swap(done_);
   }
   for (Done& d : finished) {
-    if (d.group != 0) {
+    if (d.group != 0 && groups_.count(d.group)) {
       OpenGroup& g = groups_[d.group];
       g.waiting.erase(std::remove(g.waiting.begin(), g.waiting.end(), d.scan_id), g.waiting.end());
-      if (d.out.member) {
+      if (!options_.decide) {
+        // no decisions: nothing of the scan is kept
+      } else if (d.out.member && g.group.members.size() >= options_.max_group_scans) {
+        g.group.failed.emplace_back(d.scan_id, "not kept: the group holds " + std::to_string(options_.max_group_scans) + " scans already");
+      } else if (d.out.member) {
         g.group.scan_ids.push_back(d.scan_id);
         g.group.members.push_back(std::move(*d.out.member));
       } else {

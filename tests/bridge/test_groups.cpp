@@ -316,3 +316,44 @@ TEST_CASE("groups: the journal keeps group ends through reopening and damage, an
   fs::remove(old);
   fs::remove(path);
 }
+
+TEST_CASE("groups: memory stays bounded — a group over its scan limit keeps the first, the oldest of too many open groups is dropped and says so at its end") {
+  const fs::path path = temp_journal("bounds");
+  auto journal = Journal::open(path);
+  REQUIRE(journal.ok());
+  LoopbackLink link;
+  ScanSender sender;
+  std::uint64_t id = 0;
+  for (std::uint64_t g = 1; g <= 3; ++g) {
+    for (int k = 0; k < 3; ++k) {
+      ++id;
+      sender.enqueue(id, PayloadFormat::kGlb, payload_for(id, 200), g);
+    }
+  }
+  for (std::uint64_t g = 1; g <= 3; ++g) sender.end_group(g);
+  Decided decided;
+  SessionLoopOptions o = deciding(decided, 1);
+  o.max_open_groups = 2;
+  o.max_group_scans = 2;
+  std::map<std::uint64_t, std::string> lines;
+  o.on_decision = [&](std::uint64_t group, const std::string& json) { lines[group] = json; };
+  SessionLoop loop(*journal, link.host(), fake_processor(), {}, o);
+  run(sender, loop, link);
+  REQUIRE(lines.size() == 3);
+  CHECK(decided.times.count(1) == 0);  // dropped when group 3 opened
+  CHECK(lines[1].find("\"type\":\"group_error\"") != std::string::npos);
+  CHECK(lines[1].find("more than 2 groups were open at once") != std::string::npos);
+  for (std::uint64_t g : {2, 3}) {
+    REQUIRE(decided.times[g] == 1);
+    CHECK(decided.groups[g].members.size() == 2);  // the scan limit
+    REQUIRE(decided.groups[g].failed.size() == 1);
+    CHECK(decided.groups[g].failed[0].second.find("not kept") != std::string::npos);
+  }
+  // The journal keeps all three groups whole: replay decides group 1 too.
+  auto contents = read_journal(path);
+  REQUIRE(contents.ok());
+  const auto replayed = journal_groups(*contents, std::vector<std::optional<GroupMember>>(contents->records.size(), GroupMember{}), {});
+  REQUIRE(replayed.size() == 3);
+  CHECK(replayed[0].scan_ids == std::vector<std::uint64_t>{1, 2, 3});
+  fs::remove(path);
+}

@@ -49,6 +49,11 @@ struct SessionLoopOptions {
   ReceiverOptions receiver;        ///< its has_room is the loop's own
   GroupDecider decide;             ///< empty: groups are journaled, no decisions made
   DecisionCallback on_decision;
+  /// Memory bounds of the groups kept for decisions: processed scans kept per group (beyond,
+  /// a scan counts as failed, "not kept"), and groups open at once (beyond, the oldest open one
+  /// is dropped; its end gives an error line, and replaying the journal decides it).
+  std::size_t max_group_scans = 1024;
+  std::size_t max_open_groups = 64;
 };
 
 class SessionLoop {
@@ -103,7 +108,9 @@ class SessionLoop {
     bool ended = false;
     std::uint32_t stored = 0;            ///< scans this session stored in it
     std::string host_name;               ///< a host group's name until it ends
+    std::uint64_t opened = 0;            ///< order of opening (the oldest is dropped first)
   };
+  OpenGroup& group(std::uint64_t id);
   void work();
   bool has_room();
   void queue_scan(const JournalRecord& scan);
@@ -123,6 +130,8 @@ class SessionLoop {
   std::deque<Done> done_;
   Journal& journal_;
   std::map<std::uint64_t, OpenGroup> groups_;
+  std::deque<std::uint64_t> dropped_;  ///< groups dropped from memory (the latest 1024)
+  std::uint64_t opened_ = 0;
   std::uint64_t host_group_ = 0, next_host_group_ = kHostGroupBit | 1, decisions_ = 0;
   std::size_t busy_workers_ = 0, peak_queue_ = 0;
   std::uint64_t processed_ = 0;
