@@ -111,9 +111,10 @@ case "$mode" in
 
     stage "thread sanitizer: the session loop and the bridge" 200
     CC=clang CXX=clang++ configure build-tsan "${sanitizer_flags[@]}" -DTURNSTYLE_SANITIZE=thread -DTURNSTYLE_BUILD_TOOLS=OFF
-    build build-tsan test_session test_protocol
+    build build-tsan test_session test_protocol test_groups
     ./build-tsan/tests/test_session
     ./build-tsan/tests/test_protocol
+    ./build-tsan/tests/test_groups
 
     stage "install + find_package consumer" 30
     rm -rf build/stage build-consumer

@@ -205,6 +205,10 @@ int turnstyle_session_open_usb(uint16_t vendor, uint16_t product, const char* jo
         if (session->decisions.any()) {
           lo.decide = [raw](const turnstyle::bridge::SessionGroup& g) { return raw->decide(g); };
           lo.on_decision = [raw](std::uint64_t group, const std::string& json) { raw->deliver_decision(group, json); };
+          if (session->decisions.multistep) {
+            auto model = o.model->model;
+            lo.member_distance = [model](const turnstyle::GroupMember& a, const turnstyle::GroupMember& b) { return turnstyle::member_distance(*model, a, b); };
+          }
         }
         auto processor = session->processor;
         session->loop = std::make_unique<turnstyle::bridge::SessionLoop>(

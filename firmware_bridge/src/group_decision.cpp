@@ -59,6 +59,7 @@ std::vector<std::string> group_decision_lines(const SessionGroup& g, const Model
     o.style = g.end.name;
     o.sort.multistep = d.multistep;
     o.threads = d.threads;
+    o.member_distances = g.member_distances;
     std::string line = head("group_sort", g) + ",\"multistep\":" + (d.multistep ? "true" : "false");
     auto sorted = sort_group(model, g.members, o);
     if (!sorted.ok()) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 
 #include "turnstyle/bridge/scan_result.h"
 
@@ -54,6 +55,25 @@ bool SessionLoop::has_room() {
   return queue_.size() < options_.queue_capacity;
 }
 
+std::vector<std::pair<std::uint64_t, double>> SessionLoop::distances_to_group(std::uint64_t group, std::uint64_t scan_id,
+                                                                               const GroupMember& member) {
+  std::vector<std::pair<std::uint64_t, std::shared_ptr<const GroupMember>>> earlier;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto& finished = finished_members_[group];
+    if (finished.size() >= options_.max_group_scans) return {};
+    earlier = finished;
+    finished.emplace_back(scan_id, std::make_shared<const GroupMember>(member));
+  }
+  // Two scans finishing at once miss each other's pair; the decision computes those few.
+  std::vector<std::pair<std::uint64_t, double>> out;
+  for (const auto& [id, other] : earlier) {
+    auto d = options_.member_distance(member, *other);
+    if (d.ok()) out.emplace_back(id, *d);
+  }
+  return out;
+}
+
 void SessionLoop::work() {
   while (true) {
     JournalRecord scan;
@@ -78,8 +98,10 @@ void SessionLoop::work() {
     } catch (...) {
       threw("processing threw");
     }
+    std::vector<std::pair<std::uint64_t, double>> distances;
+    if (options_.member_distance && scan.group != 0 && out.member) distances = distances_to_group(scan.group, scan.scan_id, *out.member);
     std::lock_guard<std::mutex> lock(mutex_);
-    done_.push_back(Done{scan.scan_id, scan.group, std::move(out)});
+    done_.push_back(Done{scan.scan_id, scan.group, std::move(out), std::move(distances)});
     --busy_workers_;
     ++processed_;
   }
@@ -98,6 +120,10 @@ SessionLoop::OpenGroup& SessionLoop::group(std::uint64_t id) {
       dropped_.push_back(oldest->first);
       if (dropped_.size() > 1024) dropped_.pop_front();
       if (oldest->first == host_group_) host_group_ = 0, receiver_.set_host_group(0);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        finished_members_.erase(oldest->first);
+      }
       groups_.erase(oldest);
     }
   }
@@ -165,12 +191,27 @@ void SessionLoop::decide_ready() {
     std::vector<std::size_t> order(group.scan_ids.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return group.scan_ids[a] < group.scan_ids[b]; });
-    SessionGroup sorted{group.end, {}, {}, std::move(group.failed)};
+    SessionGroup sorted{group.end, {}, {}, std::move(group.failed), {}};
     for (std::size_t i : order) {
       sorted.scan_ids.push_back(group.scan_ids[i]);
       sorted.members.push_back(std::move(group.members[i]));
     }
     std::sort(sorted.failed.begin(), sorted.failed.end());
+    if (!g.distances.empty()) {
+      const auto q = static_cast<Eigen::Index>(sorted.scan_ids.size());
+      sorted.member_distances = Eigen::MatrixXd::Constant(q, q, std::numeric_limits<double>::quiet_NaN());
+      for (Eigen::Index a = 0; a < q; ++a) {
+        for (Eigen::Index b = 0; b < a; ++b) {
+          const auto lo = std::min(sorted.scan_ids[static_cast<std::size_t>(a)], sorted.scan_ids[static_cast<std::size_t>(b)]);
+          const auto hi = std::max(sorted.scan_ids[static_cast<std::size_t>(a)], sorted.scan_ids[static_cast<std::size_t>(b)]);
+          if (const auto at = g.distances.find({lo, hi}); at != g.distances.end()) sorted.member_distances(a, b) = sorted.member_distances(b, a) = at->second;
+        }
+      }
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      finished_members_.erase(it->first);
+    }
     if (options_.decide) {
       for (const std::string& line : options_.decide(sorted)) {
         ++decisions_;
@@ -225,6 +266,7 @@ Status SessionLoop::poll() {
       } else if (d.out.member && g.group.members.size() >= options_.max_group_scans) {
         g.group.failed.emplace_back(d.scan_id, "not kept: the group holds " + std::to_string(options_.max_group_scans) + " scans already");
       } else if (d.out.member) {
+        for (const auto& [other, distance] : d.distances) g.distances[{std::min(other, d.scan_id), std::max(other, d.scan_id)}] = distance;
         g.group.scan_ids.push_back(d.scan_id);
         g.group.members.push_back(std::move(*d.out.member));
       } else {

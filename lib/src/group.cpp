@@ -1,6 +1,7 @@
 #include "turnstyle/group.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "turnstyle/parallel.h"
 
@@ -21,8 +22,9 @@ Status check_members(const Model& model, std::span<const GroupMember> members) {
   return Status();
 }
 
-/// D_f over the model's shapes followed by the members (multi-step sorting needs every pair).
-Result<Eigen::MatrixXd> group_matrix(const Model& model, std::span<const GroupMember> members, unsigned threads) {
+/// D_f over the model's shapes followed by the members (multi-step sorting needs every pair);
+/// the finite entries of `known` (members × members) are taken as they are.
+Result<Eigen::MatrixXd> group_matrix(const Model& model, std::span<const GroupMember> members, const Eigen::MatrixXd& known, unsigned threads) {
   const auto n = static_cast<Eigen::Index>(model.size()), q = static_cast<Eigen::Index>(members.size());
   Eigen::MatrixXd d(n + q, n + q);
   d.topLeftCorner(n, n) = model.combined;
@@ -32,20 +34,31 @@ Result<Eigen::MatrixXd> group_matrix(const Model& model, std::span<const GroupMe
     d.block(0, n + a, n, 1) = members[static_cast<std::size_t>(a)].classification.distances;
   }
   std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
+  const bool have = known.rows() == q && known.cols() == q;
   for (Eigen::Index a = 0; a < q; ++a) {
-    for (Eigen::Index b = 0; b < a; ++b) pairs.emplace_back(a, b);
+    for (Eigen::Index b = 0; b < a; ++b) {
+      if (have && std::isfinite(known(a, b))) {
+        d(n + a, n + b) = d(n + b, n + a) = known(a, b);
+      } else {
+        pairs.emplace_back(a, b);
+      }
+    }
   }
   TS_RETURN_IF_ERROR(parallel_for(pairs.size(), threads, [&](std::size_t p) -> Status {
     const Eigen::Index a = pairs[p].first, b = pairs[p].second;
-    TS_ASSIGN_OR_RETURN(Eigen::VectorXd per_metric, metric_distances(model, members[static_cast<std::size_t>(a)].features,
-                                                                      members[static_cast<std::size_t>(b)].features));
-    d(n + a, n + b) = d(n + b, n + a) = per_metric.dot(model.weights.weight);
+    TS_ASSIGN_OR_RETURN(const double ab, member_distance(model, members[static_cast<std::size_t>(a)], members[static_cast<std::size_t>(b)]));
+    d(n + a, n + b) = d(n + b, n + a) = ab;
     return Status();
   }));
   return d;
 }
 
 }  // namespace
+
+Result<double> member_distance(const Model& model, const GroupMember& a, const GroupMember& b) {
+  TS_ASSIGN_OR_RETURN(Eigen::VectorXd per_metric, metric_distances(model, a.features, b.features));
+  return per_metric.dot(model.weights.weight);
+}
 
 Result<GroupSort> sort_group(const Model& model, std::span<const GroupMember> members, const GroupSortOptions& options) {
   TS_RETURN_IF_ERROR(check_members(model, members));
@@ -93,7 +106,7 @@ Result<GroupSort> sort_group(const Model& model, std::span<const GroupMember> me
     }
     return out;
   }
-  TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, group_matrix(model, members, options.threads));
+  TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, group_matrix(model, members, options.member_distances, options.threads));
   std::vector<ShapeLabel> labels = model.labels;
   labels.insert(labels.end(), known.begin(), known.end());
   TS_ASSIGN_OR_RETURN(SortResult sorted, sort_shapes(d, labels, styles, functions, sort));

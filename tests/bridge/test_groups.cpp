@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -314,6 +316,40 @@ TEST_CASE("groups: the journal keeps group ends through reopening and damage, an
   REQUIRE_FALSE(refused.ok());
   CHECK(refused.status().message().find("format-2") != std::string::npos);
   fs::remove(old);
+  fs::remove(path);
+}
+
+TEST_CASE("groups: for multi-step decisions the workers compute each scan's distances to its group's earlier scans as results come in") {
+  const fs::path path = temp_journal("distances");
+  auto journal = Journal::open(path);
+  REQUIRE(journal.ok());
+  LoopbackLink link;
+  ScanSender sender;
+  for (std::uint64_t id = 1; id <= 6; ++id) sender.enqueue(id, PayloadFormat::kGlb, payload_for(id, 300), 2);
+  sender.end_group(2);
+  Decided decided;
+  SessionLoopOptions o = deciding(decided, 2);
+  std::atomic<int> calls{0};
+  o.member_distance = [&](const GroupMember& a, const GroupMember& b) -> Result<double> {
+    ++calls;
+    return std::abs(a.classification.distances(0) - b.classification.distances(0));  // |id_a − id_b|
+  };
+  SessionLoop loop(*journal, link.host(), fake_processor(), {}, o);
+  run(sender, loop, link);
+  REQUIRE(decided.times[2] == 1);
+  const SessionGroup& g = decided.groups[2];
+  REQUIRE(g.member_distances.rows() == 6);
+  int known = 0;
+  for (int a = 0; a < 6; ++a) {
+    for (int b = 0; b < a; ++b) {
+      if (std::isnan(g.member_distances(a, b))) continue;  // two scans that finished at once
+      ++known;
+      CHECK(g.member_distances(a, b) == doctest::Approx(std::abs(double(g.scan_ids[static_cast<std::size_t>(a)]) - double(g.scan_ids[static_cast<std::size_t>(b)]))));
+      CHECK(g.member_distances(a, b) == g.member_distances(b, a));
+    }
+  }
+  CHECK(known >= 10);  // of 15 pairs; each computed once
+  CHECK(calls.load() == known);
   fs::remove(path);
 }
 

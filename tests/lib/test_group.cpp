@@ -2,6 +2,7 @@
 // likelihoods is sort_shapes' first step; a group's style restricts it; unavailable functions
 // are never given; the three replacement strategies rank a constructed library differently.
 #include <algorithm>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -103,6 +104,19 @@ TEST_CASE("group sort: single-step from the members' own likelihoods is sort_sha
     if (trial == 0) {
       for (std::size_t q = 0; q < queries.size(); ++q) CHECK(sorted->labels[q] == g.all[static_cast<std::size_t>(queries[q])]);
     }
+    // Multi-step with the members' distances given (as a session gathers them): sort_shapes'.
+    GroupSortOptions multi;
+    multi.sort.multistep = true;
+    multi.member_distances = d.bottomRightCorner(4, 4);
+    auto stepped = sort_group(s.model, s.members, multi);
+    REQUIRE(stepped.ok());
+    auto reference_multi = sort_shapes(d, labels, 3, 3, {.multistep = true});
+    REQUIRE(reference_multi.ok());
+    CHECK(stepped->steps == reference_multi->steps);
+    for (std::size_t q = 0; q < queries.size(); ++q) CHECK(stepped->labels[q] == reference_multi->labels[training.size() + q]);
+    // A pair it does not know it computes from the features — these constructed members have none.
+    multi.member_distances(1, 0) = multi.member_distances(0, 1) = std::numeric_limits<double>::quiet_NaN();
+    CHECK_FALSE(sort_group(s.model, s.members, multi).ok());
     // Labels are distinct and never one a training shape carries.
     for (std::size_t a = 0; a < queries.size(); ++a) {
       CHECK(std::find(s.model.labels.begin(), s.model.labels.end(), sorted->labels[a]) == s.model.labels.end());

@@ -11,6 +11,7 @@
 // the time of that per-scan step is printed beside the decision's.
 // Usage: bench_groups [JOURNAL_DIR]
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <mutex>
@@ -81,12 +82,20 @@ int chess_session(const std::filesystem::path& dir) {
   std::string line;
   SessionLoopOptions lo;
   lo.workers = 2;
+  double multistep_ms = -1;
+  lo.member_distance = [&](const GroupMember& a, const GroupMember& b) { return member_distance(*shared, a, b); };
   lo.decide = [&](const SessionGroup& g) {
     kept = g;
-    return group_decision_lines(g, *shared, single);
+    std::vector<std::string> lines = group_decision_lines(g, *shared, single);
+    const auto t = Clock::now();  // multi-step on the pairs the workers computed as results came in
+    const auto multi = group_decision_lines(g, *shared, {.sort = true, .multistep = true, .threads = 2});
+    multistep_ms = ms_since(t);
+    lines.insert(lines.end(), multi.begin(), multi.end());
+    return lines;
   };
   lo.on_decision = [&](std::uint64_t, const std::string& json) {
-    decision_ms = ms_since(last_result);
+    if (decision_ms >= 0) return;  // the single-step line comes first
+    decision_ms = ms_since(last_result) - multistep_ms;
     line = json;
   };
   SessionLoop loop(*journal, link.host(),
@@ -116,9 +125,14 @@ int chess_session(const std::filesystem::path& dir) {
     right += truth[id] == style + "/" + function;
     function_right += truth[id].substr(truth[id].find('/') + 1) == function;
   }
+  int known = 0;
+  for (Eigen::Index a = 0; a < kept->member_distances.rows(); ++a) {
+    for (Eigen::Index b = 0; b < a; ++b) known += std::isfinite(kept->member_distances(a, b));
+  }
+  kept->member_distances.resize(0, 0);  // multi-step again, every pair computed at the decision
   auto t = Clock::now();
-  const auto multi = group_decision_lines(*kept, *shared, {.sort = true, .multistep = true, .threads = 2});
-  const double multistep_ms = ms_since(t);
+  (void)group_decision_lines(*kept, *shared, {.sort = true, .multistep = true, .threads = 2});
+  const double cold_multistep_ms = ms_since(t);
   // Of which the distances between the group's scans (one thread):
   t = Clock::now();
   for (std::size_t a = 0; a < kept->members.size(); ++a) {
@@ -126,11 +140,13 @@ int chess_session(const std::filesystem::path& dir) {
   }
   const double pairs_ms = ms_since(t);
   std::printf("chess group of %zu scans against a %zu-shape model: group_sort %.2f ms after the last scan result (single-step); "
-              "one scan's processing %.0f ms (mean) — ratio %.5f; multi-step %.1f ms (the %zu distances between the scans alone %.1f ms on one thread); labels right %d of %zu (functions %d)\n",
+              "one scan's processing %.0f ms (mean) — ratio %.5f; multi-step %.1f ms with %d of %zu pair distances computed by the "
+              "workers as results came in, %.1f ms computing them all at the decision (all %zu alone: %.1f ms on one thread); "
+              "labels right %d of %zu (functions %d)\n",
               queries.size(), shared->size(), decision_ms, processing_ms / static_cast<double>(queries.size()),
-              decision_ms / (processing_ms / static_cast<double>(queries.size())), multistep_ms,
-              kept->members.size() * (kept->members.size() - 1) / 2, pairs_ms, right, queries.size(), function_right);
-  (void)multi;
+              decision_ms / (processing_ms / static_cast<double>(queries.size())), multistep_ms, known,
+              kept->members.size() * (kept->members.size() - 1) / 2, cold_multistep_ms, kept->members.size() * (kept->members.size() - 1) / 2,
+              pairs_ms, right, queries.size(), function_right);
   std::filesystem::remove(journal_path);
   return 0;
 }

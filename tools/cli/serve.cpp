@@ -195,6 +195,9 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
   if (model && decisions.any()) {
     const std::map<std::uint64_t, std::string>* sources = sim ? &sim->sources : nullptr;
     lo.decide = [model, decisions, sources](const bridge::SessionGroup& g) { return bridge::group_decision_lines(g, *model, decisions, sources); };
+    if (decisions.multistep) {
+      lo.member_distance = [model](const GroupMember& a, const GroupMember& b) { return member_distance(*model, a, b); };
+    }
     lo.on_decision = [&](std::uint64_t, const std::string& json) {
       failed_decisions += nlohmann::json::parse(json, nullptr, false).contains("error");
       std::cout << json << std::endl;

@@ -29,6 +29,9 @@ struct GroupSortOptions {
   std::vector<int> unavailable_functions = {};///< functions no member can have (a patient's missing teeth)
   SortOptions sort = {};                   ///< multistep, weights (`unavailable` is filled from the above)
   unsigned threads = 1;                    ///< multi-step: the distances between the members
+  /// Multi-step: D_f between the members already known (members × members, NaN where not;
+  /// empty: none) — a session computes them as the scans come in; the rest are computed here.
+  Eigen::MatrixXd member_distances = {};
 };
 
 struct GroupSort {
@@ -38,6 +41,9 @@ struct GroupSort {
   std::vector<bool> style_by_neighbour, function_by_neighbour;  ///< per member (see label_likelihoods)
   int steps = 1;
 };
+
+/// D_f between two members (what multi-step sorting needs of each pair).
+Result<double> member_distance(const Model& model, const GroupMember& a, const GroupMember& b);
 
 /// Labels every member under the uniqueness constraint, the model's shapes as the training
 /// set. Single-step assigns from the members' own likelihoods; multi-step (§7.2.2.1) runs

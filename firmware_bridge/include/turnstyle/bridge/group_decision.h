@@ -41,6 +41,7 @@ struct SessionGroup {
   std::vector<std::uint64_t> scan_ids;  ///< of `members`, ascending
   std::vector<GroupMember> members;
   std::vector<std::pair<std::uint64_t, std::string>> failed;
+  Eigen::MatrixXd member_distances;  ///< D_f between members known already (NaN: not; empty: none)
 };
 
 /// The decision lines of one group (sort first, then one replacement line per missing

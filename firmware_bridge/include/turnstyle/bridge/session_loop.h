@@ -14,6 +14,7 @@
 #include <deque>
 #include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -36,6 +37,9 @@ using GroupDecider = std::function<std::vector<std::string>(const SessionGroup& 
 /// Receives each decision line on the I/O thread.
 using DecisionCallback = std::function<void(std::uint64_t group, const std::string& json)>;
 
+/// D_f between two scans of a group (group.h member_distance with the session's model).
+using MemberDistance = std::function<Result<double>(const GroupMember& a, const GroupMember& b)>;
+
 /// Group ids with this bit are the host's (begin_group); a scanner's are below it.
 inline constexpr std::uint64_t kHostGroupBit = std::uint64_t{1} << 63;
 
@@ -54,6 +58,9 @@ struct SessionLoopOptions {
   /// is dropped; its end gives an error line, and replaying the journal decides it).
   std::size_t max_group_scans = 1024;
   std::size_t max_open_groups = 64;
+  /// Set for multi-step decisions: a worker that finished a scan of a group computes its D_f
+  /// to the group's scans finished before it, so the decision finds the pairs ready.
+  MemberDistance member_distance;
 };
 
 class SessionLoop {
@@ -100,6 +107,7 @@ class SessionLoop {
   struct Done {
     std::uint64_t scan_id = 0, group = 0;
     ProcessedScan out;
+    std::vector<std::pair<std::uint64_t, double>> distances;  ///< to earlier scans of its group
   };
   /// A group between its first stored scan and its decision (I/O thread only).
   struct OpenGroup {
@@ -109,7 +117,9 @@ class SessionLoop {
     std::uint32_t stored = 0;            ///< scans this session stored in it
     std::string host_name;               ///< a host group's name until it ends
     std::uint64_t opened = 0;            ///< order of opening (the oldest is dropped first)
+    std::map<std::pair<std::uint64_t, std::uint64_t>, double> distances;  ///< (lower id, higher id) → D_f
   };
+  std::vector<std::pair<std::uint64_t, double>> distances_to_group(std::uint64_t group, std::uint64_t scan_id, const GroupMember& member);
   OpenGroup& group(std::uint64_t id);
   void work();
   bool has_room();
@@ -128,6 +138,8 @@ class SessionLoop {
   std::condition_variable room_;  ///< a worker took a scan from the queue, or stopping
   std::deque<JournalRecord> queue_;
   std::deque<Done> done_;
+  /// Multi-step: each group's finished members, for the workers' distances (under mutex_).
+  std::map<std::uint64_t, std::vector<std::pair<std::uint64_t, std::shared_ptr<const GroupMember>>>> finished_members_;
   Journal& journal_;
   std::map<std::uint64_t, OpenGroup> groups_;
   std::deque<std::uint64_t> dropped_;  ///< groups dropped from memory (the latest 1024)
