@@ -155,7 +155,7 @@ if(TARGET turnstyle_cli)
   set_tests_properties(c_api_recording PROPERTIES FIXTURES_SETUP c_api_recording)
   add_test(NAME c_api_replay COMMAND c_api_replay ${c_api_dir}/session.journal WORKING_DIRECTORY ${c_api_dir})
   set_tests_properties(c_api_replay PROPERTIES FIXTURES_REQUIRED c_api_recording
-    PASS_REGULAR_EXPRESSION "missing scanner: [a-z_]+: USB.*foreign journal: parse_error: journal .*foreign.stl' refused, left as it is.*[1-9][0-9]* results by callback \\([0-9]+ errors\\), [1-9][0-9]* by polling")
+    PASS_REGULAR_EXPRESSION "missing scanner: [a-z_]+: USB.*foreign journal: parse_error: journal .*foreign.stl' refused, left as it is.*decisions without a model: group decisions need a model.*[1-9][0-9]* results by callback \\([0-9]+ errors\\), [1-9][0-9]* by polling")
   # --link-fd takes only a connected SOCK_SEQPACKET socket (descriptor 9 is not open here).
   cli_expect_error(cli_serve_link_fd_refused 2 "invalid_argument: file descriptor 9 is not a SOCK_SEQPACKET socket"
                    serve --link-fd 9 --journal ${CMAKE_CURRENT_BINARY_DIR}/unused.journal)

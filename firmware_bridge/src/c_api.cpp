@@ -116,14 +116,8 @@ turnstyle::Result<turnstyle::bridge::GroupDecisions> decisions_for(const turnsty
   d.sort = o.group_sort != 0;
   d.multistep = o.group_multistep != 0;
   if (d.multistep && !d.sort) return Status(ErrorCode::kInvalidArgument, "group_multistep needs group_sort");
-  if (o.group_replace) {
-    std::string list = o.group_replace;
-    for (std::size_t at = 0; at <= list.size() && !list.empty();) {
-      const std::size_t comma = std::min(list.find(',', at), list.size());
-      if (comma == at) return Status(ErrorCode::kInvalidArgument, "group_replace: an empty function name");
-      d.replace.push_back(list.substr(at, comma - at));
-      at = comma + 1;
-    }
+  if (o.group_replace && *o.group_replace) {
+    TS_ASSIGN_OR_RETURN(d.replace, turnstyle::bridge::parse_function_list(o.group_replace));
   }
   TS_ASSIGN_OR_RETURN(d.strategy, turnstyle::parse_strategy(o.group_strategy ? o.group_strategy : "weighted"));
   d.top = o.group_top;

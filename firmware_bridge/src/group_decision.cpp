@@ -37,6 +37,17 @@ Result<int> function_of(const Model& model, const std::string& name) {
 
 }  // namespace
 
+Result<std::vector<std::string>> parse_function_list(std::string_view list) {
+  std::vector<std::string> out;
+  for (std::size_t at = 0; at <= list.size();) {
+    const std::size_t comma = std::min(list.find(',', at), list.size());
+    if (comma == at) return Status(ErrorCode::kInvalidArgument, "missing functions: an empty name in '" + std::string(list) + "'");
+    out.emplace_back(list.substr(at, comma - at));
+    at = comma + 1;
+  }
+  return out;
+}
+
 Status check_group_decisions(const GroupDecisions& d, const Model* model) {
   if (!d.any()) return Status();
   if (!model) return Status(ErrorCode::kInvalidArgument, "group decisions need a model (--model): the labels come from its shapes");

@@ -393,3 +393,17 @@ TEST_CASE("groups: memory stays bounded — a group over its scan limit keeps th
   CHECK(replayed[0].scan_ids == std::vector<std::uint64_t>{1, 2, 3});
   fs::remove(path);
 }
+
+TEST_CASE("groups: a decision request is checked before a session starts — the missing list, the model, top") {
+  CHECK(*parse_function_list("6M,1I") == std::vector<std::string>{"6M", "1I"});
+  CHECK(*parse_function_list("king") == std::vector<std::string>{"king"});
+  for (const char* bad : {"", ",", "6M,", ",6M", "6M,,1I"}) CHECK(parse_function_list(bad).status().code() == ErrorCode::kInvalidArgument);
+  Model model;
+  model.function_names = {"pawn", "king"};
+  CHECK(check_group_decisions({}, nullptr).ok());  // nothing asked, nothing needed
+  CHECK(check_group_decisions({.sort = true}, nullptr).message().find("need a model") != std::string::npos);
+  CHECK(check_group_decisions({.replace = {"king"}}, &model).ok());
+  const Status unknown = check_group_decisions({.replace = {"queen"}}, &model);
+  CHECK(unknown.message() == "missing function 'queen' is not one of the model's functions (pawn, king)");
+  CHECK_FALSE(check_group_decisions({.replace = {"king"}, .top = 0}, &model).ok());
+}

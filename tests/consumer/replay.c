@@ -36,6 +36,12 @@ int main(int argc, char** argv) {
   if (turnstyle_model_load("/nonexistent.model", NULL, NULL, 0) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
   if (turnstyle_session_poll(NULL, 0) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
   if (turnstyle_session_set_callback(NULL, NULL, NULL) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
+  if (turnstyle_session_set_decision_callback(NULL, NULL, NULL) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
+  uint64_t group_id = 0;
+  size_t length = 0;
+  if (turnstyle_session_group_begin(NULL, "set", &group_id) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
+  if (turnstyle_session_group_end(NULL, 1) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
+  if (turnstyle_session_next_decision(NULL, &group_id, NULL, 0, &length) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
   if (strcmp(turnstyle_strerror(999), "unknown_error") != 0 || strcmp(turnstyle_strerror(TURNSTYLE_OK), "ok") != 0) return 1;
   turnstyle_session_close(NULL);
   turnstyle_model* no_model = NULL;
@@ -66,6 +72,12 @@ int main(int argc, char** argv) {
 
   turnstyle_session_options options;
   turnstyle_session_options_default(&options);
+  options.group_sort = 1;  /* decisions need a model */
+  if (turnstyle_session_open_recording(argv[1], &options, &session, error, sizeof error) != TURNSTYLE_E_INVALID_ARGUMENT || session) {
+    return fprintf(stderr, "group_sort without a model was not refused\n"), 1;
+  }
+  printf("decisions without a model: %s\n", error);
+  options.group_sort = 0;
   turnstyle_model* model = NULL;
   if (argc > 2) {
     rc = turnstyle_model_load(argv[2], &model, error, sizeof error);

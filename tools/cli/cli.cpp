@@ -201,13 +201,9 @@ Result<bridge::GroupDecisions> group_decisions_flags(const Args& args, const Mod
   d.multistep = args.has("--multistep");
   if (d.multistep && !d.sort) return Status(ErrorCode::kInvalidArgument, "--multistep goes with --sort");
   if (auto missing = args.value("--replace")) {
-    std::string name;
-    std::istringstream in(*missing);
-    while (std::getline(in, name, ',')) {
-      if (name.empty()) return Status(ErrorCode::kInvalidArgument, "--replace needs FUNCTION[,FUNCTION…] without empty names");
-      d.replace.push_back(name);
-    }
-    if (d.replace.empty()) return Status(ErrorCode::kInvalidArgument, "--replace needs FUNCTION[,FUNCTION…]");
+    auto names = bridge::parse_function_list(*missing);
+    if (!names.ok()) return Status(ErrorCode::kInvalidArgument, "--replace needs FUNCTION[,FUNCTION…]: " + names.status().message());
+    d.replace = std::move(*names);
   }
   if ((args.value("--strategy") || args.value("--top")) && d.replace.empty()) {
     return Status(ErrorCode::kInvalidArgument, "--strategy and --top go with --replace");

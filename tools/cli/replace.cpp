@@ -15,12 +15,8 @@ int cmd_replace(const std::vector<std::string>& argv) {
   }
   auto strategy = parse_strategy(args->value("--strategy").value_or("weighted").c_str());
   if (!strategy.ok()) return fail(strategy.status());
-  long top = 5;
-  if (auto t = args->value("--top")) {
-    char* end = nullptr;
-    top = std::strtol(t->c_str(), &end, 10);
-    if (end == t->c_str() || *end != 0 || top < 1) return usage_error("--top needs a positive count");
-  }
+  auto top = count_flag(*args, "--top", 1, 1 << 20, 5);
+  if (!top.ok()) return usage_error(top.status().message());
   auto threads = threads_flag(*args);
   if (!threads.ok()) return fail(threads.status());
   auto model = load_model(*args->value("--model"));
@@ -51,7 +47,7 @@ int cmd_replace(const std::vector<std::string>& argv) {
                                                  "' together with one of the patient's functions, so no candidate can be ranked"));
   }
   nlohmann::json candidates = nlohmann::json::array();
-  for (std::size_t i = 0; i < std::min<std::size_t>(static_cast<std::size_t>(top), ranked->size()); ++i) {
+  for (std::size_t i = 0; i < std::min<std::size_t>(static_cast<std::size_t>(*top), ranked->size()); ++i) {
     const ReplacementCandidate& c = (*ranked)[i];
     const std::string& style = model->style_names[static_cast<std::size_t>(c.style)];
     const std::string& path = model->paths[static_cast<std::size_t>(c.library_index)];

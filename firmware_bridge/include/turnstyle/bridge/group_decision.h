@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -29,6 +30,10 @@ struct GroupDecisions {
   unsigned threads = 1;              ///< multi-step distances between the group's scans
   bool any() const { return sort || !replace.empty(); }
 };
+
+/// "6M,1I" → {"6M", "1I"}: the missing functions of --replace and group_replace; error for an
+/// empty name ("", "6M,,1I").
+Result<std::vector<std::string>> parse_function_list(std::string_view list);
 
 /// Checks the request against the model before a session starts: a model is needed, and every
 /// missing function must be one of its functions (the error lists them).
