@@ -88,7 +88,7 @@ case "$mode" in
     stage "bootstrap" 120
     tools/bootstrap.sh
 
-    stage "release build (g++, warnings as errors)" 460
+    stage "release build (g++, warnings as errors)" 430
     configure build -DCMAKE_BUILD_TYPE=Release -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build
     stage "release tests (CTest, demo report in Chromium)" 180
@@ -98,7 +98,7 @@ case "$mode" in
     CC=clang CXX=clang++ configure build-asan "${sanitizer_flags[@]}" -DTURNSTYLE_SANITIZE=address,undefined \
       -DTURNSTYLE_BUILD_FUZZERS=ON -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build-asan
-    stage "address + undefined sanitizers: tests" 510
+    stage "address + undefined sanitizers: tests" 540
     # The demo itself runs in the Release build above; under the sanitizers its stages are
     # covered by the unit and CLI suites (a quick demo takes over 15 minutes there on 2 cores).
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --timeout 1200 -j "$jobs" -E "^(cli_demo|demo_report_in_chromium)$")

@@ -43,10 +43,13 @@ ScanOutcome ScanSender::group_outcome(std::uint64_t group) const {
 }
 
 std::string ScanSender::failure(std::uint64_t scan_id) const {
-  for (const Scan& s : queue_) {
-    if (s.id == scan_id) return s.failure;
-  }
-  return {};
+  const Scan* s = find(scan_id, false);
+  return s ? s->failure : std::string();
+}
+
+std::string ScanSender::group_failure(std::uint64_t group) const {
+  const Scan* s = find(group, true);
+  return s ? s->failure : std::string();
 }
 
 void ScanSender::finish(ScanOutcome outcome, std::string why) {

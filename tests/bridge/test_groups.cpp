@@ -149,16 +149,17 @@ TEST_CASE("groups: HELLO negotiates the version — a version-1 scanner sends no
     REQUIRE(journal.ok());
     LoopbackLink link;
     ScanSender sender({.highest_version = 1});
-    sender.enqueue(1, PayloadFormat::kGlb, payload_for(1, 100), 5);
+    sender.enqueue(5, PayloadFormat::kGlb, payload_for(5, 100), 5);  // scan 5 in group 5: ids of two kinds
     sender.end_group(5);
     Decided decided;
     SessionLoop loop(*journal, link.host(), fake_processor(), {}, deciding(decided));
     run(sender, loop, link);
     CHECK(sender.version() == 1);
     CHECK(loop.receiver().version() == 1);
-    CHECK(sender.outcome(1) == ScanOutcome::kStored);
+    CHECK(sender.outcome(5) == ScanOutcome::kStored);
+    CHECK(sender.failure(5).empty());
     CHECK(sender.group_outcome(5) == ScanOutcome::kFailed);
-    CHECK(sender.failure(5).find("version 1") != std::string::npos);
+    CHECK(sender.group_failure(5).find("version 1") != std::string::npos);
     CHECK(read_journal(path)->records.at(0).group == 0);
     CHECK(decided.times.empty());
     fs::remove(path);

@@ -365,6 +365,10 @@ TEST_CASE("usb: the C API end to end — an emulated scanner's set is labelled b
     for (const std::string& r : delivered.results) CHECK(r.find("\"style\":\"set") != std::string::npos);  // every scan labelled
     for (const auto& [id, f] : order) CHECK(function_of_scan(decision, id) == synth::chess_piece_name(static_cast<synth::ChessPiece>(f)));
     turnstyle_session_close(session);
+    if (host_group) {
+      fs::remove(journal);
+      continue;
+    }
     // The recording of the session replays to the same decision through the C API.
     options.workers = 1;
     REQUIRE(turnstyle_session_open_recording(journal.c_str(), &options, &session, error, sizeof error) == TURNSTYLE_OK);

@@ -257,7 +257,7 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     for (const std::uint64_t g : sim->groups) {
       if (sim->sender.group_outcome(g) == bridge::ScanOutcome::kStored) continue;
       ++not_stored;
-      std::cerr << "turnstyle: the end of simulated group " << g << " not stored: " << sim->sender.failure(g) << '\n';
+      std::cerr << "turnstyle: the end of simulated group " << g << " not stored: " << sim->sender.group_failure(g) << '\n';
     }
   }
   std::cerr << "turnstyle: " << loop.stored() << " scans stored, " << loop.processed() << " processed";

@@ -41,6 +41,8 @@ class ScanSender {
   /// scans were queued in it. Fails (group_outcome) when the host speaks version 1 only.
   void end_group(std::uint64_t group, std::string name = {});
   ScanOutcome group_outcome(std::uint64_t group) const;
+  /// Why a group's end failed ("" while it did not).
+  std::string group_failure(std::uint64_t group) const;
   /// The session protocol version agreed by HELLO (0 until then).
   std::uint16_t version() const { return version_; }
   /// Reads what arrived, reacts, and (re)sends; call once per step.
