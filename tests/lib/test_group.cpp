@@ -161,6 +161,17 @@ TEST_CASE("group sort: a named group keeps its style, a new set joins the label 
   auto too_many = sort_group(lib.model, lib.members, o);
   REQUIRE_FALSE(too_many.ok());
   CHECK(too_many.status().message().find("1 of 3 shapes cannot get a label") != std::string::npos);
+  // assign_labels refuses what it cannot read: a likelihood per query, finite, weights ≥ 0.
+  std::vector<Likelihoods> lik(2);
+  for (Likelihoods& l : lik) l.style = l.function = Eigen::VectorXd::Zero(3);
+  const std::vector<ShapeLabel> pool = {{0, 0}, {0, 1}}, known(2);
+  CHECK(assign_labels(lik, known, pool).ok());
+  CHECK_FALSE(assign_labels(std::span(lik).first(1), known, pool).ok());
+  lik[1].function(0) = std::numeric_limits<double>::quiet_NaN();
+  CHECK_FALSE(assign_labels(lik, known, pool).ok());
+  lik[1].function(0) = 0;
+  CHECK_FALSE(assign_labels(lik, known, pool, {.style_weight = -1}).ok());
+  CHECK_FALSE(assign_labels(lik, known, std::span(pool).first(1)).ok());  // two queries, one label
   // Members not classified against this model, and an empty group, are refused.
   std::vector<GroupMember> foreign = lib.members;
   foreign[0].classification.distances.resize(2);
