@@ -126,6 +126,20 @@ turnstyle::Result<turnstyle::bridge::GroupDecisions> decisions_for(const turnsty
   return d;
 }
 
+/// Copies the oldest queued line (and its id) into the caller's buffer and dequeues it; a
+/// buffer too small gets the length and leaves the line queued.
+int take_front(std::deque<std::pair<std::uint64_t, std::string>>& queue, uint64_t* id, char* buffer, size_t capacity, size_t* length) {
+  if (!id || !length || (!buffer && capacity > 0)) return static_cast<int>(ErrorCode::kInvalidArgument);
+  if (queue.empty()) return static_cast<int>(ErrorCode::kNotFound);
+  const auto& [front_id, json] = queue.front();
+  *id = front_id;
+  *length = json.size();
+  if (capacity < json.size() + 1) return static_cast<int>(ErrorCode::kLimitExceeded);
+  std::memcpy(buffer, json.c_str(), json.size() + 1);
+  queue.pop_front();
+  return TURNSTYLE_OK;
+}
+
 }  // namespace
 
 extern "C" {
@@ -329,27 +343,13 @@ int turnstyle_session_poll(turnstyle_session* s, int timeout_ms) {
 }
 
 int turnstyle_session_next_result(turnstyle_session* s, uint64_t* scan_id, char* buffer, size_t capacity, size_t* length) {
-  if (!s || !scan_id || !length || (!buffer && capacity > 0)) return static_cast<int>(ErrorCode::kInvalidArgument);
-  if (s->results.empty()) return static_cast<int>(ErrorCode::kNotFound);
-  const auto& [id, json] = s->results.front();
-  *scan_id = id;
-  *length = json.size();
-  if (capacity < json.size() + 1) return static_cast<int>(ErrorCode::kLimitExceeded);
-  std::memcpy(buffer, json.c_str(), json.size() + 1);
-  s->results.pop_front();
-  return TURNSTYLE_OK;
+  if (!s) return static_cast<int>(ErrorCode::kInvalidArgument);
+  return take_front(s->results, scan_id, buffer, capacity, length);
 }
 
 int turnstyle_session_next_decision(turnstyle_session* s, uint64_t* group_id, char* buffer, size_t capacity, size_t* length) {
-  if (!s || !group_id || !length || (!buffer && capacity > 0)) return static_cast<int>(ErrorCode::kInvalidArgument);
-  if (s->decided.empty()) return static_cast<int>(ErrorCode::kNotFound);
-  const auto& [id, json] = s->decided.front();
-  *group_id = id;
-  *length = json.size();
-  if (capacity < json.size() + 1) return static_cast<int>(ErrorCode::kLimitExceeded);
-  std::memcpy(buffer, json.c_str(), json.size() + 1);
-  s->decided.pop_front();
-  return TURNSTYLE_OK;
+  if (!s) return static_cast<int>(ErrorCode::kInvalidArgument);
+  return take_front(s->decided, group_id, buffer, capacity, length);
 }
 
 int turnstyle_session_done(const turnstyle_session* s) {
