@@ -59,6 +59,7 @@ turnstyle_test(test_sparse_ldlt lib/test_sparse_ldlt.cpp)
 turnstyle_test(test_spectral lib/test_spectral.cpp)
 turnstyle_test(test_diffusion lib/test_diffusion.cpp)
 turnstyle_test(test_style lib/test_style.cpp)
+turnstyle_test(test_parallel lib/test_parallel.cpp)
 turnstyle_test(test_group lib/test_group.cpp)
 turnstyle_test(test_model lib/test_model.cpp)
 turnstyle_test(test_reeb lib/test_reeb.cpp)
@@ -183,7 +184,7 @@ if(TARGET turnstyle_cli)
     set_tests_properties(realdata_chess_fetch PROPERTIES FIXTURES_SETUP realchess TIMEOUT 300)
     add_test(NAME realdata_chess_outline
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
-              outline all "1.9,1.5,1.2/1.6,1.4,0.8")
+              outline all "1.9,1.5,1.2/1.4,1.1,0.8")
     set_tests_properties(realdata_chess_outline PROPERTIES FIXTURES_REQUIRED realchess)
     # Each real set on the turntable as one named group against a model of the other two:
     # serve --sort places all 15 functions (outline; the pieces' own labels: 10).

@@ -109,9 +109,10 @@ case "$mode" in
       tests/fuzz/run_fuzzers.sh build-asan "$seconds"
     fi
 
-    stage "thread sanitizer: the session loop and the bridge" 200
+    stage "thread sanitizer: the worker pool, the session loop and the bridge" 220
     CC=clang CXX=clang++ configure build-tsan "${sanitizer_flags[@]}" -DTURNSTYLE_SANITIZE=thread -DTURNSTYLE_BUILD_TOOLS=OFF
-    build build-tsan test_session test_protocol test_groups
+    build build-tsan test_parallel test_session test_protocol test_groups
+    ./build-tsan/tests/test_parallel
     ./build-tsan/tests/test_session
     ./build-tsan/tests/test_protocol
     ./build-tsan/tests/test_groups

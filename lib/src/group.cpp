@@ -72,6 +72,7 @@ Result<GroupSort> sort_group(const Model& model, std::span<const GroupMember> me
   }
   const int styles = static_cast<int>(out.style_names.size()), functions = static_cast<int>(model.function_names.size());
   SortOptions sort = options.sort;
+  sort.threads = options.threads;
   for (int f : options.unavailable_functions) {
     if (f < 0 || f >= functions) return Status(ErrorCode::kInvalidArgument, "group decision: unavailable function out of range");
     for (int s = 0; s < styles; ++s) {

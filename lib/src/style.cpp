@@ -37,39 +37,104 @@ Status check_labels(std::span<const ShapeLabel> labels, int styles, int function
   return Status();
 }
 
-/// One side of §7.2.1: the likelihood of each `target` value, with `group` the label held
-/// fixed. target_of / group_of pick style or function from a label.
-void side_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& d, std::span<const ShapeLabel> training, int targets, int groups,
-                      bool target_is_style, Eigen::VectorXd& out, std::vector<bool>& determined) {
-  out = Eigen::VectorXd::Zero(targets);
-  determined.assign(static_cast<std::size_t>(targets), false);
-  auto target_of = [&](const ShapeLabel& l) { return target_is_style ? l.style : l.function; };
+/// The training shapes of one side of §7.2.1, ordered by the label held fixed (the group;
+/// ascending index within each), with the label scored (the target) of each: built once per
+/// training set, used for every query.
+struct SideGrouping {
+  int targets = 0;
+  std::vector<int> offset;  ///< group g is entries [offset[g], offset[g + 1])
+  std::vector<int> shape;   ///< training index
+  std::vector<int> target;  ///< its target label
+};
+
+SideGrouping side_grouping(std::span<const ShapeLabel> training, int targets, int groups, bool target_is_style) {
   auto group_of = [&](const ShapeLabel& l) { return target_is_style ? l.function : l.style; };
-  std::vector<std::vector<int>> members(static_cast<std::size_t>(groups));
-  for (std::size_t t = 0; t < training.size(); ++t) {
-    if (training[t].complete()) members[static_cast<std::size_t>(group_of(training[t]))].push_back(static_cast<int>(t));
+  SideGrouping g;
+  g.targets = targets;
+  g.offset.assign(static_cast<std::size_t>(groups) + 1, 0);
+  for (const ShapeLabel& l : training) {
+    if (l.complete()) ++g.offset[static_cast<std::size_t>(group_of(l)) + 1];
   }
-  std::vector<double> per_group, partial;
-  for (int j = 0; j < targets; ++j) {
-    per_group.clear();
-    for (const std::vector<int>& group : members) {
-      double own = std::numeric_limits<double>::infinity();
-      for (int t : group) {
-        if (target_of(training[static_cast<std::size_t>(t)]) == j) own = std::min(own, d(t));
-      }
-      if (!std::isfinite(own)) continue;
-      partial.clear();
-      for (int t : group) {
-        if (target_of(training[static_cast<std::size_t>(t)]) != j) partial.push_back(d(t) - own);
-      }
-      if (partial.empty()) continue;
-      const double mean = std::accumulate(partial.begin(), partial.end(), 0.0) / static_cast<double>(partial.size());
-      per_group.push_back(mean + *std::min_element(partial.begin(), partial.end()));
+  std::partial_sum(g.offset.begin(), g.offset.end(), g.offset.begin());
+  g.shape.resize(static_cast<std::size_t>(g.offset.back()));
+  g.target.resize(g.shape.size());
+  std::vector<int> fill(g.offset.begin(), g.offset.end() - 1);
+  for (std::size_t t = 0; t < training.size(); ++t) {
+    if (!training[t].complete()) continue;
+    const auto at = static_cast<std::size_t>(fill[static_cast<std::size_t>(group_of(training[t]))]++);
+    g.shape[at] = static_cast<int>(t);
+    g.target[at] = target_is_style ? training[t].style : training[t].function;
+  }
+  return g;
+}
+
+/// Per-target running values of side_likelihoods, kept between queries (own* are reset to
+/// their initial values after each group, for the targets it touched).
+struct SideScratch {
+  std::vector<double> own, own_sum, group_sum, group_max;
+  std::vector<int> own_count, group_count;
+  std::vector<std::size_t> touched;
+};
+
+/// One side of §7.2.1: the likelihood of each target label of `grouping` for a query at
+/// distances `d` to the training shapes, in O(training + targets). Within a group, the
+/// partials d(t) − own_j over its shapes of other targets are summed as
+/// (Σ d − Σ_j d) − n · own_j, and their minimum is the smallest own_k of another target.
+void side_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& d, const SideGrouping& grouping, SideScratch& scratch, Eigen::VectorXd& out,
+                      std::vector<bool>& determined) {
+  const auto targets = static_cast<std::size_t>(grouping.targets);
+  const std::size_t groups = grouping.offset.size() - 1;
+  const double inf = std::numeric_limits<double>::infinity();
+  SideScratch& w = scratch;
+  out = Eigen::VectorXd::Zero(grouping.targets);
+  determined.assign(targets, false);
+  w.group_sum.assign(targets, 0.0);
+  w.group_max.assign(targets, -inf);
+  w.group_count.assign(targets, 0);
+  w.own.assign(targets, inf);
+  w.own_sum.assign(targets, 0.0);
+  w.own_count.assign(targets, 0);
+  for (std::size_t g = 0; g < groups; ++g) {
+    const auto first = static_cast<std::size_t>(grouping.offset[g]), last = static_cast<std::size_t>(grouping.offset[g + 1]);
+    // own_j: the distance to the group's shape of target j (the nearest when several).
+    w.touched.clear();
+    double total = 0;
+    for (std::size_t e = first; e < last; ++e) {
+      const auto j = static_cast<std::size_t>(grouping.target[e]);
+      const double de = d(grouping.shape[e]);
+      if (w.own_count[j]++ == 0) w.touched.push_back(j);
+      w.own[j] = std::min(w.own[j], de);
+      w.own_sum[j] += de;
+      total += de;
     }
-    if (per_group.empty()) continue;
-    const double mean = std::accumulate(per_group.begin(), per_group.end(), 0.0) / static_cast<double>(per_group.size());
-    out(j) = mean + *std::max_element(per_group.begin(), per_group.end());
-    determined[static_cast<std::size_t>(j)] = true;
+    // The two smallest own_k of distinct targets: the minimum over other targets' shapes.
+    std::size_t nearest = targets;
+    double first_min = inf, second_min = inf;
+    for (std::size_t k : w.touched) {
+      if (w.own[k] < first_min) {
+        second_min = first_min, first_min = w.own[k], nearest = k;
+      } else if (w.own[k] < second_min) {
+        second_min = w.own[k];
+      }
+    }
+    const auto entries = static_cast<int>(last - first);
+    for (std::size_t j : w.touched) {
+      const int others = entries - w.own_count[j];
+      if (others > 0) {
+        const double partial_min = (j == nearest ? second_min : first_min) - w.own[j];
+        const double value = ((total - w.own_sum[j]) - others * w.own[j]) / static_cast<double>(others) + partial_min;
+        w.group_sum[j] += value;
+        w.group_max[j] = std::max(w.group_max[j], value);
+        ++w.group_count[j];
+      }
+      w.own[j] = inf, w.own_sum[j] = 0, w.own_count[j] = 0;
+    }
+  }
+  // Across groups: mean + max.
+  for (std::size_t j = 0; j < targets; ++j) {
+    if (w.group_count[j] == 0) continue;
+    out(static_cast<Eigen::Index>(j)) = w.group_sum[j] / static_cast<double>(w.group_count[j]) + w.group_max[j];
+    determined[j] = true;
   }
 }
 
@@ -91,29 +156,57 @@ void nearest_neighbour_scores(const Eigen::Ref<const Eigen::VectorXd>& d, std::s
 
 bool none(const std::vector<bool>& flags) { return std::find(flags.begin(), flags.end(), true) == flags.end(); }
 
+/// Likelihoods of one query (both sides, with the fallback) from its distances.
+Likelihoods query_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& distances, std::span<const ShapeLabel> training,
+                              const SideGrouping& styles, const SideGrouping& functions, SideScratch& scratch) {
+  Likelihoods l;
+  side_likelihoods(distances, styles, scratch, l.style, l.style_determined);
+  side_likelihoods(distances, functions, scratch, l.function, l.function_determined);
+  if (none(l.style_determined)) {
+    nearest_neighbour_scores(distances, training, styles.targets, true, l.style, l.style_determined);
+    l.style_by_neighbour = !none(l.style_determined);
+  }
+  if (none(l.function_determined)) {
+    nearest_neighbour_scores(distances, training, functions.targets, false, l.function, l.function_determined);
+    l.function_by_neighbour = !none(l.function_determined);
+  }
+  return l;
+}
+
+Status check_likelihood_input(Eigen::Index distances, bool finite, std::span<const ShapeLabel> training, int styles, int functions) {
+  if (styles < 1 || functions < 1) return Status(ErrorCode::kInvalidArgument, "likelihoods need at least one style and one function");
+  if (static_cast<std::size_t>(distances) != training.size()) {
+    return Status(ErrorCode::kInvalidArgument,
+                  "likelihoods: " + std::to_string(distances) + " distances for " + std::to_string(training.size()) + " training shapes");
+  }
+  if (!finite) return Status(ErrorCode::kInvalidArgument, "likelihoods: non-finite distance");
+  return check_labels(training, styles, functions);
+}
+
 }  // namespace
 
 Result<Likelihoods> label_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& distances, std::span<const ShapeLabel> training,
                                       int styles, int functions) {
-  if (styles < 1 || functions < 1) return Status(ErrorCode::kInvalidArgument, "likelihoods need at least one style and one function");
-  if (static_cast<std::size_t>(distances.size()) != training.size()) {
-    return Status(ErrorCode::kInvalidArgument, "likelihoods: " + std::to_string(distances.size()) + " distances for " +
-                                                   std::to_string(training.size()) + " training shapes");
+  TS_RETURN_IF_ERROR(check_likelihood_input(distances.size(), distances.allFinite(), training, styles, functions));
+  SideScratch scratch;
+  return query_likelihoods(distances, training, side_grouping(training, styles, functions, true),
+                           side_grouping(training, functions, styles, false), scratch);
+}
+
+Result<std::vector<Likelihoods>> label_likelihoods_per_row(const Eigen::Ref<const Eigen::MatrixXd>& distances,
+                                                           std::span<const ShapeLabel> training, int styles, int functions) {
+  TS_RETURN_IF_ERROR(check_likelihood_input(distances.cols(), distances.allFinite(), training, styles, functions));
+  const SideGrouping style_side = side_grouping(training, styles, functions, true);
+  const SideGrouping function_side = side_grouping(training, functions, styles, false);
+  std::vector<Likelihoods> out;
+  out.reserve(static_cast<std::size_t>(distances.rows()));
+  Eigen::VectorXd row(distances.cols());
+  SideScratch scratch;
+  for (Eigen::Index r = 0; r < distances.rows(); ++r) {
+    row = distances.row(r).transpose();
+    out.push_back(query_likelihoods(row, training, style_side, function_side, scratch));
   }
-  if (!distances.allFinite()) return Status(ErrorCode::kInvalidArgument, "likelihoods: non-finite distance");
-  TS_RETURN_IF_ERROR(check_labels(training, styles, functions));
-  Likelihoods l;
-  side_likelihoods(distances, training, styles, functions, true, l.style, l.style_determined);
-  side_likelihoods(distances, training, functions, styles, false, l.function, l.function_determined);
-  if (none(l.style_determined)) {
-    nearest_neighbour_scores(distances, training, styles, true, l.style, l.style_determined);
-    l.style_by_neighbour = !none(l.style_determined);
-  }
-  if (none(l.function_determined)) {
-    nearest_neighbour_scores(distances, training, functions, false, l.function, l.function_determined);
-    l.function_by_neighbour = !none(l.function_determined);
-  }
-  return l;
+  return out;
 }
 
 Result<Assignment> solve_assignment(const Eigen::MatrixXd& cost) {

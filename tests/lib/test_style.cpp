@@ -427,3 +427,109 @@ TEST_CASE("replacement: a mirror copy of the patient's style is the top candidat
   CHECK(parse_strategy("weighted").value() == ReplacementStrategy::kWeighted);
   CHECK(parse_strategy("nearest").status().code() == ErrorCode::kInvalidArgument);
 }
+
+namespace {
+
+/// §7.2.1 by its definition, one target and one group at a time, for the style side (swap
+/// the labels' roles for the function side): NaN where the likelihood is undetermined.
+std::vector<double> style_likelihood_by_definition(const Eigen::VectorXd& d, const std::vector<ShapeLabel>& training, int styles, int functions) {
+  std::vector<double> out(static_cast<std::size_t>(styles), std::nan(""));
+  for (int j = 0; j < styles; ++j) {
+    std::vector<double> per_group;
+    for (int i = 0; i < functions; ++i) {
+      double own = std::numeric_limits<double>::infinity();
+      for (std::size_t t = 0; t < training.size(); ++t) {
+        if (training[t].function == i && training[t].style == j) own = std::min(own, d(static_cast<Eigen::Index>(t)));
+      }
+      std::vector<double> partials;
+      for (std::size_t t = 0; t < training.size(); ++t) {
+        if (training[t].function == i && training[t].style >= 0 && training[t].style != j && std::isfinite(own)) {
+          partials.push_back(d(static_cast<Eigen::Index>(t)) - own);
+        }
+      }
+      if (partials.empty()) continue;
+      per_group.push_back(std::accumulate(partials.begin(), partials.end(), 0.0) / static_cast<double>(partials.size()) +
+                          *std::min_element(partials.begin(), partials.end()));
+    }
+    if (per_group.empty()) continue;
+    out[static_cast<std::size_t>(j)] = std::accumulate(per_group.begin(), per_group.end(), 0.0) / static_cast<double>(per_group.size()) +
+                                       *std::max_element(per_group.begin(), per_group.end());
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("likelihoods: equal §7.2.1's definition on random training sets with repeated, partial and missing labels") {
+  Rng rng(17);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int styles = 1 + static_cast<int>(rng.below(6)), functions = 1 + static_cast<int>(rng.below(6));
+    const int n = 1 + static_cast<int>(rng.below(30));
+    std::vector<ShapeLabel> training;
+    for (int t = 0; t < n; ++t) {
+      // Mostly complete labels, some repeated; a few with one side unknown (ignored by §7.2.1).
+      ShapeLabel l{static_cast<int>(rng.below(static_cast<std::uint64_t>(styles))),
+                   static_cast<int>(rng.below(static_cast<std::uint64_t>(functions)))};
+      if (rng.uniform() < 0.1) (rng.uniform() < 0.5 ? l.style : l.function) = kUnknownLabel;
+      training.push_back(l);
+    }
+    Eigen::MatrixXd rows(4, n);
+    for (Eigen::Index i = 0; i < rows.size(); ++i) rows.data()[i] = trial % 4 == 0 ? std::floor(rng.uniform(0, 4)) : rng.uniform(0, 10);  // ties too
+    auto batch = label_likelihoods_per_row(rows, training, styles, functions);
+    REQUIRE(batch.ok());
+    REQUIRE(batch->size() == 4);
+    std::vector<ShapeLabel> swapped;
+    for (const ShapeLabel& l : training) swapped.push_back({l.function, l.style});
+    for (Eigen::Index r = 0; r < rows.rows(); ++r) {
+      const Eigen::VectorXd d = rows.row(r).transpose();
+      auto one = label_likelihoods(d, training, styles, functions);
+      REQUIRE(one.ok());
+      const Likelihoods& l = (*batch)[static_cast<std::size_t>(r)];
+      CHECK(l.style == one->style);  // the batch form is the single form, exactly
+      CHECK(l.function == one->function);
+      CHECK(l.style_determined == one->style_determined);
+      const std::vector<double> style = style_likelihood_by_definition(d, training, styles, functions);
+      const std::vector<double> function = style_likelihood_by_definition(d, swapped, functions, styles);
+      for (int j = 0; j < styles && !l.style_by_neighbour; ++j) {
+        CHECK(l.style_determined[static_cast<std::size_t>(j)] == !std::isnan(style[static_cast<std::size_t>(j)]));
+        if (!std::isnan(style[static_cast<std::size_t>(j)])) CHECK(l.style(j) == doctest::Approx(style[static_cast<std::size_t>(j)]).epsilon(1e-12));
+      }
+      for (int j = 0; j < functions && !l.function_by_neighbour; ++j) {
+        CHECK(l.function_determined[static_cast<std::size_t>(j)] == !std::isnan(function[static_cast<std::size_t>(j)]));
+        if (!std::isnan(function[static_cast<std::size_t>(j)])) {
+          CHECK(l.function(j) == doctest::Approx(function[static_cast<std::size_t>(j)]).epsilon(1e-12));
+        }
+      }
+    }
+  }
+  CHECK(label_likelihoods_per_row(Eigen::MatrixXd::Zero(2, 3), std::vector<ShapeLabel>(2, {0, 0}), 1, 1).status().code() ==
+        ErrorCode::kInvalidArgument);
+  Eigen::MatrixXd bad = Eigen::MatrixXd::Ones(2, 2);
+  bad(1, 0) = std::nan("");
+  CHECK(label_likelihoods_per_row(bad, std::vector<ShapeLabel>(2, {0, 0}), 1, 1).status().code() == ErrorCode::kInvalidArgument);
+}
+
+TEST_CASE("sorting: multi-step labels, costs and added order do not depend on the thread count") {
+  Rng rng(23);
+  int looped = 0;  // trials where the loop added shapes (others stop at the first step)
+  for (int trial = 0; trial < 6; ++trial) {
+    const int styles = 4 + trial % 3, functions = 3 + trial % 2;
+    Eigen::MatrixXd d = diagonal_property_metric(styles, functions, rng);
+    for (Eigen::Index a = 0; a < d.rows(); ++a) {  // noise, so that single-step makes mistakes to repair
+      for (Eigen::Index b = 0; b < a; ++b) d(a, b) = d(b, a) = d(a, b) + rng.uniform(0, 0.6);
+    }
+    const std::vector<ShapeLabel> known = one_style_one_function(grid_labels(styles, functions), trial % styles, 0);
+    auto one = sort_shapes(d, known, styles, functions, {.multistep = true, .threads = 1});
+    REQUIRE(one.ok());
+    looped += one->steps > 1;
+    for (unsigned threads : {2u, 3u, 0u}) {
+      CAPTURE(threads);
+      auto many = sort_shapes(d, known, styles, functions, {.multistep = true, .threads = threads});
+      REQUIRE(many.ok());
+      CHECK(many->labels == one->labels);
+      CHECK(many->cost == one->cost);
+      CHECK(many->added == one->added);
+    }
+  }
+  CHECK(looped >= 4);
+}

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <vector>
@@ -129,6 +130,12 @@ int chess_session(const std::filesystem::path& dir) {
   for (Eigen::Index a = 0; a < kept->member_distances.rows(); ++a) {
     for (Eigen::Index b = 0; b < a; ++b) known += std::isfinite(kept->member_distances(a, b));
   }
+  double warm_multistep_ms = std::numeric_limits<double>::infinity();  // the same decision again, best of 5
+  for (int r = 0; r < 5; ++r) {
+    const auto w = Clock::now();
+    (void)group_decision_lines(*kept, *shared, {.sort = true, .multistep = true, .threads = 2});
+    warm_multistep_ms = std::min(warm_multistep_ms, ms_since(w));
+  }
   kept->member_distances.resize(0, 0);  // multi-step again, every pair computed at the decision
   auto t = Clock::now();
   (void)group_decision_lines(*kept, *shared, {.sort = true, .multistep = true, .threads = 2});
@@ -140,11 +147,11 @@ int chess_session(const std::filesystem::path& dir) {
   }
   const double pairs_ms = ms_since(t);
   std::printf("chess group of %zu scans against a %zu-shape model: group_sort %.2f ms after the last scan result (single-step); "
-              "one scan's processing %.0f ms (mean) — ratio %.5f; multi-step %.1f ms with %d of %zu pair distances computed by the "
-              "workers as results came in, %.1f ms computing them all at the decision (all %zu alone: %.1f ms on one thread); "
+              "one scan's processing %.0f ms (mean) — ratio %.5f; multi-step %.1f ms (again: %.1f ms, best of 5) with %d of %zu pair "
+              "distances computed by the workers as results came in, %.1f ms computing them all at the decision (all %zu alone: %.1f ms on one thread); "
               "labels right %d of %zu (functions %d)\n",
               queries.size(), shared->size(), decision_ms, processing_ms / static_cast<double>(queries.size()),
-              decision_ms / (processing_ms / static_cast<double>(queries.size())), multistep_ms, known,
+              decision_ms / (processing_ms / static_cast<double>(queries.size())), multistep_ms, warm_multistep_ms, known,
               kept->members.size() * (kept->members.size() - 1) / 2, cold_multistep_ms, kept->members.size() * (kept->members.size() - 1) / 2,
               pairs_ms, right, queries.size(), function_right);
   std::filesystem::remove(journal_path);

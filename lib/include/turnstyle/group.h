@@ -28,7 +28,7 @@ struct GroupSortOptions {
   std::string style;
   std::vector<int> unavailable_functions = {};///< functions no member can have (a patient's missing teeth)
   SortOptions sort = {};                   ///< multistep, weights (`unavailable` is filled from the above)
-  unsigned threads = 1;                    ///< multi-step: the distances between the members
+  unsigned threads = 1;                    ///< multi-step: the distances between the members and the loop (sets sort.threads)
   /// Multi-step: D_f between the members already known (members × members, NaN where not;
   /// empty: none) — a session computes them as the scans come in; the rest are computed here.
   Eigen::MatrixXd member_distances = {};

@@ -2,6 +2,10 @@
 #pragma once
 #include <cstddef>
 #include <functional>
+#include <memory>
+#include <thread>
+#include <vector>
+
 #include "turnstyle/status.h"
 
 namespace turnstyle {
@@ -10,10 +14,34 @@ namespace turnstyle {
 /// and at least 1.
 unsigned worker_count(unsigned threads, std::size_t tasks);
 
-/// Runs body(i) for i in [0, count) on worker_count(threads, count) threads (the caller's
-/// included), tasks handed out in order. Returns the error of the lowest failing index (with
-/// the index as context), or OK; a thrown exception becomes kInternal. All tasks run even
-/// when one fails, so the result does not depend on scheduling.
+/// Threads kept across many rounds of small tasks (the steps of a loop), so that a round
+/// costs a wake-up instead of thread starts. run() is the same contract as parallel_for; a
+/// pool serves one caller at a time (run is not reentrant or thread-safe).
+class WorkerPool {
+ public:
+  /// worker_count(threads, ∞) workers in all, the caller of run() included. When the system
+  /// refuses a thread, the pool works with the ones it has (at least the caller).
+  explicit WorkerPool(unsigned threads);
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  /// Workers in all, the caller included.
+  unsigned size() const { return static_cast<unsigned>(helpers_.size()) + 1; }
+
+  /// Runs body(i) for i in [0, count), tasks handed out in order. Returns the error of the
+  /// lowest failing index (with the index as context), or OK; a thrown exception becomes
+  /// kInternal. All tasks run even when one fails, so the result does not depend on
+  /// scheduling.
+  Status run(std::size_t count, const std::function<Status(std::size_t)>& body);
+
+ private:
+  struct Round;
+  std::unique_ptr<Round> round_;
+  std::vector<std::thread> helpers_;
+};
+
+/// One round of a pool of worker_count(threads, count) workers (the caller's included).
 Status parallel_for(std::size_t count, unsigned threads, const std::function<Status(std::size_t)>& body);
 
 }  // namespace turnstyle

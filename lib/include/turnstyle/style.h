@@ -48,6 +48,12 @@ inline const char* label_source(bool by_neighbour) { return by_neighbour ? "near
 Result<Likelihoods> label_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& distances, std::span<const ShapeLabel> training,
                                       int styles, int functions);
 
+/// label_likelihoods of every query at once: row q of `distances` is query q's distances to
+/// the training shapes. Equal to calling label_likelihoods per row; the training set's
+/// grouping by label is built once.
+Result<std::vector<Likelihoods>> label_likelihoods_per_row(const Eigen::Ref<const Eigen::MatrixXd>& distances,
+                                                           std::span<const ShapeLabel> training, int styles, int functions);
+
 /// Minimum-cost assignment of rows to distinct columns (any rectangular shape; when rows >
 /// columns some rows stay unassigned). Shortest augmenting paths with dual potentials
 /// (Jonker–Volgenant / Hungarian), O(min² · max). Costs must be finite.
@@ -62,6 +68,9 @@ struct SortOptions {
   double style_weight = 1.0;  ///< cost = −(function_weight · l_f + style_weight · l_s)
   double function_weight = 1.0;
   int max_steps = 1 << 20;    ///< multi-step bound (each step adds one shape)
+  /// Multi-step: threads for the inverse problems of one step (0 = all cores); the result
+  /// does not depend on it.
+  unsigned threads = 1;
   /// Labels no query may get although no training shape carries them (a patient's missing
   /// teeth: the crowns scanned cannot be of those types).
   std::vector<ShapeLabel> unavailable = {};
