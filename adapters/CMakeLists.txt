@@ -29,5 +29,18 @@ target_compile_definitions(turnstyle_io PRIVATE
 # tinygltf's implementation is third-party code: our warning flags do not apply to it.
 set_source_files_properties(src/tinygltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
 
-install(TARGETS turnstyle_io EXPORT turnstyleTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# turnstyle::store — the shape library in SQLite (Debian libsqlite3-dev), apart from turnstyle::io
+# so that a host that reads meshes does not link a database.
+find_package(SQLite3 REQUIRED)
+add_library(turnstyle_store STATIC src/sqlite_library.cpp)
+add_library(turnstyle::store ALIAS turnstyle_store)
+set_target_properties(turnstyle_store PROPERTIES EXPORT_NAME store)
+target_include_directories(turnstyle_store PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(turnstyle_store
+  PUBLIC turnstyle SQLite::SQLite3
+  PRIVATE $<BUILD_INTERFACE:turnstyle_flags> $<BUILD_INTERFACE:turnstyle_fuzz_coverage>)
+
+install(TARGETS turnstyle_io turnstyle_store EXPORT turnstyleTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/turnstyle DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -10,9 +10,11 @@ add_library(turnstyle STATIC
   src/face_classes.cpp
   src/group.cpp
   src/laplacian.cpp
+  src/library.cpp
   src/local_shape.cpp
   src/mesh.cpp
   src/neighborhood.cpp
+  src/feature_blob.cpp
   src/model.cpp
   src/normalize.cpp
   src/ordering.cpp

@@ -7,6 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git python3
   libeigen3-dev libspectra-dev libdraco-dev libtinygltf-dev nlohmann-json3-dev
   libusb-1.0-0-dev doctest-dev
+  libsqlite3-dev                   # the shape library store (adapters/src/sqlite_library.cpp)
   umockdev libumockdev-dev         # the libusb transport tested against an emulated scanner
   clang libclang-rt-14-dev   # libFuzzer and the sanitizer runtimes for the fuzz build
   g++-aarch64-linux-gnu qemu-user  # the core's aarch64 cross-build, tested under qemu

@@ -63,6 +63,12 @@ Result<std::uint32_t> ByteReader::u32(const char* what) {
   return v;
 }
 
+Result<bool> ByteReader::flag(const char* what) {
+  TS_ASSIGN_OR_RETURN(std::uint32_t v, u32(what));
+  if (v > 1) return Status(ErrorCode::kParseError, context_ + ": bad flag for " + what);
+  return v == 1;
+}
+
 Result<std::uint64_t> ByteReader::u64(const char* what) {
   TS_RETURN_IF_ERROR(need(8, what));
   std::uint64_t v = 0;

@@ -1,5 +1,7 @@
 #include "turnstyle/model.h"
 
+#include "turnstyle/feature_blob.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -221,63 +223,13 @@ namespace {
 
 constexpr char kModelMagic[5] = "TSMD";
 
-void write_features(ByteWriter& w, const ShapeFeatures& f) {
-  w.u32(f.outline ? 1 : 0);
-  if (f.outline) w.matrix(*f.outline);
-  w.f64(f.symmetry_score);
-  w.u32(f.descriptors ? 1 : 0);
-  if (f.descriptors) {
-    w.matrix(f.descriptors->first);
-    w.matrix(f.descriptors->second);
-  }
-  w.u32(f.shape_dna ? 1 : 0);
-  if (f.shape_dna) w.vector(*f.shape_dna);
-}
-
-Result<bool> read_flag(ByteReader& r, const char* what) {
-  TS_ASSIGN_OR_RETURN(std::uint32_t v, r.u32(what));
-  if (v > 1) return Status(ErrorCode::kParseError, std::string("model: bad flag for ") + what);
-  return v == 1;
-}
-
-Result<ShapeFeatures> read_features(ByteReader& r, const FeatureOptions& o) {
-  ShapeFeatures f;
-  TS_ASSIGN_OR_RETURN(bool has_outline, read_flag(r, "outline flag"));
-  if (has_outline) {
-    TS_ASSIGN_OR_RETURN(Eigen::MatrixXd curve, r.matrix("outline", 2 * 65536));
-    f.outline = std::move(curve);
-  }
-  TS_ASSIGN_OR_RETURN(f.symmetry_score, r.f64("symmetry score"));
-  TS_ASSIGN_OR_RETURN(bool has_descriptors, read_flag(r, "descriptor flag"));
-  if (has_descriptors) {
-    DescriptorSet set;
-    set.bins = o.descriptor_bins;
-    TS_ASSIGN_OR_RETURN(set.first, r.matrix("descriptor histograms", kDescriptorCount * 4096));
-    TS_ASSIGN_OR_RETURN(set.second, r.matrix("descriptor histograms", kDescriptorCount * 4096));
-    if (set.first.rows() != kDescriptorCount || set.first.cols() != o.descriptor_bins || set.second.rows() != set.first.rows() ||
-        set.second.cols() != set.first.cols()) {
-      return Status(ErrorCode::kParseError, "model: descriptor histograms of the wrong shape");
-    }
-    f.descriptors = std::move(set);
-  }
-  TS_ASSIGN_OR_RETURN(bool has_dna, read_flag(r, "ShapeDNA flag"));
-  if (has_dna) {
-    TS_ASSIGN_OR_RETURN(Eigen::VectorXd dna, r.vector("ShapeDNA", 4096));
-    f.shape_dna = std::move(dna);
-  }
-  return f;
-}
-
 }  // namespace
 
 std::vector<std::uint8_t> serialize(const Model& m) {
   ByteWriter w;
   w.magic(kModelMagic);
   w.u32(Model::kVersion);
-  const FeatureOptions& f = m.features;
-  w.u32(f.outline), w.u32(f.descriptors), w.u32(f.spectral);
-  w.i32(f.outline_samples), w.i32(f.ctiw_resolution), w.i32(f.shape_dna_count);
-  w.i32(f.descriptor_base_points), w.i32(f.descriptor_bins), w.u64(f.seed);
+  write_feature_options(w, m.features);
   w.u32(static_cast<std::uint32_t>(m.metric_set));
   for (const std::vector<std::string>* names : {&m.style_names, &m.function_names}) {
     w.u32(static_cast<std::uint32_t>(names->size()));
@@ -287,7 +239,7 @@ std::vector<std::uint8_t> serialize(const Model& m) {
   for (std::size_t i = 0; i < m.size(); ++i) {
     w.string(m.paths[i]);
     w.i32(m.labels[i].style), w.i32(m.labels[i].function);
-    write_features(w, m.shapes[i]);
+    write_shape_features(w, m.shapes[i]);
   }
   w.matrix(m.descriptor_error);
   w.u32(m.weights.consistency_defined);
@@ -310,20 +262,8 @@ Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limit
   }
   TS_RETURN_IF_ERROR(r.verify_crc());
   Model m;
-  FeatureOptions& f = m.features;
-  TS_ASSIGN_OR_RETURN(f.outline, read_flag(r, "outline option"));
-  TS_ASSIGN_OR_RETURN(f.descriptors, read_flag(r, "descriptor option"));
-  TS_ASSIGN_OR_RETURN(f.spectral, read_flag(r, "spectral option"));
-  TS_ASSIGN_OR_RETURN(f.outline_samples, r.i32("outline samples"));
-  TS_ASSIGN_OR_RETURN(f.ctiw_resolution, r.i32("CTIW resolution"));
-  TS_ASSIGN_OR_RETURN(f.shape_dna_count, r.i32("ShapeDNA count"));
-  TS_ASSIGN_OR_RETURN(f.descriptor_base_points, r.i32("base points"));
-  TS_ASSIGN_OR_RETURN(f.descriptor_bins, r.i32("bins"));
-  TS_ASSIGN_OR_RETURN(f.seed, r.u64("seed"));
-  if (f.outline_samples < 2 || f.outline_samples > 65536 || f.ctiw_resolution < 0 || f.ctiw_resolution > 64 || f.shape_dna_count < 1 ||
-      f.shape_dna_count > 4096 || f.descriptor_base_points < 1 || f.descriptor_bins < 2 || f.descriptor_bins > 4096) {
-    return Status(ErrorCode::kParseError, "model: feature options out of range");
-  }
+  TS_ASSIGN_OR_RETURN(m.features, read_feature_options(r));
+  const FeatureOptions& f = m.features;
   TS_ASSIGN_OR_RETURN(std::uint32_t set, r.u32("metric set"));
   if (set > static_cast<std::uint32_t>(MetricSet::kAll)) return Status(ErrorCode::kParseError, "model: unknown metric set");
   m.metric_set = static_cast<MetricSet>(set);
@@ -347,15 +287,16 @@ Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limit
         l.function >= static_cast<int>(m.function_names.size())) {
       return Status(ErrorCode::kParseError, "model: shape " + std::to_string(i) + " has a label outside the label space");
     }
-    TS_ASSIGN_OR_RETURN(ShapeFeatures features, read_features(r, f));
-    TS_RETURN_IF_ERROR(check_features(features, m.metric_set, f, "model shape " + std::to_string(i)));
+    auto features = read_shape_features(r, f);
+    if (!features.ok()) return features.status().with_context("model shape " + std::to_string(i));
+    TS_RETURN_IF_ERROR(check_features(*features, m.metric_set, f, "model shape " + std::to_string(i)));
     m.paths.push_back(std::move(path));
     m.labels.push_back(l);
-    m.shapes.push_back(std::move(features));
+    m.shapes.push_back(std::move(*features));
   }
   const std::size_t metrics = m.metric_names.size();
   TS_ASSIGN_OR_RETURN(m.descriptor_error, r.matrix("measurement error", kDescriptorCount * 4096));
-  TS_ASSIGN_OR_RETURN(m.weights.consistency_defined, read_flag(r, "consistency flag"));
+  TS_ASSIGN_OR_RETURN(m.weights.consistency_defined, r.flag("consistency flag"));
   TS_ASSIGN_OR_RETURN(m.weights.tcf, r.vector("TCF", metrics));
   TS_ASSIGN_OR_RETURN(m.weights.sigma, r.vector("sigma", metrics));
   TS_ASSIGN_OR_RETURN(m.weights.weight, r.vector("weights", metrics));

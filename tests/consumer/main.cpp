@@ -1,9 +1,12 @@
 // Uses the installed library the way a host application would: synthesize, encode, decode,
-// validate. Exits non-zero if anything is off.
+// validate; and a shape library file (turnstyle::store). Exits non-zero if anything is off.
 #include <cstdio>
+#include <filesystem>
+#include <string>
 
 #include "turnstyle/io/gltf.h"
 #include "turnstyle/io/mesh_io.h"
+#include "turnstyle/io/sqlite_library.h"
 #include "turnstyle/synthetic.h"
 #include "turnstyle/validate.h"
 #include "turnstyle/version.h"
@@ -19,5 +22,15 @@ int main() {
   const auto report = turnstyle::validate_mesh(back->mesh);
   std::printf("turnstyle %s: torus through Draco GLB, %lld faces, genus %lld\n", turnstyle::version_string(),
               static_cast<long long>(report.num_faces), static_cast<long long>(report.components.at(0).genus));
-  return report.components.at(0).genus == 1 ? 0 : 1;
+  if (report.components.at(0).genus != 1) return 1;
+  const std::filesystem::path db = std::filesystem::temp_directory_path() / ("turnstyle_consumer_" + std::to_string(report.num_faces) + ".db");
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db.string() + suffix);
+  auto library = turnstyle::io::SqliteLibrary::open(db, turnstyle::io::LibraryAccess::kCreate);
+  if (!library.ok()) return std::fprintf(stderr, "%s\n", library.status().to_string().c_str()), 1;
+  auto summary = turnstyle::summarize(**library);
+  if (!summary.ok() || summary->shapes != 0) return 1;
+  std::printf("an empty shape library at %s\n", db.string().c_str());
+  library->reset();
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db.string() + suffix);
+  return 0;
 }

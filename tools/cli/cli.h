@@ -97,6 +97,7 @@ int cmd_record(const std::vector<std::string>& args);
 int cmd_classify(const std::vector<std::string>& args);
 int cmd_sort(const std::vector<std::string>& args);
 int cmd_replace(const std::vector<std::string>& args);
+int cmd_library(const std::vector<std::string>& args);
 
 /// The exit code of serve, record and replay when the session ran but not every scan came
 /// through (a scan failed to decode, process or transfer, or processing did not finish).

@@ -55,6 +55,23 @@ constexpr Usage kUsages[] = {
         every shape's outline curve and 3D descriptors, all dissimilarities and
         the consistency weights (TCF), stored as a model file
 )"},
+    {"train", R"(  train --library DB -o MODEL [--descriptors outline|3d|all] [--spectral]
+        the same from a library's labelled shapes computed with those options
+        (no feature is computed again)
+)"},
+    {"library", R"(  library add DB MANIFEST|JOURNAL... [--descriptors outline|3d|all] [--spectral] [--threads N]
+        features of every input (a manifest's files, a journal's scans) on all
+        cores into the SQLite library DB (created if missing), each stored as it
+        is done; inputs stored already (same bytes, same options) are skipped, so
+        a killed run resumes; an input that fails is reported and the rest go on
+        (exit 1 if any failed)
+  library info DB [--json]
+        shapes by style, function and feature options
+  library remove DB SOURCE...
+        removes the shapes of a source (a file, or JOURNAL#SCAN_ID)
+  library export DB MANIFEST
+        a manifest of the library's files and labels
+)"},
     {"classify", R"(  classify --model MODEL MESH... [--json]
         independent style and function labels with their likelihoods
 )"},
@@ -186,6 +203,7 @@ int main(int argc, char** argv) {
     if (command == "classify") return turnstyle::cli::cmd_classify(rest);
     if (command == "sort") return turnstyle::cli::cmd_sort(rest);
     if (command == "replace") return turnstyle::cli::cmd_replace(rest);
+    if (command == "library") return turnstyle::cli::cmd_library(rest);
     if (command == "experiment") return turnstyle::cli::cmd_experiment(rest);
     if (command == "replay") return turnstyle::cli::cmd_replay(rest);
     if (command == "serve") return turnstyle::cli::cmd_serve(rest);

@@ -1,35 +1,52 @@
 // `turnstyle train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--threads N]
-// [--quiet] [--json]`: every shape's features, all dissimilarities, TCF weights (§7.3.1).
+// [--quiet] [--json]`: every shape's features, all dissimilarities, TCF weights (§7.3.1);
+// `train --library DB -o MODEL ...` the same from a library's stored features.
 #include <algorithm>
 #include <cmath>
 #include <iostream>
 
 #include "cli.h"
 #include "turnstyle/io/mesh_io.h"
+#include "turnstyle/io/sqlite_library.h"
+#include "turnstyle/library.h"
 
 namespace turnstyle::cli {
 
+namespace {
+
+/// The training shapes: a manifest's files with their features computed, or a library's
+/// labelled shapes computed with `options`.
+Result<std::vector<TrainingShape>> training_set(const Args& args, const FeatureOptions& options, unsigned threads) {
+  if (auto library = args.value("--library")) {
+    TS_ASSIGN_OR_RETURN(std::unique_ptr<io::SqliteLibrary> store, io::SqliteLibrary::open(*library, io::LibraryAccess::kReadOnly));
+    return training_shapes(*store, options);
+  }
+  TS_ASSIGN_OR_RETURN(std::vector<io::ManifestEntry> entries, io::read_manifest(args.positional[0]));
+  TS_ASSIGN_OR_RETURN(std::vector<ShapeFeatures> features, manifest_features(entries, options, threads, args.has("--quiet")));
+  std::vector<TrainingShape> shapes;
+  for (std::size_t i = 0; i < entries.size(); ++i) shapes.push_back({entries[i].path, entries[i].style, entries[i].function, std::move(features[i])});
+  return shapes;
+}
+
+}  // namespace
+
 int cmd_train(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"-o", "--descriptors", "--threads"}, {"--spectral", "--quiet", "--json"});
+  auto args = parse_args(argv, {"-o", "--descriptors", "--threads", "--library"}, {"--spectral", "--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
-  if (args->positional.size() != 1 || !args->value("-o")) return usage_error("train needs MANIFEST and -o MODEL");
+  if (args->positional.size() != (args->value("--library") ? 0u : 1u) || !args->value("-o")) {
+    return usage_error("train needs MANIFEST (or --library DB) and -o MODEL");
+  }
   auto set = parse_metric_set(args->value("--descriptors").value_or("all"));
   if (!set.ok()) return fail(set.status());
   auto threads = threads_flag(*args);
   if (!threads.ok()) return fail(threads.status());
-  auto entries = io::read_manifest(args->positional[0]);
-  if (!entries.ok()) return fail(entries.status());
   FeatureOptions options;
   options.outline = *set != MetricSet::kDescriptors;
   options.descriptors = *set != MetricSet::kOutline;
   options.spectral = args->has("--spectral");
-  auto features = manifest_features(*entries, options, *threads, args->has("--quiet"));
-  if (!features.ok()) return fail(features.status());
-  std::vector<TrainingShape> shapes;
-  for (std::size_t i = 0; i < entries->size(); ++i) {
-    const io::ManifestEntry& e = (*entries)[i];
-    shapes.push_back({e.path, e.style, e.function, std::move((*features)[i])});
-  }
+  auto training = training_set(*args, options, *threads);
+  if (!training.ok()) return fail(training.status());
+  std::vector<TrainingShape> shapes = std::move(*training);
   auto model = train_model(std::move(shapes), options, {.metrics = *set, .threads = *threads});
   if (!model.ok()) return fail(model.status());
   const std::vector<std::uint8_t> bytes = serialize(*model);

@@ -45,6 +45,8 @@ class ByteReader {
   Result<std::uint8_t> u8(const char* what);
   Result<std::uint32_t> u32(const char* what);
   Result<std::uint64_t> u64(const char* what);
+  /// A u32 that must be 0 or 1 (kParseError otherwise).
+  Result<bool> flag(const char* what);
   /// The next `count` bytes, borrowed (checked against what remains first).
   Result<std::span<const std::uint8_t>> raw(const char* what, std::size_t count);
   Result<double> f64(const char* what);

@@ -1,0 +1,51 @@
+// The library store in SQLite (docs/library.md): one file, WAL journal, every shape added in
+// its own transaction and synced before add() returns, a schema version checked (and
+// migrated) on open, an integrity check on open, and clear errors for a file that is not a
+// library — which is then left untouched.
+#pragma once
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "turnstyle/library.h"
+#include "turnstyle/status.h"
+
+struct sqlite3;
+
+namespace turnstyle::io {
+
+/// Schema version this build writes (PRAGMA user_version).
+inline constexpr int kLibrarySchemaVersion = 1;
+/// PRAGMA application_id of a turnstyle library: "TSLB".
+inline constexpr int kLibraryApplicationId = 0x54534C42;
+
+enum class LibraryAccess {
+  kReadOnly,   ///< the file must be a library
+  kReadWrite,  ///< the file must be a library
+  kCreate,     ///< a library, or a missing or empty file made into one
+};
+
+class SqliteLibrary final : public LibraryStore {
+ public:
+  /// Opens a library. kNotFound: no such file (unless kCreate); kUnsupported: not an SQLite
+  /// file, another application's database, or a newer schema; kCorrupted: damaged (the
+  /// integrity check failed). Nothing is written to a file that is refused.
+  static Result<std::unique_ptr<SqliteLibrary>> open(const std::filesystem::path& path, LibraryAccess access);
+  ~SqliteLibrary() override;
+  SqliteLibrary(const SqliteLibrary&) = delete;
+  SqliteLibrary& operator=(const SqliteLibrary&) = delete;
+
+  Result<std::int64_t> find(const std::string& sha256, const FeatureOptions& options) const override;
+  Result<std::int64_t> add(const LibraryShape& shape) override;
+  Result<std::size_t> remove_source(const std::string& source) override;
+  Status for_each(const std::function<Status(const LibraryShape&)>& visit) const override;
+
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  SqliteLibrary(sqlite3* db, std::filesystem::path path) : db_(db), path_(std::move(path)) {}
+  sqlite3* db_;
+  std::filesystem::path path_;
+};
+
+}  // namespace turnstyle::io

@@ -1,0 +1,240 @@
+#include "turnstyle/io/sqlite_library.h"
+
+#include <sqlite3.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <system_error>
+
+#include "turnstyle/feature_blob.h"
+#include "turnstyle/version.h"
+
+namespace turnstyle::io {
+namespace {
+
+/// An error from the database, named by what was being done.
+Status db_error(sqlite3* db, int rc, const std::string& what) {
+  const int primary = rc & 0xff;
+  const ErrorCode code = primary == SQLITE_CORRUPT || primary == SQLITE_NOTADB ? ErrorCode::kCorrupted
+                         : primary == SQLITE_FULL || primary == SQLITE_IOERR || primary == SQLITE_CANTOPEN || primary == SQLITE_READONLY ||
+                                 primary == SQLITE_BUSY || primary == SQLITE_LOCKED
+                             ? ErrorCode::kIoError
+                             : ErrorCode::kInternal;
+  return Status(code, "library: " + what + ": " + (db != nullptr ? sqlite3_errmsg(db) : sqlite3_errstr(rc)));
+}
+
+/// A prepared statement, finalized on scope exit.
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql) : db_(db) { rc_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr); }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+  Status prepared(const std::string& what) const { return rc_ == SQLITE_OK ? Status() : db_error(db_, rc_, what); }
+  void text(int i, const std::string& s) { sqlite3_bind_text(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT); }
+  void blob(int i, const std::vector<std::uint8_t>& b) { sqlite3_bind_blob(stmt_, i, b.data(), static_cast<int>(b.size()), SQLITE_TRANSIENT); }
+  int step() { return sqlite3_step(stmt_); }
+  std::int64_t integer(int c) const { return sqlite3_column_int64(stmt_, c); }
+  std::string column_text(int c) const {
+    const auto* p = sqlite3_column_text(stmt_, c);
+    return p == nullptr ? std::string() : std::string(reinterpret_cast<const char*>(p), static_cast<std::size_t>(sqlite3_column_bytes(stmt_, c)));
+  }
+  std::span<const std::uint8_t> column_blob(int c) const {
+    const auto* p = static_cast<const std::uint8_t*>(sqlite3_column_blob(stmt_, c));
+    return {p, p == nullptr ? 0 : static_cast<std::size_t>(sqlite3_column_bytes(stmt_, c))};
+  }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+  int rc_;
+};
+
+Status exec(sqlite3* db, const char* sql, const std::string& what) {
+  char* message = nullptr;
+  const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &message);
+  if (rc == SQLITE_OK) return Status();
+  Status s = db_error(db, rc, what);
+  sqlite3_free(message);
+  return s;
+}
+
+Result<std::int64_t> pragma_integer(sqlite3* db, const char* sql, const std::string& what) {
+  Statement st(db, sql);
+  TS_RETURN_IF_ERROR(st.prepared(what));
+  const int rc = st.step();
+  if (rc != SQLITE_ROW) return db_error(db, rc, what);
+  return st.integer(0);
+}
+
+constexpr const char* kSchemaV1 =
+    "CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);"
+    "CREATE TABLE shapes("
+    "  id INTEGER PRIMARY KEY AUTOINCREMENT,"
+    "  source TEXT NOT NULL,"
+    "  sha256 TEXT NOT NULL,"
+    "  style TEXT NOT NULL,"
+    "  function TEXT NOT NULL,"
+    "  options TEXT NOT NULL,"          // feature_options_key of the blob's options
+    "  library_version TEXT NOT NULL,"  // turnstyle version that computed the features
+    "  features BLOB NOT NULL,"         // serialize_features (TSFB)
+    "  UNIQUE(sha256, options));"
+    "CREATE INDEX shapes_source ON shapes(source);";
+
+/// True when the file holds something that is not an SQLite database (its first 16 bytes are
+/// not the SQLite header); an empty or missing file is not foreign.
+Result<bool> foreign_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return false;
+  if (!std::filesystem::is_regular_file(path, ec)) return Status(ErrorCode::kInvalidArgument, "library: " + path.string() + " is not a file");
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) return Status(ErrorCode::kIoError, "library: " + path.string() + ": " + ec.message());
+  if (size == 0) return false;
+  std::ifstream in(path, std::ios::binary);
+  std::array<char, 16> header{};
+  in.read(header.data(), header.size());
+  if (!in) return true;
+  static constexpr char kHeader[16] = {'S', 'Q', 'L', 'i', 't', 'e', ' ', 'f', 'o', 'r', 'm', 'a', 't', ' ', '3', '\0'};
+  return !std::equal(header.begin(), header.end(), kHeader);
+}
+
+}  // namespace
+
+Result<std::unique_ptr<SqliteLibrary>> SqliteLibrary::open(const std::filesystem::path& path, LibraryAccess access) {
+  const std::string name = path.string();
+  std::error_code ec;
+  const bool exists = std::filesystem::exists(path, ec);
+  if (!exists && access != LibraryAccess::kCreate) return Status(ErrorCode::kNotFound, "library: no such file: " + name);
+  TS_ASSIGN_OR_RETURN(bool foreign, foreign_file(path));
+  if (foreign) return Status(ErrorCode::kUnsupported, "library: " + name + " is not an SQLite database (left as it is)");
+  const int flags = (access == LibraryAccess::kReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE) |
+                    (access == LibraryAccess::kCreate ? SQLITE_OPEN_CREATE : 0) | SQLITE_OPEN_NOMUTEX;
+  sqlite3* raw = nullptr;
+  const int rc = sqlite3_open_v2(name.c_str(), &raw, flags, nullptr);
+  std::unique_ptr<SqliteLibrary> lib(new SqliteLibrary(raw, path));
+  if (rc != SQLITE_OK) return db_error(raw, rc, "opening " + name);
+  sqlite3_busy_timeout(raw, 10000);
+  sqlite3_extended_result_codes(raw, 1);
+  // Ownership first: nothing may be written to another application's database.
+  TS_ASSIGN_OR_RETURN(std::int64_t app, pragma_integer(raw, "PRAGMA application_id", "reading the application id of " + name));
+  TS_ASSIGN_OR_RETURN(std::int64_t version, pragma_integer(raw, "PRAGMA user_version", "reading the schema version of " + name));
+  TS_ASSIGN_OR_RETURN(std::int64_t objects, pragma_integer(raw, "SELECT count(*) FROM sqlite_schema", "reading the schema of " + name));
+  const bool fresh = app == 0 && version == 0 && objects == 0;
+  if (fresh && access != LibraryAccess::kCreate) return Status(ErrorCode::kUnsupported, "library: " + name + " is an empty database, not a library");
+  if (!fresh && app != kLibraryApplicationId) {
+    return Status(ErrorCode::kUnsupported, "library: " + name + " is another application's SQLite database (application_id " +
+                                               std::to_string(app) + "; left as it is)");
+  }
+  if (version > kLibrarySchemaVersion) {
+    return Status(ErrorCode::kUnsupported, "library: " + name + " has schema version " + std::to_string(version) + ", newer than this build's " +
+                                               std::to_string(kLibrarySchemaVersion));
+  }
+  if (!fresh && version < 1) return Status(ErrorCode::kCorrupted, "library: " + name + " has no schema version");
+  if (!fresh) {
+    // quick_check: every page and index readable and consistent (O(file size)).
+    Statement check(raw, "PRAGMA quick_check");
+    TS_RETURN_IF_ERROR(check.prepared("checking " + name));
+    const int step = check.step();
+    if (step != SQLITE_ROW) return db_error(raw, step, "checking " + name);
+    const std::string verdict = check.column_text(0);
+    if (verdict != "ok") return Status(ErrorCode::kCorrupted, "library: " + name + " is damaged: " + verdict);
+  }
+  if (access == LibraryAccess::kReadOnly) return lib;
+  TS_RETURN_IF_ERROR(exec(raw, "PRAGMA journal_mode=WAL", "switching " + name + " to WAL"));
+  TS_RETURN_IF_ERROR(exec(raw, "PRAGMA synchronous=FULL", "setting synchronous"));
+  if (fresh) {
+    // Schema migrations go here, one step per version, each in its own transaction.
+    const std::string create = std::string("BEGIN IMMEDIATE;") + kSchemaV1 + "INSERT INTO meta VALUES('created_by', 'turnstyle " +
+                               version_string() + "');PRAGMA application_id=" + std::to_string(kLibraryApplicationId) +
+                               ";PRAGMA user_version=" + std::to_string(kLibrarySchemaVersion) + ";COMMIT;";
+    if (Status s = exec(raw, create.c_str(), "creating the library schema in " + name); !s.ok()) {
+      (void)exec(raw, "ROLLBACK", "rolling back");
+      return s;
+    }
+  }
+  return lib;
+}
+
+SqliteLibrary::~SqliteLibrary() { sqlite3_close_v2(db_); }
+
+Result<std::int64_t> SqliteLibrary::find(const std::string& sha256, const FeatureOptions& options) const {
+  Statement st(db_, "SELECT id FROM shapes WHERE sha256 = ?1 AND options = ?2");
+  TS_RETURN_IF_ERROR(st.prepared("looking up a shape"));
+  st.text(1, sha256);
+  st.text(2, feature_options_key(options));
+  const int rc = st.step();
+  if (rc == SQLITE_ROW) return st.integer(0);
+  if (rc == SQLITE_DONE) return std::int64_t{0};
+  return db_error(db_, rc, "looking up a shape");
+}
+
+Result<std::int64_t> SqliteLibrary::add(const LibraryShape& shape) {
+  TS_RETURN_IF_ERROR(check_library_shape(shape));
+  Statement st(db_,
+               "INSERT INTO shapes(source, sha256, style, function, options, library_version, features) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+  TS_RETURN_IF_ERROR(st.prepared("adding " + shape.source));
+  st.text(1, shape.source);
+  st.text(2, shape.sha256);
+  st.text(3, shape.style);
+  st.text(4, shape.function);
+  st.text(5, feature_options_key(shape.options));
+  st.text(6, version_string());
+  st.blob(7, serialize_features(shape.features, shape.options));
+  const int rc = st.step();  // one statement: its own transaction, synced (synchronous=FULL)
+  if ((rc & 0xff) == SQLITE_CONSTRAINT) {
+    return Status(ErrorCode::kInvalidArgument, "library: " + shape.source + " is stored already (same input and feature options)");
+  }
+  if (rc != SQLITE_DONE) return db_error(db_, rc, "adding " + shape.source);
+  return static_cast<std::int64_t>(sqlite3_last_insert_rowid(db_));
+}
+
+Result<std::size_t> SqliteLibrary::remove_source(const std::string& source) {
+  Statement st(db_, "DELETE FROM shapes WHERE source = ?1");
+  TS_RETURN_IF_ERROR(st.prepared("removing " + source));
+  st.text(1, source);
+  const int rc = st.step();
+  if (rc != SQLITE_DONE) return db_error(db_, rc, "removing " + source);
+  return static_cast<std::size_t>(sqlite3_changes(db_));
+}
+
+Status SqliteLibrary::for_each(const std::function<Status(const LibraryShape&)>& visit) const {
+  // One read transaction, so that the visit sees one state of the library.
+  TS_RETURN_IF_ERROR(exec(db_, "BEGIN", "reading the library"));
+  Status result;
+  {
+    Statement st(db_, "SELECT id, source, sha256, style, function, options, features FROM shapes ORDER BY id");
+    result = st.prepared("reading the library");
+    while (result.ok()) {
+      const int rc = st.step();
+      if (rc == SQLITE_DONE) break;
+      if (rc != SQLITE_ROW) {
+        result = db_error(db_, rc, "reading the library");
+        break;
+      }
+      LibraryShape s;
+      s.id = st.integer(0);
+      s.source = st.column_text(1);
+      s.sha256 = st.column_text(2);
+      s.style = st.column_text(3);
+      s.function = st.column_text(4);
+      auto blob = deserialize_features(st.column_blob(6));
+      if (!blob.ok()) {
+        result = Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source + "): " + blob.status().message());
+        break;
+      }
+      if (feature_options_key(blob->options) != st.column_text(5)) {
+        result = Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source +
+                                                   "): its features' options differ from the options recorded beside them");
+        break;
+      }
+      s.options = blob->options;
+      s.features = std::move(blob->features);
+      result = visit(s);
+    }
+  }
+  (void)exec(db_, "COMMIT", "ending the read");
+  return result;
+}
+
+}  // namespace turnstyle::io

@@ -1,0 +1,80 @@
+#include "turnstyle/library.h"
+
+#include <algorithm>
+
+#include "turnstyle/feature_blob.h"
+
+namespace turnstyle {
+
+Status check_library_shape(const LibraryShape& s) {
+  if (s.source.empty()) return Status(ErrorCode::kInvalidArgument, "library shape: empty source");
+  const bool hex = s.sha256.size() == 64 && std::all_of(s.sha256.begin(), s.sha256.end(), [](char c) {
+                     return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f');
+                   });
+  if (!hex) return Status(ErrorCode::kInvalidArgument, "library shape " + s.source + ": sha256 is not 64 lowercase hex digits");
+  for (const std::string* text : {&s.source, &s.style, &s.function}) {
+    if (std::any_of(text->begin(), text->end(), [](char c) { return static_cast<unsigned char>(c) < 0x20; })) {
+      return Status(ErrorCode::kInvalidArgument, "library shape " + s.source + ": control character in a source or label");
+    }
+  }
+  return Status();
+}
+
+Result<LibrarySummary> summarize(const LibraryStore& store) {
+  LibrarySummary out;
+  TS_RETURN_IF_ERROR(store.for_each([&](const LibraryShape& s) {
+    ++out.shapes;
+    ++out.by_style[s.style];
+    ++out.by_function[s.function];
+    ++out.by_options[feature_options_key(s.options)];
+    return Status();
+  }));
+  return out;
+}
+
+Result<std::vector<TrainingShape>> training_shapes(const LibraryStore& store, const FeatureOptions& options) {
+  const std::string key = feature_options_key(options);
+  std::vector<TrainingShape> out;
+  TS_RETURN_IF_ERROR(store.for_each([&](const LibraryShape& s) {
+    if (!s.style.empty() && !s.function.empty() && feature_options_key(s.options) == key) {
+      out.push_back({s.source, s.style, s.function, s.features});
+    }
+    return Status();
+  }));
+  if (out.empty()) {
+    return Status(ErrorCode::kInvalidArgument, "library: no shape with both labels computed with " + key);
+  }
+  return out;
+}
+
+Result<std::int64_t> MemoryLibrary::find(const std::string& sha256, const FeatureOptions& options) const {
+  const std::string key = feature_options_key(options);
+  for (const LibraryShape& s : shapes_) {
+    if (s.sha256 == sha256 && feature_options_key(s.options) == key) return s.id;
+  }
+  return std::int64_t{0};
+}
+
+Result<std::int64_t> MemoryLibrary::add(const LibraryShape& shape) {
+  TS_RETURN_IF_ERROR(check_library_shape(shape));
+  TS_ASSIGN_OR_RETURN(std::int64_t existing, find(shape.sha256, shape.options));
+  if (existing != 0) {
+    return Status(ErrorCode::kInvalidArgument, "library: " + shape.source + " is stored already (shape " + std::to_string(existing) + ")");
+  }
+  shapes_.push_back(shape);
+  shapes_.back().id = next_id_++;
+  return shapes_.back().id;
+}
+
+Result<std::size_t> MemoryLibrary::remove_source(const std::string& source) {
+  const auto before = shapes_.size();
+  std::erase_if(shapes_, [&](const LibraryShape& s) { return s.source == source; });
+  return before - shapes_.size();
+}
+
+Status MemoryLibrary::for_each(const std::function<Status(const LibraryShape&)>& visit) const {
+  for (const LibraryShape& s : shapes_) TS_RETURN_IF_ERROR(visit(s));
+  return Status();
+}
+
+}  // namespace turnstyle

@@ -1,0 +1,145 @@
+// The SQLite library store (adapters/src/sqlite_library.cpp): the store contract, persistence
+// across opens, and refusals — foreign files left byte for byte as they were, another
+// application's database, a newer schema, a damaged file or blob, a missing or empty file.
+#include <sqlite3.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include <doctest/doctest.h>
+
+#include "support/library_contract.h"
+#include "support/temp_path.h"
+#include "turnstyle/io/sqlite_library.h"
+
+using namespace turnstyle;
+using io::LibraryAccess;
+using io::SqliteLibrary;
+
+namespace {
+
+std::string file_bytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+/// Runs SQL on a database file directly (not through the store).
+void raw_sql(const std::filesystem::path& p, const std::string& sql) {
+  sqlite3* db = nullptr;
+  REQUIRE(sqlite3_open(p.string().c_str(), &db) == SQLITE_OK);
+  char* error = nullptr;
+  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error);
+  const std::string message = error != nullptr ? error : "";
+  sqlite3_free(error);
+  sqlite3_close(db);
+  REQUIRE_MESSAGE(rc == SQLITE_OK, message);
+}
+
+void remove_library(const std::filesystem::path& p) {
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(p.string() + suffix);
+}
+
+}  // namespace
+
+TEST_CASE("sqlite library: the store contract, and everything there after reopening") {
+  const auto path = test::temp_path("library_contract", ".db");
+  remove_library(path);
+  {
+    auto store = SqliteLibrary::open(path, LibraryAccess::kCreate);
+    REQUIRE_MESSAGE(store.ok(), store.status().to_string());
+    test::check_library_contract(**store);
+  }
+  auto reopened = SqliteLibrary::open(path, LibraryAccess::kReadOnly);
+  REQUIRE_MESSAGE(reopened.ok(), reopened.status().to_string());
+  auto summary = summarize(**reopened);
+  REQUIRE(summary.ok());
+  CHECK(summary->shapes == 4);
+  LibraryShape s{0, "x.glb", test::fake_sha256(77), "s", "f", {}, test::synthetic_features(77, {})};
+  CHECK_FALSE((*reopened)->add(s).ok());  // read-only
+  auto writable = SqliteLibrary::open(path, LibraryAccess::kReadWrite);
+  REQUIRE(writable.ok());
+  CHECK((*writable)->add(s).ok());
+  remove_library(path);
+}
+
+TEST_CASE("sqlite library: foreign, other, newer, empty and missing files are refused and left as they were") {
+  const auto path = test::temp_path("library_refusals", ".db");
+  remove_library(path);
+  CHECK(SqliteLibrary::open(path, LibraryAccess::kReadOnly).status().code() == ErrorCode::kNotFound);
+  CHECK(SqliteLibrary::open(path, LibraryAccess::kReadWrite).status().code() == ErrorCode::kNotFound);
+  CHECK_FALSE(std::filesystem::exists(path));
+  // Not an SQLite file: a manifest, a short file, a file that starts like a journal.
+  for (const std::string& text : {std::string("path,style,function\na.glb,s,f\n"), std::string("SQLite"), std::string("TSJR\1\0\0\0", 8)}) {
+    std::ofstream(path, std::ios::binary) << text;
+    for (LibraryAccess access : {LibraryAccess::kReadOnly, LibraryAccess::kReadWrite, LibraryAccess::kCreate}) {
+      const auto r = SqliteLibrary::open(path, access);
+      CHECK(r.status().code() == ErrorCode::kUnsupported);
+      CHECK(r.status().message().find("not an SQLite database") != std::string::npos);
+    }
+    CHECK(file_bytes(path) == text);
+  }
+  // Another application's database.
+  std::filesystem::remove(path);
+  raw_sql(path, "PRAGMA application_id=7; CREATE TABLE t(x); INSERT INTO t VALUES(1);");
+  const std::string theirs = file_bytes(path);
+  for (LibraryAccess access : {LibraryAccess::kReadOnly, LibraryAccess::kReadWrite, LibraryAccess::kCreate}) {
+    const auto r = SqliteLibrary::open(path, access);
+    CHECK(r.status().code() == ErrorCode::kUnsupported);
+    CHECK(r.status().message().find("another application") != std::string::npos);
+  }
+  CHECK(file_bytes(path) == theirs);
+  CHECK_FALSE(std::filesystem::exists(path.string() + "-wal"));
+  // An empty file: not a library to read, a new library to create.
+  remove_library(path);
+  std::ofstream(path).close();
+  CHECK(SqliteLibrary::open(path, LibraryAccess::kReadOnly).status().code() == ErrorCode::kUnsupported);
+  REQUIRE(SqliteLibrary::open(path, LibraryAccess::kCreate).ok());
+  REQUIRE(SqliteLibrary::open(path, LibraryAccess::kReadOnly).ok());
+  // A newer schema.
+  raw_sql(path, "PRAGMA user_version=99;");
+  const auto newer = SqliteLibrary::open(path, LibraryAccess::kReadWrite);
+  CHECK(newer.status().code() == ErrorCode::kUnsupported);
+  CHECK(newer.status().message().find("newer") != std::string::npos);
+  remove_library(path);
+}
+
+TEST_CASE("sqlite library: damage is reported, never a crash or a partial answer") {
+  const auto path = test::temp_path("library_damage", ".db");
+  remove_library(path);
+  {
+    auto store = SqliteLibrary::open(path, LibraryAccess::kCreate);
+    REQUIRE(store.ok());
+    for (int i = 0; i < 40; ++i) {
+      REQUIRE((*store)->add({0, "s" + std::to_string(i), test::fake_sha256(i), "a", "b", {}, test::synthetic_features(static_cast<std::uint64_t>(i), {})}).ok());
+    }
+  }
+  raw_sql(path, "PRAGMA wal_checkpoint(TRUNCATE);");
+  // A damaged feature blob: the visit stops there and names the shape.
+  raw_sql(path, "UPDATE shapes SET features = substr(features, 1, 100) WHERE id = 7;");
+  {
+    auto store = SqliteLibrary::open(path, LibraryAccess::kReadOnly);
+    REQUIRE(store.ok());
+    int visited = 0;
+    const Status s = (*store)->for_each([&](const LibraryShape&) { return ++visited, Status(); });
+    CHECK(s.code() == ErrorCode::kCorrupted);
+    CHECK(s.message().find("shape 7 (s6)") != std::string::npos);
+    CHECK(visited == 6);
+    CHECK(summarize(**store).status().code() == ErrorCode::kCorrupted);
+  }
+  // Pages overwritten in the middle of the file: refused on open or on reading, with an error.
+  raw_sql(path, "PRAGMA wal_checkpoint(TRUNCATE);");
+  std::string bytes = file_bytes(path);
+  REQUIRE(bytes.size() > 3 * 4096);
+  for (std::size_t i = 4096 + 100; i < bytes.size() - 100; i += 997) bytes[i] = static_cast<char>(bytes[i] ^ 0x5a);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  auto damaged = SqliteLibrary::open(path, LibraryAccess::kReadOnly);
+  if (damaged.ok()) {
+    CHECK_FALSE(summarize(**damaged).ok());
+  } else {
+    CHECK((damaged.status().code() == ErrorCode::kCorrupted || damaged.status().code() == ErrorCode::kUnsupported));
+  }
+  remove_library(path);
+}

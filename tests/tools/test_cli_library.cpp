@@ -1,0 +1,152 @@
+// `turnstyle library` end to end (issue 21): add from manifests and journals, skip what is
+// stored, resume after a kill, report a failing input and go on, info / remove / export, and
+// `train --library` giving the model `train MANIFEST` gives.
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/run_cli.h"
+#include "turnstyle/io/model_file.h"
+
+namespace fs = std::filesystem;
+using namespace turnstyle;
+
+namespace {
+
+using test::Run;
+using test::run;
+using test::run_shell;
+
+const std::string kCli = TURNSTYLE_CLI_PATH;
+
+nlohmann::json json_of(const Run& r) {
+  INFO(r.out);
+  REQUIRE(!r.out.empty());
+  return nlohmann::json::parse(r.out);
+}
+
+std::string file_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+/// A fresh folder with 3 synthetic chess sets (15 Draco GLB pieces and manifest.csv).
+fs::path chess_folder(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("turnstyle_cli_library_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  REQUIRE(run("synth chess -o " + d.string() + " --sets 3 --seed 5").code == 0);
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("library: add skips what is stored, and train --library gives train MANIFEST's model") {
+  const fs::path d = chess_folder("train");
+  const std::string db = (d / "lib.db").string(), manifest = (d / "manifest.csv").string();
+  const nlohmann::json first = json_of(run("library add " + db + " " + manifest + " --descriptors outline --threads 2 --quiet --json"));
+  CHECK(first["added"] == 15);
+  CHECK(first["skipped"] == 0);
+  CHECK(first["failed"].empty());
+  const nlohmann::json again = json_of(run("library add " + db + " " + manifest + " --descriptors outline --quiet --json"));
+  CHECK(again["added"] == 0);
+  CHECK(again["skipped"] == 15);
+  // Other feature options are other shapes.
+  const nlohmann::json other = json_of(run("library add " + db + " " + manifest + " --descriptors 3d --threads 2 --quiet --json"));
+  CHECK(other["added"] == 15);
+  const nlohmann::json info = json_of(run("library info " + db + " --json"));
+  CHECK(info["shapes"] == 30);
+  CHECK(info["styles"]["set02"] == 10);
+  CHECK(info["functions"]["queen"] == 6);
+  CHECK(info["options"].size() == 2);
+  // The model from the library equals the model from the manifest (paths aside: the library
+  // records absolute ones).
+  const std::string from_library = (d / "library.model").string(), from_manifest = (d / "manifest.model").string();
+  REQUIRE(run("train --library " + db + " -o " + from_library + " --descriptors outline --quiet").code == 0);
+  REQUIRE(run("train " + manifest + " -o " + from_manifest + " --descriptors outline --quiet").code == 0);
+  auto a = turnstyle::io::read_model_file(from_library);
+  auto b = turnstyle::io::read_model_file(from_manifest);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  CHECK(a->labels == b->labels);
+  CHECK(a->style_names == b->style_names);
+  CHECK(a->combined == b->combined);
+  CHECK(a->weights.weight == b->weights.weight);
+  CHECK(fs::path(a->paths[3]).filename() == fs::path(b->paths[3]).filename());
+  CHECK(fs::path(a->paths[3]).is_absolute());
+  // A library without shapes of the asked options cannot train.
+  CHECK(run("train --library " + db + " -o " + from_library + " --descriptors all --quiet").code != 0);
+  // Export: a manifest of the files, in order, that trains the same model again.
+  const fs::path exported = d / "exported.csv";
+  REQUIRE(run("library export " + db + " " + exported.string()).code == 0);
+  const std::string text = file_text(exported);
+  CHECK(text.rfind("path,style,function\n", 0) == 0);
+  CHECK(std::count(text.begin(), text.end(), '\n') == 31);
+  fs::remove_all(d);
+}
+
+TEST_CASE("library: a failing input is reported and the rest stored, a killed run resumes, remove and foreign files") {
+  const fs::path d = chess_folder("faults");
+  const std::string db = (d / "lib.db").string();
+  // One piece truncated: refused with its name, the other 14 stored, exit 1.
+  const std::string broken = file_text(d / "set02_rook.glb");
+  std::ofstream(d / "set02_rook.glb", std::ios::binary | std::ios::trunc) << broken.substr(0, broken.size() / 3);
+  Run partial = run("library add " + db + " " + (d / "manifest.csv").string() + " --descriptors outline --threads 2 --quiet --json");
+  CHECK(partial.code == 1);
+  const nlohmann::json p = json_of(partial);
+  CHECK(p["added"] == 14);
+  REQUIRE(p["failed"].size() == 1);
+  CHECK(p["failed"][0]["source"].get<std::string>().find("set02_rook.glb") != std::string::npos);
+  // Repaired, the next run adds only it.
+  std::ofstream(d / "set02_rook.glb", std::ios::binary | std::ios::trunc) << broken;
+  const nlohmann::json fixed = json_of(run("library add " + db + " " + (d / "manifest.csv").string() + " --descriptors outline --quiet --json"));
+  CHECK(fixed["added"] == 1);
+  CHECK(fixed["skipped"] == 14);
+  // Killed (SIGKILL) while adding to a second library: what was stored stays, the rerun adds
+  // the rest, and the file is intact.
+  const std::string db2 = (d / "killed.db").string();
+  run_shell("( " + kCli + " library add " + db2 + " " + (d / "manifest.csv").string() +
+            " --descriptors 3d --threads 2 --quiet & pid=$!; sleep 2; kill -9 $pid; wait $pid ) >/dev/null");
+  const nlohmann::json resumed = json_of(run("library add " + db2 + " " + (d / "manifest.csv").string() + " --descriptors 3d --threads 2 --quiet --json"));
+  MESSAGE("stored before the kill: ", resumed["skipped"]);
+  CHECK(resumed["added"].get<int>() + resumed["skipped"].get<int>() == 15);
+  CHECK(json_of(run("library info " + db2 + " --json"))["shapes"] == 15);
+  // Remove by file (resolved to the source stored) and by an unknown source.
+  CHECK(run("library remove " + db + " " + (d / "set01_king.glb").string()).code == 0);
+  CHECK(json_of(run("library info " + db + " --json"))["shapes"] == 14);
+  CHECK(run("library remove " + db + " /nowhere/x.glb").code == 1);
+  // A file that is not a library is refused and left as it was.
+  const std::string manifest_text = file_text(d / "manifest.csv");
+  CHECK(run("library add " + (d / "manifest.csv").string() + " " + (d / "manifest.csv").string()).code != 0);
+  CHECK(run("library info " + (d / "manifest.csv").string()).code != 0);
+  CHECK(file_text(d / "manifest.csv") == manifest_text);
+  CHECK(run("library info " + (d / "missing.db").string()).code != 0);
+  CHECK_FALSE(fs::exists(d / "missing.db"));
+  fs::remove_all(d);
+}
+
+TEST_CASE("library: scans of a recorded session are added with their journal and scan id") {
+  const fs::path d = chess_folder("journal");
+  const fs::path journal = d / "session.journal";
+  REQUIRE(run("serve --simulate " + (d / "set01_pawn.glb").string() + " " + (d / "set03_queen.glb").string() + " --journal " + journal.string()).code == 0);
+  const std::string db = (d / "lib.db").string();
+  const nlohmann::json added = json_of(run("library add " + db + " " + journal.string() + " --descriptors outline --quiet --json"));
+  CHECK(added["added"] == 2);
+  CHECK(json_of(run("library info " + db + " --json"))["styles"][""] == 2);  // scans carry no labels
+  // The same scans again (a second journal of the same meshes) are the same inputs.
+  const fs::path second = d / "second.journal";
+  REQUIRE(run("serve --simulate " + (d / "set01_pawn.glb").string() + " --journal " + second.string()).code == 0);
+  CHECK(json_of(run("library add " + db + " " + second.string() + " --descriptors outline --quiet --json"))["skipped"] == 1);
+  // Export lists files only.
+  const Run exported = run("library export " + db + " " + (d / "out.csv").string());
+  CHECK(exported.code == 0);
+  CHECK(exported.out.find("0 shapes (2 scans of journals left out") != std::string::npos);
+  CHECK(run("library remove " + db + " " + fs::weakly_canonical(journal).string() + "#1").code == 0);
+  CHECK(json_of(run("library info " + db + " --json"))["shapes"] == 1);
+  fs::remove_all(d);
+}

@@ -1,0 +1,256 @@
+// `turnstyle library add|info|remove|export` — the shape library in SQLite (issue 21), and
+// `train --library DB` (train.cpp) from it.
+//   library add DB INPUT... [--descriptors outline|3d|all] [--spectral] [--threads N] [--quiet] [--json]
+//   library info DB [--json]
+//   library remove DB SOURCE...
+//   library export DB MANIFEST
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <optional>
+
+#include "cli.h"
+#include "turnstyle/bridge/journal.h"
+#include "turnstyle/checksum.h"
+#include "turnstyle/feature_blob.h"
+#include "turnstyle/io/mesh_io.h"
+#include "turnstyle/io/sqlite_library.h"
+#include "turnstyle/limits.h"
+#include "turnstyle/parallel.h"
+
+namespace turnstyle::cli {
+namespace {
+
+/// One input shape of `library add`: a manifest row (a file) or a journal's scan (a payload).
+struct Input {
+  std::string source;  ///< what the library records: the file's absolute path, or JOURNAL#scan_id
+  std::filesystem::path file;
+  std::vector<std::uint8_t> payload;
+  std::string style, function;
+};
+
+std::string hex(const std::array<std::uint8_t, 32>& digest) {
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string out;
+  for (std::uint8_t b : digest) out += kDigits[b >> 4], out += kDigits[b & 15];
+  return out;
+}
+
+std::string absolute_source(const std::filesystem::path& p) {
+  std::error_code ec;
+  const std::filesystem::path a = std::filesystem::weakly_canonical(std::filesystem::absolute(p, ec), ec);
+  return ec ? p.string() : a.string();
+}
+
+/// The inputs of one argument: a manifest (.csv) or a journal.
+Result<std::vector<Input>> inputs_of(const std::string& arg) {
+  std::vector<Input> out;
+  if (std::filesystem::path(arg).extension() == ".csv") {
+    TS_ASSIGN_OR_RETURN(std::vector<io::ManifestEntry> entries, io::read_manifest(arg));
+    for (io::ManifestEntry& e : entries) out.push_back({absolute_source(e.file), e.file, {}, e.style, e.function});
+    return out;
+  }
+  auto journal = bridge::read_journal(arg);
+  if (!journal.ok()) return journal.status().with_context(arg + " (neither a manifest .csv nor a journal)");
+  for (const std::string& p : journal->problems) std::cerr << "turnstyle: " << arg << ": " << p << '\n';
+  const std::string name = absolute_source(arg);
+  for (bridge::JournalRecord& r : journal->records) out.push_back({name + "#" + std::to_string(r.scan_id), {}, std::move(r.payload), "", ""});
+  return out;
+}
+
+int library_add(const Args& args) {
+  if (args.positional.size() < 2) return usage_error("library add needs DB and at least one MANIFEST or JOURNAL");
+  auto set = parse_metric_set(args.value("--descriptors").value_or("all"));
+  if (!set.ok()) return fail(set.status());
+  auto threads = threads_flag(args);
+  if (!threads.ok()) return fail(threads.status());
+  std::vector<Input> inputs;
+  for (std::size_t i = 1; i < args.positional.size(); ++i) {
+    auto more = inputs_of(args.positional[i]);
+    if (!more.ok()) return fail(more.status());
+    for (Input& in : *more) inputs.push_back(std::move(in));
+  }
+  auto store = io::SqliteLibrary::open(args.positional[0], io::LibraryAccess::kCreate);
+  if (!store.ok()) return fail(store.status());
+  FeatureOptions options;
+  options.outline = *set != MetricSet::kDescriptors;
+  options.descriptors = *set != MetricSet::kOutline;
+  options.spectral = args.has("--spectral");
+  FeatureOptions per_shape = options;
+  per_shape.threads = 1;  // parallel over inputs instead
+  const Processor processor(per_shape);
+  const bool quiet = args.has("--quiet");
+
+  // Each input on a worker: hash, skip when stored, features. Results are stored in input
+  // order (ids follow the inputs, as a manifest's order does in a model), each in its own
+  // transaction as soon as every earlier input is done; at most a few wait (tasks are handed
+  // out in order). The store is used by one thread at a time. A failing input is reported and
+  // the others go on.
+  struct Done {
+    Result<std::optional<LibraryShape>> shape = Status(ErrorCode::kInternal, "not computed");  ///< nullopt: stored already
+  };
+  std::mutex store_mutex;
+  std::map<std::size_t, Done> waiting;
+  std::size_t next_to_store = 0, added = 0, skipped = 0;
+  std::vector<std::pair<std::string, std::string>> failed;  // source, error
+  Progress progress("library add", inputs.size(), quiet);
+  const Limits limits;
+  auto store_ready = [&] {  // under store_mutex
+    for (auto it = waiting.find(next_to_store); it != waiting.end(); it = waiting.find(++next_to_store)) {
+      const Result<std::optional<LibraryShape>>& r = it->second.shape;
+      Status s = r.status();
+      bool stored = false;
+      if (s.ok() && r->has_value()) {
+        auto id = (*store)->find((*r)->sha256, options);  // the same input twice in this run
+        if (!id.ok()) {
+          s = id.status();
+        } else if (*id == 0) {
+          s = (*store)->add(**r).status();
+          stored = s.ok();
+        }
+      }
+      if (!s.ok()) {
+        failed.emplace_back(inputs[next_to_store].source, s.to_string());
+      } else {
+        ++(stored ? added : skipped);
+      }
+      waiting.erase(it);
+    }
+  };
+  (void)parallel_for(inputs.size(), *threads, [&](std::size_t i) -> Status {
+    Input& in = inputs[i];
+    auto compute = [&]() -> Result<std::optional<LibraryShape>> {
+      std::vector<std::uint8_t> bytes;
+      if (!in.file.empty()) {
+        TS_ASSIGN_OR_RETURN(bytes, io::read_file_bytes(in.file, limits.max_input_bytes));
+      }
+      const std::string sha = hex(sha256(in.file.empty() ? in.payload : bytes));
+      {
+        std::lock_guard<std::mutex> lock(store_mutex);
+        TS_ASSIGN_OR_RETURN(std::int64_t id, (*store)->find(sha, options));
+        if (id != 0) return std::optional<LibraryShape>();
+      }
+      auto mesh = in.file.empty() ? io::decode_mesh(in.payload) : io::decode_mesh(bytes, io::format_from_extension(in.file.string()));
+      if (!mesh.ok()) return mesh.status();
+      TS_ASSIGN_OR_RETURN(ShapeFeatures features, processor.features(mesh->mesh));
+      return std::optional<LibraryShape>(LibraryShape{0, in.source, sha, in.style, in.function, options, std::move(features)});
+    };
+    Done done{compute()};
+    in.payload = {};
+    {
+      std::lock_guard<std::mutex> lock(store_mutex);
+      waiting.emplace(i, std::move(done));
+      store_ready();
+    }
+    progress.tick();
+    return Status();
+  });
+  progress.done();
+  for (const auto& [source, error] : failed) std::cerr << "turnstyle: " << source << ": " << error << '\n';
+  if (args.has("--json")) {
+    nlohmann::json errors = nlohmann::json::array();
+    for (const auto& [source, error] : failed) errors.push_back({{"source", source}, {"error", error}});
+    print_json({{"version", 1}, {"library", args.positional[0]}, {"inputs", inputs.size()}, {"added", added}, {"skipped", skipped},
+                {"failed", errors}, {"options", feature_options_key(options)}});
+  } else {
+    std::cout << args.positional[0] << ": " << added << " added, " << skipped << " already stored, " << failed.size() << " failed of "
+              << inputs.size() << " inputs\n";
+  }
+  return failed.empty() ? 0 : 1;
+}
+
+int library_info(const Args& args) {
+  if (args.positional.size() != 2) return usage_error("library info needs DB");
+  auto store = io::SqliteLibrary::open(args.positional[1], io::LibraryAccess::kReadOnly);
+  if (!store.ok()) return fail(store.status());
+  auto summary = summarize(**store);
+  if (!summary.ok()) return fail(summary.status());
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(args.positional[1], ec);
+  if (args.has("--json")) {
+    print_json({{"version", 1},
+                {"library", args.positional[1]},
+                {"schema", io::kLibrarySchemaVersion},
+                {"bytes", ec ? 0 : bytes},
+                {"shapes", summary->shapes},
+                {"styles", summary->by_style},
+                {"functions", summary->by_function},
+                {"options", summary->by_options}});
+    return 0;
+  }
+  std::cout << args.positional[1] << ": " << summary->shapes << " shapes, schema " << io::kLibrarySchemaVersion << ", "
+            << (ec ? 0 : bytes) << " bytes\n";
+  auto line = [](const char* title, const std::map<std::string, std::size_t>& counts) {
+    std::cout << "  " << title << ":";
+    for (const auto& [name, n] : counts) std::cout << ' ' << (name.empty() ? "(unknown)" : name) << ' ' << n;
+    std::cout << '\n';
+  };
+  line("styles", summary->by_style);
+  line("functions", summary->by_function);
+  for (const auto& [key, n] : summary->by_options) std::cout << "  feature options " << key << ": " << n << " shapes\n";
+  return 0;
+}
+
+int library_remove(const Args& args) {
+  if (args.positional.size() < 3) return usage_error("library remove needs DB and at least one SOURCE");
+  auto store = io::SqliteLibrary::open(args.positional[1], io::LibraryAccess::kReadWrite);
+  if (!store.ok()) return fail(store.status());
+  int rc = 0;
+  for (std::size_t i = 2; i < args.positional.size(); ++i) {
+    // A source as stored, or a path to a file that resolves to one.
+    std::string source = args.positional[i];
+    if (source.find('#') == std::string::npos && std::filesystem::exists(source)) source = absolute_source(source);
+    auto removed = (*store)->remove_source(source);
+    if (!removed.ok()) return fail(removed.status());
+    std::cout << source << ": " << *removed << " removed\n";
+    if (*removed == 0) rc = 1;
+  }
+  if (rc != 0) std::cerr << "turnstyle: some sources matched no stored shape\n";
+  return rc;
+}
+
+int library_export(const Args& args) {
+  if (args.positional.size() != 3) return usage_error("library export needs DB and MANIFEST");
+  auto store = io::SqliteLibrary::open(args.positional[1], io::LibraryAccess::kReadOnly);
+  if (!store.ok()) return fail(store.status());
+  std::vector<io::ManifestEntry> entries;
+  std::size_t not_files = 0;
+  const Status s = (*store)->for_each([&](const LibraryShape& shape) {
+    if (shape.source.find('#') != std::string::npos && !std::filesystem::exists(shape.source)) {
+      ++not_files;  // a journal's scan: no file to list
+      return Status();
+    }
+    entries.push_back({shape.source, shape.source, shape.style, shape.function, 0});
+    return Status();
+  });
+  if (!s.ok()) return fail(s);
+  const std::string text = io::format_manifest(entries);
+  if (Status w = io::write_file_bytes(args.positional[2], std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size())); !w.ok()) {
+    return fail(w);
+  }
+  std::cout << args.positional[2] << ": " << entries.size() << " shapes";
+  if (not_files > 0) std::cout << " (" << not_files << " scans of journals left out: they have no file)";
+  std::cout << '\n';
+  return 0;
+}
+
+}  // namespace
+
+int cmd_library(const std::vector<std::string>& argv) {
+  auto args = parse_args(argv, {"--descriptors", "--threads"}, {"--spectral", "--quiet", "--json"});
+  if (!args.ok()) return usage_error(args.status().message());
+  if (args->positional.empty()) return usage_error("library needs add, info, remove or export");
+  const std::string& what = args->positional[0];
+  if (what == "add") {
+    Args rest = *args;
+    rest.positional.erase(rest.positional.begin());
+    return library_add(rest);
+  }
+  if (what == "info") return library_info(*args);
+  if (what == "remove") return library_remove(*args);
+  if (what == "export") return library_export(*args);
+  return usage_error("library: unknown subcommand '" + what + "' (add, info, remove, export)");
+}
+
+}  // namespace turnstyle::cli
