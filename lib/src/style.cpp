@@ -203,7 +203,7 @@ Result<std::vector<Likelihoods>> label_likelihoods_per_row(const Eigen::Ref<cons
   Eigen::VectorXd row(distances.cols());
   SideScratch scratch;
   for (Eigen::Index r = 0; r < distances.rows(); ++r) {
-    row = distances.row(r).transpose();
+    if (distances.cols() > 0) row = distances.row(r).transpose();  // (no row block of an empty matrix's null data)
     out.push_back(query_likelihoods(row, training, style_side, function_side, scratch));
   }
   return out;
