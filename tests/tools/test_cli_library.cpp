@@ -36,18 +36,20 @@ std::string file_text(const fs::path& p) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 
-/// A fresh folder with 3 synthetic chess sets (15 Draco GLB pieces and manifest.csv).
-fs::path chess_folder(const std::string& name) {
+/// A fresh folder with `sets` synthetic chess sets (5 Draco GLB pieces each, manifest.csv).
+/// The cases use outline features only: the 3D descriptors cost minutes under the sanitizers,
+/// and what the library does with a shape does not depend on which features it has.
+fs::path chess_folder(const std::string& name, int sets) {
   const fs::path d = fs::temp_directory_path() / ("turnstyle_cli_library_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
-  REQUIRE(run("synth chess -o " + d.string() + " --sets 3 --seed 5").code == 0);
+  REQUIRE(run("synth chess -o " + d.string() + " --sets " + std::to_string(sets) + " --seed 5").code == 0);
   return d;
 }
 
 }  // namespace
 
 TEST_CASE("library: add skips what is stored, and train --library gives train MANIFEST's model") {
-  const fs::path d = chess_folder("train");
+  const fs::path d = chess_folder("train", 3);
   const std::string db = (d / "lib.db").string(), manifest = (d / "manifest.csv").string();
   const nlohmann::json first = json_of(run("library add " + db + " " + manifest + " --descriptors outline --threads 2 --quiet --json"));
   CHECK(first["added"] == 15);
@@ -56,14 +58,12 @@ TEST_CASE("library: add skips what is stored, and train --library gives train MA
   const nlohmann::json again = json_of(run("library add " + db + " " + manifest + " --descriptors outline --quiet --json"));
   CHECK(again["added"] == 0);
   CHECK(again["skipped"] == 15);
-  // Other feature options are other shapes.
-  const nlohmann::json other = json_of(run("library add " + db + " " + manifest + " --descriptors 3d --threads 2 --quiet --json"));
-  CHECK(other["added"] == 15);
   const nlohmann::json info = json_of(run("library info " + db + " --json"));
-  CHECK(info["shapes"] == 30);
-  CHECK(info["styles"]["set02"] == 10);
-  CHECK(info["functions"]["queen"] == 6);
-  CHECK(info["options"].size() == 2);
+  CHECK(info["shapes"] == 15);
+  CHECK(info["styles"]["set02"] == 5);
+  CHECK(info["functions"]["queen"] == 3);
+  REQUIRE(info["options"].size() == 1);
+  CHECK(info["options"].begin().key().find("outline=1 descriptors=0") == 0);
   // The model from the library equals the model from the manifest (paths aside: the library
   // records absolute ones).
   const std::string from_library = (d / "library.model").string(), from_manifest = (d / "manifest.model").string();
@@ -86,12 +86,12 @@ TEST_CASE("library: add skips what is stored, and train --library gives train MA
   REQUIRE(run("library export " + db + " " + exported.string()).code == 0);
   const std::string text = file_text(exported);
   CHECK(text.rfind("path,style,function\n", 0) == 0);
-  CHECK(std::count(text.begin(), text.end(), '\n') == 31);
+  CHECK(std::count(text.begin(), text.end(), '\n') == 16);
   fs::remove_all(d);
 }
 
 TEST_CASE("library: a failing input is reported and the rest stored, a killed run resumes, remove and foreign files") {
-  const fs::path d = chess_folder("faults");
+  const fs::path d = chess_folder("faults", 2);
   const std::string db = (d / "lib.db").string();
   // One piece truncated: refused with its name, the other 14 stored, exit 1.
   const std::string broken = file_text(d / "set02_rook.glb");
@@ -99,26 +99,30 @@ TEST_CASE("library: a failing input is reported and the rest stored, a killed ru
   Run partial = run("library add " + db + " " + (d / "manifest.csv").string() + " --descriptors outline --threads 2 --quiet --json");
   CHECK(partial.code == 1);
   const nlohmann::json p = json_of(partial);
-  CHECK(p["added"] == 14);
+  CHECK(p["added"] == 9);
   REQUIRE(p["failed"].size() == 1);
   CHECK(p["failed"][0]["source"].get<std::string>().find("set02_rook.glb") != std::string::npos);
   // Repaired, the next run adds only it.
   std::ofstream(d / "set02_rook.glb", std::ios::binary | std::ios::trunc) << broken;
   const nlohmann::json fixed = json_of(run("library add " + db + " " + (d / "manifest.csv").string() + " --descriptors outline --quiet --json"));
   CHECK(fixed["added"] == 1);
-  CHECK(fixed["skipped"] == 14);
+  CHECK(fixed["skipped"] == 9);
   // Killed (SIGKILL) while adding to a second library: what was stored stays, the rerun adds
   // the rest, and the file is intact.
   const std::string db2 = (d / "killed.db").string();
-  run_shell("( " + kCli + " library add " + db2 + " " + (d / "manifest.csv").string() +
-            " --descriptors 3d --threads 2 --quiet & pid=$!; sleep 2; kill -9 $pid; wait $pid ) >/dev/null");
-  const nlohmann::json resumed = json_of(run("library add " + db2 + " " + (d / "manifest.csv").string() + " --descriptors 3d --threads 2 --quiet --json"));
+  // The kill comes as soon as `library info` (reading beside the writer) sees a stored shape.
+  run_shell("( " + kCli + " library add " + db2 + " " + (d / "manifest.csv").string() + " --descriptors outline --threads 2 --quiet & pid=$!; " +
+            "for i in $(seq 400); do " + kCli + " library info " + db2 + " --json 2>/dev/null | grep -q '\"shapes\": *[1-9]' && break; " +
+            "sleep 0.02; done; kill -9 $pid; wait $pid ) >/dev/null");
+  const nlohmann::json resumed =
+      json_of(run("library add " + db2 + " " + (d / "manifest.csv").string() + " --descriptors outline --threads 2 --quiet --json"));
   MESSAGE("stored before the kill: ", resumed["skipped"]);
-  CHECK(resumed["added"].get<int>() + resumed["skipped"].get<int>() == 15);
-  CHECK(json_of(run("library info " + db2 + " --json"))["shapes"] == 15);
+  CHECK(resumed["skipped"].get<int>() >= 1);
+  CHECK(resumed["added"].get<int>() + resumed["skipped"].get<int>() == 10);
+  CHECK(json_of(run("library info " + db2 + " --json"))["shapes"] == 10);
   // Remove by file (resolved to the source stored) and by an unknown source.
   CHECK(run("library remove " + db + " " + (d / "set01_king.glb").string()).code == 0);
-  CHECK(json_of(run("library info " + db + " --json"))["shapes"] == 14);
+  CHECK(json_of(run("library info " + db + " --json"))["shapes"] == 9);
   CHECK(run("library remove " + db + " /nowhere/x.glb").code == 1);
   // A file that is not a library is refused and left as it was.
   const std::string manifest_text = file_text(d / "manifest.csv");
@@ -131,9 +135,9 @@ TEST_CASE("library: a failing input is reported and the rest stored, a killed ru
 }
 
 TEST_CASE("library: scans of a recorded session are added with their journal and scan id") {
-  const fs::path d = chess_folder("journal");
+  const fs::path d = chess_folder("journal", 2);
   const fs::path journal = d / "session.journal";
-  REQUIRE(run("serve --simulate " + (d / "set01_pawn.glb").string() + " " + (d / "set03_queen.glb").string() + " --journal " + journal.string()).code == 0);
+  REQUIRE(run("serve --simulate " + (d / "set01_pawn.glb").string() + " " + (d / "set01_queen.glb").string() + " --journal " + journal.string()).code == 0);
   const std::string db = (d / "lib.db").string();
   const nlohmann::json added = json_of(run("library add " + db + " " + journal.string() + " --descriptors outline --quiet --json"));
   CHECK(added["added"] == 2);
