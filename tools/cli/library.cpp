@@ -131,7 +131,9 @@ int library_add(const Args& args) {
         TS_ASSIGN_OR_RETURN(std::int64_t id, (*store)->find(sha, options));
         if (id != 0) return std::optional<LibraryShape>();
       }
-      auto mesh = in.file.empty() ? io::decode_mesh(in.payload) : io::decode_mesh(bytes, io::format_from_extension(in.file.string()));
+      // A file is read as train reads it (a .gltf may use buffers beside it); its hash is of
+      // the file itself.
+      auto mesh = in.file.empty() ? io::decode_mesh(in.payload) : io::read_mesh(in.file);
       if (!mesh.ok()) return mesh.status();
       TS_ASSIGN_OR_RETURN(ShapeFeatures features, processor.features(mesh->mesh));
       return std::optional<LibraryShape>(LibraryShape{0, in.source, sha, in.style, in.function, options, std::move(features)});
