@@ -11,6 +11,7 @@ add_library(turnstyle STATIC
   src/group.cpp
   src/laplacian.cpp
   src/library.cpp
+  src/library_model.cpp
   src/local_shape.cpp
   src/mesh.cpp
   src/neighborhood.cpp

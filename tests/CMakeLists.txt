@@ -130,12 +130,19 @@ if(TARGET turnstyle_cli)
   add_test(NAME cli_info_builtin COMMAND turnstyle_cli info synth:genus2 --json)
   set_tests_properties(cli_info_builtin PROPERTIES PASS_REGULAR_EXPRESSION "\"genus\": 2")
   cli_expect_error(cli_info_missing_file 1 "not_found: '/nonexistent/file.glb' is not a readable file" info /nonexistent/file.glb)
-  cli_expect_error(cli_library_no_subcommand 2 "library needs add, info, remove or export \\(see turnstyle --help\\)" library)
-  cli_expect_error(cli_library_unknown_subcommand 2 "library: unknown subcommand 'grow' \\(add, info, remove, export\\) \\(see turnstyle --help\\)" library grow x.db)
+  cli_expect_error(cli_library_no_subcommand 2 "library needs add, learn, info, remove or export \\(see turnstyle --help\\)" library)
+  cli_expect_error(cli_library_unknown_subcommand 2 "library: unknown subcommand 'grow' \\(add, learn, info, remove, export\\) \\(see turnstyle --help\\)" library grow x.db)
   cli_expect_error(cli_library_add_no_input 2 "library add needs DB and at least one MANIFEST or JOURNAL \\(see turnstyle --help\\)" library add x.db)
   cli_expect_error(cli_library_add_bad_input 1 "io_error: /nonexistent/x.journal \\(neither a manifest .csv nor a journal\\): journal '/nonexistent/x.journal': No such file or directory"
                    library add ${CMAKE_CURRENT_BINARY_DIR}/unused.db /nonexistent/x.journal)
   cli_expect_error(cli_library_info_missing 1 "not_found: library: no such file: /nonexistent/lib.db" library info /nonexistent/lib.db)
+  cli_expect_error(cli_library_learn_missing 1 "not_found: library: no such file: /nonexistent/lib.db" library learn /nonexistent/lib.db)
+  cli_expect_error(cli_library_learn_max_pairs 2 "--max-pairs needs a count 10..1099511627776 \\(see turnstyle --help\\)"
+                   library learn x.db --max-pairs 3)
+  cli_expect_error(cli_classify_model_and_library 2 "classify needs --model MODEL or --library DB, and at least one MESH \\(see turnstyle --help\\)"
+                   classify --model m.model --library x.db a.glb)
+  cli_expect_error(cli_replace_no_model_nor_library 2 "replace needs --model MODEL or --library DB, --patient MANIFEST and --missing FUNCTION \\(see turnstyle --help\\)"
+                   replace --patient p.csv --missing king)
   cli_expect_error(cli_train_library_and_manifest 2 "train needs MANIFEST \\(or --library DB\\) and -o MODEL \\(see turnstyle --help\\)"
                    train m.csv --library x.db -o m.model)
   cli_expect_error(cli_experiment_bad_weights 2 "--weights is all or training, not 'bogus' \\(see turnstyle --help\\)"

@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -33,8 +34,10 @@ class Statement {
   Statement& operator=(const Statement&) = delete;
   Status prepared(const std::string& what) const { return rc_ == SQLITE_OK ? Status() : db_error(db_, rc_, what); }
   void text(int i, const std::string& s) { sqlite3_bind_text(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT); }
-  void blob(int i, const std::vector<std::uint8_t>& b) { sqlite3_bind_blob(stmt_, i, b.data(), static_cast<int>(b.size()), SQLITE_TRANSIENT); }
+  void blob(int i, std::span<const std::uint8_t> b) { sqlite3_bind_blob(stmt_, i, b.data(), static_cast<int>(b.size()), SQLITE_TRANSIENT); }
+  void integer_parameter(int i, std::int64_t v) { sqlite3_bind_int64(stmt_, i, v); }
   int step() { return sqlite3_step(stmt_); }
+  void reset() { sqlite3_reset(stmt_); }
   std::int64_t integer(int c) const { return sqlite3_column_int64(stmt_, c); }
   std::string column_text(int c) const {
     const auto* p = sqlite3_column_text(stmt_, c);
@@ -81,6 +84,12 @@ constexpr const char* kSchemaV1 =
     "  features BLOB NOT NULL,"         // serialize_features (TSFB)
     "  UNIQUE(sha256, options));"
     "CREATE INDEX shapes_source ON shapes(source);";
+
+/// Version 1 → 2: an index for scans by options and function (a replacement query reads the
+/// shapes of a few functions), and named blobs (what was learned from the shapes).
+constexpr const char* kMigrationV2 =
+    "CREATE INDEX shapes_function ON shapes(options, function);"
+    "CREATE TABLE blobs(name TEXT PRIMARY KEY, value BLOB NOT NULL);";
 
 /// True when the file holds something that is not an SQLite database (its first 16 bytes are
 /// not the SQLite header); an empty or missing file is not foreign.
@@ -140,19 +149,27 @@ Result<std::unique_ptr<SqliteLibrary>> SqliteLibrary::open(const std::filesystem
     const std::string verdict = check.column_text(0);
     if (verdict != "ok") return Status(ErrorCode::kCorrupted, "library: " + name + " is damaged: " + verdict);
   }
+  lib->schema_ = static_cast<int>(version);
   if (access == LibraryAccess::kReadOnly) return lib;
   TS_RETURN_IF_ERROR(exec(raw, "PRAGMA journal_mode=WAL", "switching " + name + " to WAL"));
   TS_RETURN_IF_ERROR(exec(raw, "PRAGMA synchronous=FULL", "setting synchronous"));
-  if (fresh) {
-    // Schema migrations go here, one step per version, each in its own transaction.
-    const std::string create = std::string("BEGIN IMMEDIATE;") + kSchemaV1 + "INSERT INTO meta VALUES('created_by', 'turnstyle " +
-                               version_string() + "');PRAGMA application_id=" + std::to_string(kLibraryApplicationId) +
-                               ";PRAGMA user_version=" + std::to_string(kLibrarySchemaVersion) + ";COMMIT;";
-    if (Status s = exec(raw, create.c_str(), "creating the library schema in " + name); !s.ok()) {
+  // Creation and migrations, one version step per transaction: a step is applied whole or not
+  // at all, and a file is never left between versions.
+  auto step = [&](const std::string& sql, int to, const char* what) -> Status {
+    const std::string body = "BEGIN IMMEDIATE;" + sql + "PRAGMA user_version=" + std::to_string(to) + ";COMMIT;";
+    if (Status s = exec(raw, body.c_str(), std::string(what) + " " + name); !s.ok()) {
       (void)exec(raw, "ROLLBACK", "rolling back");
       return s;
     }
+    lib->schema_ = to;
+    return Status();
+  };
+  if (fresh) {
+    TS_RETURN_IF_ERROR(step(std::string(kSchemaV1) + "INSERT INTO meta VALUES('created_by', 'turnstyle " + version_string() +
+                                "');PRAGMA application_id=" + std::to_string(kLibraryApplicationId) + ";",
+                            1, "creating the library schema in"));
   }
+  if (lib->schema_ < 2) TS_RETURN_IF_ERROR(step(kMigrationV2, 2, "migrating to schema version 2:"));
   return lib;
 }
 
@@ -170,6 +187,28 @@ Result<std::int64_t> SqliteLibrary::find(const std::string& sha256, const Featur
 }
 
 Result<std::int64_t> SqliteLibrary::add(const LibraryShape& shape) {
+  return insert(shape);  // one statement: its own transaction, synced (synchronous=FULL)
+}
+
+Result<std::vector<std::int64_t>> SqliteLibrary::add_all(std::span<const LibraryShape> shapes) {
+  TS_RETURN_IF_ERROR(exec(db_, "BEGIN IMMEDIATE", "adding shapes"));
+  std::vector<std::int64_t> ids;
+  for (const LibraryShape& shape : shapes) {
+    auto id = insert(shape);
+    if (!id.ok()) {
+      (void)exec(db_, "ROLLBACK", "rolling back");
+      return id.status();
+    }
+    ids.push_back(*id);
+  }
+  if (Status s = exec(db_, "COMMIT", "adding shapes"); !s.ok()) {
+    (void)exec(db_, "ROLLBACK", "rolling back");
+    return s;
+  }
+  return ids;
+}
+
+Result<std::int64_t> SqliteLibrary::insert(const LibraryShape& shape) {
   TS_RETURN_IF_ERROR(check_library_shape(shape));
   Statement st(db_,
                "INSERT INTO shapes(source, sha256, style, function, options, library_version, features) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7)");
@@ -181,7 +220,7 @@ Result<std::int64_t> SqliteLibrary::add(const LibraryShape& shape) {
   st.text(5, feature_options_key(shape.options));
   st.text(6, version_string());
   st.blob(7, serialize_features(shape.features, shape.options));
-  const int rc = st.step();  // one statement: its own transaction, synced (synchronous=FULL)
+  const int rc = st.step();
   if ((rc & 0xff) == SQLITE_CONSTRAINT) {
     return Status(ErrorCode::kInvalidArgument, "library: " + shape.source + " is stored already (same input and feature options)");
   }
@@ -198,43 +237,108 @@ Result<std::size_t> SqliteLibrary::remove_source(const std::string& source) {
   return static_cast<std::size_t>(sqlite3_changes(db_));
 }
 
-Status SqliteLibrary::for_each(const std::function<Status(const LibraryShape&)>& visit) const {
+namespace {
+
+/// The SELECT of a scan: the filter as bound parameters (?1 = options, ?2… = functions), the
+/// ids one at a time through `id = ?` (sorted, so the visit stays in id order).
+std::string scan_sql(const LibraryFilter& filter) {
+  std::string sql = std::string("SELECT id, source, sha256, style, function, options") + (filter.features ? ", features" : "") +
+                    " FROM shapes WHERE 1";
+  if (!filter.options.empty()) sql += " AND options = ?1";
+  if (filter.labelled) sql += " AND style <> '' AND function <> ''";
+  if (!filter.functions.empty()) {
+    sql += " AND function IN (";
+    for (std::size_t i = 0; i < filter.functions.size(); ++i) sql += (i ? ", ?" : "?") + std::to_string(i + 2);
+    sql += ")";
+  }
+  if (filter.ids) sql += " AND id = ?" + std::to_string(filter.functions.size() + 2);
+  return sql + " ORDER BY id";
+}
+
+}  // namespace
+
+Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Status(const LibraryShape&)>& visit) const {
+  std::vector<std::int64_t> ids;
+  if (filter.ids) {
+    ids = *filter.ids;
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  }
+  const int id_parameter = static_cast<int>(filter.functions.size()) + 2;
   // One read transaction, so that the visit sees one state of the library.
   TS_RETURN_IF_ERROR(exec(db_, "BEGIN", "reading the library"));
   Status result;
   {
-    Statement st(db_, "SELECT id, source, sha256, style, function, options, features FROM shapes ORDER BY id");
+    Statement st(db_, scan_sql(filter).c_str());
     result = st.prepared("reading the library");
-    while (result.ok()) {
-      const int rc = st.step();
-      if (rc == SQLITE_DONE) break;
-      if (rc != SQLITE_ROW) {
-        result = db_error(db_, rc, "reading the library");
-        break;
+    if (!filter.options.empty()) st.text(1, filter.options);
+    for (std::size_t i = 0; i < filter.functions.size(); ++i) st.text(static_cast<int>(i) + 2, filter.functions[i]);
+    // Rows of one execution of the statement (all of them, or the one of an id).
+    auto run = [&]() {
+      while (result.ok()) {
+        const int rc = st.step();
+        if (rc == SQLITE_DONE) break;
+        if (rc != SQLITE_ROW) {
+          result = db_error(db_, rc, "reading the library");
+          break;
+        }
+        LibraryShape s;
+        s.id = st.integer(0);
+        s.source = st.column_text(1);
+        s.sha256 = st.column_text(2);
+        s.style = st.column_text(3);
+        s.function = st.column_text(4);
+        if (filter.features) {
+          auto blob = deserialize_features(st.column_blob(6));
+          if (!blob.ok()) {
+            result = Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source + "): " + blob.status().message());
+            break;
+          }
+          if (feature_options_key(blob->options) != st.column_text(5)) {
+            result = Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source +
+                                                       "): its features' options differ from the options recorded beside them");
+            break;
+          }
+          s.options = blob->options;
+          s.features = std::move(blob->features);
+        }
+        result = visit(s);
       }
-      LibraryShape s;
-      s.id = st.integer(0);
-      s.source = st.column_text(1);
-      s.sha256 = st.column_text(2);
-      s.style = st.column_text(3);
-      s.function = st.column_text(4);
-      auto blob = deserialize_features(st.column_blob(6));
-      if (!blob.ok()) {
-        result = Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source + "): " + blob.status().message());
-        break;
+    };
+    if (!filter.ids) {
+      run();
+    } else {
+      for (std::size_t i = 0; i < ids.size() && result.ok(); ++i) {
+        st.reset();
+        st.integer_parameter(id_parameter, ids[i]);
+        run();
       }
-      if (feature_options_key(blob->options) != st.column_text(5)) {
-        result = Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source +
-                                                   "): its features' options differ from the options recorded beside them");
-        break;
-      }
-      s.options = blob->options;
-      s.features = std::move(blob->features);
-      result = visit(s);
     }
   }
   (void)exec(db_, "COMMIT", "ending the read");
   return result;
+}
+
+Status SqliteLibrary::put_blob(const std::string& name, std::span<const std::uint8_t> bytes) {
+  Statement st(db_, "INSERT OR REPLACE INTO blobs(name, value) VALUES(?1, ?2)");
+  TS_RETURN_IF_ERROR(st.prepared("storing " + name));
+  st.text(1, name);
+  st.blob(2, bytes);
+  const int rc = st.step();
+  if (rc != SQLITE_DONE) return db_error(db_, rc, "storing " + name);
+  return Status();
+}
+
+Result<std::optional<std::vector<std::uint8_t>>> SqliteLibrary::get_blob(const std::string& name) const {
+  if (schema_ < 2) return std::optional<std::vector<std::uint8_t>>();  // a version-1 file has no blobs
+  Statement st(db_, "SELECT value FROM blobs WHERE name = ?1");
+  TS_RETURN_IF_ERROR(st.prepared("reading " + name));
+  st.text(1, name);
+  const int rc = st.step();
+  if (rc == SQLITE_DONE) return std::optional<std::vector<std::uint8_t>>();
+  if (rc != SQLITE_ROW) return db_error(db_, rc, "reading " + name);
+  const auto b = st.column_blob(0);
+  return std::optional<std::vector<std::uint8_t>>(std::vector<std::uint8_t>(b.begin(), b.end()));
 }
 
 }  // namespace turnstyle::io

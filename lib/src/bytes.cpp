@@ -87,6 +87,22 @@ Result<std::int32_t> ByteReader::i32(const char* what) {
   return static_cast<std::int32_t>(v);
 }
 
+void ByteWriter::strings(const std::vector<std::string>& list) {
+  u32(static_cast<std::uint32_t>(list.size()));
+  for (const std::string& s : list) string(s);
+}
+
+Result<std::vector<std::string>> ByteReader::strings(const char* what, std::size_t max_length) {
+  TS_ASSIGN_OR_RETURN(std::uint32_t count, u32(what));
+  if (count > remaining() / 4) return Status(ErrorCode::kParseError, context_ + ": " + what + " count exceeds the bytes left");
+  std::vector<std::string> out;
+  for (std::uint32_t i = 0; i < count; ++i) {
+    TS_ASSIGN_OR_RETURN(std::string s, string(what, max_length));
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
 Result<std::string> ByteReader::string(const char* what, std::size_t max_length) {
   TS_ASSIGN_OR_RETURN(std::uint32_t length, u32(what));
   if (length > max_length) return Status(ErrorCode::kParseError, context_ + ": " + what + " longer than " + std::to_string(max_length));

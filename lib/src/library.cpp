@@ -1,6 +1,7 @@
 #include "turnstyle/library.h"
 
 #include <algorithm>
+#include <set>
 
 #include "turnstyle/feature_blob.h"
 
@@ -20,6 +21,15 @@ Status check_library_shape(const LibraryShape& s) {
   return Status();
 }
 
+bool matches(const LibraryFilter& filter, const LibraryShape& shape) {
+  if (!filter.options.empty() && feature_options_key(shape.options) != filter.options) return false;
+  if (filter.labelled && (shape.style.empty() || shape.function.empty())) return false;
+  if (!filter.functions.empty() && std::find(filter.functions.begin(), filter.functions.end(), shape.function) == filter.functions.end()) {
+    return false;
+  }
+  return !filter.ids || std::find(filter.ids->begin(), filter.ids->end(), shape.id) != filter.ids->end();
+}
+
 Result<LibrarySummary> summarize(const LibraryStore& store) {
   LibrarySummary out;
   TS_RETURN_IF_ERROR(store.for_each([&](const LibraryShape& s) {
@@ -35,10 +45,8 @@ Result<LibrarySummary> summarize(const LibraryStore& store) {
 Result<std::vector<TrainingShape>> training_shapes(const LibraryStore& store, const FeatureOptions& options) {
   const std::string key = feature_options_key(options);
   std::vector<TrainingShape> out;
-  TS_RETURN_IF_ERROR(store.for_each([&](const LibraryShape& s) {
-    if (!s.style.empty() && !s.function.empty() && feature_options_key(s.options) == key) {
-      out.push_back({s.source, s.style, s.function, s.features});
-    }
+  TS_RETURN_IF_ERROR(store.scan({.options = key, .labelled = true}, [&](const LibraryShape& s) {
+    out.push_back({s.source, s.style, s.function, s.features});
     return Status();
   }));
   if (out.empty()) {
@@ -56,14 +64,26 @@ Result<std::int64_t> MemoryLibrary::find(const std::string& sha256, const Featur
 }
 
 Result<std::int64_t> MemoryLibrary::add(const LibraryShape& shape) {
-  TS_RETURN_IF_ERROR(check_library_shape(shape));
-  TS_ASSIGN_OR_RETURN(std::int64_t existing, find(shape.sha256, shape.options));
-  if (existing != 0) {
-    return Status(ErrorCode::kInvalidArgument, "library: " + shape.source + " is stored already (shape " + std::to_string(existing) + ")");
+  TS_ASSIGN_OR_RETURN(std::vector<std::int64_t> ids, add_all(std::span<const LibraryShape>(&shape, 1)));
+  return ids.front();
+}
+
+Result<std::vector<std::int64_t>> MemoryLibrary::add_all(std::span<const LibraryShape> shapes) {
+  std::set<std::pair<std::string, std::string>> batch;  // (sha256, options) within this call
+  for (const LibraryShape& shape : shapes) {
+    TS_RETURN_IF_ERROR(check_library_shape(shape));
+    TS_ASSIGN_OR_RETURN(std::int64_t existing, find(shape.sha256, shape.options));
+    if (existing != 0 || !batch.emplace(shape.sha256, feature_options_key(shape.options)).second) {
+      return Status(ErrorCode::kInvalidArgument, "library: " + shape.source + " is stored already (same input and feature options)");
+    }
   }
-  shapes_.push_back(shape);
-  shapes_.back().id = next_id_++;
-  return shapes_.back().id;
+  std::vector<std::int64_t> ids;
+  for (const LibraryShape& shape : shapes) {
+    shapes_.push_back(shape);
+    shapes_.back().id = next_id_++;
+    ids.push_back(shapes_.back().id);
+  }
+  return ids;
 }
 
 Result<std::size_t> MemoryLibrary::remove_source(const std::string& source) {
@@ -72,9 +92,27 @@ Result<std::size_t> MemoryLibrary::remove_source(const std::string& source) {
   return before - shapes_.size();
 }
 
-Status MemoryLibrary::for_each(const std::function<Status(const LibraryShape&)>& visit) const {
-  for (const LibraryShape& s : shapes_) TS_RETURN_IF_ERROR(visit(s));
+Status MemoryLibrary::scan(const LibraryFilter& filter, const std::function<Status(const LibraryShape&)>& visit) const {
+  for (const LibraryShape& s : shapes_) {
+    if (!matches(filter, s)) continue;
+    if (filter.features) {
+      TS_RETURN_IF_ERROR(visit(s));
+    } else {
+      TS_RETURN_IF_ERROR(visit(LibraryShape{s.id, s.source, s.sha256, s.style, s.function, {}, {}}));
+    }
+  }
   return Status();
+}
+
+Status MemoryLibrary::put_blob(const std::string& name, std::span<const std::uint8_t> bytes) {
+  blobs_[name].assign(bytes.begin(), bytes.end());
+  return Status();
+}
+
+Result<std::optional<std::vector<std::uint8_t>>> MemoryLibrary::get_blob(const std::string& name) const {
+  const auto it = blobs_.find(name);
+  if (it == blobs_.end()) return std::optional<std::vector<std::uint8_t>>();
+  return std::optional<std::vector<std::uint8_t>>(it->second);
 }
 
 }  // namespace turnstyle

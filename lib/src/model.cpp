@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <set>
 
 #include "turnstyle/bytes.h"
 #include "turnstyle/curves.h"
 #include "turnstyle/parallel.h"
+#include "turnstyle/random.h"
 
 namespace turnstyle {
 namespace {
@@ -16,8 +18,9 @@ namespace {
 bool uses_outline(MetricSet s) { return s != MetricSet::kDescriptors; }
 bool uses_descriptors(MetricSet s) { return s != MetricSet::kOutline; }
 
-/// Metric names in the order metric_distances returns them.
-std::vector<std::string> metric_names_for(MetricSet set, const FeatureOptions& f) {
+}  // namespace
+
+std::vector<std::string> metric_names(MetricSet set, const FeatureOptions& f) {
   std::vector<std::string> names;
   if (uses_outline(set)) names.push_back("outline_ctiw");
   if (uses_descriptors(set)) {
@@ -26,6 +29,8 @@ std::vector<std::string> metric_names_for(MetricSet set, const FeatureOptions& f
   }
   return names;
 }
+
+namespace {
 
 Status check_features(const ShapeFeatures& s, MetricSet set, const FeatureOptions& f, const std::string& who) {
   if (uses_outline(set) && (!s.outline || s.outline->rows() < 2 || s.outline->cols() != 2)) {
@@ -42,7 +47,7 @@ Status check_features(const ShapeFeatures& s, MetricSet set, const FeatureOption
   return Status();
 }
 
-/// All metrics between two shapes, in metric_names_for order.
+/// All metrics between two shapes, in metric_names order.
 Result<Eigen::VectorXd> pair_metrics(const Model& m, const ShapeFeatures& a, const ShapeFeatures& b) {
   Eigen::VectorXd out(static_cast<Eigen::Index>(m.metric_names.size()));
   Eigen::Index k = 0;
@@ -103,12 +108,16 @@ Result<MetricSet> parse_metric_set(const std::string& name) {
 Result<int> Model::style_id(const std::string& name) const { return id_of(style_names, name, "style"); }
 Result<int> Model::function_id(const std::string& name) const { return id_of(function_names, name, "function"); }
 
-Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options) {
+namespace {
+
+/// A model's shapes, labels and measurement error, validated: everything of training but the
+/// metrics between the shapes.
+Result<Model> prepare_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options) {
   if (shapes.size() < 2) return Status(ErrorCode::kInvalidArgument, "training needs at least two shapes");
   Model m;
   m.features = features;
   m.metric_set = options.metrics;
-  m.metric_names = metric_names_for(options.metrics, features);
+  m.metric_names = metric_names(options.metrics, features);
   for (const TrainingShape& s : shapes) {
     if (s.style.empty() || s.function.empty()) {
       return Status(ErrorCode::kInvalidArgument, "training shape '" + s.path + "' lacks a style or function label");
@@ -127,8 +136,91 @@ Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOption
     for (const ShapeFeatures& f : m.shapes) sets.push_back(*f.descriptors);
     TS_ASSIGN_OR_RETURN(m.descriptor_error, measurement_error(sets));
   }
+  return m;
+}
+
+}  // namespace
+
+Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options) {
+  TS_ASSIGN_OR_RETURN(Model m, prepare_model(std::move(shapes), features, options));
   TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> metrics, training_metrics(m, options.threads));
   TS_RETURN_IF_ERROR(finish_training(m, metrics));
+  return m;
+}
+
+Result<Model> learn_from_sample(std::vector<TrainingShape> sample, const FeatureOptions& features, const ModelOptions& options,
+                                std::size_t sigma_pairs, std::uint64_t seed) {
+  TS_ASSIGN_OR_RETURN(Model m, prepare_model(std::move(sample), features, options));
+  const auto n = static_cast<Eigen::Index>(m.size());
+  // The pairs: every same-function pair of different styles (what consistency reads), then
+  // uniform random pairs (what σ reads), each pair once.
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = i + 1; j < n; ++j) {
+      if (m.labels[static_cast<std::size_t>(i)].function == m.labels[static_cast<std::size_t>(j)].function) pairs.emplace_back(i, j);
+    }
+  }
+  const std::size_t consistency_pairs = pairs.size();
+  const auto all_pairs = static_cast<std::size_t>(n) * static_cast<std::size_t>(n - 1) / 2;
+  std::vector<std::size_t> sigma_indices;  // into `pairs`
+  if (sigma_pairs >= all_pairs) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index j = i + 1; j < n; ++j) {
+        if (m.labels[static_cast<std::size_t>(i)].function != m.labels[static_cast<std::size_t>(j)].function) pairs.emplace_back(i, j);
+      }
+    }
+    for (std::size_t p = 0; p < pairs.size(); ++p) sigma_indices.push_back(p);
+  } else {
+    Rng rng(seed);
+    std::set<std::pair<Eigen::Index, Eigen::Index>> drawn;
+    while (drawn.size() < sigma_pairs) {
+      auto i = static_cast<Eigen::Index>(rng.below(static_cast<std::uint64_t>(n)));
+      auto j = static_cast<Eigen::Index>(rng.below(static_cast<std::uint64_t>(n)));
+      if (i == j) continue;
+      if (i > j) std::swap(i, j);
+      if (!drawn.emplace(i, j).second) continue;
+      const bool same = m.labels[static_cast<std::size_t>(i)].function == m.labels[static_cast<std::size_t>(j)].function;
+      if (same) {
+        const auto at = std::lower_bound(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(consistency_pairs), std::make_pair(i, j));
+        sigma_indices.push_back(static_cast<std::size_t>(at - pairs.begin()));
+      } else {
+        sigma_indices.push_back(pairs.size());
+        pairs.emplace_back(i, j);
+      }
+    }
+  }
+  const std::size_t k = m.metric_names.size();
+  Eigen::MatrixXd values(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(pairs.size()));
+  TS_RETURN_IF_ERROR(parallel_for(pairs.size(), options.threads, [&](std::size_t p) -> Status {
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd d, pair_metrics(m, m.shapes[static_cast<std::size_t>(pairs[p].first)],
+                                                        m.shapes[static_cast<std::size_t>(pairs[p].second)]));
+    values.col(static_cast<Eigen::Index>(p)) = d;
+    return Status();
+  }));
+  if (!values.allFinite()) return Status(ErrorCode::kInvalidArgument, "learning: a non-finite distance between sampled shapes");
+  // One n × n matrix at a time, holding the same-function entries (function_consistency reads
+  // no other).
+  const auto functions = static_cast<int>(m.function_names.size());
+  Eigen::MatrixXd d(n, n);
+  auto consistency_of = [&](const Eigen::RowVectorXd& row) {
+    d.setZero();
+    for (std::size_t p = 0; p < consistency_pairs; ++p) d(pairs[p].first, pairs[p].second) = d(pairs[p].second, pairs[p].first) = row(static_cast<Eigen::Index>(p));
+    return function_consistency(d, m.labels, functions);
+  };
+  Eigen::VectorXd tcf(static_cast<Eigen::Index>(k)), sigma(static_cast<Eigen::Index>(k));
+  for (std::size_t metric = 0; metric < k; ++metric) {
+    const Eigen::RowVectorXd row = values.row(static_cast<Eigen::Index>(metric));
+    std::vector<double> drawn;
+    for (std::size_t p : sigma_indices) drawn.push_back(row(static_cast<Eigen::Index>(p)));
+    const auto at = static_cast<Eigen::Index>(metric);
+    sigma(at) = metric_scale(std::move(drawn));
+    tcf(at) = sigma(at) > 0 ? total_consistency(consistency_of(row)) : std::numeric_limits<double>::quiet_NaN();
+  }
+  TS_ASSIGN_OR_RETURN(m.weights, weights_from_consistency(tcf, sigma));
+  m.function_consistency = consistency_of(m.weights.weight.transpose() * values);
+  m.paths.clear();
+  m.labels.clear();
+  m.shapes.clear();
   return m;
 }
 
@@ -206,15 +298,8 @@ Result<Classification> classify(const Model& model, const ShapeFeatures& query) 
   }
   TS_ASSIGN_OR_RETURN(c.likelihoods, label_likelihoods(c.distances, model.labels, static_cast<int>(model.style_names.size()),
                                                        static_cast<int>(model.function_names.size())));
-  auto best = [](const Eigen::VectorXd& l, const std::vector<bool>& determined) {
-    int arg = kUnknownLabel;
-    for (Eigen::Index i = 0; i < l.size(); ++i) {
-      if (determined[static_cast<std::size_t>(i)] && (arg < 0 || l(i) > l(arg))) arg = static_cast<int>(i);
-    }
-    return arg;
-  };
-  c.style = best(c.likelihoods.style, c.likelihoods.style_determined);
-  c.function = best(c.likelihoods.function, c.likelihoods.function_determined);
+  c.style = most_likely(c.likelihoods.style, c.likelihoods.style_determined);
+  c.function = most_likely(c.likelihoods.function, c.likelihoods.function_determined);
   if (c.style < 0 || c.function < 0) return Status(ErrorCode::kInvalidArgument, "classify: the model has no labelled shapes");
   return c;
 }
@@ -231,10 +316,8 @@ std::vector<std::uint8_t> serialize(const Model& m) {
   w.u32(Model::kVersion);
   write_feature_options(w, m.features);
   w.u32(static_cast<std::uint32_t>(m.metric_set));
-  for (const std::vector<std::string>* names : {&m.style_names, &m.function_names}) {
-    w.u32(static_cast<std::uint32_t>(names->size()));
-    for (const std::string& s : *names) w.string(s);
-  }
+  w.strings(m.style_names);
+  w.strings(m.function_names);
   w.u32(static_cast<std::uint32_t>(m.size()));
   for (std::size_t i = 0; i < m.size(); ++i) {
     w.string(m.paths[i]);
@@ -267,15 +350,9 @@ Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limit
   TS_ASSIGN_OR_RETURN(std::uint32_t set, r.u32("metric set"));
   if (set > static_cast<std::uint32_t>(MetricSet::kAll)) return Status(ErrorCode::kParseError, "model: unknown metric set");
   m.metric_set = static_cast<MetricSet>(set);
-  m.metric_names = metric_names_for(m.metric_set, f);
-  for (std::vector<std::string>* names : {&m.style_names, &m.function_names}) {
-    TS_ASSIGN_OR_RETURN(std::uint32_t count, r.u32("label count"));
-    if (count > r.remaining() / 4) return Status(ErrorCode::kParseError, "model: label count exceeds the file");
-    for (std::uint32_t i = 0; i < count; ++i) {
-      TS_ASSIGN_OR_RETURN(std::string name, r.string("label name", 4096));
-      names->push_back(std::move(name));
-    }
-  }
+  m.metric_names = metric_names(m.metric_set, f);
+  TS_ASSIGN_OR_RETURN(m.style_names, r.strings("style names", 4096));
+  TS_ASSIGN_OR_RETURN(m.function_names, r.strings("function names", 4096));
   TS_ASSIGN_OR_RETURN(std::uint32_t n, r.u32("shape count"));
   if (n > r.remaining() / 32) return Status(ErrorCode::kParseError, "model: shape count exceeds the file");
   for (std::uint32_t i = 0; i < n; ++i) {

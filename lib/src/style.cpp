@@ -330,38 +330,39 @@ double total_consistency(const Eigen::MatrixXd& consistency) {
   return any ? sum : kNaN;
 }
 
-Result<ConsistencyWeights> consistency_weights(std::span<const Eigen::MatrixXd> metrics, std::span<const ShapeLabel> labels,
-                                               int functions) {
-  if (metrics.empty()) return Status(ErrorCode::kInvalidArgument, "consistency weights need at least one metric");
-  const auto n = static_cast<Eigen::Index>(labels.size());
-  ConsistencyWeights w;
-  const auto k = static_cast<Eigen::Index>(metrics.size());
-  w.tcf.resize(k);
-  w.sigma.resize(k);
-  w.weight.resize(k);
-  for (Eigen::Index m = 0; m < k; ++m) {
-    const Eigen::MatrixXd& d = metrics[static_cast<std::size_t>(m)];
-    if (d.rows() != n || d.cols() != n) return Status(ErrorCode::kInvalidArgument, "consistency weights: metric " + std::to_string(m) + " is not labels × labels");
-    if (!d.allFinite()) return Status(ErrorCode::kInvalidArgument, "consistency weights: metric " + std::to_string(m) + " has a non-finite entry");
-    std::vector<double> upper;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      for (Eigen::Index j = i + 1; j < n; ++j) upper.push_back(d(i, j));
-    }
-    const double mean = upper.empty() ? 0.0 : std::accumulate(upper.begin(), upper.end(), 0.0) / static_cast<double>(upper.size());
-    w.sigma(m) = std::max(median(upper), kMinSigmaOfMean * mean);
-    w.tcf(m) = w.sigma(m) > 0 ? total_consistency(function_consistency(d, labels, functions)) : kNaN;
+int most_likely(const Eigen::VectorXd& likelihood, const std::vector<bool>& determined) {
+  int arg = kUnknownLabel;
+  for (Eigen::Index i = 0; i < likelihood.size(); ++i) {
+    if (determined[static_cast<std::size_t>(i)] && (arg < 0 || likelihood(i) > likelihood(arg))) arg = static_cast<int>(i);
   }
-  if (!(w.sigma.array() > 0).any()) {
+  return arg;
+}
+
+double metric_scale(std::vector<double> distances) {
+  if (distances.empty()) return 0.0;
+  const double mean = std::accumulate(distances.begin(), distances.end(), 0.0) / static_cast<double>(distances.size());
+  return std::max(median(std::move(distances)), kMinSigmaOfMean * mean);
+}
+
+Result<ConsistencyWeights> weights_from_consistency(const Eigen::VectorXd& tcf, const Eigen::VectorXd& sigma) {
+  if (tcf.size() == 0 || tcf.size() != sigma.size()) {
+    return Status(ErrorCode::kInvalidArgument, "consistency weights: one TCF and one σ per metric expected");
+  }
+  if (!(sigma.array() > 0).any()) {
     return Status(ErrorCode::kDegenerateInput, "consistency weights: every metric has a zero median distance");
   }
+  ConsistencyWeights w;
+  w.tcf = tcf;
+  w.sigma = sigma;
+  w.weight.resize(tcf.size());
   double tcf_sum = 0;
   int defined = 0;
-  for (Eigen::Index m = 0; m < k; ++m) {
+  for (Eigen::Index m = 0; m < tcf.size(); ++m) {
     if (!std::isnan(w.tcf(m))) tcf_sum += w.tcf(m), ++defined;
   }
   w.consistency_defined = defined > 0;
   const double mean_tcf = defined > 0 ? tcf_sum / defined : kNaN;
-  for (Eigen::Index m = 0; m < k; ++m) {
+  for (Eigen::Index m = 0; m < tcf.size(); ++m) {
     if (!(w.sigma(m) > 0)) {
       w.weight(m) = 0.0;  // a metric that cannot tell the training shapes apart
     } else if (!w.consistency_defined) {
@@ -373,6 +374,26 @@ Result<ConsistencyWeights> consistency_weights(std::span<const Eigen::MatrixXd> 
     }
   }
   return w;
+}
+
+Result<ConsistencyWeights> consistency_weights(std::span<const Eigen::MatrixXd> metrics, std::span<const ShapeLabel> labels,
+                                               int functions) {
+  if (metrics.empty()) return Status(ErrorCode::kInvalidArgument, "consistency weights need at least one metric");
+  const auto n = static_cast<Eigen::Index>(labels.size());
+  const auto k = static_cast<Eigen::Index>(metrics.size());
+  Eigen::VectorXd tcf(k), sigma(k);
+  for (Eigen::Index m = 0; m < k; ++m) {
+    const Eigen::MatrixXd& d = metrics[static_cast<std::size_t>(m)];
+    if (d.rows() != n || d.cols() != n) return Status(ErrorCode::kInvalidArgument, "consistency weights: metric " + std::to_string(m) + " is not labels × labels");
+    if (!d.allFinite()) return Status(ErrorCode::kInvalidArgument, "consistency weights: metric " + std::to_string(m) + " has a non-finite entry");
+    std::vector<double> upper;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index j = i + 1; j < n; ++j) upper.push_back(d(i, j));
+    }
+    sigma(m) = metric_scale(std::move(upper));
+    tcf(m) = sigma(m) > 0 ? total_consistency(function_consistency(d, labels, functions)) : kNaN;
+  }
+  return weights_from_consistency(tcf, sigma);
 }
 
 Result<Eigen::MatrixXd> combine_metrics(std::span<const Eigen::MatrixXd> metrics, const ConsistencyWeights& weights) {

@@ -183,6 +183,35 @@ Result<std::vector<ShapeFeatures>> payload_features(const std::vector<std::strin
 
 Result<Model> load_model(const std::string& path) { return io::read_model_file(path); }
 
+Result<MetricChoice> metric_flags(const Args& args) {
+  MetricChoice c;
+  TS_ASSIGN_OR_RETURN(c.set, parse_metric_set(args.value("--descriptors").value_or("all")));
+  c.options.outline = c.set != MetricSet::kDescriptors;
+  c.options.descriptors = c.set != MetricSet::kOutline;
+  c.options.spectral = args.has("--spectral");
+  return c;
+}
+
+Result<LearnedLibrary> open_learned_library(const std::string& path, const Args& args) {
+  TS_ASSIGN_OR_RETURN(MetricChoice choice, metric_flags(args));
+  LearnedLibrary out;
+  TS_ASSIGN_OR_RETURN(out.store, io::SqliteLibrary::open(path, io::LibraryAccess::kReadOnly));
+  auto model = load_library_model(*out.store, choice.set, choice.options);
+  if (!model.ok()) return model.status().with_context(path);
+  out.model = std::move(*model);
+  return out;
+}
+
+Result<QueryTarget> load_query_target(const Args& args) {
+  QueryTarget out;
+  if (auto path = args.value("--model")) {
+    TS_ASSIGN_OR_RETURN(out.model, load_model(*path));
+  } else {
+    TS_ASSIGN_OR_RETURN(out.library, open_learned_library(*args.value("--library"), args));
+  }
+  return out;
+}
+
 Result<long> count_flag(const Args& args, const std::string& flag, long lo, long hi, long absent) {
   const auto v = args.value(flag);
   if (!v) return absent;

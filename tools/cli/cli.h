@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,6 +13,8 @@
 #include "turnstyle/bridge/group_decision.h"
 #include "turnstyle/io/format.h"
 #include "turnstyle/io/manifest.h"
+#include "turnstyle/io/sqlite_library.h"
+#include "turnstyle/library_model.h"
 #include "turnstyle/model.h"
 #include "turnstyle/status.h"
 
@@ -77,6 +80,29 @@ inline const std::vector<std::string> kGroupDecisionSwitches = {"--sort", "--mul
 /// The group decisions those flags ask for (--sort [--multistep], --replace F[,F…]
 /// [--strategy S] [--top N]), checked against the model (null: none loaded).
 Result<bridge::GroupDecisions> group_decisions_flags(const Args& args, const Model* model);
+/// The descriptor set of --descriptors (default all) and the feature options it and --spectral
+/// ask for: what train, library add and the --library queries compute or look up.
+struct MetricChoice {
+  MetricSet set = MetricSet::kAll;
+  FeatureOptions options;
+};
+Result<MetricChoice> metric_flags(const Args& args);
+/// A library opened read-only with the model `library learn` kept for --descriptors and
+/// --spectral (what classify and replace --library query).
+struct LearnedLibrary {
+  std::unique_ptr<io::SqliteLibrary> store;
+  LibraryModel model;
+};
+Result<LearnedLibrary> open_learned_library(const std::string& path, const Args& args);
+/// What a query runs against: the model file of --model, or the learned library of --library
+/// (exactly one is set).
+struct QueryTarget {
+  std::optional<Model> model;
+  std::optional<LearnedLibrary> library;
+  /// The model's, or the library's learned metric (feature options, label names, weights).
+  const Model& metric() const { return model ? *model : library->model.metric; }
+};
+Result<QueryTarget> load_query_target(const Args& args);
 /// Worker count from --threads (0 / absent = hardware concurrency).
 Result<unsigned> threads_flag(const Args& args);
 

@@ -1,9 +1,11 @@
-// `turnstyle library add|info|remove|export` — the shape library in SQLite (issue 21), and
+// `turnstyle library add|learn|info|remove|export` — the shape library in SQLite (issue 21), and
 // `train --library DB` (train.cpp) from it.
 //   library add DB INPUT... [--descriptors outline|3d|all] [--spectral] [--threads N] [--quiet] [--json]
+//   library learn DB [--descriptors outline|3d|all] [--spectral] [--max-pairs N] [--threads N] [--json]
 //   library info DB [--json]
 //   library remove DB SOURCE...
 //   library export DB MANIFEST
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -61,8 +63,8 @@ Result<std::vector<Input>> inputs_of(const std::string& arg) {
 
 int library_add(const Args& args) {
   if (args.positional.size() < 2) return usage_error("library add needs DB and at least one MANIFEST or JOURNAL");
-  auto set = parse_metric_set(args.value("--descriptors").value_or("all"));
-  if (!set.ok()) return fail(set.status());
+  auto choice = metric_flags(args);
+  if (!choice.ok()) return fail(choice.status());
   auto threads = threads_flag(args);
   if (!threads.ok()) return fail(threads.status());
   std::vector<Input> inputs;
@@ -73,10 +75,7 @@ int library_add(const Args& args) {
   }
   auto store = io::SqliteLibrary::open(args.positional[0], io::LibraryAccess::kCreate);
   if (!store.ok()) return fail(store.status());
-  FeatureOptions options;
-  options.outline = *set != MetricSet::kDescriptors;
-  options.descriptors = *set != MetricSet::kOutline;
-  options.spectral = args.has("--spectral");
+  const FeatureOptions options = choice->options;
   FeatureOptions per_shape = options;
   per_shape.threads = 1;  // parallel over inputs instead
   const Processor processor(per_shape);
@@ -173,7 +172,7 @@ int library_info(const Args& args) {
   if (args.has("--json")) {
     print_json({{"version", 1},
                 {"library", args.positional[1]},
-                {"schema", io::kLibrarySchemaVersion},
+                {"schema", (*store)->schema_version()},
                 {"bytes", ec ? 0 : bytes},
                 {"shapes", summary->shapes},
                 {"styles", summary->by_style},
@@ -181,7 +180,7 @@ int library_info(const Args& args) {
                 {"options", summary->by_options}});
     return 0;
   }
-  std::cout << args.positional[1] << ": " << summary->shapes << " shapes, schema " << io::kLibrarySchemaVersion << ", "
+  std::cout << args.positional[1] << ": " << summary->shapes << " shapes, schema " << (*store)->schema_version() << ", "
             << (ec ? 0 : bytes) << " bytes\n";
   auto line = [](const char* title, const std::map<std::string, std::size_t>& counts) {
     std::cout << "  " << title << ":";
@@ -191,6 +190,54 @@ int library_info(const Args& args) {
   line("styles", summary->by_style);
   line("functions", summary->by_function);
   for (const auto& [key, n] : summary->by_options) std::cout << "  feature options " << key << ": " << n << " shapes\n";
+  return 0;
+}
+
+int library_learn(const Args& args) {
+  if (args.positional.size() != 2) return usage_error("library learn needs DB");
+  auto choice = metric_flags(args);
+  if (!choice.ok()) return fail(choice.status());
+  auto threads = threads_flag(args);
+  if (!threads.ok()) return fail(threads.status());
+  const LibraryLearningOptions defaults;
+  auto max_pairs = count_flag(args, "--max-pairs", 10, 1L << 40, static_cast<long>(defaults.max_pairs));
+  if (!max_pairs.ok()) return usage_error(max_pairs.status().message());
+  auto store = io::SqliteLibrary::open(args.positional[1], io::LibraryAccess::kReadWrite);
+  if (!store.ok()) return fail(store.status());
+  LibraryLearningOptions options;
+  options.model = {.metrics = choice->set, .threads = *threads};
+  options.max_pairs = static_cast<std::size_t>(*max_pairs);
+  auto model = learn_library_model(**store, choice->options, options);
+  if (!model.ok()) return fail(model.status().with_context(args.positional[1]));
+  if (Status s = save_library_model(**store, *model); !s.ok()) return fail(s);
+  const Model& m = model->metric;
+  const LibraryLearning& l = model->learning;
+  nlohmann::json metrics = nlohmann::json::array();
+  for (std::size_t k = 0; k < m.metric_names.size(); ++k) {
+    const double tcf = m.weights.tcf(static_cast<Eigen::Index>(k));
+    metrics.push_back({{"name", m.metric_names[k]},
+                       {"tcf", std::isnan(tcf) ? nlohmann::json() : nlohmann::json(tcf)},
+                       {"sigma", m.weights.sigma(static_cast<Eigen::Index>(k))},
+                       {"weight", m.weights.weight(static_cast<Eigen::Index>(k))}});
+  }
+  if (args.has("--json")) {
+    print_json({{"version", 1},
+                {"library", args.positional[1]},
+                {"descriptors", metric_set_name(m.metric_set)},
+                {"options", feature_options_key(m.features)},
+                {"shapes", l.library_shapes},
+                {"sample_shapes", l.sample_shapes},
+                {"sample_styles", l.sample_styles},
+                {"pairs", l.pairs},
+                {"sampled", l.sampled},
+                {"consistency_defined", m.weights.consistency_defined},
+                {"metrics", metrics}});
+    return 0;
+  }
+  std::cout << args.positional[1] << ": learned " << metric_set_name(m.metric_set) << " from " << l.library_shapes << " shapes ("
+            << (l.sampled ? "a sample of " + std::to_string(l.sample_shapes) + " shapes of " + std::to_string(l.sample_styles) + " styles"
+                          : std::string("every pair"))
+            << ", " << l.pairs << " pairs), " << m.style_names.size() << " styles, " << m.function_names.size() << " functions\n";
   return 0;
 }
 
@@ -240,19 +287,20 @@ int library_export(const Args& args) {
 }  // namespace
 
 int cmd_library(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--descriptors", "--threads"}, {"--spectral", "--quiet", "--json"});
+  auto args = parse_args(argv, {"--descriptors", "--threads", "--max-pairs"}, {"--spectral", "--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
-  if (args->positional.empty()) return usage_error("library needs add, info, remove or export");
+  if (args->positional.empty()) return usage_error("library needs add, learn, info, remove or export");
   const std::string& what = args->positional[0];
   if (what == "add") {
     Args rest = *args;
     rest.positional.erase(rest.positional.begin());
     return library_add(rest);
   }
+  if (what == "learn") return library_learn(*args);
   if (what == "info") return library_info(*args);
   if (what == "remove") return library_remove(*args);
   if (what == "export") return library_export(*args);
-  return usage_error("library: unknown subcommand '" + what + "' (add, info, remove, export)");
+  return usage_error("library: unknown subcommand '" + what + "' (add, learn, info, remove, export)");
 }
 
 }  // namespace turnstyle::cli

@@ -65,6 +65,10 @@ constexpr Usage kUsages[] = {
         is done; inputs stored already (same bytes, same options) are skipped, so
         a killed run resumes; an input that fails is reported and the rest go on
         (exit 1 if any failed)
+  library learn DB [--descriptors outline|3d|all] [--spectral] [--max-pairs N] [--threads N] [--json]
+        consistency weights (TCF) and σ's from the labelled shapes, kept in DB:
+        every pair when at most N (default 100000), else a label-stratified
+        sample of styles (what classify and replace --library use)
   library info DB [--json]
         shapes by style, function and feature options
   library remove DB SOURCE...
@@ -74,6 +78,8 @@ constexpr Usage kUsages[] = {
 )"},
     {"classify", R"(  classify --model MODEL MESH... [--json]
         independent style and function labels with their likelihoods
+  classify --library DB [--descriptors outline|3d|all] [--spectral] MESH... [--json]
+        the same against a library's shapes, streamed (after library learn)
 )"},
     {"sort", R"(  sort --model MODEL MANIFEST [--multistep] [--json]
         labels under the uniqueness constraint (assignment), optionally multi-step
@@ -81,6 +87,9 @@ constexpr Usage kUsages[] = {
     {"replace", R"(  replace --model MODEL --patient MANIFEST --missing FUNCTION
           [--strategy average|weighted|best] [--top N] [--json]
         the model's shapes of FUNCTION ranked as replacements for the patient
+  replace --library DB [--descriptors outline|3d|all] [--spectral] --patient MANIFEST --missing FUNCTION ...
+        the same from a library, reading only the shapes of the patient's
+        functions and FUNCTION (after library learn)
 )"},
     {"synth", R"(  synth shapes -o DIR [--seed N] [--draco]
         writes the built-in synthetic shapes as GLB files with a manifest.csv

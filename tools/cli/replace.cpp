@@ -1,6 +1,8 @@
 // `turnstyle replace --model MODEL --patient MANIFEST --missing FUNCTION
 // [--strategy average|weighted|best] [--top N] [--threads N] [--quiet] [--json]`: the model's
 // styles ranked as donors of the missing function for the patient's shapes (§7.3.2, §7.5.3).
+// `--library DB [--descriptors D] [--spectral]` instead of --model: the library's styles,
+// reading only the shapes of the patient's functions and the missing one (library_model.h).
 #include <iostream>
 
 #include "cli.h"
@@ -8,10 +10,12 @@
 namespace turnstyle::cli {
 
 int cmd_replace(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--model", "--patient", "--missing", "--strategy", "--top", "--threads"}, {"--quiet", "--json"});
+  auto args = parse_args(argv, {"--model", "--library", "--descriptors", "--patient", "--missing", "--strategy", "--top", "--threads"},
+                         {"--spectral", "--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
-  if (!args->value("--model") || !args->value("--patient") || !args->value("--missing") || !args->positional.empty()) {
-    return usage_error("replace needs --model MODEL --patient MANIFEST --missing FUNCTION");
+  if (!args->value("--model") == !args->value("--library") || !args->value("--patient") || !args->value("--missing") ||
+      !args->positional.empty()) {
+    return usage_error("replace needs --model MODEL or --library DB, --patient MANIFEST and --missing FUNCTION");
   }
   auto strategy = parse_strategy(args->value("--strategy").value_or("weighted").c_str());
   if (!strategy.ok()) return fail(strategy.status());
@@ -19,43 +23,61 @@ int cmd_replace(const std::vector<std::string>& argv) {
   if (!top.ok()) return usage_error(top.status().message());
   auto threads = threads_flag(*args);
   if (!threads.ok()) return fail(threads.status());
-  auto model = load_model(*args->value("--model"));
-  if (!model.ok()) return fail(model.status());
-  auto missing = model->function_id(*args->value("--missing"));
+  auto target = load_query_target(*args);
+  if (!target.ok()) return fail(target.status());
+  const std::optional<Model>& model = target->model;
+  const std::optional<LearnedLibrary>& library = target->library;
+  // Function names are checked against the model's (a library's learned model for --library).
+  const Model& names = target->metric();
+  const std::string missing_name = *args->value("--missing");
+  auto missing = names.function_id(missing_name);
   if (!missing.ok()) return fail(missing.status());
   auto entries = io::read_manifest(*args->value("--patient"));
   if (!entries.ok()) return fail(entries.status());
   std::vector<int> functions;
+  std::vector<std::string> function_names;
   for (const io::ManifestEntry& e : *entries) {
-    auto f = model->function_id(e.function);
+    auto f = names.function_id(e.function);
     if (!f.ok()) return fail(f.status().with_context("patient manifest line " + std::to_string(e.line)));
     if (*f < 0) return fail(Status(ErrorCode::kInvalidArgument, "patient manifest line " + std::to_string(e.line) + ": the function label is required"));
     functions.push_back(*f);
+    function_names.push_back(e.function);
   }
-  auto features = manifest_features(*entries, model->features, *threads, args->has("--quiet"));
+  auto features = manifest_features(*entries, names.features, *threads, args->has("--quiet"));
   if (!features.ok()) return fail(features.status());
-  Eigen::MatrixXd to_library(static_cast<Eigen::Index>(entries->size()), static_cast<Eigen::Index>(model->size()));
-  for (std::size_t i = 0; i < entries->size(); ++i) {
-    auto row = combined_distances(*model, (*features)[i]);
-    if (!row.ok()) return fail(row.status().with_context((*entries)[i].path));
-    to_library.row(static_cast<Eigen::Index>(i)) = row->transpose();
+  std::vector<LibraryCandidate> ranked;
+  if (model) {
+    Eigen::MatrixXd to_library(static_cast<Eigen::Index>(entries->size()), static_cast<Eigen::Index>(model->size()));
+    for (std::size_t i = 0; i < entries->size(); ++i) {
+      auto row = combined_distances(*model, (*features)[i]);
+      if (!row.ok()) return fail(row.status().with_context((*entries)[i].path));
+      to_library.row(static_cast<Eigen::Index>(i)) = row->transpose();
+    }
+    auto r = rank_replacements(to_library, functions, model->labels, model->function_consistency, *missing, *strategy);
+    if (!r.ok()) return fail(r.status());
+    for (const ReplacementCandidate& c : *r) {
+      ranked.push_back({model->style_names[static_cast<std::size_t>(c.style)], 0, model->paths[static_cast<std::size_t>(c.library_index)], c.score});
+    }
+  } else {
+    auto r = replace_from_library(*library->store, library->model, *features, function_names, missing_name, *strategy,
+                                  static_cast<std::size_t>(*top), {.threads = *threads});
+    if (!r.ok()) return fail(r.status());
+    ranked = std::move(*r);
   }
-  auto ranked = rank_replacements(to_library, functions, model->labels, model->function_consistency, *missing, *strategy);
-  if (!ranked.ok()) return fail(ranked.status());
-  if (ranked->empty()) {
-    return fail(Status(ErrorCode::kNotFound, "replace: no style of the model has a '" + *args->value("--missing") +
+  if (ranked.empty()) {
+    return fail(Status(ErrorCode::kNotFound, "replace: no style of the " + std::string(model ? "model" : "library") + " has a '" + missing_name +
                                                  "' together with one of the patient's functions, so no candidate can be ranked"));
   }
   nlohmann::json candidates = nlohmann::json::array();
-  for (std::size_t i = 0; i < std::min<std::size_t>(static_cast<std::size_t>(*top), ranked->size()); ++i) {
-    const ReplacementCandidate& c = (*ranked)[i];
-    const std::string& style = model->style_names[static_cast<std::size_t>(c.style)];
-    const std::string& path = model->paths[static_cast<std::size_t>(c.library_index)];
-    candidates.push_back({{"style", style}, {"path", path}, {"score", c.score}});
-    if (!args->has("--json")) std::cout << i + 1 << ". " << style << "  " << path << "  (score " << c.score << ")\n";
+  for (std::size_t i = 0; i < std::min<std::size_t>(static_cast<std::size_t>(*top), ranked.size()); ++i) {
+    const LibraryCandidate& c = ranked[i];
+    nlohmann::json j = {{"style", c.style}, {"path", c.source}, {"score", c.score}};
+    if (library) j["id"] = c.id;
+    candidates.push_back(std::move(j));
+    if (!args->has("--json")) std::cout << i + 1 << ". " << c.style << "  " << c.source << "  (score " << c.score << ")\n";
   }
   if (args->has("--json")) {
-    print_json({{"version", 1}, {"missing", *args->value("--missing")}, {"strategy", strategy_name(*strategy)}, {"candidates", candidates}});
+    print_json({{"version", 1}, {"missing", missing_name}, {"strategy", strategy_name(*strategy)}, {"candidates", candidates}});
   }
   return 0;
 }

@@ -36,18 +36,14 @@ int cmd_train(const std::vector<std::string>& argv) {
   if (args->positional.size() != (args->value("--library") ? 0u : 1u) || !args->value("-o")) {
     return usage_error("train needs MANIFEST (or --library DB) and -o MODEL");
   }
-  auto set = parse_metric_set(args->value("--descriptors").value_or("all"));
-  if (!set.ok()) return fail(set.status());
+  auto choice = metric_flags(*args);
+  if (!choice.ok()) return fail(choice.status());
   auto threads = threads_flag(*args);
   if (!threads.ok()) return fail(threads.status());
-  FeatureOptions options;
-  options.outline = *set != MetricSet::kDescriptors;
-  options.descriptors = *set != MetricSet::kOutline;
-  options.spectral = args->has("--spectral");
-  auto training = training_set(*args, options, *threads);
+  auto training = training_set(*args, choice->options, *threads);
   if (!training.ok()) return fail(training.status());
   std::vector<TrainingShape> shapes = std::move(*training);
-  auto model = train_model(std::move(shapes), options, {.metrics = *set, .threads = *threads});
+  auto model = train_model(std::move(shapes), choice->options, {.metrics = choice->set, .threads = *threads});
   if (!model.ok()) return fail(model.status());
   const std::vector<std::uint8_t> bytes = serialize(*model);
   if (Status s = io::write_file_bytes(*args->value("-o"), bytes); !s.ok()) return fail(s);

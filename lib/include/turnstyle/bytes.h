@@ -23,6 +23,8 @@ class ByteWriter {
   void magic(const char (&m)[5]);
   /// u32 length, then the bytes.
   void string(const std::string& s);
+  /// A count, then each string.
+  void strings(const std::vector<std::string>& list);
   /// u32 rows, u32 cols, then column-major doubles.
   void matrix(const Eigen::MatrixXd& m);
   void vector(const Eigen::VectorXd& v) { matrix(v); }
@@ -52,6 +54,8 @@ class ByteReader {
   Result<double> f64(const char* what);
   Result<std::int32_t> i32(const char* what);
   Result<std::string> string(const char* what, std::size_t max_length = 1 << 16);
+  /// What ByteWriter::strings wrote; the count is bounded by the bytes left.
+  Result<std::vector<std::string>> strings(const char* what, std::size_t max_length = 1 << 16);
   /// A matrix of at most max_elements entries, all finite.
   Result<Eigen::MatrixXd> matrix(const char* what, std::size_t max_elements);
   Result<Eigen::VectorXd> vector(const char* what, std::size_t max_elements);

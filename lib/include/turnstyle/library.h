@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -32,6 +34,18 @@ struct LibrarySummary {
   std::map<std::string, std::size_t> by_options;             ///< feature_options_key → shapes
 };
 
+/// Which shapes a scan visits, and what of them it reads. A store may answer from an index
+/// (the SQLite store has one on options and function) without reading the other shapes.
+struct LibraryFilter {
+  std::string options = {};                         ///< feature_options_key; "" = any options
+  std::vector<std::string> functions = {};          ///< only shapes of these functions; empty = any
+  std::optional<std::vector<std::int64_t>> ids = {};  ///< only these shapes (any order)
+  bool labelled = false;                            ///< only shapes with both labels
+  /// false: labels and provenance only — `options` and `features` are left default, and no
+  /// feature blob is read or decoded (a pass over labels costs what the labels cost).
+  bool features = true;
+};
+
 /// What a store does. Every call is all or nothing: an error leaves the store as it was.
 class LibraryStore {
  public:
@@ -42,12 +56,27 @@ class LibraryStore {
   /// Stores one shape (durably, before returning) and returns its id; kInvalidArgument when
   /// one of the same input and options is stored.
   virtual Result<std::int64_t> add(const LibraryShape& shape) = 0;
+  /// Stores many shapes in one transaction (durably, before returning), all or none; the ids
+  /// in order. What a merge or a synthesized library uses: one sync instead of one per shape.
+  virtual Result<std::vector<std::int64_t>> add_all(std::span<const LibraryShape> shapes) = 0;
   /// Removes the shapes whose source is `source`; returns how many there were.
   virtual Result<std::size_t> remove_source(const std::string& source) = 0;
-  /// Visits every shape in id order, one at a time (memory bounded by one shape); stops at the
-  /// first error of `visit` and returns it.
-  virtual Status for_each(const std::function<Status(const LibraryShape&)>& visit) const = 0;
+  /// Visits the shapes `filter` selects in id order, one at a time (memory bounded by one
+  /// shape), as one consistent state of the store; stops at the first error of `visit` and
+  /// returns it.
+  virtual Status scan(const LibraryFilter& filter, const std::function<Status(const LibraryShape&)>& visit) const = 0;
+  /// Keeps a named blob beside the shapes (what was learned from them, see library_model.h),
+  /// replacing one of that name.
+  virtual Status put_blob(const std::string& name, std::span<const std::uint8_t> bytes) = 0;
+  /// The named blob, std::nullopt when there is none.
+  virtual Result<std::optional<std::vector<std::uint8_t>>> get_blob(const std::string& name) const = 0;
+
+  /// Every shape, with its features.
+  Status for_each(const std::function<Status(const LibraryShape&)>& visit) const { return scan({}, visit); }
 };
+
+/// Whether `shape` passes `filter` (what a store without an index tests per shape).
+bool matches(const LibraryFilter& filter, const LibraryShape& shape);
 
 /// Counts by label and by feature options, from one pass over the store.
 Result<LibrarySummary> summarize(const LibraryStore& store);
@@ -61,11 +90,15 @@ class MemoryLibrary final : public LibraryStore {
  public:
   Result<std::int64_t> find(const std::string& sha256, const FeatureOptions& options) const override;
   Result<std::int64_t> add(const LibraryShape& shape) override;
+  Result<std::vector<std::int64_t>> add_all(std::span<const LibraryShape> shapes) override;
   Result<std::size_t> remove_source(const std::string& source) override;
-  Status for_each(const std::function<Status(const LibraryShape&)>& visit) const override;
+  Status scan(const LibraryFilter& filter, const std::function<Status(const LibraryShape&)>& visit) const override;
+  Status put_blob(const std::string& name, std::span<const std::uint8_t> bytes) override;
+  Result<std::optional<std::vector<std::uint8_t>>> get_blob(const std::string& name) const override;
 
  private:
   std::vector<LibraryShape> shapes_;
+  std::map<std::string, std::vector<std::uint8_t>> blobs_;
   std::int64_t next_id_ = 1;
 };
 

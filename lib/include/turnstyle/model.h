@@ -22,6 +22,10 @@ enum class MetricSet { kOutline, kDescriptors, kAll };
 const char* metric_set_name(MetricSet set);  ///< "outline", "3d", "all"
 Result<MetricSet> parse_metric_set(const std::string& name);
 
+/// The metric names of a set for features computed with `features`, in the order
+/// metric_distances returns them: "outline_ctiw", the descriptors (descriptor_name), "shape_dna".
+std::vector<std::string> metric_names(MetricSet set, const FeatureOptions& features);
+
 struct TrainingShape {
   std::string path;
   std::string style, function;  ///< both required
@@ -56,6 +60,15 @@ struct Model {
 /// Trains a model: validates the shapes (labels present, every feature the metric set needs),
 /// computes the measurement error, every metric between every pair, TCF weights and D_f.
 Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options = {});
+
+/// Learning from a sample of a large library's shapes (library_model.h): the weights of eq.
+/// 7.5 with TCF_k from every same-function pair of different styles in `sample` and σ_k from
+/// `sigma_pairs` pairs drawn uniformly (every pair when there are fewer), the measurement error
+/// from the sample, and the function consistency of D_f on the same-function pairs. The model
+/// returned keeps no shapes (no D_f between training shapes): it is the metric a library query
+/// combines distances with. With every pair drawn it has train_model's weights.
+Result<Model> learn_from_sample(std::vector<TrainingShape> sample, const FeatureOptions& features, const ModelOptions& options,
+                                std::size_t sigma_pairs, std::uint64_t seed = 1);
 
 /// Each metric between every pair of the model's shapes (metric_names order), n × n each:
 /// what D_f was combined from, recomputed (models store D_f only).

@@ -35,6 +35,9 @@ struct Likelihoods {
 /// "nearest_neighbour" (the fallback of label_likelihoods).
 inline const char* label_source(bool by_neighbour) { return by_neighbour ? "nearest_neighbour" : "likelihood"; }
 
+/// The label of largest likelihood among the determined ones, kUnknownLabel when none is.
+int most_likely(const Eigen::VectorXd& likelihood, const std::vector<bool>& determined);
+
 /// Likelihoods of a query from its distances to the training shapes (`distances(t)` is
 /// d(x, training[t])). Within a function group i: partials d(x, S_i^k) − d(x, S_i^j) over the
 /// training shapes of other styles k, combined as mean + min; across groups: mean + max. When
@@ -134,6 +137,14 @@ struct ConsistencyWeights {
 };
 Result<ConsistencyWeights> consistency_weights(std::span<const Eigen::MatrixXd> metrics, std::span<const ShapeLabel> labels,
                                                int functions);
+
+/// σ_k of eq. 7.5 from one metric's training distances (every pair, or a uniform sample of
+/// pairs): their median, at least ¼ of their mean (see style.cpp); 0 for none.
+double metric_scale(std::vector<double> distances);
+
+/// The weights of eq. 7.5 from each metric's TCF_k (NaN = undefined) and σ_k, combined as
+/// consistency_weights describes (what learning from a sample of pairs uses).
+Result<ConsistencyWeights> weights_from_consistency(const Eigen::VectorXd& tcf, const Eigen::VectorXd& sigma);
 
 /// D_f = Σ_k weight_k · d_k (eq. 7.5) for matrices of one shape (training × training, or the
 /// rows of queries against the training set).

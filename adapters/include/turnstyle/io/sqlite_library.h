@@ -15,7 +15,7 @@ struct sqlite3;
 namespace turnstyle::io {
 
 /// Schema version this build writes (PRAGMA user_version).
-inline constexpr int kLibrarySchemaVersion = 1;
+inline constexpr int kLibrarySchemaVersion = 2;
 /// PRAGMA application_id of a turnstyle library: "TSLB".
 inline constexpr int kLibraryApplicationId = 0x54534C42;
 
@@ -37,15 +37,23 @@ class SqliteLibrary final : public LibraryStore {
 
   Result<std::int64_t> find(const std::string& sha256, const FeatureOptions& options) const override;
   Result<std::int64_t> add(const LibraryShape& shape) override;
+  Result<std::vector<std::int64_t>> add_all(std::span<const LibraryShape> shapes) override;
   Result<std::size_t> remove_source(const std::string& source) override;
-  Status for_each(const std::function<Status(const LibraryShape&)>& visit) const override;
+  Status scan(const LibraryFilter& filter, const std::function<Status(const LibraryShape&)>& visit) const override;
+  Status put_blob(const std::string& name, std::span<const std::uint8_t> bytes) override;
+  Result<std::optional<std::vector<std::uint8_t>>> get_blob(const std::string& name) const override;
 
   const std::filesystem::path& path() const { return path_; }
+  /// The file's schema version (a version-1 file opened read-only stays at 1).
+  int schema_version() const { return schema_; }
 
  private:
   SqliteLibrary(sqlite3* db, std::filesystem::path path) : db_(db), path_(std::move(path)) {}
+  /// Inserts one shape inside the caller's transaction.
+  Result<std::int64_t> insert(const LibraryShape& shape);
   sqlite3* db_;
   std::filesystem::path path_;
+  int schema_ = kLibrarySchemaVersion;
 };
 
 }  // namespace turnstyle::io
