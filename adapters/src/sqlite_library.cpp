@@ -242,22 +242,27 @@ namespace {
 /// The SELECT of a scan: the filter as bound parameters (?1 = options, ?2… = functions), the
 /// ids one at a time through `id = ?` (sorted, so the visit stays in id order).
 std::string scan_sql(const LibraryFilter& filter) {
-  std::string sql = std::string("SELECT id, source, sha256, style, function, options") + (filter.features ? ", features" : "") +
-                    " FROM shapes WHERE 1";
-  if (!filter.options.empty()) sql += " AND options = ?1";
-  if (filter.labelled) sql += " AND style <> '' AND function <> ''";
+  std::string where = "1";
+  if (!filter.options.empty()) where += " AND options = ?1";
+  if (filter.labelled) where += " AND style <> '' AND function <> ''";
   if (!filter.functions.empty()) {
-    sql += " AND function IN (";
-    for (std::size_t i = 0; i < filter.functions.size(); ++i) sql += (i ? ", ?" : "?") + std::to_string(i + 2);
-    sql += ")";
+    where += " AND function IN (";
+    for (std::size_t i = 0; i < filter.functions.size(); ++i) where += (i ? ", ?" : "?") + std::to_string(i + 2);
+    where += ")";
   }
-  if (filter.ids) sql += " AND id = ?" + std::to_string(filter.functions.size() + 2);
-  return sql + " ORDER BY id";
+  if (filter.ids) where += " AND id = ?" + std::to_string(filter.functions.size() + 2);
+  const std::string columns = std::string("id, source, sha256, style, function, options") + (filter.features ? ", features" : "");
+  // By function through the index: the matching ids first (sorted), then each row by id, so
+  // that the rows come in id order without SQLite sorting their blobs in a temporary file.
+  // Otherwise the table in id order (NOT INDEXED: through the options index SQLite would sort
+  // every row, blobs and all).
+  if (!filter.functions.empty()) return "SELECT " + columns + " FROM shapes WHERE id IN (SELECT id FROM shapes WHERE " + where + ") ORDER BY id";
+  return "SELECT " + columns + " FROM shapes NOT INDEXED WHERE " + where + " ORDER BY id";
 }
 
 }  // namespace
 
-Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Status(const LibraryShape&)>& visit) const {
+Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Status(LibraryShape&&)>& visit) const {
   std::vector<std::int64_t> ids;
   if (filter.ids) {
     ids = *filter.ids;
@@ -302,7 +307,7 @@ Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Stat
           s.options = blob->options;
           s.features = std::move(blob->features);
         }
-        result = visit(s);
+        result = visit(std::move(s));
       }
     };
     if (!filter.ids) {

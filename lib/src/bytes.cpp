@@ -122,7 +122,17 @@ Result<Eigen::MatrixXd> ByteReader::matrix(const char* what, std::size_t max_ele
   }
   TS_RETURN_IF_ERROR(need(static_cast<std::size_t>(count) * 8, what));
   Eigen::MatrixXd m(rows, cols);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = f64(what).value();
+  const std::uint8_t* in = bytes_.data() + position_;
+  if constexpr (std::endian::native == std::endian::little) {
+    if (m.size() > 0) std::memcpy(m.data(), in, static_cast<std::size_t>(m.size()) * 8);  // the file is little-endian too
+  } else {
+    for (Eigen::Index i = 0; i < m.size(); ++i) {
+      std::uint64_t v = 0;
+      for (int b = 0; b < 8; ++b) v |= static_cast<std::uint64_t>(in[8 * i + b]) << (8 * b);
+      m.data()[i] = std::bit_cast<double>(v);
+    }
+  }
+  position_ += static_cast<std::size_t>(m.size()) * 8;
   if (!m.allFinite()) return Status(ErrorCode::kCorrupted, context_ + ": non-finite value in " + what);
   return m;
 }

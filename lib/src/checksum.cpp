@@ -4,6 +4,11 @@
 #include <array>
 #include <cstring>
 
+#if defined(__aarch64__) && defined(__linux__)
+#include <asm/hwcap.h>
+#include <sys/auxv.h>
+#endif
+
 namespace turnstyle {
 namespace {
 
@@ -23,9 +28,47 @@ constexpr std::array<std::array<std::uint32_t, 256>, 8> make_tables() {
 }
 constexpr auto kTables = make_tables();
 
+/// The CRC instructions where the CPU has them, chosen at run time (the build stays portable:
+/// no -march flag is needed, and every other target uses the tables). `crc` is pre-inverted.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define TURNSTYLE_CRC32C_HARDWARE 1
+__attribute__((target("sse4.2"))) std::uint32_t crc32c_hardware(const std::uint8_t* p, std::size_t n, std::uint32_t crc) noexcept {
+  std::uint64_t c = crc;
+  for (; n >= 8; p += 8, n -= 8) {
+    std::uint64_t v;
+    std::memcpy(&v, p, 8);  // x86 is little-endian, as the CRC's byte order
+    c = __builtin_ia32_crc32di(c, v);
+  }
+  auto c32 = static_cast<std::uint32_t>(c);
+  for (; n > 0; ++p, --n) c32 = __builtin_ia32_crc32qi(c32, *p);
+  return c32;
+}
+bool crc32c_instructions() noexcept { return __builtin_cpu_supports("sse4.2"); }
+#elif defined(__aarch64__) && defined(__linux__) && defined(__GNUC__) && defined(__ARM_ARCH_ISA_A64) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#define TURNSTYLE_CRC32C_HARDWARE 1
+__attribute__((target("+crc"))) std::uint32_t crc32c_hardware(const std::uint8_t* p, std::size_t n, std::uint32_t crc) noexcept {
+  for (; n >= 8; p += 8, n -= 8) {
+    std::uint64_t v;
+    std::memcpy(&v, p, 8);
+    crc = __builtin_aarch64_crc32cx(crc, v);
+  }
+  for (; n > 0; ++p, --n) crc = __builtin_aarch64_crc32cb(crc, *p);
+  return crc;
+}
+bool crc32c_instructions() noexcept { return (getauxval(AT_HWCAP) & HWCAP_CRC32) != 0; }
+#endif
+
 }  // namespace
 
 std::uint32_t crc32c(std::span<const std::uint8_t> bytes, std::uint32_t crc) noexcept {
+#ifdef TURNSTYLE_CRC32C_HARDWARE
+  static const bool hardware = crc32c_instructions();  // the CPU's, fixed for the process
+  if (hardware) return ~crc32c_hardware(bytes.data(), bytes.size(), ~crc);
+#endif
+  return crc32c_tables(bytes, crc);
+}
+
+std::uint32_t crc32c_tables(std::span<const std::uint8_t> bytes, std::uint32_t crc) noexcept {
   crc = ~crc;
   const std::uint8_t* p = bytes.data();
   std::size_t n = bytes.size();

@@ -159,6 +159,21 @@ double descriptor_distance(const DescriptorSet& a, const DescriptorSet& b, int k
   return (diff - error.row(k)).cwiseMax(0.0).sum();
 }
 
+Eigen::VectorXd descriptor_distances(const DescriptorSet& a, const DescriptorSet& b, const Eigen::MatrixXd& error) {
+  // Column by column, as the matrices are stored, accumulating the row sums: a library query
+  // computes this once per pair, and row by row it strides through five matrices.
+  Eigen::VectorXd out = Eigen::VectorXd::Zero(a.first.rows());
+  for (Eigen::Index c = 0; c < a.first.cols(); ++c) {
+    const auto diff = (0.5 * (a.first.col(c) + a.second.col(c)) - 0.5 * (b.first.col(c) + b.second.col(c))).cwiseAbs();
+    if (error.rows() == 0) {
+      out += diff;
+    } else {
+      out += (diff - error.col(c)).cwiseMax(0.0);
+    }
+  }
+  return out;
+}
+
 Result<Eigen::VectorXd> shape_dna(const Eigenbasis& basis, double area, int count) {
   if (count < 1 || !(area > 0)) return Status(ErrorCode::kInvalidArgument, "ShapeDNA needs count ≥ 1 and a positive area");
   if (basis.values.size() - basis.zero_modes < count) {

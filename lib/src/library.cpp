@@ -45,8 +45,8 @@ Result<LibrarySummary> summarize(const LibraryStore& store) {
 Result<std::vector<TrainingShape>> training_shapes(const LibraryStore& store, const FeatureOptions& options) {
   const std::string key = feature_options_key(options);
   std::vector<TrainingShape> out;
-  TS_RETURN_IF_ERROR(store.scan({.options = key, .labelled = true}, [&](const LibraryShape& s) {
-    out.push_back({s.source, s.style, s.function, s.features});
+  TS_RETURN_IF_ERROR(store.scan({.options = key, .labelled = true}, [&](LibraryShape&& s) {
+    out.push_back({s.source, s.style, s.function, std::move(s.features)});
     return Status();
   }));
   if (out.empty()) {
@@ -92,11 +92,11 @@ Result<std::size_t> MemoryLibrary::remove_source(const std::string& source) {
   return before - shapes_.size();
 }
 
-Status MemoryLibrary::scan(const LibraryFilter& filter, const std::function<Status(const LibraryShape&)>& visit) const {
+Status MemoryLibrary::scan(const LibraryFilter& filter, const std::function<Status(LibraryShape&&)>& visit) const {
   for (const LibraryShape& s : shapes_) {
     if (!matches(filter, s)) continue;
     if (filter.features) {
-      TS_RETURN_IF_ERROR(visit(s));
+      TS_RETURN_IF_ERROR(visit(LibraryShape(s)));
     } else {
       TS_RETURN_IF_ERROR(visit(LibraryShape{s.id, s.source, s.sha256, s.style, s.function, {}, {}}));
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <map>
 #include <numeric>
@@ -25,19 +26,31 @@ int intern(std::vector<std::string>& names, std::map<std::string, int>& index, c
   return it->second;
 }
 
-/// Calls `body(batch)` for every `size` consecutive shapes of a scan (the last batch shorter).
+/// Calls `body(batch)` for every `size` consecutive shapes of a scan (the last batch shorter),
+/// in order. Each body runs on a helper thread while the scan reads the next batch, so that
+/// reading the store and computing overlap; at most two batches are held.
 Status scan_in_batches(const LibraryStore& store, const LibraryFilter& filter, std::size_t size,
                        const std::function<Status(std::span<const LibraryShape>)>& body) {
-  std::vector<LibraryShape> batch;
-  batch.reserve(size);
-  TS_RETURN_IF_ERROR(store.scan(filter, [&](const LibraryShape& s) -> Status {
-    batch.push_back(s);
-    if (batch.size() < size) return Status();
-    Status done = body(batch);
-    batch.clear();
-    return done;
-  }));
-  return batch.empty() ? Status() : body(batch);
+  size = std::max<std::size_t>(size, 1);
+  std::vector<LibraryShape> reading, working;
+  std::future<Status> pending;
+  auto finish_pending = [&]() -> Status { return pending.valid() ? pending.get() : Status(); };
+  auto hand_over = [&]() -> Status {
+    TS_RETURN_IF_ERROR(finish_pending());
+    std::swap(reading, working);
+    reading.clear();
+    pending = std::async(std::launch::async, [&] { return body(working); });
+    return Status();
+  };
+  reading.reserve(size);
+  const Status scanned = store.scan(filter, [&](LibraryShape&& s) -> Status {
+    reading.push_back(std::move(s));
+    return reading.size() < size ? Status() : hand_over();
+  });
+  const Status last = finish_pending();  // always joined, also after a failed scan
+  TS_RETURN_IF_ERROR(scanned);
+  TS_RETURN_IF_ERROR(last);
+  return reading.empty() ? Status() : body(reading);
 }
 
 /// D_f between `query` and each shape of a batch, on `threads` threads.
@@ -118,8 +131,8 @@ Result<LibraryModel> learn_library_model(const LibraryStore& store, const Featur
     out.learning.sampled = true;
   }
   std::vector<TrainingShape> sample;
-  TS_RETURN_IF_ERROR(store.scan({.ids = chosen}, [&](const LibraryShape& s) {
-    sample.push_back({s.source, s.style, s.function, s.features});
+  TS_RETURN_IF_ERROR(store.scan({.ids = chosen}, [&](LibraryShape&& s) {
+    sample.push_back({s.source, s.style, s.function, std::move(s.features)});
     return Status();
   }));
   if (sample.size() != chosen.size()) return Status(ErrorCode::kIoError, "library: shapes were removed while learning");
@@ -283,10 +296,12 @@ Result<std::vector<LibraryCandidate>> replace_from_library(const LibraryStore& s
   TS_ASSIGN_OR_RETURN(int missing_id, metric.function_id(missing));
   if (missing_id < 0) return Status(ErrorCode::kInvalidArgument, "replacement: the missing function is required");
   std::vector<int> functions;
-  LibraryFilter filter{.options = feature_options_key(metric.features), .functions = {missing}, .labelled = true};
+  const std::string key = feature_options_key(metric.features);
+  LibraryFilter filter{.options = key, .labelled = true};
   for (const std::string& f : patient_functions) {
     TS_ASSIGN_OR_RETURN(int id, metric.function_id(f));
     if (id < 0) return Status(ErrorCode::kInvalidArgument, "replacement: every patient shape needs its function");
+    if (id == missing_id) return Status(ErrorCode::kInvalidArgument, "replacement: the patient already has the missing function");
     functions.push_back(id);
     filter.functions.push_back(f);
   }
@@ -298,8 +313,16 @@ Result<std::vector<LibraryCandidate>> replace_from_library(const LibraryStore& s
   std::map<std::string, int> style_index;
   std::vector<ShapeLabel> labels;
   std::vector<std::int64_t> ids;
-  std::vector<std::string> sources;  // of the donors (missing function) only, "" for the others
+  std::vector<std::string> sources;  // of the donors, "" for the others
   std::vector<std::vector<double>> columns;  // per library shape: D_f to each patient shape (0 where unused)
+  // The donors first: their labels and sources only (no distance to them is needed).
+  TS_RETURN_IF_ERROR(store.scan({.options = key, .functions = {missing}, .labelled = true, .features = false}, [&](const LibraryShape& s) {
+    labels.push_back({intern(style_names, style_index, s.style), missing_id});
+    ids.push_back(s.id);
+    sources.push_back(s.source);
+    columns.emplace_back(patient.size(), 0.0);
+    return Status();
+  }));
   TS_RETURN_IF_ERROR(scan_in_batches(store, filter, options.batch, [&](std::span<const LibraryShape> batch) -> Status {
     // The (library shape, patient shape) pairs of one function in this batch.
     std::vector<std::pair<std::size_t, std::size_t>> work;
@@ -323,7 +346,7 @@ Result<std::vector<LibraryCandidate>> replace_from_library(const LibraryStore& s
     for (std::size_t i = 0; i < batch.size(); ++i) {
       labels.push_back({intern(style_names, style_index, batch[i].style), function_of[i]});
       ids.push_back(batch[i].id);
-      sources.push_back(function_of[i] == missing_id ? batch[i].source : std::string());
+      sources.emplace_back();  // not a donor
       columns.emplace_back(patient.size(), 0.0);
     }
     for (std::size_t w = 0; w < work.size(); ++w) columns[first + work[w].first][work[w].second] = d[w];

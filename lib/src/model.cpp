@@ -59,7 +59,8 @@ Result<Eigen::VectorXd> pair_metrics(const Model& m, const ShapeFeatures& a, con
     out(k++) = w.distance;
   }
   if (uses_descriptors(m.metric_set)) {
-    for (int d = 0; d < kDescriptorCount; ++d) out(k++) = descriptor_distance(*a.descriptors, *b.descriptors, d, m.descriptor_error);
+    out.segment(k, kDescriptorCount) = descriptor_distances(*a.descriptors, *b.descriptors, m.descriptor_error);
+    k += kDescriptorCount;
     if (m.features.spectral) out(k++) = shape_dna_distance(*a.shape_dna, *b.shape_dna);
   }
   return out;

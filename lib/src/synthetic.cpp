@@ -789,4 +789,57 @@ Mesh tooth_crown(ToothType type, const MouthStyle& style, bool mirror, int resol
   return m;
 }
 
+ShapeFeatures synthetic_shape_features(int style, int function, const FeatureOptions& options, std::uint64_t seed) {
+  // Three generators: the function's profile, the style's change of it, the shape's noise.
+  Rng function_rng(seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(function) * 2 + 1);
+  Rng style_rng(seed * 0xC2B2AE3D27D4EB4FULL + static_cast<std::uint64_t>(style) * 2 + 1);
+  Rng noise(seed ^ (static_cast<std::uint64_t>(style) << 32) ^ static_cast<std::uint64_t>(function) ^ 0x5851F42D4C957F2DULL);
+  ShapeFeatures f;
+  f.symmetry_score = 0.9 + 0.05 * noise.uniform();
+  if (options.outline) {
+    // r(t) = base + three bumps (the function's), scaled and with one extra bump (the style's).
+    double centre[3], width[3], height[3];
+    for (int b = 0; b < 3; ++b) centre[b] = function_rng.uniform(0.1, 0.9), width[b] = function_rng.uniform(0.04, 0.15), height[b] = function_rng.uniform(0.05, 0.3);
+    const double scale = 1.0 + 0.15 * style_rng.normal(), style_centre = style_rng.uniform(0.1, 0.9), style_height = 0.05 * style_rng.normal();
+    Curve c(options.outline_samples, 2);
+    for (Eigen::Index i = 0; i < c.rows(); ++i) {
+      const double t = static_cast<double>(i) / static_cast<double>(c.rows() - 1);
+      double r = 0.15;
+      for (int b = 0; b < 3; ++b) r += height[b] * std::exp(-0.5 * std::pow((t - centre[b]) / width[b], 2));
+      r = r * scale + style_height * std::exp(-0.5 * std::pow((t - style_centre) / 0.08, 2)) + 0.004 * noise.normal();
+      c(i, 0) = std::max(r, 0.01);
+      c(i, 1) = t;
+    }
+    f.outline = c;
+  }
+  if (options.descriptors) {
+    // Row k: a bump at the function's position, moved by the style's shift, normalized.
+    DescriptorSet d;
+    d.bins = options.descriptor_bins;
+    d.first.resize(kDescriptorCount, d.bins);
+    const double shift = 0.06 * style_rng.normal();
+    for (int k = 0; k < kDescriptorCount; ++k) {
+      const double mu = function_rng.uniform(0.2, 0.8) + shift, sigma = 0.12;
+      for (int b = 0; b < d.bins; ++b) {
+        const double x = (b + 0.5) / d.bins;
+        d.first(k, b) = std::exp(-0.5 * std::pow((x - mu) / sigma, 2)) * (1.0 + 0.1 * noise.normal()) + 1e-3;
+      }
+      d.first.row(k) /= d.first.row(k).sum();
+    }
+    d.second = d.first;
+    for (Eigen::Index k = 0; k < d.second.rows(); ++k) {
+      for (Eigen::Index b = 0; b < d.second.cols(); ++b) d.second(k, b) = std::max(0.0, d.second(k, b) * (1.0 + 0.03 * noise.normal()));
+      d.second.row(k) /= d.second.row(k).sum();
+    }
+    f.descriptors = d;
+  }
+  if (options.spectral) {
+    const double growth = function_rng.uniform(0.8, 1.2) * (1.0 + 0.05 * style_rng.normal());
+    Eigen::VectorXd dna(options.shape_dna_count);
+    for (Eigen::Index i = 0; i < dna.size(); ++i) dna(i) = static_cast<double>(i + 1) * growth * (1.0 + 0.01 * noise.normal());
+    f.shape_dna = dna;
+  }
+  return f;
+}
+
 }  // namespace turnstyle::synth

@@ -56,7 +56,8 @@ TEST_CASE("sqlite library: the store contract, and everything there after reopen
   REQUIRE_MESSAGE(reopened.ok(), reopened.status().to_string());
   auto summary = summarize(**reopened);
   REQUIRE(summary.ok());
-  CHECK(summary->shapes == 4);
+  CHECK(summary->shapes == 6);
+  CHECK((**(*reopened)->get_blob("model x")).size() == 1);
   LibraryShape s{0, "x.glb", test::fake_sha256(77), "s", "f", {}, test::synthetic_features(77, {})};
   CHECK_FALSE((*reopened)->add(s).ok());  // read-only
   auto writable = SqliteLibrary::open(path, LibraryAccess::kReadWrite);
@@ -103,6 +104,44 @@ TEST_CASE("sqlite library: foreign, other, newer, empty and missing files are re
   const auto newer = SqliteLibrary::open(path, LibraryAccess::kReadWrite);
   CHECK(newer.status().code() == ErrorCode::kUnsupported);
   CHECK(newer.status().message().find("newer") != std::string::npos);
+  remove_library(path);
+}
+
+TEST_CASE("sqlite library: a version-1 file is read as it is and migrated to version 2 when opened for writing") {
+  const auto path = test::temp_path("library_migration", ".db");
+  remove_library(path);
+  {
+    auto store = SqliteLibrary::open(path, LibraryAccess::kCreate);
+    REQUIRE(store.ok());
+    CHECK((*store)->schema_version() == 2);
+    for (int i = 0; i < 3; ++i) {
+      REQUIRE((*store)->add({0, "s" + std::to_string(i), test::fake_sha256(i), "a" + std::to_string(i), i == 1 ? "rook" : "pawn", {},
+                             test::synthetic_features(static_cast<std::uint64_t>(i), {})})
+                  .ok());
+    }
+  }
+  // What version 1 wrote: no function index, no blobs table.
+  raw_sql(path, "DROP INDEX shapes_function; DROP TABLE blobs; PRAGMA user_version=1; PRAGMA wal_checkpoint(TRUNCATE);");
+  {
+    auto old = SqliteLibrary::open(path, LibraryAccess::kReadOnly);
+    REQUIRE_MESSAGE(old.ok(), old.status().to_string());
+    CHECK((*old)->schema_version() == 1);
+    CHECK_FALSE((*old)->get_blob("anything")->has_value());
+    int pawns = 0;
+    REQUIRE((*old)->scan({.functions = {"pawn"}}, [&](const LibraryShape&) { return ++pawns, Status(); }).ok());
+    CHECK(pawns == 2);
+  }
+  {
+    auto migrated = SqliteLibrary::open(path, LibraryAccess::kReadWrite);
+    REQUIRE_MESSAGE(migrated.ok(), migrated.status().to_string());
+    CHECK((*migrated)->schema_version() == 2);
+    REQUIRE((*migrated)->put_blob("model x", std::vector<std::uint8_t>{9}).ok());
+    CHECK(summarize(**migrated)->shapes == 3);
+  }
+  auto again = SqliteLibrary::open(path, LibraryAccess::kReadOnly);
+  REQUIRE(again.ok());
+  CHECK((*again)->schema_version() == 2);
+  CHECK(**(*again)->get_blob("model x") == std::vector<std::uint8_t>{9});
   remove_library(path);
 }
 

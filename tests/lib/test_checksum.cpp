@@ -36,6 +36,20 @@ TEST_CASE("crc32c: the check value, incremental use, and sensitivity to every bi
   }
 }
 
+TEST_CASE("crc32c: the CPU's instructions and the tables agree on every length, alignment and continuation") {
+  CHECK(crc32c_tables(bytes_of("123456789")) == 0xE3069283u);
+  Rng rng(4);
+  std::vector<std::uint8_t> data(300);
+  for (std::uint8_t& b : data) b = static_cast<std::uint8_t>(rng.below(256));
+  for (std::size_t offset = 0; offset < 9; ++offset) {
+    for (std::size_t length = 0; offset + length <= data.size(); length += 7) {
+      const std::span<const std::uint8_t> part(data.data() + offset, length);
+      CHECK(crc32c(part) == crc32c_tables(part));
+      CHECK(crc32c(part, 0x12345678u) == crc32c_tables(part, 0x12345678u));
+    }
+  }
+}
+
 TEST_CASE("sha256: FIPS 180-4 examples and incremental updates in random pieces") {
   CHECK(hex(sha256(bytes_of(""))) == "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   CHECK(hex(sha256(bytes_of("abc"))) == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");

@@ -221,3 +221,23 @@ TEST_CASE("sampling and neighbourhoods refuse bad input") {
   CHECK(SurfaceNeighborhoods::build(synth::icosphere(2), bad).status().code() == ErrorCode::kInvalidArgument);
   CHECK(soft_histogram(std::vector<double>{0.5}, 1.0, 0.0, 8).sum() == 0.0);  // empty range
 }
+
+TEST_CASE("descriptors: the distances of all descriptors at once equal each descriptor's, with and without the measurement error") {
+  Rng rng(8);
+  auto random_set = [&] {
+    DescriptorSet d;
+    d.bins = 12;
+    d.first = Eigen::MatrixXd::NullaryExpr(kDescriptorCount, 12, [&] { return rng.uniform(); });
+    d.second = Eigen::MatrixXd::NullaryExpr(kDescriptorCount, 12, [&] { return rng.uniform(); });
+    return d;
+  };
+  const DescriptorSet a = random_set(), b = random_set();
+  const Eigen::MatrixXd error = Eigen::MatrixXd::NullaryExpr(kDescriptorCount, 12, [&] { return 0.3 * rng.uniform(); });
+  for (const Eigen::MatrixXd& e : {Eigen::MatrixXd(), error}) {
+    const Eigen::VectorXd all = descriptor_distances(a, b, e);
+    REQUIRE(all.size() == kDescriptorCount);
+    for (int k = 0; k < kDescriptorCount; ++k) CHECK(all(k) == doctest::Approx(descriptor_distance(a, b, k, e)).epsilon(1e-12));
+  }
+  CHECK(descriptor_distances(a, b, error).sum() < descriptor_distances(a, b, {}).sum());  // the error is subtracted
+  CHECK(descriptor_distances(a, a, {}).norm() == 0.0);
+}

@@ -1,4 +1,7 @@
-// Feature blobs (feature_blob.h) and the in-memory library store (library.h).
+// Feature blobs (feature_blob.h), the in-memory library store (library.h), and learning from
+// and querying a library (library_model.h) against the model file's answers.
+#include <algorithm>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -6,7 +9,9 @@
 
 #include "support/library_contract.h"
 #include "turnstyle/feature_blob.h"
+#include "turnstyle/library_model.h"
 #include "turnstyle/model.h"
+#include "turnstyle/synthetic.h"
 
 using namespace turnstyle;
 
@@ -104,4 +109,161 @@ TEST_CASE("memory library: a model trained from the library equals one trained f
   REQUIRE(a.ok());
   REQUIRE(b.ok());
   CHECK(serialize(*a) == serialize(*b));  // byte for byte: same shapes, order, labels, D_f, weights
+}
+
+namespace {
+
+/// A library of `styles` × `functions` synthetic labelled shapes (synthetic_shape_features),
+/// added to `store` and returned as training shapes in the same order.
+std::vector<TrainingShape> fill_library(MemoryLibrary& store, int styles, int functions, const FeatureOptions& o) {
+  std::vector<TrainingShape> shapes;
+  for (int s = 0; s < styles; ++s) {
+    for (int f = 0; f < functions; ++f) {
+      const std::string style = "s" + std::to_string(s), function = "f" + std::to_string(f);
+      shapes.push_back({style + "_" + function, style, function, synth::synthetic_shape_features(s, f, o, 3)});
+      REQUIRE(store.add({0, shapes.back().path, test::fake_sha256(static_cast<int>(shapes.size())), style, function, o, shapes.back().features}).ok());
+    }
+  }
+  return shapes;
+}
+
+}  // namespace
+
+TEST_CASE("library model: learned from every pair it has train_model's weights, and its queries give the model file's labels and candidates") {
+  FeatureOptions o;
+  o.outline_samples = 32;
+  o.descriptor_bins = 8;
+  MemoryLibrary store;
+  std::vector<TrainingShape> shapes = fill_library(store, 6, 5, o);
+  auto model = train_model(shapes, o, {.metrics = MetricSet::kAll, .threads = 2});
+  REQUIRE(model.ok());
+  auto learned = learn_library_model(store, o, {.model = {.metrics = MetricSet::kAll, .threads = 2}});
+  REQUIRE_MESSAGE(learned.ok(), learned.status().to_string());
+  CHECK_FALSE(learned->learning.sampled);
+  CHECK(learned->learning.pairs == 435);
+  CHECK(learned->learning.sample_styles == 6);
+  CHECK(learned->metric.weights.weight == model->weights.weight);
+  CHECK(learned->metric.descriptor_error == model->descriptor_error);
+  CHECK(learned->metric.size() == 0);  // no shapes, no D_f: the store has them
+  // The kept model reads back equal.
+  REQUIRE(save_library_model(store, *learned).ok());
+  auto loaded = load_library_model(store, MetricSet::kAll, o);
+  REQUIRE_MESSAGE(loaded.ok(), loaded.status().to_string());
+  CHECK(loaded->metric.weights.weight == learned->metric.weights.weight);
+  CHECK(loaded->metric.metric_names == model->metric_names);
+  CHECK(load_library_model(store, MetricSet::kOutline, o).status().code() == ErrorCode::kNotFound);
+  // Classification of shapes of a style the library lacks.
+  for (int f = 0; f < 5; ++f) {
+    const ShapeFeatures query = synth::synthetic_shape_features(9, f, o, 3);
+    auto a = classify(*model, query);
+    auto b = classify_in_library(store, *loaded, query, {.batch = 7, .threads = 2});
+    REQUIRE(a.ok());
+    REQUIRE_MESSAGE(b.ok(), b.status().to_string());
+    CHECK(b->style_names == model->style_names);
+    CHECK(b->function_names == model->function_names);
+    CHECK(b->classification.style == a->style);
+    CHECK(b->classification.function == a->function);
+    CHECK(b->classification.nearest == a->nearest);
+    CHECK(b->nearest_source == model->paths[static_cast<std::size_t>(a->nearest)]);
+    CHECK((b->classification.likelihoods.function - a->likelihoods.function).cwiseAbs().maxCoeff() < 1e-12);
+    CHECK((b->classification.likelihoods.style - a->likelihoods.style).cwiseAbs().maxCoeff() < 1e-12);
+  }
+  // Replacement of f0 for a patient of that style with f1..f3, under every strategy.
+  std::vector<ShapeFeatures> patient;
+  std::vector<std::string> functions = {"f1", "f2", "f3"};
+  std::vector<int> function_ids = {1, 2, 3};
+  Eigen::MatrixXd to_library(3, static_cast<Eigen::Index>(model->size()));
+  for (int f = 1; f <= 3; ++f) {
+    patient.push_back(synth::synthetic_shape_features(9, f, o, 3));
+    to_library.row(f - 1) = combined_distances(*model, patient.back())->transpose();
+  }
+  for (ReplacementStrategy strategy : {ReplacementStrategy::kAverage, ReplacementStrategy::kWeighted, ReplacementStrategy::kBest}) {
+    auto expected = rank_replacements(to_library, function_ids, model->labels, model->function_consistency, 0, strategy);
+    auto got = replace_from_library(store, *loaded, patient, functions, "f0", strategy, 4, {.batch = 5, .threads = 2});
+    REQUIRE(expected.ok());
+    REQUIRE_MESSAGE(got.ok(), got.status().to_string());
+    REQUIRE(got->size() == 4);
+    for (std::size_t i = 0; i < got->size(); ++i) {
+      CHECK((*got)[i].style == model->style_names[static_cast<std::size_t>((*expected)[i].style)]);
+      CHECK((*got)[i].source == model->paths[static_cast<std::size_t>((*expected)[i].library_index)]);
+      CHECK((*got)[i].score == doctest::Approx((*expected)[i].score).epsilon(1e-12));
+    }
+  }
+  // Refusals: a function the library never learned, a patient shape without its function.
+  CHECK(replace_from_library(store, *loaded, patient, functions, "f7", ReplacementStrategy::kAverage, 4).status().code() == ErrorCode::kNotFound);
+  std::vector<std::string> unlabelled = {"f1", "", "f3"};
+  CHECK(replace_from_library(store, *loaded, patient, unlabelled, "f0", ReplacementStrategy::kAverage, 4).status().code() ==
+        ErrorCode::kInvalidArgument);
+}
+
+TEST_CASE("library model: a sample keeps whole styles within the bound, reaches every function, and its weights stay near every pair's") {
+  // Styles 0..11 lack one function each, so that coverage matters.
+  std::vector<std::pair<std::string, std::string>> labels;
+  for (int s = 0; s < 60; ++s) {
+    for (int f = 0; f < 6; ++f) {
+      if (s < 12 && f == s % 6) continue;
+      labels.emplace_back("s" + std::to_string(s), "f" + std::to_string(f));
+    }
+  }
+  for (std::size_t max_pairs : {std::size_t{400}, std::size_t{2000}, std::size_t{8000}}) {
+    const std::vector<std::size_t> chosen = sample_library(labels, max_pairs, 5);
+    CHECK(std::is_sorted(chosen.begin(), chosen.end()));
+    std::map<std::string, int> per_style, styles_with_function;
+    for (std::size_t i : chosen) ++per_style[labels[i].first], ++styles_with_function[labels[i].second];
+    std::map<std::string, int> style_size;
+    for (const auto& l : labels) ++style_size[l.first];
+    std::size_t same_function = 0;
+    for (const auto& [style, count] : per_style) CHECK(count == style_size[style]);  // whole styles
+    for (const auto& [function, count] : styles_with_function) same_function += static_cast<std::size_t>(count * (count - 1) / 2);
+    CHECK(same_function <= max_pairs - std::min<std::size_t>(20000, max_pairs / 4));
+    CHECK(styles_with_function.size() == 6);
+    for (const auto& [function, count] : styles_with_function) CHECK(count >= 8);  // the bound has room for 8 styles of each
+    CHECK(sample_library(labels, max_pairs, 5) == chosen);  // seeded
+  }
+  // Weights from a sample against every pair: 40 styles × 6 functions, 3D descriptors.
+  FeatureOptions o;
+  o.outline = false;
+  o.descriptor_bins = 8;
+  MemoryLibrary store;
+  fill_library(store, 40, 6, o);
+  const ModelOptions model_options{.metrics = MetricSet::kDescriptors, .threads = 2};
+  auto full = learn_library_model(store, o, {.model = model_options, .max_pairs = 1 << 20});
+  auto sampled = learn_library_model(store, o, {.model = model_options, .max_pairs = 4000});
+  REQUIRE(full.ok());
+  REQUIRE(sampled.ok());
+  CHECK_FALSE(full->learning.sampled);
+  CHECK(sampled->learning.sampled);
+  CHECK(sampled->learning.pairs <= 4000);
+  CHECK(sampled->learning.sample_styles < 40);
+  CHECK(sampled->learning.sample_shapes == 6 * sampled->learning.sample_styles);
+  const Eigen::VectorXd& a = full->metric.weights.weight;
+  const Eigen::VectorXd& b = sampled->metric.weights.weight;
+  const double error = (b - a).norm() / a.norm();
+  MESSAGE("sampled weights: relative error " << error);
+  CHECK(error < 0.10);
+  CHECK(error > 0.0);  // it is a sample: the weights are estimates
+}
+
+TEST_CASE("library model: the kept blob round-trips, and damaged or truncated blobs are refused") {
+  FeatureOptions o;
+  o.outline = false;
+  o.descriptor_bins = 8;
+  MemoryLibrary store;
+  fill_library(store, 4, 3, o);
+  auto learned = learn_library_model(store, o, {.model = {.metrics = MetricSet::kDescriptors, .threads = 1}});
+  REQUIRE(learned.ok());
+  const std::vector<std::uint8_t> bytes = serialize(*learned);
+  auto back = deserialize_library_model(bytes);
+  REQUIRE_MESSAGE(back.ok(), back.status().to_string());
+  CHECK(serialize(*back) == bytes);
+  CHECK(back->learning.library_shapes == 12);
+  for (std::size_t cut : {std::size_t{0}, std::size_t{3}, bytes.size() / 2, bytes.size() - 1}) {
+    CHECK_FALSE(deserialize_library_model(std::span(bytes.data(), cut)).ok());
+  }
+  std::vector<std::uint8_t> flipped = bytes;
+  flipped[bytes.size() / 2] ^= 0x10;
+  CHECK(deserialize_library_model(flipped).status().code() == ErrorCode::kCorrupted);
+  std::vector<std::uint8_t> other = bytes;
+  other[0] = 'X';
+  CHECK_FALSE(deserialize_library_model(other).ok());
 }

@@ -109,6 +109,53 @@ inline void check_library_contract(LibraryStore& store) {
   CHECK(*store.remove_source("shapes/1.glb") == 0);
   CHECK(*store.find(fake_sha256(1), o) == 0);
   CHECK(summarize(store)->shapes == 4);
+  // Scans: by options, labels, functions and ids, always in id order, once each.
+  auto ids_of = [&](const LibraryFilter& filter) {
+    std::vector<std::int64_t> out;
+    REQUIRE(store.scan(filter, [&](const LibraryShape& s) { return out.push_back(s.id), Status(); }).ok());
+    return out;
+  };
+  CHECK(ids_of({.options = feature_options_key(other)}) == std::vector<std::int64_t>{ids[5]});
+  CHECK(ids_of({.options = feature_options_key(o), .labelled = true}) == std::vector<std::int64_t>{ids[0], ids[2], ids[3]});
+  CHECK(ids_of({.functions = {"rook"}}).empty());
+  CHECK(ids_of({.functions = {"rook", "pawn"}}).size() == 4);
+  CHECK(ids_of({.ids = std::vector<std::int64_t>{ids[3], ids[0], ids[3], ids[1]}}) == std::vector<std::int64_t>{ids[0], ids[3]});
+  CHECK(ids_of({.ids = std::vector<std::int64_t>{}}).empty());
+  CHECK(ids_of({.functions = {"pawn"}, .ids = std::vector<std::int64_t>{ids[2], ids[5]}, .labelled = true}) == std::vector<std::int64_t>{ids[2], ids[5]});
+  // Labels only: no features read.
+  int label_visits = 0;
+  REQUIRE(store.scan({.features = false}, [&](const LibraryShape& s) {
+                 ++label_visits;
+                 CHECK_FALSE(s.features.outline.has_value());
+                 CHECK_FALSE(s.features.descriptors.has_value());
+                 CHECK(s.function == "pawn");
+                 CHECK(s.source.rfind("shapes/", 0) == 0);
+                 return Status();
+               })
+              .ok());
+  CHECK(label_visits == 4);
+  // add_all: every shape or none.
+  std::vector<LibraryShape> batch = {{0, "batch/a.glb", fake_sha256(20), "setC", "rook", o, synthetic_features(20, o)},
+                                     {0, "batch/b.glb", fake_sha256(2), "setC", "king", o, synthetic_features(21, o)}};
+  CHECK(store.add_all(batch).status().code() == ErrorCode::kInvalidArgument);  // the second is stored already
+  CHECK(*store.find(fake_sha256(20), o) == 0);                                  // and the first was not kept
+  batch[1].sha256 = fake_sha256(20);
+  CHECK(store.add_all(batch).status().code() == ErrorCode::kInvalidArgument);  // twice in one batch
+  batch[1].sha256 = fake_sha256(21);
+  auto added = store.add_all(batch);
+  REQUIRE_MESSAGE(added.ok(), added.status().to_string());
+  REQUIRE(added->size() == 2);
+  CHECK((*added)[0] > ids.back());
+  CHECK((*added)[1] > (*added)[0]);
+  CHECK(ids_of({.functions = {"rook"}}) == std::vector<std::int64_t>{(*added)[0]});
+  // Named blobs: absent, stored, replaced.
+  CHECK_FALSE(store.get_blob("model x")->has_value());
+  const std::vector<std::uint8_t> first = {1, 2, 3}, second = {4};
+  REQUIRE(store.put_blob("model x", first).ok());
+  CHECK(**store.get_blob("model x") == first);
+  REQUIRE(store.put_blob("model x", second).ok());
+  CHECK(**store.get_blob("model x") == second);
+  CHECK_FALSE(store.get_blob("model y")->has_value());
 }
 
 }  // namespace turnstyle::test

@@ -1,6 +1,7 @@
 // `turnstyle library` end to end (issue 21): add from manifests and journals, skip what is
 // stored, resume after a kill, report a failing input and go on, info / remove / export, and
-// `train --library` giving the model `train MANIFEST` gives.
+// `train --library` giving the model `train MANIFEST` gives, `library learn` and classify /
+// replace --library giving what --model gives.
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -79,6 +80,36 @@ TEST_CASE("library: add skips what is stored, and train --library gives train MA
   CHECK(a->weights.weight == b->weights.weight);
   CHECK(fs::path(a->paths[3]).filename() == fs::path(b->paths[3]).filename());
   CHECK(fs::path(a->paths[3]).is_absolute());
+  // library learn: every pair of 15 shapes, the model file's weights; classify and replace
+  // --library give what --model gives (the nearest shape's id aside).
+  const nlohmann::json learned = json_of(run("library learn " + db + " --descriptors outline --json"));
+  CHECK(learned["sampled"] == false);
+  CHECK(learned["pairs"] == 105);
+  CHECK(learned["metrics"][0]["weight"] == b->weights.weight(0));
+  const std::string queries = (d / "set01_rook.glb").string() + " " + (d / "set03_queen.glb").string();
+  nlohmann::json by_model = json_of(run("classify --model " + from_manifest + " " + queries + " --quiet --json"));
+  nlohmann::json by_library = json_of(run("classify --library " + db + " --descriptors outline " + queries + " --quiet --json"));
+  for (nlohmann::json& r : by_library["results"]) {
+    CHECK(r["nearest"]["id"] > 0);
+    r.erase("nearest");
+  }
+  CHECK(by_model == by_library);
+  std::ofstream(d / "patient.csv") << "path,style,function\nset03_pawn.glb,,pawn\nset03_rook.glb,,rook\nset03_bishop.glb,,bishop\n";
+  const std::string patient = " --patient " + (d / "patient.csv").string() + " --missing king --quiet --json";
+  nlohmann::json donors_model = json_of(run("replace --model " + from_manifest + patient));
+  nlohmann::json donors_library = json_of(run("replace --library " + db + " --descriptors outline" + patient));
+  REQUIRE(donors_model["candidates"].size() == 3);
+  REQUIRE(donors_library["candidates"].size() == 3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    CHECK(donors_library["candidates"][i]["style"] == donors_model["candidates"][i]["style"]);
+    CHECK(donors_library["candidates"][i]["score"] == donors_model["candidates"][i]["score"]);
+    CHECK(fs::path(donors_library["candidates"][i]["path"].get<std::string>()).filename() ==
+          fs::path(donors_model["candidates"][i]["path"].get<std::string>()).filename());
+  }
+  // Nothing learned for other options: a clear error naming the command that learns.
+  const Run unlearned = run_shell(kCli + " classify --library " + db + " --descriptors 3d " + queries + " --quiet 2>&1");
+  CHECK(unlearned.code == 1);
+  CHECK(unlearned.out.find("run turnstyle library learn") != std::string::npos);
   // A library without shapes of the asked options cannot train.
   CHECK(run("train --library " + db + " -o " + from_library + " --descriptors all --quiet").code != 0);
   // Export: a manifest of the files, in order, that trains the same model again.

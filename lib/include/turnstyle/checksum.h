@@ -9,7 +9,11 @@
 namespace turnstyle {
 
 /// CRC-32C of `bytes`, continuing from `crc` (0 to start). crc32c("123456789") = 0xE3069283.
+/// With the CPU's CRC instructions where it has them (x86-64 SSE 4.2, AArch64 CRC), chosen at
+/// run time; else crc32c_tables.
 std::uint32_t crc32c(std::span<const std::uint8_t> bytes, std::uint32_t crc = 0) noexcept;
+/// The same from tables (slicing by 8), on any CPU.
+std::uint32_t crc32c_tables(std::span<const std::uint8_t> bytes, std::uint32_t crc = 0) noexcept;
 
 /// SHA-256 digest, incrementally: update() any number of times, then finish().
 /// sha256("abc") = ba7816bf 8f01cfea 414140de 5dae2223 b00361a3 96177a9c b410ff61 f20015ad.

@@ -79,6 +79,9 @@ Result<Eigen::MatrixXd> measurement_error(std::span<const DescriptorSet> trainin
 /// Distance of descriptor `k` between two shapes: Σ_bins max(0, |h_a − h_b| − error_k,bin)
 /// over the mean histograms (error may be empty: plain L1).
 double descriptor_distance(const DescriptorSet& a, const DescriptorSet& b, int k, const Eigen::MatrixXd& error);
+/// descriptor_distance of every descriptor at once (kDescriptorCount), in one pass over the
+/// histograms as they lie in memory — what a model compares a pair of shapes with.
+Eigen::VectorXd descriptor_distances(const DescriptorSet& a, const DescriptorSet& b, const Eigen::MatrixXd& error);
 
 /// ShapeDNA (Reuter et al. 2006; thesis §3.4.3): the first `count` non-zero eigenvalues of
 /// `basis` scaled by area / 4π, so that the sequence is scale-invariant and λ̃ᵢ → i (Weyl's

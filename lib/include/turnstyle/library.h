@@ -63,8 +63,8 @@ class LibraryStore {
   virtual Result<std::size_t> remove_source(const std::string& source) = 0;
   /// Visits the shapes `filter` selects in id order, one at a time (memory bounded by one
   /// shape), as one consistent state of the store; stops at the first error of `visit` and
-  /// returns it.
-  virtual Status scan(const LibraryFilter& filter, const std::function<Status(const LibraryShape&)>& visit) const = 0;
+  /// returns it. Each shape is the visitor's to keep (it may move from it).
+  virtual Status scan(const LibraryFilter& filter, const std::function<Status(LibraryShape&&)>& visit) const = 0;
   /// Keeps a named blob beside the shapes (what was learned from them, see library_model.h),
   /// replacing one of that name.
   virtual Status put_blob(const std::string& name, std::span<const std::uint8_t> bytes) = 0;
@@ -92,7 +92,7 @@ class MemoryLibrary final : public LibraryStore {
   Result<std::int64_t> add(const LibraryShape& shape) override;
   Result<std::vector<std::int64_t>> add_all(std::span<const LibraryShape> shapes) override;
   Result<std::size_t> remove_source(const std::string& source) override;
-  Status scan(const LibraryFilter& filter, const std::function<Status(const LibraryShape&)>& visit) const override;
+  Status scan(const LibraryFilter& filter, const std::function<Status(LibraryShape&&)>& visit) const override;
   Status put_blob(const std::string& name, std::span<const std::uint8_t> bytes) override;
   Result<std::optional<std::vector<std::uint8_t>>> get_blob(const std::string& name) const override;
 

@@ -65,7 +65,7 @@ Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> byt
 
 /// How a query streams: shapes per batch (memory is a batch of features) and threads.
 struct LibraryQueryOptions {
-  std::size_t batch = 256;
+  std::size_t batch = 32;  ///< small enough that a batch stays in cache between reading and computing
   unsigned threads = 0;  ///< 0 = hardware concurrency
 };
 

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "turnstyle/mesh.h"
+#include "turnstyle/processor.h"
 
 namespace turnstyle::synth {
 
@@ -144,5 +145,13 @@ MouthStyle random_mouth_style(std::uint64_t seed);
 /// selects the tessellation: 0 an icosphere (level 4), 1 a latitude–longitude sphere (the
 /// "differently meshed" duplicates of §7.5.2). Posed at the origin, crown up (+z).
 Mesh tooth_crown(ToothType type, const MouthStyle& style, bool mirror, int resolution = 0);
+
+/// Features of a labelled shape made without a mesh — what a library of 10⁵ shapes is built
+/// from in a benchmark or a test, where meshing and describing each would take hours. Each
+/// part (outline profile, descriptor histograms, ShapeDNA, as `options` asks) is a profile set
+/// by the function, changed by the style in the same way for every function (as §7.3 assumes),
+/// plus noise per shape; the second descriptor sampling differs from the first by noise. Not
+/// the features of any real shape.
+ShapeFeatures synthetic_shape_features(int style, int function, const FeatureOptions& options, std::uint64_t seed);
 
 }  // namespace turnstyle::synth

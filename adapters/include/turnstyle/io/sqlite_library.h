@@ -39,7 +39,7 @@ class SqliteLibrary final : public LibraryStore {
   Result<std::int64_t> add(const LibraryShape& shape) override;
   Result<std::vector<std::int64_t>> add_all(std::span<const LibraryShape> shapes) override;
   Result<std::size_t> remove_source(const std::string& source) override;
-  Status scan(const LibraryFilter& filter, const std::function<Status(const LibraryShape&)>& visit) const override;
+  Status scan(const LibraryFilter& filter, const std::function<Status(LibraryShape&&)>& visit) const override;
   Status put_blob(const std::string& name, std::span<const std::uint8_t> bytes) override;
   Result<std::optional<std::vector<std::uint8_t>>> get_blob(const std::string& name) const override;
 

@@ -1,0 +1,269 @@
+// The shape library at scale (issue 21's targets): SQLite libraries of n = 10³, 10⁴, 10⁵ shapes
+// (n / F styles × F functions, default F = 32 as a full adult dentition) whose features are
+// synthesized (synth::synthetic_shape_features: no mesh is made or described — say so beside
+// any number from here), then, each phase in its own child process so that its peak RSS is its
+// own: storing (add_all in transactions of 1000), learning (learn_library_model with the
+// default bound of pairs), a replacement query (a patient of P shapes of a style not in the
+// library, one missing function, top 10) and a classification (one query against every
+// labelled shape). At the smallest size also the error of the sampled learning against every
+// pair: the weights, and the top-10 candidates under both (when it is at most 2000: every pair
+// of 10⁴ shapes is 5·10⁷).
+// Usage: bench_library DIR [--sizes 1000,10000,100000] [--functions 32] [--patient 7]
+//                          [--descriptors outline|3d|all] [--threads 2] [--reuse 1]
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "turnstyle/feature_blob.h"
+#include "turnstyle/io/sqlite_library.h"
+#include "turnstyle/library_model.h"
+#include "turnstyle/synthetic.h"
+
+using namespace turnstyle;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Setup {
+  std::filesystem::path dir;
+  std::vector<std::size_t> sizes = {1000, 10000, 100000};
+  int functions = 32, patient = 7;
+  MetricSet metrics = MetricSet::kDescriptors;
+  unsigned threads = 2;
+  bool reuse = false;  ///< --reuse: a library left by an earlier run is queried again, not rebuilt
+  FeatureOptions options() const {
+    FeatureOptions o;
+    o.outline = metrics != MetricSet::kDescriptors;
+    o.descriptors = metrics != MetricSet::kOutline;
+    return o;
+  }
+};
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+/// Runs `body` in a child process; returns its exit code and prints its peak RSS.
+bool in_child(const char* phase, const std::function<bool()>& body) {
+  std::fflush(stdout);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const bool ok = body();
+    std::fflush(stdout);
+    _exit(ok ? 0 : 1);
+  }
+  int status = 0;
+  rusage usage{};
+  wait4(pid, &status, 0, &usage);
+  std::printf("    %-9s peak RSS %.0f MB\n", phase, static_cast<double>(usage.ru_maxrss) / 1024.0);
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
+
+bool report(const Status& s, const char* what) {
+  if (s.ok()) return true;
+  std::fprintf(stderr, "bench_library: %s: %s\n", what, s.to_string().c_str());
+  return false;
+}
+
+std::string sha_of(std::size_t i) {
+  char buf[65];
+  std::snprintf(buf, sizeof buf, "%064zx", i + 1);
+  return buf;
+}
+
+bool ingest(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
+  std::filesystem::remove(db);
+  std::filesystem::remove(db.string() + "-wal");
+  auto store = io::SqliteLibrary::open(db, io::LibraryAccess::kCreate);
+  if (!report(store.status(), "open")) return false;
+  const FeatureOptions o = setup.options();
+  const auto start = Clock::now();
+  std::vector<LibraryShape> chunk;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int style = static_cast<int>(i / static_cast<std::size_t>(setup.functions)), function = static_cast<int>(i % static_cast<std::size_t>(setup.functions));
+    chunk.push_back({0, "synthetic/" + std::to_string(i), sha_of(i), "s" + std::to_string(style), "f" + std::to_string(function), o,
+                     synth::synthetic_shape_features(style, function, o, 7)});
+    if (chunk.size() == 1000 || i + 1 == n) {
+      if (!report((*store)->add_all(chunk).status(), "add_all")) return false;
+      chunk.clear();
+    }
+  }
+  const double t = seconds_since(start);
+  std::printf("    store     %.1f s  %.0f shapes/s (synthesizing included), file %.0f MB\n", t, static_cast<double>(n) / t,
+              static_cast<double>(std::filesystem::file_size(db)) / 1e6);
+  return true;
+}
+
+Result<LibraryModel> learn(const Setup& setup, const LibraryStore& store, std::size_t max_pairs) {
+  LibraryLearningOptions lo;
+  lo.model = {.metrics = setup.metrics, .threads = setup.threads};
+  lo.max_pairs = max_pairs;
+  return learn_library_model(store, setup.options(), lo);
+}
+
+/// The patient: shapes of functions 1..P of a style the library does not have.
+std::vector<ShapeFeatures> patient_features(const Setup& setup, int style) {
+  std::vector<ShapeFeatures> out;
+  for (int f = 1; f <= setup.patient; ++f) out.push_back(synth::synthetic_shape_features(style, f, setup.options(), 7));
+  return out;
+}
+
+std::vector<std::string> patient_functions(const Setup& setup) {
+  std::vector<std::string> out;
+  for (int f = 1; f <= setup.patient; ++f) out.push_back("f" + std::to_string(f));
+  return out;
+}
+
+bool query(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
+  auto store = io::SqliteLibrary::open(db, io::LibraryAccess::kReadOnly);
+  if (!report(store.status(), "open")) return false;
+  auto model = load_library_model(**store, setup.metrics, setup.options());
+  if (!report(model.status(), "load")) return false;
+  const int style = static_cast<int>(n / static_cast<std::size_t>(setup.functions)) + 1;
+  const std::vector<ShapeFeatures> patient = patient_features(setup, style);
+  const std::vector<std::string> functions = patient_functions(setup);
+  double best = 1e300, first = 0;
+  std::string top;
+  for (int run = 0; run < 3; ++run) {
+    const auto start = Clock::now();
+    auto c = replace_from_library(**store, *model, patient, functions, "f0", ReplacementStrategy::kWeighted, 10, {.threads = setup.threads});
+    const double t = seconds_since(start);
+    if (!report(c.status(), "replace")) return false;
+    if (run == 0) first = t, top = c->empty() ? "" : c->front().style;
+    best = std::min(best, t);
+  }
+  // The store's share: the same shapes read and decoded, nothing computed.
+  double reading = 1e300;
+  for (int run = 0; run < 3; ++run) {
+    const auto start = Clock::now();
+    std::size_t shapes = 0;
+    if (!report((*store)->scan({.options = feature_options_key(setup.options()), .functions = functions, .labelled = true},
+                               [&](const LibraryShape&) { return ++shapes, Status(); }),
+                "scan")) {
+      return false;
+    }
+    reading = std::min(reading, seconds_since(start));
+  }
+  std::printf("    replace   %.3f s (first %.3f s; reading the patient's functions alone %.3f s), top candidate %s\n", best, first, reading,
+              top.c_str());
+  return true;
+}
+
+bool classify_one(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
+  auto store = io::SqliteLibrary::open(db, io::LibraryAccess::kReadOnly);
+  if (!report(store.status(), "open")) return false;
+  auto model = load_library_model(**store, setup.metrics, setup.options());
+  if (!report(model.status(), "load")) return false;
+  const int style = static_cast<int>(n / static_cast<std::size_t>(setup.functions)) + 1;
+  const auto start = Clock::now();
+  auto c = classify_in_library(**store, *model, synth::synthetic_shape_features(style, 3, setup.options(), 7), {.threads = setup.threads});
+  const double t = seconds_since(start);
+  if (!report(c.status(), "classify")) return false;
+  std::printf("    classify  %.3f s, function %s (truth f3)\n", t, c->function_names[static_cast<std::size_t>(c->classification.function)].c_str());
+  return true;
+}
+
+/// Sampled against every pair at one size: weight error per metric, top-10 overlap.
+bool sampling_error(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
+  auto store = io::SqliteLibrary::open(db, io::LibraryAccess::kReadOnly);
+  if (!report(store.status(), "open")) return false;
+  const std::size_t all = n * (n - 1) / 2;
+  auto start = Clock::now();
+  auto full = learn(setup, **store, all);
+  if (!report(full.status(), "learn (every pair)")) return false;
+  std::printf("    every pair: %zu pairs, %.1f s\n", full->learning.pairs, seconds_since(start));
+  const int style = static_cast<int>(n / static_cast<std::size_t>(setup.functions)) + 1;
+  const std::vector<ShapeFeatures> patient = patient_features(setup, style);
+  auto full_top = replace_from_library(**store, *full, patient, patient_functions(setup), "f0", ReplacementStrategy::kWeighted, 10,
+                                       {.threads = setup.threads});
+  if (!report(full_top.status(), "replace (every pair)")) return false;
+  for (std::size_t max_pairs : {LibraryLearningOptions{}.max_pairs, std::size_t{20000}, std::size_t{8000}}) {
+    start = Clock::now();
+    auto sampled = learn(setup, **store, max_pairs);
+    if (!report(sampled.status(), "learn (sampled)")) return false;
+    const double t = seconds_since(start);
+    const Eigen::VectorXd& a = full->metric.weights.weight;
+    const Eigen::VectorXd& b = sampled->metric.weights.weight;
+    const double max_rel = ((b - a).cwiseAbs().array() / a.cwiseAbs().array().max(1e-300)).maxCoeff();
+    const double rel_norm = (b - a).norm() / a.norm();
+    auto top = replace_from_library(**store, *sampled, patient, patient_functions(setup), "f0", ReplacementStrategy::kWeighted, 10,
+                                    {.threads = setup.threads});
+    if (!report(top.status(), "replace (sampled)")) return false;
+    int common = 0;
+    for (const LibraryCandidate& x : *top) {
+      for (const LibraryCandidate& y : *full_top) common += x.style == y.style;
+    }
+    std::printf("    bound %zu pairs: sample %zu shapes of %zu styles, %zu pairs, %.1f s; weights: max rel. error %.2f %%, ‖Δw‖/‖w‖ %.2f %%; "
+                "top-10 in common %d, same first %s\n",
+                max_pairs, sampled->learning.sample_shapes, sampled->learning.sample_styles, sampled->learning.pairs, t, 100 * max_rel,
+                100 * rel_norm, common, top->front().style == full_top->front().style ? "yes" : "no");
+  }
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all] [--threads T]\n");
+    return 2;
+  }
+  Setup setup;
+  setup.dir = argv[1];
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i], value = argv[i + 1];
+    if (flag == "--sizes") {
+      setup.sizes.clear();
+      std::stringstream ss(value);
+      for (std::string part; std::getline(ss, part, ',');) setup.sizes.push_back(std::stoul(part));
+    } else if (flag == "--functions") {
+      setup.functions = std::stoi(value);
+    } else if (flag == "--patient") {
+      setup.patient = std::stoi(value);
+    } else if (flag == "--reuse") {
+      setup.reuse = value == "1";
+    } else if (flag == "--threads") {
+      setup.threads = static_cast<unsigned>(std::stoul(value));
+    } else if (flag == "--descriptors") {
+      auto set = parse_metric_set(value);
+      if (!set.ok()) return report(set.status(), "--descriptors") ? 0 : 2;
+      setup.metrics = *set;
+    } else {
+      std::fprintf(stderr, "bench_library: unknown flag %s\n", flag.c_str());
+      return 2;
+    }
+  }
+  std::filesystem::create_directories(setup.dir);
+  std::printf("synthesized features (no meshes), %d functions, descriptors %s, patient of %d, %u threads\n", setup.functions,
+              metric_set_name(setup.metrics), setup.patient, setup.threads);
+  for (std::size_t n : setup.sizes) {
+    const std::filesystem::path db = setup.dir / ("library_" + std::to_string(n) + ".db");
+    std::printf("n = %zu (%zu styles)\n", n, n / static_cast<std::size_t>(setup.functions));
+    const bool rebuild = !setup.reuse || !std::filesystem::exists(db);
+    if (rebuild && !in_child("store", [&] { return ingest(setup, n, db); })) return 1;
+    const bool learned = !rebuild || in_child("learn", [&] {
+      auto store = io::SqliteLibrary::open(db, io::LibraryAccess::kReadWrite);
+      if (!report(store.status(), "open")) return false;
+      const auto start = Clock::now();
+      auto model = learn(setup, **store, LibraryLearningOptions{}.max_pairs);
+      if (!report(model.status(), "learn") || !report(save_library_model(**store, *model), "save")) return false;
+      std::printf("    learn     %.1f s, %s: %zu shapes of %zu styles, %zu pairs\n", seconds_since(start),
+                  model->learning.sampled ? "sampled" : "every pair", model->learning.sample_shapes, model->learning.sample_styles,
+                  model->learning.pairs);
+      return true;
+    });
+    if (!learned) return 1;
+    if (!in_child("replace", [&] { return query(setup, n, db); })) return 1;
+    if (!in_child("classify", [&] { return classify_one(setup, n, db); })) return 1;
+    if (n == setup.sizes.front() && n <= 2000 && !in_child("sampling", [&] { return sampling_error(setup, n, db); })) return 1;
+  }
+  return 0;
+}
