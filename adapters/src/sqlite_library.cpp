@@ -110,7 +110,7 @@ Result<bool> foreign_file(const std::filesystem::path& path) {
 
 }  // namespace
 
-Result<std::unique_ptr<SqliteLibrary>> SqliteLibrary::open(const std::filesystem::path& path, LibraryAccess access) {
+Result<std::unique_ptr<SqliteLibrary>> SqliteLibrary::open(const std::filesystem::path& path, LibraryAccess access, IntegrityCheck integrity) {
   const std::string name = path.string();
   std::error_code ec;
   const bool exists = std::filesystem::exists(path, ec);
@@ -140,7 +140,7 @@ Result<std::unique_ptr<SqliteLibrary>> SqliteLibrary::open(const std::filesystem
                                                std::to_string(kLibrarySchemaVersion));
   }
   if (!fresh && version < 1) return Status(ErrorCode::kCorrupted, "library: " + name + " has no schema version");
-  if (!fresh) {
+  if (!fresh && integrity == IntegrityCheck::kOnOpen) {
     // quick_check: every page and index readable and consistent (O(file size)).
     Statement check(raw, "PRAGMA quick_check");
     TS_RETURN_IF_ERROR(check.prepared("checking " + name));
@@ -293,13 +293,14 @@ Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Stat
         s.sha256 = st.column_text(2);
         s.style = st.column_text(3);
         s.function = st.column_text(4);
+        s.options_key = st.column_text(5);
         if (filter.features) {
           auto blob = deserialize_features(st.column_blob(6));
           if (!blob.ok()) {
             result = Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source + "): " + blob.status().message());
             break;
           }
-          if (feature_options_key(blob->options) != st.column_text(5)) {
+          if (feature_options_key(blob->options) != s.options_key) {
             result = Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source +
                                                        "): its features' options differ from the options recorded beside them");
             break;

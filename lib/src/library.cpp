@@ -32,11 +32,11 @@ bool matches(const LibraryFilter& filter, const LibraryShape& shape) {
 
 Result<LibrarySummary> summarize(const LibraryStore& store) {
   LibrarySummary out;
-  TS_RETURN_IF_ERROR(store.for_each([&](const LibraryShape& s) {
+  TS_RETURN_IF_ERROR(store.scan({.features = false}, [&](const LibraryShape& s) {  // labels only: no blob read
     ++out.shapes;
     ++out.by_style[s.style];
     ++out.by_function[s.function];
-    ++out.by_options[feature_options_key(s.options)];
+    ++out.by_options[s.options_key];
     return Status();
   }));
   return out;
@@ -95,10 +95,13 @@ Result<std::size_t> MemoryLibrary::remove_source(const std::string& source) {
 Status MemoryLibrary::scan(const LibraryFilter& filter, const std::function<Status(LibraryShape&&)>& visit) const {
   for (const LibraryShape& s : shapes_) {
     if (!matches(filter, s)) continue;
+    const std::string key = feature_options_key(s.options);
     if (filter.features) {
-      TS_RETURN_IF_ERROR(visit(LibraryShape(s)));
+      LibraryShape copy = s;
+      copy.options_key = key;
+      TS_RETURN_IF_ERROR(visit(std::move(copy)));
     } else {
-      TS_RETURN_IF_ERROR(visit(LibraryShape{s.id, s.source, s.sha256, s.style, s.function, {}, {}}));
+      TS_RETURN_IF_ERROR(visit(LibraryShape{s.id, s.source, s.sha256, s.style, s.function, {}, {}, key}));
     }
   }
   return Status();

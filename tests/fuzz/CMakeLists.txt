@@ -2,7 +2,7 @@
 #  - always, as NAME_replay with a plain main (g++), run by CTest over the fixtures, the
 #    malformed corpus and the committed regressions/NAME/ inputs;
 #  - with TURNSTYLE_BUILD_FUZZERS=ON and clang, as a libFuzzer binary NAME (see .ci/run).
-set(FUZZ_TARGETS fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats)
+set(FUZZ_TARGETS fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats fuzz_blobs)
 set(FUZZ_SEEDS ${PROJECT_SOURCE_DIR}/tests/fixtures ${PROJECT_SOURCE_DIR}/tests/malformed)  # fixtures/ holds google/draco's files
 
 if(TARGET turnstyle_bridge)

@@ -18,7 +18,7 @@ seconds=${2:-60}
 update=${3:-}
 here=$(cd "$(dirname "$0")" && pwd)
 jobs=${FUZZ_JOBS:-$(nproc 2>/dev/null || echo 2)}
-targets=(fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats fuzz_frames fuzz_journal fuzz_usb_stream)
+targets=(fuzz_gltf fuzz_draco fuzz_gltf_draco fuzz_text_formats fuzz_blobs fuzz_frames fuzz_journal fuzz_usb_stream)
 
 # run_target NAME: fuzzes one target into $build/fuzz-artifacts/NAME/ (log.txt, corpus/, result).
 run_target() {

@@ -166,7 +166,9 @@ TEST_CASE("sqlite library: damage is reported, never a crash or a partial answer
     CHECK(s.code() == ErrorCode::kCorrupted);
     CHECK(s.message().find("shape 7 (s6)") != std::string::npos);
     CHECK(visited == 6);
-    CHECK(summarize(**store).status().code() == ErrorCode::kCorrupted);
+    auto counts = summarize(**store);  // counts read no blob, so the damage does not stop them
+    REQUIRE(counts.ok());
+    CHECK(counts->shapes == 40);
   }
   // Pages overwritten in the middle of the file: refused on open or on reading, with an error.
   raw_sql(path, "PRAGMA wal_checkpoint(TRUNCATE);");
@@ -179,6 +181,13 @@ TEST_CASE("sqlite library: damage is reported, never a crash or a partial answer
     CHECK_FALSE(summarize(**damaged).ok());
   } else {
     CHECK((damaged.status().code() == ErrorCode::kCorrupted || damaged.status().code() == ErrorCode::kUnsupported));
+  }
+  // Checked only on reading (what a query opens with): the open may succeed, the read may not.
+  auto unchecked = SqliteLibrary::open(path, LibraryAccess::kReadOnly, io::IntegrityCheck::kOnRead);
+  if (unchecked.ok()) {
+    const Status read = (*unchecked)->for_each([](const LibraryShape&) { return Status(); });
+    CHECK_FALSE(read.ok());
+    CHECK((read.code() == ErrorCode::kCorrupted || read.code() == ErrorCode::kIoError || read.code() == ErrorCode::kInternal));
   }
   remove_library(path);
 }

@@ -130,6 +130,7 @@ inline void check_library_contract(LibraryStore& store) {
                  CHECK_FALSE(s.features.descriptors.has_value());
                  CHECK(s.function == "pawn");
                  CHECK(s.source.rfind("shapes/", 0) == 0);
+                 CHECK(s.options_key == feature_options_key(s.id == ids[5] ? other : o));
                  return Status();
                })
               .ok());

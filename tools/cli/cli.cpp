@@ -195,7 +195,9 @@ Result<MetricChoice> metric_flags(const Args& args) {
 Result<LearnedLibrary> open_learned_library(const std::string& path, const Args& args) {
   TS_ASSIGN_OR_RETURN(MetricChoice choice, metric_flags(args));
   LearnedLibrary out;
-  TS_ASSIGN_OR_RETURN(out.store, io::SqliteLibrary::open(path, io::LibraryAccess::kReadOnly));
+  // A query reads a part of the library: damage is reported by the read that meets it (page
+  // checks, blob CRCs) instead of reading the whole file first.
+  TS_ASSIGN_OR_RETURN(out.store, io::SqliteLibrary::open(path, io::LibraryAccess::kReadOnly, io::IntegrityCheck::kOnRead));
   auto model = load_library_model(*out.store, choice.set, choice.options);
   if (!model.ok()) return model.status().with_context(path);
   out.model = std::move(*model);

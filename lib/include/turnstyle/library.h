@@ -25,6 +25,9 @@ struct LibraryShape {
   std::string style, function; ///< "" = unknown
   FeatureOptions options;      ///< what the features were computed with
   ShapeFeatures features;
+  /// feature_options_key(options), filled by every scan — also one without features, which
+  /// leaves `options` default; add() ignores it.
+  std::string options_key = {};
 };
 
 /// Counts of a library.

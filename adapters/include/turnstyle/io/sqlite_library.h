@@ -25,12 +25,21 @@ enum class LibraryAccess {
   kCreate,     ///< a library, or a missing or empty file made into one
 };
 
+/// When a library's pages are checked.
+enum class IntegrityCheck {
+  kOnOpen,   ///< PRAGMA quick_check on open: every page read once (seconds for a 3 GB library)
+  kOnRead,   ///< only what each read touches (SQLite's page checks, each blob's CRC): a query
+             ///< that reads a few functions of a large library does not read the rest
+};
+
 class SqliteLibrary final : public LibraryStore {
  public:
   /// Opens a library. kNotFound: no such file (unless kCreate); kUnsupported: not an SQLite
   /// file, another application's database, or a newer schema; kCorrupted: damaged (the
-  /// integrity check failed). Nothing is written to a file that is refused.
-  static Result<std::unique_ptr<SqliteLibrary>> open(const std::filesystem::path& path, LibraryAccess access);
+  /// integrity check failed; with kOnRead damage is reported by the read that meets it).
+  /// Nothing is written to a file that is refused.
+  static Result<std::unique_ptr<SqliteLibrary>> open(const std::filesystem::path& path, LibraryAccess access,
+                                                     IntegrityCheck check = IntegrityCheck::kOnOpen);
   ~SqliteLibrary() override;
   SqliteLibrary(const SqliteLibrary&) = delete;
   SqliteLibrary& operator=(const SqliteLibrary&) = delete;
