@@ -141,6 +141,8 @@ if(TARGET turnstyle_cli)
                    library learn x.db --max-pairs 3)
   cli_expect_error(cli_classify_model_and_library 2 "classify needs --model MODEL or --library DB, and at least one MESH \\(see turnstyle --help\\)"
                    classify --model m.model --library x.db a.glb)
+  cli_expect_error(cli_classify_function_without_library 2 "classify --function is a prefilter of --library \\(see turnstyle --help\\)"
+                   classify --model m.model --function molar a.glb)
   cli_expect_error(cli_replace_no_model_nor_library 2 "replace needs --model MODEL or --library DB, --patient MANIFEST and --missing FUNCTION \\(see turnstyle --help\\)"
                    replace --patient p.csv --missing king)
   cli_expect_error(cli_train_library_and_manifest 2 "train needs MANIFEST \\(or --library DB\\) and -o MODEL \\(see turnstyle --help\\)"

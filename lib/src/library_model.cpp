@@ -250,7 +250,7 @@ Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> byt
 }
 
 Result<LibraryClassification> classify_in_library(const LibraryStore& store, const LibraryModel& model, const ShapeFeatures& query,
-                                                  const LibraryQueryOptions& options) {
+                                                  const LibraryQueryOptions& options, std::span<const std::string> functions) {
   const Model& metric = model.metric;
   LibraryClassification out;
   std::map<std::string, int> style_index, function_index;
@@ -258,7 +258,9 @@ Result<LibraryClassification> classify_in_library(const LibraryStore& store, con
   std::vector<double> distances;
   std::vector<std::int64_t> ids;
   double nearest = std::numeric_limits<double>::infinity();
-  const LibraryFilter filter{.options = feature_options_key(metric.features), .labelled = true};
+  const LibraryFilter filter{.options = feature_options_key(metric.features),
+                             .functions = std::vector<std::string>(functions.begin(), functions.end()),
+                             .labelled = true};
   TS_RETURN_IF_ERROR(scan_in_batches(store, filter, options.batch, [&](std::span<const LibraryShape> batch) -> Status {
     TS_ASSIGN_OR_RETURN(Eigen::VectorXd d, batch_distances(metric, query, batch, options.threads));
     for (std::size_t i = 0; i < batch.size(); ++i) {
@@ -273,7 +275,10 @@ Result<LibraryClassification> classify_in_library(const LibraryStore& store, con
     }
     return Status();
   }));
-  if (labels.empty()) return Status(ErrorCode::kInvalidArgument, "library: no labelled shape computed with " + filter.options);
+  if (labels.empty()) {
+    return Status(ErrorCode::kInvalidArgument, "library: no labelled shape computed with " + filter.options +
+                                                   (functions.empty() ? std::string() : " among the functions asked for"));
+  }
   Classification& c = out.classification;
   c.distances = Eigen::Map<const Eigen::VectorXd>(distances.data(), static_cast<Eigen::Index>(distances.size()));
   c.nearest = static_cast<int>(std::find(ids.begin(), ids.end(), out.nearest_id) - ids.begin());

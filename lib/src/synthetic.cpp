@@ -789,11 +789,12 @@ Mesh tooth_crown(ToothType type, const MouthStyle& style, bool mirror, int resol
   return m;
 }
 
-ShapeFeatures synthetic_shape_features(int style, int function, const FeatureOptions& options, std::uint64_t seed) {
+ShapeFeatures synthetic_shape_features(int style, int function, const FeatureOptions& options, std::uint64_t seed, std::uint64_t scan) {
   // Three generators: the function's profile, the style's change of it, the shape's noise.
   Rng function_rng(seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(function) * 2 + 1);
   Rng style_rng(seed * 0xC2B2AE3D27D4EB4FULL + static_cast<std::uint64_t>(style) * 2 + 1);
-  Rng noise(seed ^ (static_cast<std::uint64_t>(style) << 32) ^ static_cast<std::uint64_t>(function) ^ 0x5851F42D4C957F2DULL);
+  Rng noise((seed + scan * 0xD6E8FEB86659FD93ULL) ^ (static_cast<std::uint64_t>(style) << 32) ^ static_cast<std::uint64_t>(function) ^
+            0x5851F42D4C957F2DULL);
   ShapeFeatures f;
   f.symmetry_score = 0.9 + 0.05 * noise.uniform();
   if (options.outline) {

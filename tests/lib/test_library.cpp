@@ -153,6 +153,7 @@ TEST_CASE("library model: learned from every pair it has train_model's weights, 
   CHECK(loaded->metric.metric_names == model->metric_names);
   CHECK(load_library_model(store, MetricSet::kOutline, o).status().code() == ErrorCode::kNotFound);
   // Classification of shapes of a style the library lacks.
+  const ShapeFeatures query_of_new_style = synth::synthetic_shape_features(9, 0, o, 3);
   for (int f = 0; f < 5; ++f) {
     const ShapeFeatures query = synth::synthetic_shape_features(9, f, o, 3);
     auto a = classify(*model, query);
@@ -168,6 +169,17 @@ TEST_CASE("library model: learned from every pair it has train_model's weights, 
     CHECK((b->classification.likelihoods.function - a->likelihoods.function).cwiseAbs().maxCoeff() < 1e-12);
     CHECK((b->classification.likelihoods.style - a->likelihoods.style).cwiseAbs().maxCoeff() < 1e-12);
   }
+  // The function prefilter: another scan of a stored shape, its function known.
+  const std::vector<std::string> known = {"f2"};
+  auto rescan = classify_in_library(store, *loaded, synth::synthetic_shape_features(3, 2, o, 3, 1), {}, known);
+  REQUIRE_MESSAGE(rescan.ok(), rescan.status().to_string());
+  CHECK(rescan->function_names == known);
+  CHECK(rescan->style_names.size() == 6);
+  CHECK(rescan->style_names[static_cast<std::size_t>(rescan->classification.style)] == "s3");
+  CHECK(rescan->nearest_source == "s3_f2");
+  CHECK(rescan->classification.distances.size() == 6);  // one function's shapes were read
+  const std::vector<std::string> absent = {"f9"};
+  CHECK(classify_in_library(store, *loaded, query_of_new_style, {}, absent).status().code() == ErrorCode::kInvalidArgument);
   // Replacement of f0 for a patient of that style with f1..f3, under every strategy.
   std::vector<ShapeFeatures> patient;
   std::vector<std::string> functions = {"f1", "f2", "f3"};

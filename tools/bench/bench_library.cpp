@@ -168,6 +168,14 @@ bool classify_one(const Setup& setup, std::size_t n, const std::filesystem::path
   const double t = seconds_since(start);
   if (!report(c.status(), "classify")) return false;
   std::printf("    classify  %.3f s, function %s (truth f3)\n", t, c->function_names[static_cast<std::size_t>(c->classification.function)].c_str());
+  // The prefilter: a second scan of a stored shape (s5, f3), its function known.
+  const std::vector<std::string> known = {"f3"};
+  const auto again = Clock::now();
+  auto p = classify_in_library(**store, *model, synth::synthetic_shape_features(5, 3, setup.options(), 7, 1), {.threads = setup.threads}, known);
+  const double tp = seconds_since(again);
+  if (!report(p.status(), "classify --function")) return false;
+  std::printf("    classify, function known (f3): %.3f s, style %s (truth s5), nearest %s\n", tp,
+              p->style_names[static_cast<std::size_t>(p->classification.style)].c_str(), p->nearest_source.c_str());
   return true;
 }
 

@@ -1,8 +1,10 @@
 // `turnstyle classify --model MODEL MESH... [--threads N] [--quiet] [--json]`: independent
 // style/function labels with their likelihoods (§7.2.1). `--library DB [--descriptors D]
 // [--spectral]` instead of --model: against a library's shapes, streamed, with the weights
-// `library learn` kept (library_model.h).
+// `library learn` kept (library_model.h); `--function F[,F…]` reads only those functions'
+// shapes (the query is known to be one of them).
 #include <iostream>
+#include <sstream>
 
 #include "cli.h"
 
@@ -39,10 +41,16 @@ nlohmann::json result_json(const std::string& path, const Classification& c, con
 }  // namespace
 
 int cmd_classify(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--model", "--library", "--descriptors", "--threads"}, {"--spectral", "--quiet", "--json"});
+  auto args = parse_args(argv, {"--model", "--library", "--descriptors", "--function", "--threads"}, {"--spectral", "--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
   if (!args->value("--model") == !args->value("--library") || args->positional.empty()) {
     return usage_error("classify needs --model MODEL or --library DB, and at least one MESH");
+  }
+  if (args->value("--function") && !args->value("--library")) return usage_error("classify --function is a prefilter of --library");
+  std::vector<std::string> prefilter;  // --function F[,F...]
+  if (auto list = args->value("--function")) {
+    std::stringstream ss(*list);
+    for (std::string f; std::getline(ss, f, ',');) prefilter.push_back(f);
   }
   auto threads = threads_flag(*args);
   if (!threads.ok()) return fail(threads.status());
@@ -63,7 +71,7 @@ int cmd_classify(const std::vector<std::string>& argv) {
       if (!c.ok()) return fail(c.status().with_context(entries[i].path));
       results.push_back(result_json(entries[i].path, *c, model->style_names, model->function_names, text));
     } else {
-      auto c = classify_in_library(*library->store, library->model, (*features)[i], {.threads = *threads});
+      auto c = classify_in_library(*library->store, library->model, (*features)[i], {.threads = *threads}, prefilter);
       if (!c.ok()) return fail(c.status().with_context(entries[i].path));
       nlohmann::json r = result_json(entries[i].path, c->classification, c->style_names, c->function_names, text);
       r["nearest"] = {{"id", c->nearest_id}, {"source", c->nearest_source}};

@@ -78,8 +78,9 @@ constexpr Usage kUsages[] = {
 )"},
     {"classify", R"(  classify --model MODEL MESH... [--json]
         independent style and function labels with their likelihoods
-  classify --library DB [--descriptors outline|3d|all] [--spectral] MESH... [--json]
-        the same against a library's shapes, streamed (after library learn)
+  classify --library DB [--descriptors outline|3d|all] [--spectral] [--function F[,F...]] MESH... [--json]
+        the same against a library's shapes, streamed (after library learn);
+        --function: only those functions' shapes are read (the query is one of them)
 )"},
     {"sort", R"(  sort --model MODEL MANIFEST [--multistep] [--json]
         labels under the uniqueness constraint (assignment), optionally multi-step

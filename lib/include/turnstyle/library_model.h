@@ -71,7 +71,9 @@ struct LibraryQueryOptions {
 
 /// classify (model.h) against the library's labelled shapes of the model's options: D_f to
 /// each from the learned weights, then §7.2.1. Label names are the library's, in id order of
-/// first appearance.
+/// first appearance. `functions` (the prefilter): when the query's function is known to be
+/// one of these, only their shapes are read (through the store's function index) — the style
+/// then comes from those function groups alone, and the function is one of them.
 struct LibraryClassification {
   Classification classification;  ///< `nearest`: the index in id order of the labelled shapes
   std::vector<std::string> style_names, function_names;
@@ -79,7 +81,7 @@ struct LibraryClassification {
   std::string nearest_source;
 };
 Result<LibraryClassification> classify_in_library(const LibraryStore& store, const LibraryModel& model, const ShapeFeatures& query,
-                                                  const LibraryQueryOptions& options = {});
+                                                  const LibraryQueryOptions& options = {}, std::span<const std::string> functions = {});
 
 /// rank_replacements (style.h) against the library: only the shapes of the patient's functions
 /// and of the missing one are read (the store's function index), and D_f is computed only

@@ -151,7 +151,8 @@ Mesh tooth_crown(ToothType type, const MouthStyle& style, bool mirror, int resol
 /// part (outline profile, descriptor histograms, ShapeDNA, as `options` asks) is a profile set
 /// by the function, changed by the style in the same way for every function (as §7.3 assumes),
 /// plus noise per shape; the second descriptor sampling differs from the first by noise. Not
-/// the features of any real shape.
-ShapeFeatures synthetic_shape_features(int style, int function, const FeatureOptions& options, std::uint64_t seed);
+/// the features of any real shape. `scan` changes the noise alone: another scan of the same
+/// shape.
+ShapeFeatures synthetic_shape_features(int style, int function, const FeatureOptions& options, std::uint64_t seed, std::uint64_t scan = 0);
 
 }  // namespace turnstyle::synth
