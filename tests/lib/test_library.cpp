@@ -152,6 +152,13 @@ TEST_CASE("library model: learned from every pair it has train_model's weights, 
   CHECK(loaded->metric.weights.weight == learned->metric.weights.weight);
   CHECK(loaded->metric.metric_names == model->metric_names);
   CHECK(load_library_model(store, MetricSet::kOutline, o).status().code() == ErrorCode::kNotFound);
+  // Learning needs two labelled shapes of the options.
+  MemoryLibrary one;
+  REQUIRE(one.add({0, "only.glb", test::fake_sha256(1), "s0", "f0", o, shapes.front().features}).ok());
+  REQUIRE(one.add({0, "unlabelled.glb", test::fake_sha256(2), "", "", o, shapes.back().features}).ok());
+  const auto too_few = learn_library_model(one, o);
+  CHECK(too_few.status().code() == ErrorCode::kInvalidArgument);
+  CHECK(too_few.status().message().find("1 found") != std::string::npos);
   // Classification of shapes of a style the library lacks.
   const ShapeFeatures query_of_new_style = synth::synthetic_shape_features(9, 0, o, 3);
   for (int f = 0; f < 5; ++f) {

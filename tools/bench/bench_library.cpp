@@ -20,6 +20,8 @@
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -122,11 +124,23 @@ std::vector<std::string> patient_functions(const Setup& setup) {
   return out;
 }
 
-bool query(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
-  auto store = io::SqliteLibrary::open(db, io::LibraryAccess::kReadOnly);
-  if (!report(store.status(), "open")) return false;
+/// A library opened as the CLI's queries open one (checked on reading), with its learned model.
+struct Learned {
+  std::unique_ptr<io::SqliteLibrary> store;
+  LibraryModel model;
+};
+std::optional<Learned> open_learned(const Setup& setup, const std::filesystem::path& db) {
+  auto store = io::SqliteLibrary::open(db, io::LibraryAccess::kReadOnly, io::IntegrityCheck::kOnRead);
+  if (!report(store.status(), "open")) return std::nullopt;
   auto model = load_library_model(**store, setup.metrics, setup.options());
-  if (!report(model.status(), "load")) return false;
+  if (!report(model.status(), "load")) return std::nullopt;
+  return Learned{std::move(*store), std::move(*model)};
+}
+
+bool query(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
+  auto opened = open_learned(setup, db);
+  if (!opened) return false;
+  auto& [store, model] = *opened;
   const int style = static_cast<int>(n / static_cast<std::size_t>(setup.functions)) + 1;
   const std::vector<ShapeFeatures> patient = patient_features(setup, style);
   const std::vector<std::string> functions = patient_functions(setup);
@@ -134,7 +148,7 @@ bool query(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
   std::string top;
   for (int run = 0; run < 3; ++run) {
     const auto start = Clock::now();
-    auto c = replace_from_library(**store, *model, patient, functions, "f0", ReplacementStrategy::kWeighted, 10, {.threads = setup.threads});
+    auto c = replace_from_library(*store, model, patient, functions, "f0", ReplacementStrategy::kWeighted, 10, {.threads = setup.threads});
     const double t = seconds_since(start);
     if (!report(c.status(), "replace")) return false;
     if (run == 0) first = t, top = c->empty() ? "" : c->front().style;
@@ -145,7 +159,7 @@ bool query(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
   for (int run = 0; run < 3; ++run) {
     const auto start = Clock::now();
     std::size_t shapes = 0;
-    if (!report((*store)->scan({.options = feature_options_key(setup.options()), .functions = functions, .labelled = true},
+    if (!report(store->scan({.options = feature_options_key(setup.options()), .functions = functions, .labelled = true},
                                [&](const LibraryShape&) { return ++shapes, Status(); }),
                 "scan")) {
       return false;
@@ -158,20 +172,19 @@ bool query(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
 }
 
 bool classify_one(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
-  auto store = io::SqliteLibrary::open(db, io::LibraryAccess::kReadOnly);
-  if (!report(store.status(), "open")) return false;
-  auto model = load_library_model(**store, setup.metrics, setup.options());
-  if (!report(model.status(), "load")) return false;
+  auto opened = open_learned(setup, db);
+  if (!opened) return false;
+  auto& [store, model] = *opened;
   const int style = static_cast<int>(n / static_cast<std::size_t>(setup.functions)) + 1;
   const auto start = Clock::now();
-  auto c = classify_in_library(**store, *model, synth::synthetic_shape_features(style, 3, setup.options(), 7), {.threads = setup.threads});
+  auto c = classify_in_library(*store, model, synth::synthetic_shape_features(style, 3, setup.options(), 7), {.threads = setup.threads});
   const double t = seconds_since(start);
   if (!report(c.status(), "classify")) return false;
   std::printf("    classify  %.3f s, function %s (truth f3)\n", t, c->function_names[static_cast<std::size_t>(c->classification.function)].c_str());
   // The prefilter: a second scan of a stored shape (s5, f3), its function known.
   const std::vector<std::string> known = {"f3"};
   const auto again = Clock::now();
-  auto p = classify_in_library(**store, *model, synth::synthetic_shape_features(5, 3, setup.options(), 7, 1), {.threads = setup.threads}, known);
+  auto p = classify_in_library(*store, model, synth::synthetic_shape_features(5, 3, setup.options(), 7, 1), {.threads = setup.threads}, known);
   const double tp = seconds_since(again);
   if (!report(p.status(), "classify --function")) return false;
   std::printf("    classify, function known (f3): %.3f s, style %s (truth s5), nearest %s\n", tp,
