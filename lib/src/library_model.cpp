@@ -193,11 +193,8 @@ std::vector<std::uint8_t> serialize(const LibraryModel& lm) {
   w.strings(m.style_names);
   w.strings(m.function_names);
   w.matrix(m.descriptor_error);
-  w.u32(m.weights.consistency_defined);
-  w.vector(undefined_as_negative(m.weights.tcf));  // −1: undefined (TCF and cs are ≥ 0)
-  w.vector(m.weights.sigma);
-  w.vector(m.weights.weight);
-  w.matrix(undefined_as_negative(m.function_consistency));
+  write_consistency_weights(w, m.weights);
+  w.matrix(undefined_as_negative(m.function_consistency));  // −1: undefined (a cs is ≥ 0)
   for (std::size_t v : {lm.learning.library_shapes, lm.learning.sample_shapes, lm.learning.sample_styles, lm.learning.pairs}) w.u64(v);
   w.u32(lm.learning.sampled);
   w.crc();
@@ -223,10 +220,8 @@ Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> byt
   TS_ASSIGN_OR_RETURN(m.function_names, r.strings("function names", 4096));
   const std::size_t functions = m.function_names.size();
   TS_ASSIGN_OR_RETURN(m.descriptor_error, r.matrix("measurement error", kDescriptorCount * 4096));
-  TS_ASSIGN_OR_RETURN(m.weights.consistency_defined, r.flag("consistency flag"));
-  TS_ASSIGN_OR_RETURN(m.weights.tcf, r.vector("TCF", 4096));
-  TS_ASSIGN_OR_RETURN(m.weights.sigma, r.vector("sigma", 4096));
-  TS_ASSIGN_OR_RETURN(m.weights.weight, r.vector("weights", 4096));
+  m.metric_names = metric_names(m.metric_set, m.features);  // from the set and options, as a model file's
+  TS_ASSIGN_OR_RETURN(m.weights, read_consistency_weights(r, m.metric_names.size()));
   TS_ASSIGN_OR_RETURN(m.function_consistency, r.matrix("function consistency", functions * functions));
   for (std::size_t* v : {&lm.learning.library_shapes, &lm.learning.sample_shapes, &lm.learning.sample_styles, &lm.learning.pairs}) {
     TS_ASSIGN_OR_RETURN(std::uint64_t x, r.u64("learning count"));
@@ -234,18 +229,11 @@ Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> byt
   }
   TS_ASSIGN_OR_RETURN(lm.learning.sampled, r.flag("sampled flag"));
   TS_RETURN_IF_ERROR(r.finish());
-  m.metric_names = metric_names(m.metric_set, m.features);  // from the set and options, as a model file's
-  const auto k = static_cast<Eigen::Index>(m.metric_names.size());
-  if (m.weights.tcf.size() != k || m.weights.sigma.size() != k || m.weights.weight.size() != k || !m.weights.weight.allFinite() ||
-      m.function_consistency.rows() != static_cast<Eigen::Index>(functions) || m.function_consistency.cols() != static_cast<Eigen::Index>(functions)) {
-    return Status(ErrorCode::kParseError, "library model: weights or function consistency do not match " + std::to_string(k) + " metrics and " +
-                                              std::to_string(functions) + " functions");
+  if (m.function_consistency.rows() != static_cast<Eigen::Index>(functions) || m.function_consistency.cols() != static_cast<Eigen::Index>(functions)) {
+    return Status(ErrorCode::kParseError, "library model: the function consistency is not " + std::to_string(functions) + " × " +
+                                              std::to_string(functions));
   }
-  auto negative_as_undefined = [](const Eigen::MatrixXd& x) {
-    return x.unaryExpr([](double v) { return v < 0 ? std::numeric_limits<double>::quiet_NaN() : v; }).eval();
-  };
-  m.weights.tcf = negative_as_undefined(m.weights.tcf);
-  m.function_consistency = negative_as_undefined(m.function_consistency);
+  m.function_consistency = m.function_consistency.unaryExpr([](double v) { return v < 0 ? std::numeric_limits<double>::quiet_NaN() : v; });
   return lm;
 }
 

@@ -311,6 +311,27 @@ constexpr char kModelMagic[5] = "TSMD";
 
 }  // namespace
 
+void write_consistency_weights(ByteWriter& w, const ConsistencyWeights& weights) {
+  w.u32(weights.consistency_defined);
+  w.vector(weights.tcf.unaryExpr([](double v) { return std::isnan(v) ? -1.0 : v; }).eval());  // −1: undefined (a TCF is ≥ 0)
+  w.vector(weights.sigma);
+  w.vector(weights.weight);
+}
+
+Result<ConsistencyWeights> read_consistency_weights(ByteReader& r, std::size_t metrics) {
+  ConsistencyWeights out;
+  TS_ASSIGN_OR_RETURN(out.consistency_defined, r.flag("consistency flag"));
+  TS_ASSIGN_OR_RETURN(out.tcf, r.vector("TCF", metrics));
+  TS_ASSIGN_OR_RETURN(out.sigma, r.vector("sigma", metrics));
+  TS_ASSIGN_OR_RETURN(out.weight, r.vector("weights", metrics));
+  const auto k = static_cast<Eigen::Index>(metrics);
+  if (out.tcf.size() != k || out.sigma.size() != k || out.weight.size() != k) {
+    return Status(ErrorCode::kParseError, "consistency weights: not one TCF, σ and weight per metric (" + std::to_string(metrics) + ")");
+  }
+  out.tcf = out.tcf.unaryExpr([](double v) { return v < 0 ? std::numeric_limits<double>::quiet_NaN() : v; });
+  return out;
+}
+
 std::vector<std::uint8_t> serialize(const Model& m) {
   ByteWriter w;
   w.magic(kModelMagic);
@@ -326,10 +347,7 @@ std::vector<std::uint8_t> serialize(const Model& m) {
     write_shape_features(w, m.shapes[i]);
   }
   w.matrix(m.descriptor_error);
-  w.u32(m.weights.consistency_defined);
-  w.vector(m.weights.tcf.unaryExpr([](double v) { return std::isnan(v) ? -1.0 : v; }).eval());  // −1: undefined
-  w.vector(m.weights.sigma);
-  w.vector(m.weights.weight);
+  write_consistency_weights(w, m.weights);
   w.matrix(m.combined);
   w.crc();
   return w.take();
@@ -374,22 +392,15 @@ Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limit
   }
   const std::size_t metrics = m.metric_names.size();
   TS_ASSIGN_OR_RETURN(m.descriptor_error, r.matrix("measurement error", kDescriptorCount * 4096));
-  TS_ASSIGN_OR_RETURN(m.weights.consistency_defined, r.flag("consistency flag"));
-  TS_ASSIGN_OR_RETURN(m.weights.tcf, r.vector("TCF", metrics));
-  TS_ASSIGN_OR_RETURN(m.weights.sigma, r.vector("sigma", metrics));
-  TS_ASSIGN_OR_RETURN(m.weights.weight, r.vector("weights", metrics));
+  TS_ASSIGN_OR_RETURN(m.weights, read_consistency_weights(r, metrics));
   TS_ASSIGN_OR_RETURN(m.combined, r.matrix("D_f", static_cast<std::size_t>(n) * n));
   TS_RETURN_IF_ERROR(r.finish());
-  const auto expected = static_cast<Eigen::Index>(metrics);
-  if (m.weights.tcf.size() != expected || m.weights.sigma.size() != expected || m.weights.weight.size() != expected ||
-      m.combined.rows() != n || m.combined.cols() != n) {
-    return Status(ErrorCode::kParseError, "model: weights or D_f do not match " + std::to_string(metrics) + " metrics and " +
-                                              std::to_string(n) + " shapes");
+  if (m.combined.rows() != n || m.combined.cols() != n) {
+    return Status(ErrorCode::kParseError, "model: D_f does not match " + std::to_string(n) + " shapes");
   }
   if (uses_descriptors(m.metric_set) && (m.descriptor_error.rows() != kDescriptorCount || m.descriptor_error.cols() != f.descriptor_bins)) {
     return Status(ErrorCode::kParseError, "model: measurement error of the wrong shape");
   }
-  m.weights.tcf = m.weights.tcf.unaryExpr([](double v) { return v < 0 ? std::numeric_limits<double>::quiet_NaN() : v; });
   m.function_consistency = function_consistency(m.combined, m.labels, static_cast<int>(m.function_names.size()));
   return m;
 }

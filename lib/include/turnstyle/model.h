@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 #include <Eigen/Core>
+#include "turnstyle/bytes.h"
 #include "turnstyle/limits.h"
 #include "turnstyle/processor.h"
 #include "turnstyle/status.h"
@@ -98,6 +99,12 @@ struct Classification {
   Eigen::VectorXd nearest_contributions;
 };
 Result<Classification> classify(const Model& model, const ShapeFeatures& query);
+
+/// The consistency weights' part of a model file (the flag, TCF with −1 for undefined, σ,
+/// weights), as the library's learned model (library_model.h) stores them too; reading checks
+/// one entry per metric of `metrics`.
+void write_consistency_weights(ByteWriter& w, const ConsistencyWeights& weights);
+Result<ConsistencyWeights> read_consistency_weights(ByteReader& r, std::size_t metrics);
 
 std::vector<std::uint8_t> serialize(const Model& model);
 Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limits& limits = {});
