@@ -130,8 +130,15 @@ if(TARGET turnstyle_cli)
   add_test(NAME cli_info_builtin COMMAND turnstyle_cli info synth:genus2 --json)
   set_tests_properties(cli_info_builtin PROPERTIES PASS_REGULAR_EXPRESSION "\"genus\": 2")
   cli_expect_error(cli_info_missing_file 1 "not_found: '/nonexistent/file.glb' is not a readable file" info /nonexistent/file.glb)
-  cli_expect_error(cli_library_no_subcommand 2 "library needs add, learn, info, remove or export \\(see turnstyle --help\\)" library)
-  cli_expect_error(cli_library_unknown_subcommand 2 "library: unknown subcommand 'grow' \\(add, learn, info, remove, export\\) \\(see turnstyle --help\\)" library grow x.db)
+  cli_expect_error(cli_library_no_subcommand 2 "library needs add, merge, learn, info, remove or export \\(see turnstyle --help\\)" library)
+  cli_expect_error(cli_library_unknown_subcommand 2 "library: unknown subcommand 'grow' \\(add, merge, learn, info, remove, export\\) \\(see turnstyle --help\\)" library grow x.db)
+  cli_expect_error(cli_library_add_bad_shard 2 "--shard needs I/N with 0 <= I < N <= 100000, not '3/3' \\(see turnstyle --help\\)"
+                   library add x.db m.csv --shard 3/3)
+  cli_expect_error(cli_library_add_shard_not_numbers 2 "--shard needs I/N with 0 <= I < N <= 100000, not '-1/2' \\(see turnstyle --help\\)"
+                   library add x.db m.csv --shard -1/2)
+  cli_expect_error(cli_library_merge_no_shard 2 "library merge needs DB and at least one SHARD_DB \\(see turnstyle --help\\)" library merge x.db)
+  cli_expect_error(cli_library_merge_missing_shard 1 "not_found: library: no such file: /nonexistent/shard.db"
+                   library merge ${CMAKE_CURRENT_BINARY_DIR}/merged.db /nonexistent/shard.db)
   cli_expect_error(cli_library_add_no_input 2 "library add needs DB and at least one MANIFEST or JOURNAL \\(see turnstyle --help\\)" library add x.db)
   cli_expect_error(cli_library_add_bad_input 1 "io_error: /nonexistent/x.journal \\(neither a manifest .csv nor a journal\\): journal '/nonexistent/x.journal': No such file or directory"
                    library add ${CMAKE_CURRENT_BINARY_DIR}/unused.db /nonexistent/x.journal)
@@ -226,9 +233,13 @@ endif()
 # The style/function commands end to end (synth chess → train → classify/sort/replace).
 if(TARGET turnstyle_cli)
   find_package(nlohmann_json 3.9 REQUIRED)
+  # The Slurm job-array example of docs/library.md, run with the task ids set by hand.
+  add_test(NAME slurm_example COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm_example.sh $<TARGET_FILE:turnstyle_cli>
+    ${PROJECT_SOURCE_DIR}/docs/examples/slurm_library.sh ${CMAKE_CURRENT_BINARY_DIR}/slurm_example)
+  set_tests_properties(slurm_example PROPERTIES PASS_REGULAR_EXPRESSION "slurm example: 3 shards merged = one add \\(10 shapes\\)")
   turnstyle_check_test_names(tools/test_cli_library.cpp)
   add_executable(test_cli_library tools/test_cli_library.cpp)
-  target_link_libraries(test_cli_library PRIVATE turnstyle_doctest_main nlohmann_json::nlohmann_json turnstyle_io turnstyle_flags)
+  target_link_libraries(test_cli_library PRIVATE turnstyle_doctest_main nlohmann_json::nlohmann_json turnstyle_io turnstyle_store turnstyle_flags)
   target_compile_definitions(test_cli_library PRIVATE TURNSTYLE_CLI_PATH="$<TARGET_FILE:turnstyle_cli>")
   target_include_directories(test_cli_library PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(test_cli_library turnstyle_cli)

@@ -55,6 +55,32 @@ Result<std::vector<TrainingShape>> training_shapes(const LibraryStore& store, co
   return out;
 }
 
+Result<LibraryMergeCounts> merge_library(const LibraryStore& from, LibraryStore& into, std::size_t batch) {
+  if (&from == &into) return Status(ErrorCode::kInvalidArgument, "library merge: a library into itself");
+  if (batch == 0) return Status(ErrorCode::kInvalidArgument, "library merge: a batch of 0 shapes");
+  LibraryMergeCounts counts;
+  std::vector<LibraryShape> pending;
+  auto flush = [&]() -> Status {
+    if (pending.empty()) return Status();
+    TS_ASSIGN_OR_RETURN(std::vector<std::int64_t> ids, into.add_all(pending));
+    counts.added += ids.size();
+    pending.clear();
+    return Status();
+  };
+  TS_RETURN_IF_ERROR(from.scan({}, [&](LibraryShape&& shape) -> Status {
+    TS_ASSIGN_OR_RETURN(std::int64_t existing, into.find(shape.sha256, shape.options));
+    if (existing != 0) {
+      ++counts.skipped;
+      return Status();
+    }
+    shape.id = 0;
+    pending.push_back(std::move(shape));
+    return pending.size() < batch ? Status() : flush();
+  }));
+  TS_RETURN_IF_ERROR(flush());
+  return counts;
+}
+
 Result<std::int64_t> MemoryLibrary::find(const std::string& sha256, const FeatureOptions& options) const {
   const std::string key = feature_options_key(options);
   for (const LibraryShape& s : shapes_) {

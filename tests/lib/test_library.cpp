@@ -286,3 +286,86 @@ TEST_CASE("library model: the kept blob round-trips, and damaged or truncated bl
   other[0] = 'X';
   CHECK_FALSE(deserialize_library_model(other).ok());
 }
+
+namespace {
+
+/// A store that fails every add_all after the first `allowed` (a merge cut short), forwarding
+/// the rest to a MemoryLibrary.
+class FailingAfter final : public LibraryStore {
+ public:
+  explicit FailingAfter(std::size_t allowed) : allowed_(allowed) {}
+  MemoryLibrary inner;
+  std::size_t allowed_;
+  Result<std::int64_t> find(const std::string& sha, const FeatureOptions& o) const override { return inner.find(sha, o); }
+  Result<std::int64_t> add(const LibraryShape& s) override { return inner.add(s); }
+  Result<std::vector<std::int64_t>> add_all(std::span<const LibraryShape> shapes) override {
+    if (allowed_ == 0) return Status(ErrorCode::kIoError, "disk full");
+    --allowed_;
+    return inner.add_all(shapes);
+  }
+  Result<std::size_t> remove_source(const std::string& source) override { return inner.remove_source(source); }
+  Status scan(const LibraryFilter& f, const std::function<Status(LibraryShape&&)>& visit) const override { return inner.scan(f, visit); }
+  Status put_blob(const std::string& name, std::span<const std::uint8_t> bytes) override { return inner.put_blob(name, bytes); }
+  Result<std::optional<std::vector<std::uint8_t>>> get_blob(const std::string& name) const override { return inner.get_blob(name); }
+};
+
+/// (source, sha256, style, function, options key, feature blob) of every shape, in id order.
+std::vector<std::string> shape_rows(const LibraryStore& store) {
+  std::vector<std::string> rows;
+  REQUIRE(store.scan({}, [&](LibraryShape&& s) {
+    const std::vector<std::uint8_t> blob = serialize_features(s.features, s.options);
+    rows.push_back(s.source + "|" + s.sha256 + "|" + s.style + "|" + s.function + "|" + s.options_key + "|" + std::string(blob.begin(), blob.end()));
+    return Status();
+  }).ok());
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("library merge: shards merged in order give the whole library, a cut-short merge resumes, nothing is added twice") {
+  FeatureOptions o;
+  o.outline = false;
+  o.descriptor_bins = 8;
+  MemoryLibrary whole;
+  fill_library(whole, 5, 3, o);  // 15 shapes
+  // Three shards of the same shapes in order (5, 5, 5), the last one sharing a shape with the first.
+  MemoryLibrary shards[3];
+  int n = 0;
+  REQUIRE(whole.scan({}, [&](LibraryShape&& s) {
+    s.id = 0;
+    REQUIRE(shards[n++ / 5].add(s).ok());
+    if (n == 1) REQUIRE(shards[2].add(s).ok());  // also in the last shard: merged once
+    return Status();
+  }).ok());
+  MemoryLibrary merged;
+  std::size_t added = 0, skipped = 0;
+  for (const MemoryLibrary& shard : shards) {
+    auto counts = merge_library(shard, merged, 2);
+    REQUIRE_MESSAGE(counts.ok(), counts.status().to_string());
+    added += counts->added;
+    skipped += counts->skipped;
+  }
+  CHECK(added == 15);
+  CHECK(skipped == 1);
+  CHECK(shape_rows(merged) == shape_rows(whole));
+  auto again = merge_library(shards[1], merged);
+  REQUIRE(again.ok());
+  CHECK(again->added == 0);
+  CHECK(again->skipped == 5);
+  CHECK(shape_rows(merged) == shape_rows(whole));
+
+  // Cut short after two batches of 4: those 8 shapes stay; the rerun adds the other 7 once.
+  FailingAfter target(2);
+  auto cut = merge_library(whole, target, 4);
+  CHECK(cut.status().code() == ErrorCode::kIoError);
+  CHECK(shape_rows(target).size() == 8);
+  target.allowed_ = 100;
+  auto resumed = merge_library(whole, target, 4);
+  REQUIRE(resumed.ok());
+  CHECK(resumed->added == 7);
+  CHECK(resumed->skipped == 8);
+  CHECK(shape_rows(target) == shape_rows(whole));
+
+  CHECK(merge_library(whole, whole).status().code() == ErrorCode::kInvalidArgument);
+  CHECK(merge_library(shards[0], merged, 0).status().code() == ErrorCode::kInvalidArgument);
+}

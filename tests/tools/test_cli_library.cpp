@@ -13,7 +13,9 @@
 #include <nlohmann/json.hpp>
 
 #include "support/run_cli.h"
+#include "turnstyle/feature_blob.h"
 #include "turnstyle/io/model_file.h"
+#include "turnstyle/io/sqlite_library.h"
 
 namespace fs = std::filesystem;
 using namespace turnstyle;
@@ -45,6 +47,20 @@ fs::path chess_folder(const std::string& name, int sets) {
   fs::remove_all(d);
   REQUIRE(run("synth chess -o " + d.string() + " --sets " + std::to_string(sets) + " --seed 5").code == 0);
   return d;
+}
+
+/// Every shape of a library file as (id, source, sha256, labels, options, feature blob), in id order.
+std::vector<std::string> library_rows(const std::string& db) {
+  auto store = io::SqliteLibrary::open(db, io::LibraryAccess::kReadOnly);
+  REQUIRE_MESSAGE(store.ok(), store.status().to_string());
+  std::vector<std::string> rows;
+  REQUIRE((*store)->scan({}, [&](LibraryShape&& s) {
+    const std::vector<std::uint8_t> blob = serialize_features(s.features, s.options);
+    rows.push_back(std::to_string(s.id) + "|" + s.source + "|" + s.sha256 + "|" + s.style + "|" + s.function + "|" + s.options_key + "|" +
+                   std::string(blob.begin(), blob.end()));
+    return Status();
+  }).ok());
+  return rows;
 }
 
 }  // namespace
@@ -183,5 +199,36 @@ TEST_CASE("library: scans of a recorded session are added with their journal and
   CHECK(exported.out.find("0 shapes (2 scans of journals left out") != std::string::npos);
   CHECK(run("library remove " + db + " " + fs::weakly_canonical(journal).string() + "#1").code == 0);
   CHECK(json_of(run("library info " + db + " --json"))["shapes"] == 1);
+  fs::remove_all(d);
+}
+
+TEST_CASE("library: the shards of one add, merged in shard order, are the library one add over every input makes") {
+  const fs::path d = chess_folder("shards", 2);  // 10 inputs: shards of 3, 3 and 4
+  const std::string manifest = (d / "manifest.csv").string(), whole = (d / "whole.db").string(), merged = (d / "merged.db").string();
+  REQUIRE(json_of(run("library add " + whole + " " + manifest + " --descriptors outline --threads 2 --quiet --json"))["added"] == 10);
+  std::string shard_files;
+  int inputs = 0;
+  for (int i = 0; i < 3; ++i) {
+    const std::string shard = (d / ("shard" + std::to_string(i) + ".db")).string();
+    const nlohmann::json r =
+        json_of(run("library add " + shard + " " + manifest + " --descriptors outline --shard " + std::to_string(i) + "/3 --quiet --json"));
+    CHECK(r["shard"]["all_inputs"] == 10);
+    CHECK(r["inputs"] == (i < 2 ? 3 : 4));
+    CHECK(r["added"] == r["inputs"]);
+    inputs += r["inputs"].get<int>();
+    shard_files += " " + shard;
+  }
+  CHECK(inputs == 10);
+  const nlohmann::json m = json_of(run("library merge " + merged + shard_files + " --json"));
+  CHECK(m["added"] == 10);
+  CHECK(m["skipped"] == 0);
+  REQUIRE(m["shards"].size() == 3);
+  CHECK(library_rows(merged) == library_rows(whole));  // ids, sources, hashes, labels and feature bytes
+  // Merged again: nothing added; into the whole library: everything there already.
+  CHECK(json_of(run("library merge " + merged + shard_files + " --json"))["skipped"] == 10);
+  CHECK(json_of(run("library merge " + whole + shard_files + " --json"))["added"] == 0);
+  CHECK(library_rows(merged) == library_rows(whole));
+  // A library merged into itself is refused.
+  CHECK(run("library merge " + merged + " " + merged).code == 2);
   fs::remove_all(d);
 }

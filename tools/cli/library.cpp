@@ -1,10 +1,12 @@
 // `turnstyle library add|learn|info|remove|export` — the shape library in SQLite (issue 21), and
 // `train --library DB` (train.cpp) from it.
-//   library add DB INPUT... [--descriptors outline|3d|all] [--spectral] [--threads N] [--quiet] [--json]
+//   library add DB INPUT... [--descriptors outline|3d|all] [--spectral] [--threads N] [--shard I/N] [--quiet] [--json]
+//   library merge DB SHARD_DB... [--json]
 //   library learn DB [--descriptors outline|3d|all] [--spectral] [--max-pairs N] [--threads N] [--json]
 //   library info DB [--json]
 //   library remove DB SOURCE...
 //   library export DB MANIFEST
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -61,17 +63,53 @@ Result<std::vector<Input>> inputs_of(const std::string& arg) {
   return out;
 }
 
+/// Which contiguous block of the inputs one `library add --shard I/N` takes: [n·I/N, n·(I+1)/N).
+/// N runs with I = 0…N−1 (a Slurm job array's task ids) take every input once, and merging
+/// their libraries in shard order gives the library one run over all inputs gives.
+struct Shard {
+  std::size_t index = 0, count = 1;
+  std::pair<std::size_t, std::size_t> range(std::size_t n) const { return {n * index / count, n * (index + 1) / count}; }
+};
+
+/// --shard I/N with 0 ≤ I < N ≤ 100000; one shard of all inputs when absent.
+Result<Shard> shard_flag(const Args& args) {
+  const std::optional<std::string> flag = args.value("--shard");
+  if (!flag) return Shard{};
+  const std::string& text = *flag;
+  const auto slash = text.find('/');
+  auto number = [](std::string_view digits) -> std::optional<std::size_t> {
+    if (digits.empty() || digits.size() > 6 || !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+      return std::nullopt;
+    }
+    return static_cast<std::size_t>(std::stoul(std::string(digits)));
+  };
+  const auto index = slash == std::string::npos ? std::nullopt : number(std::string_view(text).substr(0, slash));
+  const auto count = slash == std::string::npos ? std::nullopt : number(std::string_view(text).substr(slash + 1));
+  if (!index || !count || *count == 0 || *count > 100000 || *index >= *count) {
+    return Status(ErrorCode::kInvalidArgument, "--shard needs I/N with 0 <= I < N <= 100000, not '" + text + "'");
+  }
+  return Shard{*index, *count};
+}
+
 int library_add(const Args& args) {
   if (args.positional.size() < 2) return usage_error("library add needs DB and at least one MANIFEST or JOURNAL");
   auto choice = metric_flags(args);
   if (!choice.ok()) return fail(choice.status());
   auto threads = threads_flag(args);
   if (!threads.ok()) return fail(threads.status());
+  auto shard = shard_flag(args);
+  if (!shard.ok()) return usage_error(shard.status().message());
   std::vector<Input> inputs;
   for (std::size_t i = 1; i < args.positional.size(); ++i) {
     auto more = inputs_of(args.positional[i]);
     if (!more.ok()) return fail(more.status());
     for (Input& in : *more) inputs.push_back(std::move(in));
+  }
+  const std::size_t all_inputs = inputs.size();
+  if (shard->count > 1) {
+    const auto [begin, end] = shard->range(inputs.size());
+    inputs.erase(inputs.begin() + static_cast<std::ptrdiff_t>(end), inputs.end());
+    inputs.erase(inputs.begin(), inputs.begin() + static_cast<std::ptrdiff_t>(begin));
   }
   auto store = io::SqliteLibrary::open(args.positional[0], io::LibraryAccess::kCreate);
   if (!store.ok()) return fail(store.status());
@@ -152,13 +190,50 @@ int library_add(const Args& args) {
   if (args.has("--json")) {
     nlohmann::json errors = nlohmann::json::array();
     for (const auto& [source, error] : failed) errors.push_back({{"source", source}, {"error", error}});
-    print_json({{"version", 1}, {"library", args.positional[0]}, {"inputs", inputs.size()}, {"added", added}, {"skipped", skipped},
-                {"failed", errors}, {"options", feature_options_key(options)}});
+    nlohmann::json out = {{"version", 1}, {"library", args.positional[0]}, {"inputs", inputs.size()}, {"added", added}, {"skipped", skipped},
+                          {"failed", errors}, {"options", feature_options_key(options)}};
+    if (shard->count > 1) out["shard"] = {{"index", shard->index}, {"count", shard->count}, {"all_inputs", all_inputs}};
+    print_json(out);
   } else {
     std::cout << args.positional[0] << ": " << added << " added, " << skipped << " already stored, " << failed.size() << " failed of "
-              << inputs.size() << " inputs\n";
+              << inputs.size() << " inputs";
+    if (shard->count > 1) std::cout << " (shard " << shard->index << '/' << shard->count << " of " << all_inputs << ")";
+    std::cout << '\n';
   }
   return failed.empty() ? 0 : 1;
+}
+
+int library_merge(const Args& args) {
+  if (args.positional.size() < 3) return usage_error("library merge needs DB and at least one SHARD_DB");
+  const std::string& target = args.positional[1];
+  for (std::size_t i = 2; i < args.positional.size(); ++i) {
+    std::error_code ec;
+    if (std::filesystem::equivalent(target, args.positional[i], ec)) return usage_error("library merge: " + target + " into itself");
+  }
+  auto into = io::SqliteLibrary::open(target, io::LibraryAccess::kCreate);
+  if (!into.ok()) return fail(into.status());
+  // Shards in the order given, each to its end before the next, so that the ids keep the
+  // shards' order; the first shard that cannot be read stops the merge (what is merged stays,
+  // and a rerun skips it).
+  nlohmann::json shards = nlohmann::json::array();
+  LibraryMergeCounts total;
+  for (std::size_t i = 2; i < args.positional.size(); ++i) {
+    const std::string& name = args.positional[i];
+    auto from = io::SqliteLibrary::open(name, io::LibraryAccess::kReadOnly, io::IntegrityCheck::kOnRead);
+    if (!from.ok()) return fail(from.status());
+    auto counts = merge_library(**from, **into);
+    if (!counts.ok()) return fail(counts.status().with_context(name));
+    total.added += counts->added;
+    total.skipped += counts->skipped;
+    shards.push_back({{"library", name}, {"added", counts->added}, {"skipped", counts->skipped}});
+    if (!args.has("--json")) std::cout << name << ": " << counts->added << " added, " << counts->skipped << " already stored\n";
+  }
+  if (args.has("--json")) {
+    print_json({{"version", 1}, {"library", target}, {"shards", shards}, {"added", total.added}, {"skipped", total.skipped}});
+  } else {
+    std::cout << target << ": " << total.added << " added from " << shards.size() << " libraries (run library learn again)\n";
+  }
+  return 0;
 }
 
 int library_info(const Args& args) {
@@ -287,20 +362,21 @@ int library_export(const Args& args) {
 }  // namespace
 
 int cmd_library(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--descriptors", "--threads", "--max-pairs"}, {"--spectral", "--quiet", "--json"});
+  auto args = parse_args(argv, {"--descriptors", "--threads", "--max-pairs", "--shard"}, {"--spectral", "--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
-  if (args->positional.empty()) return usage_error("library needs add, learn, info, remove or export");
+  if (args->positional.empty()) return usage_error("library needs add, merge, learn, info, remove or export");
   const std::string& what = args->positional[0];
   if (what == "add") {
     Args rest = *args;
     rest.positional.erase(rest.positional.begin());
     return library_add(rest);
   }
+  if (what == "merge") return library_merge(*args);
   if (what == "learn") return library_learn(*args);
   if (what == "info") return library_info(*args);
   if (what == "remove") return library_remove(*args);
   if (what == "export") return library_export(*args);
-  return usage_error("library: unknown subcommand '" + what + "' (add, learn, info, remove, export)");
+  return usage_error("library: unknown subcommand '" + what + "' (add, merge, learn, info, remove, export)");
 }
 
 }  // namespace turnstyle::cli

@@ -59,12 +59,17 @@ constexpr Usage kUsages[] = {
         the same from a library's labelled shapes computed with those options
         (no feature is computed again)
 )"},
-    {"library", R"(  library add DB MANIFEST|JOURNAL... [--descriptors outline|3d|all] [--spectral] [--threads N]
+    {"library", R"(  library add DB MANIFEST|JOURNAL... [--descriptors outline|3d|all] [--spectral] [--threads N] [--shard I/N]
         features of every input (a manifest's files, a journal's scans) on all
         cores into the SQLite library DB (created if missing), each stored as it
         is done; inputs stored already (same bytes, same options) are skipped, so
         a killed run resumes; an input that fails is reported and the rest go on
-        (exit 1 if any failed)
+        (exit 1 if any failed); --shard I/N takes the I-th of N blocks of the
+        inputs (0 <= I < N: one task of a job array)
+  library merge DB SHARD_DB... [--json]
+        adds the shapes of each SHARD_DB that DB does not hold, in order, in
+        transactions (a cut-short merge resumes); shards of one add merged in
+        order give the library one add over all inputs gives
   library learn DB [--descriptors outline|3d|all] [--spectral] [--max-pairs N] [--threads N] [--json]
         consistency weights (TCF) and σ's from the labelled shapes, kept in DB:
         every pair when at most N (default 100000), else a label-stratified

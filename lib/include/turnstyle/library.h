@@ -88,6 +88,20 @@ Result<LibrarySummary> summarize(const LibraryStore& store);
 /// training set; kInvalidArgument when there are none.
 Result<std::vector<TrainingShape>> training_shapes(const LibraryStore& store, const FeatureOptions& options);
 
+/// What merge_library did.
+struct LibraryMergeCounts {
+  std::size_t added = 0;    ///< shapes of `from` now in `into`
+  std::size_t skipped = 0;  ///< shapes of `from` that `into` held already (same input and options)
+};
+
+/// Adds to `into` every shape of `from` it does not hold (same sha256 and feature options), in
+/// `from`'s id order, `batch` shapes per add_all (one transaction each): merging the shards of
+/// one `library add` in shard order gives the library one run over all inputs gives. A merge
+/// cut short keeps whole batches, and running it again adds the rest. Named blobs (learned
+/// models) are not merged: they describe the shapes they were learned from. Memory is bounded
+/// by one batch; kInvalidArgument when `from` and `into` are one store or `batch` is 0.
+Result<LibraryMergeCounts> merge_library(const LibraryStore& from, LibraryStore& into, std::size_t batch = 256);
+
 /// A store in memory (no I/O): what a test or a small embedded library uses.
 class MemoryLibrary final : public LibraryStore {
  public:
