@@ -42,5 +42,11 @@ target_link_libraries(turnstyle_store
   PUBLIC turnstyle SQLite::SQLite3
   PRIVATE $<BUILD_INTERFACE:turnstyle_flags> $<BUILD_INTERFACE:turnstyle_fuzz_coverage>)
 
+# turnstyle_json — the JSON documents of results, one builder for the CLI and the Python module
+# (build tree only: nlohmann::json is in its interface).
+add_library(turnstyle_json STATIC json/results_json.cpp)
+target_include_directories(turnstyle_json PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/json)
+target_link_libraries(turnstyle_json PUBLIC turnstyle nlohmann_json::nlohmann_json PRIVATE turnstyle_flags turnstyle_fuzz_coverage)
+
 install(TARGETS turnstyle_io turnstyle_store EXPORT turnstyleTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/turnstyle DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

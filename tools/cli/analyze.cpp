@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "cli.h"
+#include "results_json.h"
 #include "turnstyle/diffusion.h"
 #include "turnstyle/io/gltf.h"
 #include "turnstyle/io/mesh_io.h"
@@ -18,10 +19,6 @@
 #include "turnstyle/repair.h"
 
 namespace turnstyle::cli {
-
-namespace {
-nlohmann::json vec_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-}  // namespace
 
 /// A mesh from a path or synth:NAME, welded and repaired (what every analysis starts from).
 Result<Mesh> prepared_mesh(const std::string& spec) {
@@ -78,46 +75,6 @@ Eigen::Matrix<float, Eigen::Dynamic, 3> segment_colors(const std::vector<std::in
   return c;
 }
 
-nlohmann::json reeb_json(const ReebGraph& g, const ReebSkeleton& skeleton) {
-  nlohmann::json nodes = nlohmann::json::array(), edges = nlohmann::json::array(), sk = nlohmann::json::array();
-  for (const ReebNode& n : g.nodes) nodes.push_back({{"vertex", n.vertex}, {"type", vertex_type_name(n.type)}, {"value", n.value}});
-  std::vector<std::int64_t> sizes(g.edges.size(), 0);
-  for (std::int32_t e : g.vertex_edge) ++sizes[static_cast<std::size_t>(e)];
-  for (std::size_t e = 0; e < g.edges.size(); ++e) edges.push_back({{"start", g.edges[e].start}, {"end", g.edges[e].end}, {"vertices", sizes[e]}});
-  for (const auto& points : skeleton.edge_points) {
-    nlohmann::json line = nlohmann::json::array();
-    for (const Eigen::Vector3d& p : points) line.push_back(vec_json(p));
-    sk.push_back(line);
-  }
-  return {{"nodes", nodes},
-          {"edges", edges},
-          {"loops", g.loops()},
-          {"components", g.components},
-          {"critical", {{"sources", g.critical.sources}, {"sinks", g.critical.sinks}, {"saddles", g.critical.saddles},
-                        {"saddle_multiplicity", g.critical.saddle_multiplicity}, {"boundary", g.critical.boundary}}},
-          {"reeb_skeleton", sk},
-          {"edge_sizes", sizes}};
-}
-
-/// The §5.5 skeleton: joints, bones and the segment sizes.
-nlohmann::json skeleton_json(const Skeleton& s) {
-  nlohmann::json joints = nlohmann::json::array(), bones = nlohmann::json::array();
-  for (const SkeletonJoint& j : s.joints) {
-    joints.push_back({{"center", vec_json(j.center)}, {"improvement", j.improvement}, {"vertices", j.vertices},
-                      {"parent_bones", j.parent_bones}, {"child_bones", j.child_bones}});
-  }
-  for (const SkeletonBone& b : s.bones) {
-    nlohmann::json points = nlohmann::json::array();
-    for (const Eigen::Vector3d& p : b.points) points.push_back(vec_json(p));
-    bones.push_back({{"start_joint", b.start_joint}, {"end_joint", b.end_joint}, {"tip_vertex", b.tip_vertex}, {"level", b.level},
-                     {"vertices", b.vertices}, {"points", points}});
-  }
-  std::vector<std::int64_t> sizes(static_cast<std::size_t>(s.segments), 0);
-  for (std::int32_t seg : s.vertex_segment) ++sizes[static_cast<std::size_t>(seg)];
-  return {{"joints", joints}, {"bones", bones}, {"segments", s.segments}, {"segment_sizes", sizes}, {"epsilon", s.epsilon},
-          {"levels", s.levels}};
-}
-
 }  // namespace
 
 int cmd_analyze(const std::vector<std::string>& argv) {
@@ -147,12 +104,7 @@ int cmd_analyze(const std::vector<std::string>& argv) {
   if (args->has("--outline")) {
     auto o = outline_of(spec, samples);
     if (!o.ok()) return fail(o.status());
-    nlohmann::json curve = nlohmann::json::array();
-    for (Eigen::Index i = 0; i < o->curve.rows(); ++i) curve.push_back({o->curve(i, 0), o->curve(i, 1)});
-    j["outline"] = {{"axis", {{"point", vec_json(o->axis.point)}, {"direction", vec_json(o->axis.direction)}}},
-                    {"height", o->axis.height},
-                    {"symmetry_score", o->axis.symmetry_score},
-                    {"curve", curve}};
+    j["outline"] = json::outline(*o);
     text << "  axis point [" << o->axis.point.transpose() << "], direction [" << o->axis.direction.transpose()
          << "]\n  height " << o->axis.height << ", rotational symmetry score " << o->axis.symmetry_score
          << "\n  outline: " << o->curve.rows() << " points, length " << curve_length(o->curve) << " (unit height)\n";
@@ -248,7 +200,7 @@ int cmd_analyze(const std::vector<std::string>& argv) {
         if (!g.ok()) return fail(g.status().with_context(spec));
         const ReebSkeleton skeleton = reeb_skeleton(*mesh, *adf, *g);
         const double reeb_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
-        j["reeb"] = reeb_json(*g, skeleton);
+        j["reeb"] = json::reeb(*g, skeleton);
         j["reeb"]["function"] = "adf";
         j["reeb"]["t"] = t;
         j["reeb"]["seconds"] = reeb_s;
@@ -260,7 +212,7 @@ int cmd_analyze(const std::vector<std::string>& argv) {
         so.refinements = refine;
         auto bones = adf_skeleton(*mesh, *b, so);
         if (!bones.ok()) return fail(bones.status().with_context(spec));
-        j["reeb"]["skeleton"] = skeleton_json(*bones);
+        j["reeb"]["skeleton"] = json::skeleton(*bones);
         int tips = 0;
         for (const SkeletonBone& bone : bones->bones) tips += bone.tip_vertex >= 0;
         text << "  skeleton (§5.5, κ = " << so.kappa << ", " << bones->levels << " level(s)): " << bones->joints.size() << " joints, "

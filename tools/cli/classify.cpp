@@ -7,35 +7,22 @@
 #include <sstream>
 
 #include "cli.h"
+#include "results_json.h"
 
 namespace turnstyle::cli {
 
 namespace {
 
-/// One query's JSON entry and text line from its classification and the label names.
+/// One query's JSON entry, and its text line when the output is text.
 nlohmann::json result_json(const std::string& path, const Classification& c, const std::vector<std::string>& style_names,
                            const std::vector<std::string>& function_names, bool text) {
-  nlohmann::json styles = nlohmann::json::object(), functions = nlohmann::json::object();
-  for (std::size_t s = 0; s < style_names.size(); ++s) {
-    if (c.likelihoods.style_determined[s]) styles[style_names[s]] = c.likelihoods.style(static_cast<Eigen::Index>(s));
-  }
-  for (std::size_t f = 0; f < function_names.size(); ++f) {
-    if (c.likelihoods.function_determined[f]) functions[function_names[f]] = c.likelihoods.function(static_cast<Eigen::Index>(f));
-  }
-  const std::string style = c.style >= 0 ? style_names[static_cast<std::size_t>(c.style)] : "";
-  const std::string function = c.function >= 0 ? function_names[static_cast<std::size_t>(c.function)] : "";
+  nlohmann::json r = json::classification(path, c, style_names, function_names);
   auto by = [](bool neighbour) { return neighbour ? " (nearest neighbour)" : ""; };
   if (text) {
-    std::cout << path << ": style " << style << by(c.likelihoods.style_by_neighbour) << ", function " << function
-              << by(c.likelihoods.function_by_neighbour) << '\n';
+    std::cout << path << ": style " << r["style"].get<std::string>() << by(c.likelihoods.style_by_neighbour) << ", function "
+              << r["function"].get<std::string>() << by(c.likelihoods.function_by_neighbour) << '\n';
   }
-  return {{"path", path},
-          {"style", style},
-          {"function", function},
-          {"style_by", label_source(c.likelihoods.style_by_neighbour)},
-          {"function_by", label_source(c.likelihoods.function_by_neighbour)},
-          {"style_likelihoods", styles},
-          {"function_likelihoods", functions}};
+  return r;
 }
 
 }  // namespace

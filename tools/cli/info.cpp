@@ -2,46 +2,13 @@
 #include <iostream>
 
 #include "cli.h"
+#include "results_json.h"
 #include "turnstyle/io/mesh_io.h"
 #include "turnstyle/normalize.h"
 #include "turnstyle/repair.h"
 #include "turnstyle/validate.h"
 
 namespace turnstyle::cli {
-namespace {
-
-nlohmann::json problem_json(const ProblemCount& p) { return {{"count", p.count}, {"examples", p.examples}}; }
-
-nlohmann::json vec_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-
-}  // namespace
-
-nlohmann::json report_json(const MeshReport& r) {
-  nlohmann::json comps = nlohmann::json::array();
-  for (const auto& c : r.components) {
-    comps.push_back({{"vertices", c.vertices}, {"faces", c.faces}, {"edges", c.edges},
-                     {"boundary_loops", c.boundary_loops}, {"euler_characteristic", c.euler_characteristic},
-                     {"genus", c.genus}, {"manifold", c.manifold}, {"orientable", c.orientable}});
-  }
-  return {{"vertices", r.num_vertices},
-          {"faces", r.num_faces},
-          {"edges", r.num_edges},
-          {"bounds", {{"min", vec_json(r.bounds.min)}, {"max", vec_json(r.bounds.max)}}},
-          {"surface_area", r.surface_area},
-          {"boundary_loops", r.boundary_loops},
-          {"euler_characteristic", r.euler_characteristic},
-          {"components", comps},
-          {"clean", r.clean()},
-          {"problems",
-           {{"nonfinite_vertices", problem_json(r.nonfinite_vertices)},
-            {"out_of_range_faces", problem_json(r.out_of_range_faces)},
-            {"degenerate_faces", problem_json(r.degenerate_faces)},
-            {"duplicate_faces", problem_json(r.duplicate_faces)},
-            {"nonmanifold_edges", problem_json(r.nonmanifold_edges)},
-            {"nonmanifold_vertices", problem_json(r.nonmanifold_vertices)},
-            {"inconsistent_edges", problem_json(r.inconsistent_edges)},
-            {"isolated_vertices", problem_json(r.isolated_vertices)}}}};
-}
 
 int cmd_info(const std::vector<std::string>& argv) {
   auto args = parse_args(argv, {"--weld"}, {"--json"});
@@ -63,17 +30,15 @@ int cmd_info(const std::vector<std::string>& argv) {
   const Sphere sphere = repaired.ok() ? bounding_sphere(repaired->mesh) : Sphere{};
 
   if (args->has("--json")) {
-    nlohmann::json j = report_json(report);
+    nlohmann::json j = json::mesh_report(report);
     j = {{"version", 1}, {"path", spec}, {"format", io::format_name(loaded->report.format)}, {"report", j}};
     j["import"] = {{"source_points", loaded->report.source_points}, {"meshes", loaded->report.meshes},
                    {"primitives", loaded->report.primitives},
                    {"polygons_triangulated", loaded->report.polygons_triangulated},
                    {"warnings", loaded->report.warnings}};
     if (repaired.ok()) {
-      j["repair"] = {{"actions", repaired->report.actions()},
-                     {"vertices", repaired->mesh.num_vertices()},
-                     {"faces", repaired->mesh.num_faces()},
-                     {"bounding_sphere", {{"centre", vec_json(sphere.centre)}, {"radius", sphere.radius}}}};
+      j["repair"] = json::repair_report(*repaired);
+      j["repair"]["bounding_sphere"] = {{"centre", json::vec3(sphere.centre)}, {"radius", sphere.radius}};
     } else {
       j["repair"] = {{"error", repaired.status().to_string()}};
     }

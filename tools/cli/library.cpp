@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "cli.h"
+#include "results_json.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/checksum.h"
 #include "turnstyle/feature_blob.h"
@@ -287,14 +288,6 @@ int library_learn(const Args& args) {
   if (Status s = save_library_model(**store, *model); !s.ok()) return fail(s);
   const Model& m = model->metric;
   const LibraryLearning& l = model->learning;
-  nlohmann::json metrics = nlohmann::json::array();
-  for (std::size_t k = 0; k < m.metric_names.size(); ++k) {
-    const double tcf = m.weights.tcf(static_cast<Eigen::Index>(k));
-    metrics.push_back({{"name", m.metric_names[k]},
-                       {"tcf", std::isnan(tcf) ? nlohmann::json() : nlohmann::json(tcf)},
-                       {"sigma", m.weights.sigma(static_cast<Eigen::Index>(k))},
-                       {"weight", m.weights.weight(static_cast<Eigen::Index>(k))}});
-  }
   if (args.has("--json")) {
     print_json({{"version", 1},
                 {"library", args.positional[1]},
@@ -306,7 +299,7 @@ int library_learn(const Args& args) {
                 {"pairs", l.pairs},
                 {"sampled", l.sampled},
                 {"consistency_defined", m.weights.consistency_defined},
-                {"metrics", metrics}});
+                {"metrics", json::metrics(m)}});
     return 0;
   }
   std::cout << args.positional[1] << ": learned " << metric_set_name(m.metric_set) << " from " << l.library_shapes << " shapes ("

@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "cli.h"
+#include "results_json.h"
 
 namespace turnstyle::cli {
 
@@ -68,16 +69,14 @@ int cmd_replace(const std::vector<std::string>& argv) {
     return fail(Status(ErrorCode::kNotFound, "replace: no style of the " + std::string(model ? "model" : "library") + " has a '" + missing_name +
                                                  "' together with one of the patient's functions, so no candidate can be ranked"));
   }
-  nlohmann::json candidates = nlohmann::json::array();
-  for (std::size_t i = 0; i < std::min<std::size_t>(static_cast<std::size_t>(*top), ranked.size()); ++i) {
-    const LibraryCandidate& c = ranked[i];
-    nlohmann::json j = {{"style", c.style}, {"path", c.source}, {"score", c.score}};
-    if (library) j["id"] = c.id;
-    candidates.push_back(std::move(j));
-    if (!args->has("--json")) std::cout << i + 1 << ". " << c.style << "  " << c.source << "  (score " << c.score << ")\n";
-  }
+  const nlohmann::json result = json::replacement(missing_name, *strategy, ranked, static_cast<std::size_t>(*top), library.has_value());
   if (args->has("--json")) {
-    print_json({{"version", 1}, {"missing", missing_name}, {"strategy", strategy_name(*strategy)}, {"candidates", candidates}});
+    print_json(result);
+    return 0;
+  }
+  for (std::size_t i = 0; i < result["candidates"].size(); ++i) {
+    const LibraryCandidate& c = ranked[i];
+    std::cout << i + 1 << ". " << c.style << "  " << c.source << "  (score " << c.score << ")\n";
   }
   return 0;
 }

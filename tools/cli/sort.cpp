@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "cli.h"
+#include "results_json.h"
 
 namespace turnstyle::cli {
 
@@ -41,28 +42,18 @@ int cmd_sort(const std::vector<std::string>& argv) {
   auto sorted = sort_shapes(*d, labels, static_cast<int>(style_names.size()), static_cast<int>(model->function_names.size()),
                             {.multistep = args->has("--multistep")});
   if (!sorted.ok()) return fail(sorted.status());
-  nlohmann::json assignments = nlohmann::json::array();
-  for (std::size_t i = 0; i < entries->size(); ++i) {
-    const ShapeLabel& l = sorted->labels[model->size() + i];
-    const std::string style = l.style >= 0 ? style_names[static_cast<std::size_t>(l.style)] : "";
-    const std::string function = l.function >= 0 ? model->function_names[static_cast<std::size_t>(l.function)] : "";
-    const double cost = sorted->cost[model->size() + i];
-    const bool style_nn = sorted->style_by_neighbour[model->size() + i], function_nn = sorted->function_by_neighbour[model->size() + i];
-    const ShapeLabel& given = labels[model->size() + i];
-    assignments.push_back({{"path", (*entries)[i].path},
-                           {"style", style},
-                           {"function", function},
-                           {"cost", cost},
-                           {"style_by", given.style >= 0 ? "given" : label_source(style_nn)},
-                           {"function_by", given.function >= 0 ? "given" : label_source(function_nn)}});
-    auto by = [](bool neighbour) { return neighbour ? " (nearest neighbour)" : ""; };
-    if (!args->has("--json")) {
-      std::cout << (*entries)[i].path << ": style " << style << by(style_nn) << ", function " << function << by(function_nn)
-                << "  (cost " << cost << ")\n";
-    }
-  }
+  std::vector<std::string> paths;
+  for (const io::ManifestEntry& e : *entries) paths.push_back(e.path);
+  const nlohmann::json result =
+      json::sort_result(paths, model->size(), *sorted, labels, style_names, model->function_names, args->has("--multistep"));
   if (args->has("--json")) {
-    print_json({{"version", 1}, {"multistep", args->has("--multistep")}, {"steps", sorted->steps}, {"assignments", assignments}});
+    print_json(result);
+    return 0;
+  }
+  auto by = [](const nlohmann::json& how) { return how == "nearest_neighbour" ? " (nearest neighbour)" : ""; };
+  for (const nlohmann::json& a : result["assignments"]) {
+    std::cout << a["path"].get<std::string>() << ": style " << a["style"].get<std::string>() << by(a["style_by"]) << ", function "
+              << a["function"].get<std::string>() << by(a["function_by"]) << "  (cost " << a["cost"].get<double>() << ")\n";
   }
   return 0;
 }

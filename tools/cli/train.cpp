@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "cli.h"
+#include "results_json.h"
 #include "turnstyle/io/mesh_io.h"
 #include "turnstyle/io/sqlite_library.h"
 #include "turnstyle/library.h"
@@ -48,14 +49,6 @@ int cmd_train(const std::vector<std::string>& argv) {
   const std::vector<std::uint8_t> bytes = serialize(*model);
   if (Status s = io::write_file_bytes(*args->value("-o"), bytes); !s.ok()) return fail(s);
 
-  nlohmann::json metrics = nlohmann::json::array();
-  for (std::size_t k = 0; k < model->metric_names.size(); ++k) {
-    const double tcf = model->weights.tcf(static_cast<Eigen::Index>(k));
-    metrics.push_back({{"name", model->metric_names[k]},
-                       {"tcf", std::isnan(tcf) ? nlohmann::json() : nlohmann::json(tcf)},
-                       {"sigma", model->weights.sigma(static_cast<Eigen::Index>(k))},
-                       {"weight", model->weights.weight(static_cast<Eigen::Index>(k))}});
-  }
   if (args->has("--json")) {
     print_json({{"version", 1},
                 {"model", *args->value("-o")},
@@ -64,7 +57,7 @@ int cmd_train(const std::vector<std::string>& argv) {
                 {"functions", model->function_names},
                 {"descriptors", metric_set_name(model->metric_set)},
                 {"consistency_defined", model->weights.consistency_defined},
-                {"metrics", metrics},
+                {"metrics", json::metrics(*model)},
                 {"bytes", bytes.size()}});
     return 0;
   }

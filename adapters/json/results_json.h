@@ -1,0 +1,59 @@
+// The JSON documents of turnstyle's results, as the CLI prints them with --json and the Python
+// module returns them as dictionaries (one builder for both, so that they cannot drift apart).
+// Built on nlohmann::json; a build-tree library (not installed: the installed C++ API returns
+// the structures themselves, the C API its own JSON).
+#pragma once
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "turnstyle/library_model.h"
+#include "turnstyle/model.h"
+#include "turnstyle/outline.h"
+#include "turnstyle/reeb.h"
+#include "turnstyle/repair.h"
+#include "turnstyle/skeleton.h"
+#include "turnstyle/style.h"
+#include "turnstyle/validate.h"
+
+namespace turnstyle::json {
+
+/// [x, y, z].
+nlohmann::json vec3(const Eigen::Vector3d& v);
+
+/// The validation report (`info --json`'s "report").
+nlohmann::json mesh_report(const MeshReport& report);
+
+/// What a repair did and what it left (`info --json`'s "repair", without the bounding sphere).
+nlohmann::json repair_report(const RepairedMesh& repaired);
+
+/// Axis, height, symmetry score and curve (`analyze --outline --json`'s "outline").
+nlohmann::json outline(const Outline& outline);
+
+/// Nodes, edges, loops, critical counts and the Reeb skeleton's polylines (`analyze --reeb`).
+nlohmann::json reeb(const ReebGraph& graph, const ReebSkeleton& skeleton);
+
+/// Joints, bones and segment sizes of the §5.5 skeleton (`analyze --reeb`'s "skeleton").
+nlohmann::json skeleton(const Skeleton& skeleton);
+
+/// Per metric: name, TCF (null when undefined), σ and weight (`train --json`, `library learn --json`).
+nlohmann::json metrics(const Model& model);
+
+/// One classified shape (`classify --json`'s results[i]): labels, how each was reached, and the
+/// determined likelihoods by name.
+nlohmann::json classification(const std::string& path, const Classification& c, const std::vector<std::string>& style_names,
+                              const std::vector<std::string>& function_names);
+
+/// `sort --json`: one assignment per shape of `paths`, which are the shapes `first`, `first`+1, …
+/// of the sorted problem; `given` are the labels the problem was given (a given label is
+/// reported as "given").
+nlohmann::json sort_result(const std::vector<std::string>& paths, std::size_t first, const SortResult& sorted,
+                           const std::vector<ShapeLabel>& given, const std::vector<std::string>& style_names,
+                           const std::vector<std::string>& function_names, bool multistep);
+
+/// `replace --json`: the first `top` candidates (with their library ids when `with_ids`).
+nlohmann::json replacement(const std::string& missing, ReplacementStrategy strategy, const std::vector<LibraryCandidate>& ranked,
+                           std::size_t top, bool with_ids);
+
+}  // namespace turnstyle::json
