@@ -7,6 +7,7 @@ add_library(turnstyle_io STATIC
   src/draco.cpp
   src/gltf.cpp
   src/manifest.cpp
+  src/mesh_features.cpp
   src/model_file.cpp
   src/mesh_io.cpp
   src/obj.cpp

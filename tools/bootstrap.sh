@@ -8,6 +8,8 @@ packages=(
   libeigen3-dev libspectra-dev libdraco-dev libtinygltf-dev nlohmann-json3-dev
   libusb-1.0-0-dev doctest-dev
   libsqlite3-dev                   # the shape library store (adapters/src/sqlite_library.cpp)
+  python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (adapters/python) and its tests
+  python3-dask python3-distributed # python3 -m turnstyle.batch (feature extraction on Dask)
   umockdev libumockdev-dev         # the libusb transport tested against an emulated scanner
   clang libclang-rt-14-dev   # libFuzzer and the sanitizer runtimes for the fuzz build
   g++-aarch64-linux-gnu qemu-user  # the core's aarch64 cross-build, tested under qemu

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "turnstyle/feature_blob.h"
+
 namespace turnstyle::json {
 namespace {
 
@@ -100,6 +102,45 @@ nlohmann::json metrics(const Model& m) {
                    {"weight", m.weights.weight(static_cast<Eigen::Index>(k))}});
   }
   return out;
+}
+
+nlohmann::json training(const std::string& model_path, const Model& model, std::size_t bytes) {
+  return {{"version", 1},
+          {"model", model_path},
+          {"shapes", model.size()},
+          {"styles", model.style_names},
+          {"functions", model.function_names},
+          {"descriptors", metric_set_name(model.metric_set)},
+          {"consistency_defined", model.weights.consistency_defined},
+          {"metrics", metrics(model)},
+          {"bytes", bytes}};
+}
+
+nlohmann::json learned(const std::string& library_path, const LibraryModel& model) {
+  const Model& m = model.metric;
+  const LibraryLearning& l = model.learning;
+  return {{"version", 1},
+          {"library", library_path},
+          {"descriptors", metric_set_name(m.metric_set)},
+          {"options", feature_options_key(m.features)},
+          {"shapes", l.library_shapes},
+          {"sample_shapes", l.sample_shapes},
+          {"sample_styles", l.sample_styles},
+          {"pairs", l.pairs},
+          {"sampled", l.sampled},
+          {"consistency_defined", m.weights.consistency_defined},
+          {"metrics", metrics(m)}};
+}
+
+nlohmann::json library_summary(const std::string& library_path, int schema_version, std::uintmax_t bytes, const LibrarySummary& summary) {
+  return {{"version", 1},
+          {"library", library_path},
+          {"schema", schema_version},
+          {"bytes", bytes},
+          {"shapes", summary.shapes},
+          {"styles", summary.by_style},
+          {"functions", summary.by_function},
+          {"options", summary.by_options}};
 }
 
 nlohmann::json classification(const std::string& path, const Classification& c, const std::vector<std::string>& style_names,

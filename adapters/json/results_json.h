@@ -40,6 +40,15 @@ nlohmann::json skeleton(const Skeleton& skeleton);
 /// Per metric: name, TCF (null when undefined), σ and weight (`train --json`, `library learn --json`).
 nlohmann::json metrics(const Model& model);
 
+/// `train --json`: the model written to `model_path` (`bytes` long).
+nlohmann::json training(const std::string& model_path, const Model& model, std::size_t bytes);
+
+/// `library learn --json`: what was learned from the library at `library_path`.
+nlohmann::json learned(const std::string& library_path, const LibraryModel& model);
+
+/// `library info --json`: counts of the library at `library_path` (`bytes` on disk).
+nlohmann::json library_summary(const std::string& library_path, int schema_version, std::uintmax_t bytes, const LibrarySummary& summary);
+
 /// One classified shape (`classify --json`'s results[i]): labels, how each was reached, and the
 /// determined likelihoods by name.
 nlohmann::json classification(const std::string& path, const Classification& c, const std::vector<std::string>& style_names,

@@ -157,4 +157,12 @@ std::array<std::uint8_t, 32> sha256(std::span<const std::uint8_t> bytes) noexcep
   return s.finish();
 }
 
+std::string hex_digest(std::span<const std::uint8_t> digest) {
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string out;
+  out.reserve(2 * digest.size());
+  for (std::uint8_t b : digest) out += kDigits[b >> 4], out += kDigits[b & 15];
+  return out;
+}
+
 }  // namespace turnstyle

@@ -277,27 +277,62 @@ Result<LibraryClassification> classify_in_library(const LibraryStore& store, con
   return out;
 }
 
+namespace {
+
+/// Function ids of a replacement query in `metric`'s numbering (its consistency matrix is
+/// indexed by them): the missing function and each patient shape's.
+struct PatientFunctions {
+  int missing = kUnknownLabel;
+  std::vector<int> patient;
+};
+Result<PatientFunctions> patient_function_ids(const Model& metric, std::size_t patient_shapes, std::span<const std::string> patient_functions,
+                                              const std::string& missing) {
+  if (patient_shapes != patient_functions.size() || patient_shapes == 0) {
+    return Status(ErrorCode::kInvalidArgument, "replacement: one function per patient shape, and at least one shape");
+  }
+  PatientFunctions out;
+  TS_ASSIGN_OR_RETURN(out.missing, metric.function_id(missing));
+  if (out.missing < 0) return Status(ErrorCode::kInvalidArgument, "replacement: the missing function is required");
+  for (const std::string& f : patient_functions) {
+    TS_ASSIGN_OR_RETURN(int id, metric.function_id(f));
+    if (id < 0) return Status(ErrorCode::kInvalidArgument, "replacement: every patient shape needs its function");
+    if (id == out.missing) return Status(ErrorCode::kInvalidArgument, "replacement: the patient already has the missing function");
+    out.patient.push_back(id);
+  }
+  return out;
+}
+
+}  // namespace
+
+Result<std::vector<LibraryCandidate>> replace_from_model(const Model& model, std::span<const ShapeFeatures> patient,
+                                                         std::span<const std::string> patient_functions, const std::string& missing,
+                                                         ReplacementStrategy strategy) {
+  TS_ASSIGN_OR_RETURN(PatientFunctions ids, patient_function_ids(model, patient.size(), patient_functions, missing));
+  Eigen::MatrixXd to_library(static_cast<Eigen::Index>(patient.size()), static_cast<Eigen::Index>(model.size()));
+  for (std::size_t i = 0; i < patient.size(); ++i) {
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd row, combined_distances(model, patient[i]));
+    to_library.row(static_cast<Eigen::Index>(i)) = row.transpose();
+  }
+  TS_ASSIGN_OR_RETURN(std::vector<ReplacementCandidate> ranked,
+                      rank_replacements(to_library, ids.patient, model.labels, model.function_consistency, ids.missing, strategy));
+  std::vector<LibraryCandidate> out;
+  for (const ReplacementCandidate& c : ranked) {
+    out.push_back({model.style_names[static_cast<std::size_t>(c.style)], 0, model.paths[static_cast<std::size_t>(c.library_index)], c.score});
+  }
+  return out;
+}
+
 Result<std::vector<LibraryCandidate>> replace_from_library(const LibraryStore& store, const LibraryModel& model,
                                                            std::span<const ShapeFeatures> patient,
                                                            std::span<const std::string> patient_functions, const std::string& missing,
                                                            ReplacementStrategy strategy, std::size_t top, const LibraryQueryOptions& options) {
   const Model& metric = model.metric;
-  if (patient.size() != patient_functions.size() || patient.empty()) {
-    return Status(ErrorCode::kInvalidArgument, "replacement: one function per patient shape, and at least one shape");
-  }
-  // Function ids are the learned model's (its consistency matrix is indexed by them).
-  TS_ASSIGN_OR_RETURN(int missing_id, metric.function_id(missing));
-  if (missing_id < 0) return Status(ErrorCode::kInvalidArgument, "replacement: the missing function is required");
-  std::vector<int> functions;
+  TS_ASSIGN_OR_RETURN(PatientFunctions function_ids, patient_function_ids(metric, patient.size(), patient_functions, missing));
+  const int missing_id = function_ids.missing;
+  const std::vector<int>& functions = function_ids.patient;
   const std::string key = feature_options_key(metric.features);
   LibraryFilter filter{.options = key, .labelled = true};
-  for (const std::string& f : patient_functions) {
-    TS_ASSIGN_OR_RETURN(int id, metric.function_id(f));
-    if (id < 0) return Status(ErrorCode::kInvalidArgument, "replacement: every patient shape needs its function");
-    if (id == missing_id) return Status(ErrorCode::kInvalidArgument, "replacement: the patient already has the missing function");
-    functions.push_back(id);
-    filter.functions.push_back(f);
-  }
+  filter.functions.assign(patient_functions.begin(), patient_functions.end());
   // Patient shapes by function id, so that a library shape meets only the patient shapes of
   // its own function.
   std::map<int, std::vector<std::size_t>> patient_of;

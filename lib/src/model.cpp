@@ -107,7 +107,40 @@ Result<MetricSet> parse_metric_set(const std::string& name) {
 }
 
 Result<int> Model::style_id(const std::string& name) const { return id_of(style_names, name, "style"); }
+FeatureOptions metric_feature_options(MetricSet set, bool spectral) {
+  FeatureOptions o;
+  o.outline = set != MetricSet::kDescriptors;
+  o.descriptors = set != MetricSet::kOutline;
+  o.spectral = spectral;
+  return o;
+}
+
 Result<int> Model::function_id(const std::string& name) const { return id_of(function_names, name, "function"); }
+
+Result<ModelSort> sort_with_model(const Model& model, std::span<const ShapeFeatures> queries, std::span<const std::string> styles,
+                                  std::span<const std::string> functions, bool multistep, unsigned threads) {
+  if (styles.size() != queries.size() || functions.size() != queries.size()) {
+    return Status(ErrorCode::kInvalidArgument, "sort: one style and one function label (or \"\") per query");
+  }
+  ModelSort out;
+  out.style_names = model.style_names;
+  out.given = model.labels;
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    int s = kUnknownLabel;
+    if (!styles[i].empty()) {
+      const auto it = std::find(out.style_names.begin(), out.style_names.end(), styles[i]);
+      s = static_cast<int>(it - out.style_names.begin());
+      if (it == out.style_names.end()) out.style_names.push_back(styles[i]);
+    }
+    auto f = model.function_id(functions[i]);
+    if (!f.ok()) return f.status().with_context("query " + std::to_string(i + 1));
+    out.given.push_back({s, *f});
+  }
+  TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, combined_matrix(model, queries, threads));
+  TS_ASSIGN_OR_RETURN(out.sorted, sort_shapes(d, out.given, static_cast<int>(out.style_names.size()),
+                                              static_cast<int>(model.function_names.size()), {.multistep = multistep}));
+  return out;
+}
 
 namespace {
 

@@ -50,6 +50,14 @@ TEST_CASE("crc32c: the CPU's instructions and the tables agree on every length, 
   }
 }
 
+TEST_CASE("hex_digest: lowercase hex digits, two per byte, in order") {
+  const std::uint8_t bytes[] = {0x00, 0xff, 0x1a, 0xb0};
+  CHECK(hex_digest(bytes) == "00ff1ab0");
+  CHECK(hex_digest({}).empty());
+  const auto d = sha256(bytes_of("abc"));
+  CHECK(hex_digest(d) == hex(d));
+}
+
 TEST_CASE("sha256: FIPS 180-4 examples and incremental updates in random pieces") {
   CHECK(hex(sha256(bytes_of(""))) == "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   CHECK(hex(sha256(bytes_of("abc"))) == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");

@@ -43,12 +43,7 @@ struct Setup {
   MetricSet metrics = MetricSet::kDescriptors;
   unsigned threads = 2;
   bool reuse = false;  ///< --reuse: a library left by an earlier run is queried again, not rebuilt
-  FeatureOptions options() const {
-    FeatureOptions o;
-    o.outline = metrics != MetricSet::kDescriptors;
-    o.descriptors = metrics != MetricSet::kOutline;
-    return o;
-  }
+  FeatureOptions options() const { return metric_feature_options(metrics, false); }
 };
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }

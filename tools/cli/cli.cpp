@@ -1,4 +1,5 @@
 #include "cli.h"
+#include "turnstyle/io/mesh_features.h"
 
 #include "turnstyle/io/model_file.h"
 
@@ -146,22 +147,9 @@ namespace {
 Result<std::vector<ShapeFeatures>> features_of(std::size_t count, const std::function<Result<io::ImportedMesh>(std::size_t)>& load,
                                                const std::function<std::string(std::size_t)>& name, const FeatureOptions& options,
                                                unsigned threads, bool quiet) {
-  FeatureOptions per_shape = options;
-  per_shape.threads = 1;  // parallel over shapes instead
-  const Processor processor(per_shape);
-  std::vector<ShapeFeatures> out(count);
   Progress progress("features", count, quiet);
-  Status s = parallel_for(count, threads, [&](std::size_t i) -> Status {
-    auto mesh = load(i);
-    if (!mesh.ok()) return mesh.status().with_context(name(i));
-    auto f = processor.features(mesh->mesh);
-    if (!f.ok()) return f.status().with_context(name(i));
-    out[i] = std::move(*f);
-    progress.tick();
-    return Status();
-  });
+  auto out = io::features_of_meshes(count, load, name, options, threads, [&] { progress.tick(); });
   progress.done();
-  if (!s.ok()) return s;
   return out;
 }
 
@@ -186,9 +174,7 @@ Result<Model> load_model(const std::string& path) { return io::read_model_file(p
 Result<MetricChoice> metric_flags(const Args& args) {
   MetricChoice c;
   TS_ASSIGN_OR_RETURN(c.set, parse_metric_set(args.value("--descriptors").value_or("all")));
-  c.options.outline = c.set != MetricSet::kDescriptors;
-  c.options.descriptors = c.set != MetricSet::kOutline;
-  c.options.spectral = args.has("--spectral");
+  c.options = metric_feature_options(c.set, args.has("--spectral"));
   return c;
 }
 

@@ -157,9 +157,7 @@ Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, cons
 
 Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet,
                                              ChessWeights weights) {
-  FeatureOptions options;
-  options.outline = metrics != MetricSet::kDescriptors;
-  options.descriptors = metrics != MetricSet::kOutline;
+  const FeatureOptions options = metric_feature_options(metrics, false);
   TS_ASSIGN_OR_RETURN(std::vector<TrainingShape> shapes, labelled_features(manifest, options, threads, quiet));
   return chess_experiment(std::move(shapes), options, metrics, threads, weights);
 }

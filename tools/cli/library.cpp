@@ -35,13 +35,6 @@ struct Input {
   std::string style, function;
 };
 
-std::string hex(const std::array<std::uint8_t, 32>& digest) {
-  static constexpr char kDigits[] = "0123456789abcdef";
-  std::string out;
-  for (std::uint8_t b : digest) out += kDigits[b >> 4], out += kDigits[b & 15];
-  return out;
-}
-
 std::string absolute_source(const std::filesystem::path& p) {
   std::error_code ec;
   const std::filesystem::path a = std::filesystem::weakly_canonical(std::filesystem::absolute(p, ec), ec);
@@ -163,7 +156,7 @@ int library_add(const Args& args) {
       if (!in.file.empty()) {
         TS_ASSIGN_OR_RETURN(bytes, io::read_file_bytes(in.file, limits.max_input_bytes));
       }
-      const std::string sha = hex(sha256(in.file.empty() ? in.payload : bytes));
+      const std::string sha = hex_digest(sha256(in.file.empty() ? in.payload : bytes));
       {
         std::lock_guard<std::mutex> lock(store_mutex);
         TS_ASSIGN_OR_RETURN(std::int64_t id, (*store)->find(sha, options));
@@ -246,14 +239,7 @@ int library_info(const Args& args) {
   std::error_code ec;
   const auto bytes = std::filesystem::file_size(args.positional[1], ec);
   if (args.has("--json")) {
-    print_json({{"version", 1},
-                {"library", args.positional[1]},
-                {"schema", (*store)->schema_version()},
-                {"bytes", ec ? 0 : bytes},
-                {"shapes", summary->shapes},
-                {"styles", summary->by_style},
-                {"functions", summary->by_function},
-                {"options", summary->by_options}});
+    print_json(json::library_summary(args.positional[1], (*store)->schema_version(), ec ? 0 : bytes, *summary));
     return 0;
   }
   std::cout << args.positional[1] << ": " << summary->shapes << " shapes, schema " << (*store)->schema_version() << ", "
@@ -289,17 +275,7 @@ int library_learn(const Args& args) {
   const Model& m = model->metric;
   const LibraryLearning& l = model->learning;
   if (args.has("--json")) {
-    print_json({{"version", 1},
-                {"library", args.positional[1]},
-                {"descriptors", metric_set_name(m.metric_set)},
-                {"options", feature_options_key(m.features)},
-                {"shapes", l.library_shapes},
-                {"sample_shapes", l.sample_shapes},
-                {"sample_styles", l.sample_styles},
-                {"pairs", l.pairs},
-                {"sampled", l.sampled},
-                {"consistency_defined", m.weights.consistency_defined},
-                {"metrics", json::metrics(m)}});
+    print_json(json::learned(args.positional[1], *model));
     return 0;
   }
   std::cout << args.positional[1] << ": learned " << metric_set_name(m.metric_set) << " from " << l.library_shapes << " shapes ("

@@ -35,30 +35,20 @@ int cmd_replace(const std::vector<std::string>& argv) {
   if (!missing.ok()) return fail(missing.status());
   auto entries = io::read_manifest(*args->value("--patient"));
   if (!entries.ok()) return fail(entries.status());
-  std::vector<int> functions;
   std::vector<std::string> function_names;
   for (const io::ManifestEntry& e : *entries) {
     auto f = names.function_id(e.function);
     if (!f.ok()) return fail(f.status().with_context("patient manifest line " + std::to_string(e.line)));
     if (*f < 0) return fail(Status(ErrorCode::kInvalidArgument, "patient manifest line " + std::to_string(e.line) + ": the function label is required"));
-    functions.push_back(*f);
     function_names.push_back(e.function);
   }
   auto features = manifest_features(*entries, names.features, *threads, args->has("--quiet"));
   if (!features.ok()) return fail(features.status());
   std::vector<LibraryCandidate> ranked;
   if (model) {
-    Eigen::MatrixXd to_library(static_cast<Eigen::Index>(entries->size()), static_cast<Eigen::Index>(model->size()));
-    for (std::size_t i = 0; i < entries->size(); ++i) {
-      auto row = combined_distances(*model, (*features)[i]);
-      if (!row.ok()) return fail(row.status().with_context((*entries)[i].path));
-      to_library.row(static_cast<Eigen::Index>(i)) = row->transpose();
-    }
-    auto r = rank_replacements(to_library, functions, model->labels, model->function_consistency, *missing, *strategy);
+    auto r = replace_from_model(*model, *features, function_names, missing_name, *strategy);
     if (!r.ok()) return fail(r.status());
-    for (const ReplacementCandidate& c : *r) {
-      ranked.push_back({model->style_names[static_cast<std::size_t>(c.style)], 0, model->paths[static_cast<std::size_t>(c.library_index)], c.score});
-    }
+    ranked = std::move(*r);
   } else {
     auto r = replace_from_library(*library->store, library->model, *features, function_names, missing_name, *strategy,
                                   static_cast<std::size_t>(*top), {.threads = *threads});

@@ -2,7 +2,6 @@
 // labels under the uniqueness constraint (§7.2.2), the model's shapes as the training set.
 // A label given in the manifest restricts that shape; a row with both labels joins the
 // training set.
-#include <algorithm>
 #include <iostream>
 
 #include "cli.h"
@@ -20,32 +19,21 @@ int cmd_sort(const std::vector<std::string>& argv) {
   if (!model.ok()) return fail(model.status());
   auto entries = io::read_manifest(args->positional[0]);
   if (!entries.ok()) return fail(entries.status());
-  // A style the model does not know, named in the manifest, joins the label space (a new
-  // set or patient whose shapes are sorted into the model's functions).
-  std::vector<std::string> style_names = model->style_names;
-  std::vector<ShapeLabel> labels = model->labels;
+  std::vector<std::string> styles, functions;
   for (const io::ManifestEntry& e : *entries) {
-    int s = kUnknownLabel;
-    if (!e.style.empty()) {
-      const auto it = std::find(style_names.begin(), style_names.end(), e.style);
-      s = static_cast<int>(it - style_names.begin());
-      if (it == style_names.end()) style_names.push_back(e.style);
-    }
-    auto f = model->function_id(e.function);
-    if (!f.ok()) return fail(f.status().with_context("manifest line " + std::to_string(e.line)));
-    labels.push_back({s, *f});
+    // Checked here for the line number (sort_with_model names the query).
+    if (auto f = model->function_id(e.function); !f.ok()) return fail(f.status().with_context("manifest line " + std::to_string(e.line)));
+    styles.push_back(e.style);
+    functions.push_back(e.function);
   }
   auto features = manifest_features(*entries, model->features, *threads, args->has("--quiet"));
   if (!features.ok()) return fail(features.status());
-  auto d = combined_matrix(*model, *features, *threads);
-  if (!d.ok()) return fail(d.status());
-  auto sorted = sort_shapes(*d, labels, static_cast<int>(style_names.size()), static_cast<int>(model->function_names.size()),
-                            {.multistep = args->has("--multistep")});
+  auto sorted = sort_with_model(*model, *features, styles, functions, args->has("--multistep"), *threads);
   if (!sorted.ok()) return fail(sorted.status());
   std::vector<std::string> paths;
   for (const io::ManifestEntry& e : *entries) paths.push_back(e.path);
   const nlohmann::json result =
-      json::sort_result(paths, model->size(), *sorted, labels, style_names, model->function_names, args->has("--multistep"));
+      json::sort_result(paths, model->size(), sorted->sorted, sorted->given, sorted->style_names, model->function_names, args->has("--multistep"));
   if (args->has("--json")) {
     print_json(result);
     return 0;

@@ -50,15 +50,7 @@ int cmd_train(const std::vector<std::string>& argv) {
   if (Status s = io::write_file_bytes(*args->value("-o"), bytes); !s.ok()) return fail(s);
 
   if (args->has("--json")) {
-    print_json({{"version", 1},
-                {"model", *args->value("-o")},
-                {"shapes", model->size()},
-                {"styles", model->style_names},
-                {"functions", model->function_names},
-                {"descriptors", metric_set_name(model->metric_set)},
-                {"consistency_defined", model->weights.consistency_defined},
-                {"metrics", json::metrics(*model)},
-                {"bytes", bytes.size()}});
+    print_json(json::training(*args->value("-o"), *model, bytes.size()));
     return 0;
   }
   std::cout << "trained " << *args->value("-o") << ": " << model->size() << " shapes, " << model->style_names.size() << " styles, "

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <string>
 
 namespace turnstyle {
 
@@ -33,5 +34,8 @@ class Sha256 {
 
 /// One-shot SHA-256.
 std::array<std::uint8_t, 32> sha256(std::span<const std::uint8_t> bytes) noexcept;
+
+/// A digest as lowercase hex digits (64 for a SHA-256: what a library records of an input).
+std::string hex_digest(std::span<const std::uint8_t> digest);
 
 }  // namespace turnstyle

@@ -93,6 +93,12 @@ struct LibraryCandidate {
   std::string source;
   double score = 0.0;
 };
+/// The same ranking from a model that holds its shapes (a model file): D_f from every patient
+/// shape to every model shape, then rank_replacements. Every ranked candidate (no `top`); the
+/// ids are 0. Error for a function the model does not know.
+Result<std::vector<LibraryCandidate>> replace_from_model(const Model& model, std::span<const ShapeFeatures> patient,
+                                                         std::span<const std::string> patient_functions, const std::string& missing,
+                                                         ReplacementStrategy strategy);
 Result<std::vector<LibraryCandidate>> replace_from_library(const LibraryStore& store, const LibraryModel& model,
                                                            std::span<const ShapeFeatures> patient,
                                                            std::span<const std::string> patient_functions, const std::string& missing,

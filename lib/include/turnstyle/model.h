@@ -22,6 +22,9 @@ namespace turnstyle {
 enum class MetricSet { kOutline, kDescriptors, kAll };
 const char* metric_set_name(MetricSet set);  ///< "outline", "3d", "all"
 Result<MetricSet> parse_metric_set(const std::string& name);
+/// The default feature options with what `set` needs computed: the outline unless kDescriptors,
+/// the 3D descriptors unless kOutline, and ShapeDNA when `spectral`.
+FeatureOptions metric_feature_options(MetricSet set, bool spectral);
 
 /// The metric names of a set for features computed with `features`, in the order
 /// metric_distances returns them: "outline_ctiw", the descriptors (descriptor_name), "shape_dna".
@@ -99,6 +102,19 @@ struct Classification {
   Eigen::VectorXd nearest_contributions;
 };
 Result<Classification> classify(const Model& model, const ShapeFeatures& query);
+
+/// Queries sorted among a model's shapes under the uniqueness constraint (§7.2.2).
+struct ModelSort {
+  SortResult sorted;                     ///< the model's shapes first, then the queries
+  std::vector<std::string> style_names;  ///< the model's, then new styles the queries named
+  std::vector<ShapeLabel> given;         ///< labels the sort was given (model shapes, then queries)
+};
+/// sort_shapes over the model's shapes and `queries`, each query restricted by the labels it
+/// is given (`styles[i]`, `functions[i]`; "" = free). A style the model does not know joins
+/// the label space (a new set or patient sorted into the model's functions); a function it
+/// does not know is an error naming the query.
+Result<ModelSort> sort_with_model(const Model& model, std::span<const ShapeFeatures> queries, std::span<const std::string> styles,
+                                  std::span<const std::string> functions, bool multistep, unsigned threads = 0);
 
 /// The consistency weights' part of a model file (the flag, TCF with −1 for undefined, σ,
 /// weights), as the library's learned model (library_model.h) stores them too; reading checks

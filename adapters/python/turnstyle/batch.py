@@ -1,0 +1,1 @@
+"""Batch feature extraction on Dask (issue 22): to come."""
