@@ -97,4 +97,10 @@ std::string format_manifest(const std::vector<ManifestEntry>& entries) {
   return out;
 }
 
+std::string library_source(const std::filesystem::path& file) {
+  std::error_code ec;
+  const std::filesystem::path a = std::filesystem::weakly_canonical(std::filesystem::absolute(file, ec), ec);
+  return ec ? file.string() : a.string();
+}
+
 }  // namespace turnstyle::io

@@ -1,7 +1,10 @@
 // Eigensolver benchmark, ours against SciPy's eigsh (ARPACK + SuperLU) on the same matrices.
 //   bench_eigs make DIR --vertices N [--mesh FILE]   writes DIR/L.mtx, DIR/M.mtx (Matrix Market)
 //   bench_eigs solve DIR --k K [--threads T] [--window W] [--solver block|spectra] [--vectors double|float32]   solves, writes DIR/ours.txt, prints timings
+//   bench_eigs mesh --vertices N --k K [--repeat R] [--threads T]   mesh_eigenbasis on bumpy_sphere(N, 1) R times: the C++ side
+//       of tools/bench/python_overhead.py (the same call turnstyle.laplace_eigenpairs makes)
 // tools/bench/eigs.sh runs both sides under /usr/bin/time and prints the ratios.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -18,11 +21,12 @@
 using namespace turnstyle;
 
 int main(int argc, char** argv) {
-  if (argc < 3) {
+  if (argc < 2) {
     std::fprintf(stderr, "usage: bench_eigs make DIR --vertices N [--mesh FILE] | solve DIR --k K [--threads T]\n");
     return 2;
   }
-  const std::string mode = argv[1], dir = argv[2];
+  const std::string mode = argv[1], dir = mode == "mesh" || argc < 3 ? "" : argv[2];
+  int repeat = 1;
   std::int64_t vertices = 10000;
   int k = 100;
   unsigned threads = 0;
@@ -30,8 +34,9 @@ int main(int argc, char** argv) {
   bool block = true;
   bool float_vectors = false;
   std::string mesh_path;
-  for (int i = 3; i + 1 < argc; i += 2) {
+  for (int i = mode == "mesh" ? 2 : 3; i + 1 < argc; i += 2) {
     const std::string f = argv[i];
+    if (f == "--repeat") repeat = std::max(1, std::atoi(argv[i + 1]));
     if (f == "--vertices") vertices = std::atoll(argv[i + 1]);
     if (f == "--k") k = std::atoi(argv[i + 1]);
     if (f == "--threads") threads = static_cast<unsigned>(std::atoi(argv[i + 1]));
@@ -40,6 +45,21 @@ int main(int argc, char** argv) {
     if (f == "--solver") block = std::string(argv[i + 1]) != "spectra";
     if (f == "--vectors") float_vectors = std::string(argv[i + 1]) == "float32";
   }
+  if (mode == "mesh") {
+    const Mesh mesh = synth::bumpy_sphere(vertices, 1);
+    EigenOptions o;
+    o.k = k;
+    o.threads = threads;
+    for (int r = 0; r < repeat; ++r) {
+      const auto t0 = std::chrono::steady_clock::now();
+      auto b = mesh_eigenbasis(mesh, o);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (!b.ok()) return std::fprintf(stderr, "%s\n", b.status().to_string().c_str()), 1;
+      std::printf("c++ %lld vertices k=%d: %.6f s (lambda_k %.12g)\n", static_cast<long long>(mesh.num_vertices()), k, s, b->values(k - 1));
+    }
+    return 0;
+  }
+  if (argc < 3) return std::fprintf(stderr, "usage: bench_eigs make|solve DIR ...\n"), 2;
   if (mode == "make") {
     Mesh mesh;
     if (!mesh_path.empty()) {

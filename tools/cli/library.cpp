@@ -35,24 +35,18 @@ struct Input {
   std::string style, function;
 };
 
-std::string absolute_source(const std::filesystem::path& p) {
-  std::error_code ec;
-  const std::filesystem::path a = std::filesystem::weakly_canonical(std::filesystem::absolute(p, ec), ec);
-  return ec ? p.string() : a.string();
-}
-
 /// The inputs of one argument: a manifest (.csv) or a journal.
 Result<std::vector<Input>> inputs_of(const std::string& arg) {
   std::vector<Input> out;
   if (std::filesystem::path(arg).extension() == ".csv") {
     TS_ASSIGN_OR_RETURN(std::vector<io::ManifestEntry> entries, io::read_manifest(arg));
-    for (io::ManifestEntry& e : entries) out.push_back({absolute_source(e.file), e.file, {}, e.style, e.function});
+    for (io::ManifestEntry& e : entries) out.push_back({io::library_source(e.file), e.file, {}, e.style, e.function});
     return out;
   }
   auto journal = bridge::read_journal(arg);
   if (!journal.ok()) return journal.status().with_context(arg + " (neither a manifest .csv nor a journal)");
   for (const std::string& p : journal->problems) std::cerr << "turnstyle: " << arg << ": " << p << '\n';
-  const std::string name = absolute_source(arg);
+  const std::string name = io::library_source(arg);
   for (bridge::JournalRecord& r : journal->records) out.push_back({name + "#" + std::to_string(r.scan_id), {}, std::move(r.payload), "", ""});
   return out;
 }
@@ -293,7 +287,7 @@ int library_remove(const Args& args) {
   for (std::size_t i = 2; i < args.positional.size(); ++i) {
     // A source as stored, or a path to a file that resolves to one.
     std::string source = args.positional[i];
-    if (source.find('#') == std::string::npos && std::filesystem::exists(source)) source = absolute_source(source);
+    if (source.find('#') == std::string::npos && std::filesystem::exists(source)) source = io::library_source(source);
     auto removed = (*store)->remove_source(source);
     if (!removed.ok()) return fail(removed.status());
     std::cout << source << ": " << *removed << " removed\n";

@@ -170,10 +170,31 @@ class Library {
 
 void bind_shapes(py::module_& m) {
   m.def(
+      "read_manifest",
+      [](const fs::path& path) {
+        py::list out;
+        for (const io::ManifestEntry& e : value_of(io::read_manifest(path))) {
+          py::dict row;
+          row["path"] = e.path;
+          row["file"] = e.file.string();
+          row["source"] = io::library_source(e.file);
+          row["style"] = e.style;
+          row["function"] = e.function;
+          row["line"] = e.line;
+          out.append(std::move(row));
+        }
+        return out;
+      },
+      py::arg("path"),
+      "The rows of a manifest (path,style,function): dicts with 'path' as written, 'file' resolved against the "
+      "manifest's folder, 'source' as a library records it (absolute, canonical), 'style', 'function', 'line'.");
+  m.def(
       "sha256_file",
       [](const fs::path& path) {
-        const std::vector<std::uint8_t> bytes = value_of(io::read_file_bytes(path, Limits().max_input_bytes));
-        return hex_digest(sha256(bytes));
+        return value_of(without_gil([&]() -> Result<std::string> {
+          TS_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes, io::read_file_bytes(path, Limits().max_input_bytes));
+          return hex_digest(sha256(bytes));
+        }));
       },
       py::arg("path"), "The SHA-256 of a file's bytes as 64 lowercase hex digits (what a library records of an input).");
   m.def(
@@ -192,7 +213,7 @@ void bind_shapes(py::module_& m) {
       "file_features",
       [](const fs::path& path, const std::string& descriptors, bool spectral) {
         const FeatureOptions options = metric_choice(descriptors, spectral).options;
-        const std::vector<std::uint8_t> bytes = value_of(io::read_file_bytes(path, Limits().max_input_bytes));
+        const std::vector<std::uint8_t> bytes = value_of(without_gil([&] { return io::read_file_bytes(path, Limits().max_input_bytes); }));
         std::vector<ShapeFeatures> f = file_features({path.string()}, options, 1);
         py::dict out;
         out["sha256"] = hex_digest(sha256(bytes));
@@ -209,6 +230,10 @@ void bind_shapes(py::module_& m) {
         return feature_options_key(value_of(deserialize_features(span_of(b))).options);
       },
       py::arg("blob"), "The feature options key a feature blob was computed with (turnstyle.Error for a damaged blob).");
+  m.def(
+      "options_key", [](const std::string& descriptors, bool spectral) { return feature_options_key(metric_choice(descriptors, spectral).options); },
+      py::arg("descriptors") = "all", py::arg("spectral") = false,
+      "The feature options key (as `turnstyle library info` lists them) of the features computed for these metrics.");
   m.def(
       "train",
       [](const fs::path& output, std::optional<fs::path> manifest, std::optional<fs::path> library, const std::string& descriptors,

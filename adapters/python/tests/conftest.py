@@ -32,3 +32,18 @@ def chess(tmp_path_factory):
     d = tmp_path_factory.mktemp("chess")
     run_cli("synth", "chess", "-o", d, "--sets", 3, "--seed", 5)
     return d
+
+
+def assert_same_library(a, b, tmp_path):
+    """Two library files hold the same shapes in the same order: the exported manifests, the
+    counts, and the model trained from each (byte for byte) agree."""
+    import turnstyle
+    run_cli("library", "export", a, tmp_path / "a.csv")
+    run_cli("library", "export", b, tmp_path / "b.csv")
+    assert (tmp_path / "a.csv").read_text() == (tmp_path / "b.csv").read_text()
+    ia, ib = run_cli("library", "info", a, "--json"), run_cli("library", "info", b, "--json")
+    for key in ("shapes", "styles", "functions", "options"):
+        assert ia[key] == ib[key], key
+    turnstyle.train(tmp_path / "a.model", library=str(a), descriptors="outline")
+    turnstyle.train(tmp_path / "b.model", library=str(b), descriptors="outline")
+    assert (tmp_path / "a.model").read_bytes() == (tmp_path / "b.model").read_bytes()

@@ -24,8 +24,10 @@ from turnstyle._turnstyle import (  # noqa: F401
     heat_kernel_signature,
     laplace_eigenpairs,
     mass_matrix,
+    options_key,
     outline,
     prepare,
+    read_manifest,
     read_mesh,
     reeb_graph,
     repair,
@@ -42,6 +44,6 @@ from turnstyle._turnstyle import (  # noqa: F401
 __all__ = [
     "Error", "Library", "__version__", "auto_diffusion", "classify", "cotan_laplacian", "decode_mesh",
     "descriptors", "feature_options", "features", "file_features", "heat_kernel_signature",
-    "laplace_eigenpairs", "mass_matrix", "outline", "prepare", "read_mesh", "reeb_graph", "repair",
+    "laplace_eigenpairs", "mass_matrix", "options_key", "outline", "prepare", "read_manifest", "read_mesh", "reeb_graph", "repair",
     "replace", "sha256_file", "shape_dna", "skeleton", "sort", "synthetic", "train", "validate",
 ]

@@ -22,6 +22,9 @@ struct ManifestEntry {
 Result<std::vector<ManifestEntry>> parse_manifest(std::string_view text, const std::filesystem::path& folder);
 /// Reads and parses a manifest file (at most 64 MiB).
 Result<std::vector<ManifestEntry>> read_manifest(const std::filesystem::path& file);
+/// The source a library records for a file: its absolute path with symbolic links and dot
+/// segments resolved (std::filesystem::weakly_canonical), or the path as given when that fails.
+std::string library_source(const std::filesystem::path& file);
 /// Manifest text for entries (their `path`, style and function), quoting where needed.
 std::string format_manifest(const std::vector<ManifestEntry>& entries);
 
