@@ -125,6 +125,12 @@ case "$mode" in
     ./build-consumer/consumer
     # The C example against the installed library, on the recording the release tests made.
     (cd build/tests/c_api && "$OLDPWD"/build-consumer/replay_c session.journal | tail -1)
+    # The Python package as installed, imported from the stage with the interpreter CMake chose.
+    if [ -d build/adapters/python/turnstyle ]; then
+      python=$(sed -n 's/^Python3_EXECUTABLE:[A-Z]*=//p' build/CMakeCache.txt)
+      PYTHONPATH=$(echo "$PWD"/build/stage/lib/python3*/dist-packages) "$python" -c \
+        "import turnstyle; V, F = turnstyle.synthetic.icosphere(3); print('installed python module', turnstyle.__version__, 'λ₁ =', round(float(turnstyle.laplace_eigenpairs(V, F, 2)[0][1]), 3))"
+    fi
 
     stage "aarch64 cross-build of the core, quick suites under qemu-user" 200
     # The quick suites (emulation is ~20× slower; the heavy numerics run natively above); only

@@ -20,3 +20,11 @@ if(TURNSTYLE_BUILD_TESTS AND TARGET turnstyle_cli)
     ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};TURNSTYLE_CLI=$<TARGET_FILE:turnstyle_cli>;PYTHONDONTWRITEBYTECODE=1"
     PASS_REGULAR_EXPRESSION "[0-9]+ passed" FAIL_REGULAR_EXPRESSION "[0-9]+ (failed|error)")
 endif()
+
+# cmake --install: the package into <prefix>/lib/python3.X/dist-packages/turnstyle, where
+# Debian's python3 looks under /usr/local (the default prefix).
+set(TURNSTYLE_PYTHON_INSTALL_DIR "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages" CACHE PATH
+    "Where cmake --install puts the Python package (relative to the prefix)")
+install(TARGETS turnstyle_python LIBRARY DESTINATION ${TURNSTYLE_PYTHON_INSTALL_DIR}/turnstyle)
+install(FILES turnstyle/__init__.py turnstyle/__init__.pyi turnstyle/py.typed turnstyle/batch.py
+        DESTINATION ${TURNSTYLE_PYTHON_INSTALL_DIR}/turnstyle)
