@@ -10,7 +10,7 @@ target_include_directories(turnstyle_bridge PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(turnstyle_bridge
   PUBLIC turnstyle_io
-  PRIVATE PkgConfig::LIBUSB $<BUILD_INTERFACE:turnstyle_flags> $<BUILD_INTERFACE:turnstyle_fuzz_coverage>)
+  PRIVATE turnstyle_store PkgConfig::LIBUSB $<BUILD_INTERFACE:turnstyle_flags> $<BUILD_INTERFACE:turnstyle_fuzz_coverage>)
 
 install(TARGETS turnstyle_bridge EXPORT turnstyleTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/turnstyle DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -139,6 +139,9 @@ if(TARGET turnstyle_cli)
   cli_expect_error(cli_library_merge_no_shard 2 "library merge needs DB and at least one SHARD_DB \\(see turnstyle --help\\)" library merge x.db)
   cli_expect_error(cli_library_merge_missing_shard 1 "not_found: library: no such file: /nonexistent/shard.db"
                    library merge ${CMAKE_CURRENT_BINARY_DIR}/merged.db /nonexistent/shard.db)
+  cli_expect_error(cli_sort_no_model_nor_library 2 "sort needs --model MODEL or --library DB, and one MANIFEST \\(see turnstyle --help\\)" sort m.csv)
+  cli_expect_error(cli_serve_model_and_library 2 "invalid_argument: --model and --library exclude each other"
+                   serve --model m.model --library x.db --simulate a.glb)
   cli_expect_error(cli_library_add_no_input 2 "library add needs DB and at least one MANIFEST or JOURNAL \\(see turnstyle --help\\)" library add x.db)
   cli_expect_error(cli_library_add_bad_input 1 "io_error: /nonexistent/x.journal \\(neither a manifest .csv nor a journal\\): journal '/nonexistent/x.journal': No such file or directory"
                    library add ${CMAKE_CURRENT_BINARY_DIR}/unused.db /nonexistent/x.journal)
@@ -239,7 +242,7 @@ if(TARGET turnstyle_cli)
   set_tests_properties(slurm_example PROPERTIES PASS_REGULAR_EXPRESSION "slurm example: 3 shards merged = one add \\(10 shapes\\)")
   turnstyle_check_test_names(tools/test_cli_library.cpp)
   add_executable(test_cli_library tools/test_cli_library.cpp)
-  target_link_libraries(test_cli_library PRIVATE turnstyle_doctest_main nlohmann_json::nlohmann_json turnstyle_io turnstyle_store turnstyle_flags)
+  target_link_libraries(test_cli_library PRIVATE turnstyle_doctest_main nlohmann_json::nlohmann_json turnstyle_bridge turnstyle_io turnstyle_store turnstyle_flags)
   target_compile_definitions(test_cli_library PRIVATE TURNSTYLE_CLI_PATH="$<TARGET_FILE:turnstyle_cli>")
   target_include_directories(test_cli_library PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(test_cli_library turnstyle_cli)

@@ -85,7 +85,7 @@ case "$mode" in
     ./build/tools/turnstyle demo
     ;;
   test)
-    stage "bootstrap" 120
+    stage "bootstrap" 180
     tools/bootstrap.sh
 
     stage "release build (g++, warnings as errors)" 430

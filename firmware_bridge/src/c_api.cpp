@@ -17,6 +17,8 @@
 #include "turnstyle/version.h"
 #include "turnstyle/bridge/usb.h"
 #include "turnstyle/io/model_file.h"
+#include "turnstyle/io/sqlite_library.h"
+#include "turnstyle/library_model.h"
 #include "turnstyle/model.h"
 
 struct turnstyle_model {
@@ -159,6 +161,28 @@ int turnstyle_model_load(const char* path, turnstyle_model** out, char* error, s
       [&]() -> int {
         auto model = turnstyle::io::read_model_file(path);
         if (!model.ok()) return report(model.status(), error, error_capacity);
+        *out = new turnstyle_model{std::make_shared<const turnstyle::Model>(std::move(*model))};
+        return report(Status(), error, error_capacity);
+      },
+      error, error_capacity);
+}
+
+int turnstyle_model_load_library(const char* path, const char* descriptors, int spectral, uint64_t max_pairs, turnstyle_model** out,
+                                 char* error, size_t error_capacity) {
+  if (!out) return report(Status(ErrorCode::kInvalidArgument, "out is NULL"), error, error_capacity);
+  *out = nullptr;
+  if (!path) return report(Status(ErrorCode::kInvalidArgument, "path is NULL"), error, error_capacity);
+  if (spectral != 0 && spectral != 1) return report(Status(ErrorCode::kInvalidArgument, "spectral must be 0 or 1"), error, error_capacity);
+  return guarded(
+      [&]() -> int {
+        auto set = turnstyle::parse_metric_set(descriptors ? descriptors : "all");
+        if (!set.ok()) return report(set.status(), error, error_capacity);
+        auto store = turnstyle::io::SqliteLibrary::open(path, turnstyle::io::LibraryAccess::kReadOnly, turnstyle::io::IntegrityCheck::kOnRead);
+        if (!store.ok()) return report(store.status(), error, error_capacity);
+        auto learned = turnstyle::load_library_model(**store, *set, turnstyle::metric_feature_options(*set, spectral == 1));
+        if (!learned.ok()) return report(learned.status().with_context(path), error, error_capacity);
+        auto model = turnstyle::library_as_model(**store, *learned, max_pairs ? max_pairs : turnstyle::LibraryLearningOptions{}.max_pairs);
+        if (!model.ok()) return report(model.status().with_context(path), error, error_capacity);
         *out = new turnstyle_model{std::make_shared<const turnstyle::Model>(std::move(*model))};
         return report(Status(), error, error_capacity);
       },

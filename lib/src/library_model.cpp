@@ -277,6 +277,22 @@ Result<LibraryClassification> classify_in_library(const LibraryStore& store, con
   return out;
 }
 
+Result<Model> library_as_model(const LibraryStore& store, const LibraryModel& model, std::size_t max_pairs, unsigned threads) {
+  const std::string key = feature_options_key(model.metric.features);
+  std::size_t n = 0;
+  TS_RETURN_IF_ERROR(store.scan({.options = key, .labelled = true, .features = false}, [&](LibraryShape&&) {
+    ++n;
+    return Status();
+  }));
+  if (n > 1 && n * (n - 1) / 2 > max_pairs) {
+    return Status(ErrorCode::kLimitExceeded, "library: " + std::to_string(n) + " labelled shapes have " + std::to_string(n * (n - 1) / 2) +
+                                                 " pairs, more than the " + std::to_string(max_pairs) +
+                                                 " a model holds (a larger bound, or classify / replace --library, which stream)");
+  }
+  TS_ASSIGN_OR_RETURN(std::vector<TrainingShape> shapes, training_shapes(store, model.metric.features));
+  return model_with_metric(std::move(shapes), model.metric, threads);
+}
+
 namespace {
 
 /// Function ids of a replacement query in `metric`'s numbering (its consistency matrix is

@@ -106,7 +106,6 @@ Result<MetricSet> parse_metric_set(const std::string& name) {
   return Status(ErrorCode::kInvalidArgument, "unknown descriptor set '" + name + "' (outline, 3d, all)");
 }
 
-Result<int> Model::style_id(const std::string& name) const { return id_of(style_names, name, "style"); }
 FeatureOptions metric_feature_options(MetricSet set, bool spectral) {
   FeatureOptions o;
   o.outline = set != MetricSet::kDescriptors;
@@ -115,6 +114,7 @@ FeatureOptions metric_feature_options(MetricSet set, bool spectral) {
   return o;
 }
 
+Result<int> Model::style_id(const std::string& name) const { return id_of(style_names, name, "style"); }
 Result<int> Model::function_id(const std::string& name) const { return id_of(function_names, name, "function"); }
 
 Result<ModelSort> sort_with_model(const Model& model, std::span<const ShapeFeatures> queries, std::span<const std::string> styles,
@@ -179,6 +179,22 @@ Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOption
   TS_ASSIGN_OR_RETURN(Model m, prepare_model(std::move(shapes), features, options));
   TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> metrics, training_metrics(m, options.threads));
   TS_RETURN_IF_ERROR(finish_training(m, metrics));
+  return m;
+}
+
+Result<Model> model_with_metric(std::vector<TrainingShape> shapes, const Model& metric, unsigned threads) {
+  TS_ASSIGN_OR_RETURN(Model m, prepare_model(std::move(shapes), metric.features, {.metrics = metric.metric_set, .threads = threads}));
+  if (m.metric_names != metric.metric_names) return Status(ErrorCode::kInvalidArgument, "model_with_metric: the metric's names are not the shapes'");
+  if (metric.descriptor_error.size() > 0) {
+    if (metric.descriptor_error.rows() != m.descriptor_error.rows() || metric.descriptor_error.cols() != m.descriptor_error.cols()) {
+      return Status(ErrorCode::kInvalidArgument, "model_with_metric: the metric's measurement error has another shape");
+    }
+    m.descriptor_error = metric.descriptor_error;
+  }
+  m.weights = metric.weights;
+  TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> metrics, training_metrics(m, threads));
+  TS_ASSIGN_OR_RETURN(m.combined, combine_metrics(metrics, m.weights));
+  m.function_consistency = function_consistency(m.combined, m.labels, static_cast<int>(m.function_names.size()));
   return m;
 }
 

@@ -369,3 +369,31 @@ TEST_CASE("library merge: shards merged in order give the whole library, a cut-s
   CHECK(merge_library(whole, whole).status().code() == ErrorCode::kInvalidArgument);
   CHECK(merge_library(shards[0], merged, 0).status().code() == ErrorCode::kInvalidArgument);
 }
+
+TEST_CASE("library as a model: a library learned from every pair is the model file train_model makes, and the pair bound is kept") {
+  FeatureOptions o;
+  o.outline = false;
+  o.descriptor_bins = 8;
+  MemoryLibrary store;
+  std::vector<TrainingShape> shapes = fill_library(store, 4, 3, o);
+  const ModelOptions mo{.metrics = MetricSet::kDescriptors, .threads = 1};
+  auto learned = learn_library_model(store, o, {.model = mo});
+  REQUIRE(learned.ok());
+  auto held = library_as_model(store, *learned, 1000, 1);
+  REQUIRE_MESSAGE(held.ok(), held.status().to_string());
+  auto trained = train_model(shapes, o, mo);
+  REQUIRE(trained.ok());
+  CHECK(serialize(*held) == serialize(*trained));  // shapes, labels, D_f, weights, consistency: byte for byte
+  // 12 shapes are 66 pairs.
+  CHECK(library_as_model(store, *learned, 66, 1).ok());
+  CHECK(library_as_model(store, *learned, 65, 1).status().code() == ErrorCode::kLimitExceeded);
+  // Another metric's weights are used as given (not learned again), and a mismatched metric is refused.
+  Model other = learned->metric;
+  other.weights.weight *= 2.0;
+  auto reweighted = model_with_metric(shapes, other, 1);
+  REQUIRE(reweighted.ok());
+  CHECK(reweighted->combined.isApprox(2.0 * trained->combined, 1e-12));
+  Model outline_metric = other;
+  outline_metric.metric_set = MetricSet::kOutline;
+  CHECK_FALSE(model_with_metric(shapes, outline_metric, 1).ok());
+}

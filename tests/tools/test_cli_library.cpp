@@ -7,12 +7,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
 
 #include "support/run_cli.h"
+#include "turnstyle.h"
 #include "turnstyle/feature_blob.h"
 #include "turnstyle/io/model_file.h"
 #include "turnstyle/io/sqlite_library.h"
@@ -122,6 +124,69 @@ TEST_CASE("library: add skips what is stored, and train --library gives train MA
     CHECK(fs::path(donors_library["candidates"][i]["path"].get<std::string>()).filename() ==
           fs::path(donors_model["candidates"][i]["path"].get<std::string>()).filename());
   }
+  // sort, serve and replay --library hold the library as a model: the model file's answers.
+  std::ofstream(d / "sort.csv") << "path,style,function\nset02_pawn.glb,newset,\nset02_rook.glb,,\nset02_king.glb,,\n";
+  const std::string sort_manifest = (d / "sort.csv").string();
+  const nlohmann::json sorted_model = json_of(run("sort --model " + from_manifest + " " + sort_manifest + " --multistep --quiet --json"));
+  CHECK(sorted_model["assignments"][1]["style"] == "newset");
+  CHECK(json_of(run("sort --library " + db + " --descriptors outline " + sort_manifest + " --multistep --quiet --json")) == sorted_model);
+  const Run too_many = run_shell(kCli + " sort --library " + db + " --descriptors outline --max-pairs 100 " + sort_manifest + " --quiet 2>&1");
+  CHECK(too_many.code == 1);
+  CHECK(too_many.out.find("limit_exceeded") != std::string::npos);  // 15 shapes are 105 pairs
+  auto scan_lines = [&](const std::string& target, const std::string& journal) {
+    const Run served = run("serve --simulate " + queries + " " + target + " --journal " + (d / journal).string());
+    REQUIRE(served.code == 0);
+    std::vector<nlohmann::json> scans;
+    std::istringstream lines(served.out);
+    for (std::string line; std::getline(lines, line);) {
+      const nlohmann::json j = nlohmann::json::parse(line);
+      if (j["type"] == "scan") scans.push_back({j["style"], j["function"], j["evidence"]["style"], j["evidence"]["function"]});
+    }
+    return scans;
+  };
+  const auto served_model = scan_lines("--model " + from_manifest, "model.journal");
+  REQUIRE(served_model.size() == 2);
+  CHECK(scan_lines("--library " + db + " --descriptors outline", "library.journal") == served_model);
+  // The C API holds the library as serve does: a replay of the recording gives the labels a
+  // model file gives; a bound too small and unlearned options are error codes with messages.
+  auto replayed = [&](turnstyle_model* m) {
+    turnstyle_session_options options;
+    turnstyle_session_options_default(&options);
+    options.model = m;
+    turnstyle_session* session = nullptr;
+    char error[256];
+    REQUIRE_MESSAGE(turnstyle_session_open_recording((d / "model.journal").c_str(), &options, &session, error, sizeof error) == TURNSTYLE_OK, error);
+    std::vector<std::string> labels;
+    std::vector<char> buffer(1 << 20);
+    while (!turnstyle_session_done(session)) {
+      REQUIRE(turnstyle_session_poll(session, 100) == TURNSTYLE_OK);
+      std::uint64_t id = 0;
+      std::size_t length = 0;
+      while (turnstyle_session_next_result(session, &id, buffer.data(), buffer.size(), &length) == TURNSTYLE_OK) {
+        const nlohmann::json j = nlohmann::json::parse(std::string(buffer.data(), length));
+        labels.push_back(j.value("style", std::string()) + "/" + j.value("function", std::string()));
+      }
+    }
+    turnstyle_session_close(session);
+    return labels;
+  };
+  char error[256];
+  turnstyle_model* file_model = nullptr;
+  turnstyle_model* library_model = nullptr;
+  REQUIRE_MESSAGE(turnstyle_model_load(from_manifest.c_str(), &file_model, error, sizeof error) == TURNSTYLE_OK, error);
+  REQUIRE_MESSAGE(turnstyle_model_load_library(db.c_str(), "outline", 0, 0, &library_model, error, sizeof error) == TURNSTYLE_OK, error);
+  const std::vector<std::string> by_file = replayed(file_model);
+  CHECK(by_file.size() == 2);
+  CHECK(by_file.front() == "set01/rook");
+  CHECK(replayed(library_model) == by_file);
+  turnstyle_model_free(file_model);
+  turnstyle_model_free(library_model);
+  turnstyle_model* refused = nullptr;
+  CHECK(turnstyle_model_load_library(db.c_str(), "outline", 0, 100, &refused, error, sizeof error) == TURNSTYLE_E_LIMIT_EXCEEDED);
+  CHECK(refused == nullptr);
+  CHECK(std::string(error).find("105 pairs") != std::string::npos);
+  CHECK(turnstyle_model_load_library(db.c_str(), "3d", 0, 0, &refused, error, sizeof error) == TURNSTYLE_E_NOT_FOUND);
+  CHECK(turnstyle_model_load_library(db.c_str(), "curvy", 0, 0, &refused, error, sizeof error) == TURNSTYLE_E_INVALID_ARGUMENT);
   // Nothing learned for other options: a clear error naming the command that learns.
   const Run unlearned = run_shell(kCli + " classify --library " + db + " --descriptors 3d " + queries + " --quiet 2>&1");
   CHECK(unlearned.code == 1);

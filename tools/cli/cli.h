@@ -94,6 +94,11 @@ struct LearnedLibrary {
   LibraryModel model;
 };
 Result<LearnedLibrary> open_learned_library(const std::string& path, const Args& args);
+/// The flags of the commands that hold a model — sort, serve, replay: --model MODEL, or
+/// --library DB [--descriptors D] [--spectral] [--max-pairs N] held as a model
+/// (library_as_model, at most N pairs, default 100 000). nullptr when neither is given.
+inline const std::vector<std::string> kHeldModelFlags = {"--model", "--library", "--descriptors", "--max-pairs"};
+Result<std::shared_ptr<const Model>> held_model(const Args& args, unsigned threads);
 /// What a query runs against: the model file of --model, or the learned library of --library
 /// (exactly one is set).
 struct QueryTarget {

@@ -89,6 +89,9 @@ constexpr Usage kUsages[] = {
 )"},
     {"sort", R"(  sort --model MODEL MANIFEST [--multistep] [--json]
         labels under the uniqueness constraint (assignment), optionally multi-step
+  sort --library DB [--descriptors outline|3d|all] [--spectral] [--max-pairs N] MANIFEST ...
+        the same with a library's labelled shapes and learned metric held as the
+        model (D_f between every shape: at most N pairs, default 100000)
 )"},
     {"replace", R"(  replace --model MODEL --patient MANIFEST --missing FUNCTION
           [--strategy average|weighted|best] [--top N] [--json]
@@ -118,18 +121,19 @@ constexpr Usage kUsages[] = {
         consistency weights and TCF, TCF per training subset (Table 7.10), and
         replacement queries for held-out mouths (§7.5.3)
 )"},
-    {"replay", R"(  replay JOURNAL [--model MODEL] [--json] [GROUP DECISIONS]
+    {"replay", R"(  replay JOURNAL [--model MODEL | --library DB ...] [--json] [GROUP DECISIONS]
         processes a recorded session (the bridge's journal) offline: one result
         per scan (counts, timings, and the labels when a model is given), and the
         decisions of each group the session ended
 )"},
-    {"serve", R"(  serve --usb VID:PID [--model MODEL] [--journal FILE] [--interface N]
+    {"serve", R"(  serve --usb VID:PID [--model MODEL | --library DB ...] [--journal FILE] [--interface N]
         [--workers N] [--queue N] [--max-scans N] [--exit-after-unplugged-ms MS]
         [GROUP DECISIONS]
         the live session: scans from the scanner over USB are journaled, processed
         while the next arrives and answered; one JSON result line per scan on
         stdout (the same lines replay prints), and a group's decision lines when
-        the scanner ends it; stops on SIGINT/SIGTERM
+        the scanner ends it; stops on SIGINT/SIGTERM; --library DB [--descriptors D]
+        [--spectral] [--max-pairs N]: a library held as the model, as sort holds it
 )"},
     {"serve replay", R"(  GROUP DECISIONS (serve, replay; need --model): --sort [--multistep]
         each group's scans labelled under the uniqueness constraint (a group

@@ -1,4 +1,4 @@
-// `turnstyle replay JOURNAL [--model MODEL] [--json] [--threads N] [--sort [--multistep]]
+// `turnstyle replay JOURNAL [--model MODEL | --library DB] [--json] [--threads N] [--sort [--multistep]]
 // [--replace F[,F…] [--strategy S] [--top N]]`: processes a recorded session (the bridge's
 // journal) offline with the Processor, one result per scan, in order, and the decisions of
 // each group the journal ended after its scans. A file that is not a journal is refused; exit
@@ -16,10 +16,12 @@
 namespace turnstyle::cli {
 
 int cmd_replay(const std::vector<std::string>& argv) {
-  std::vector<std::string> with_value = {"--model", "--threads"};
+  std::vector<std::string> with_value = kHeldModelFlags;
+  with_value.push_back("--threads");
   with_value.insert(with_value.end(), kGroupDecisionFlags.begin(), kGroupDecisionFlags.end());
   std::vector<std::string> switches = kGroupDecisionSwitches;
   switches.push_back("--json");
+  switches.push_back("--spectral");
   auto args = parse_args(argv, with_value, switches);
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1) return usage_error("replay needs one JOURNAL file");
@@ -28,12 +30,9 @@ int cmd_replay(const std::vector<std::string>& argv) {
   auto journal = bridge::read_journal(args->positional[0]);
   if (!journal.ok()) return fail(journal.status());
   for (const std::string& p : journal->problems) std::cerr << "turnstyle: " << args->positional[0] << ": " << p << '\n';
-  std::shared_ptr<const Model> model;
-  if (auto m = args->value("--model")) {
-    auto loaded = load_model(*m);
-    if (!loaded.ok()) return fail(loaded.status());
-    model = std::make_shared<const Model>(std::move(*loaded));
-  }
+  auto held = held_model(*args, *threads);
+  if (!held.ok()) return fail(held.status());
+  const std::shared_ptr<const Model> model = *held;
   auto decisions = group_decisions_flags(*args, model.get());
   if (!decisions.ok()) return usage_error(decisions.status().message());
   decisions->threads = *threads;

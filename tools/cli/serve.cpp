@@ -1,4 +1,4 @@
-// `turnstyle serve --usb VID:PID [--model MODEL] [--journal FILE] [...]`: the live session —
+// `turnstyle serve --usb VID:PID [--model MODEL | --library DB] [--journal FILE] [...]`: the live session —
 // scans from the scanner over USB, journaled, processed while the next arrives, results back
 // to the scanner and on stdout as JSON lines. `turnstyle record --usb VID:PID -o FILE`: the
 // same session without processing; the journal it writes is the recording `replay` reads.
@@ -279,20 +279,18 @@ const std::vector<std::string> kLiveFlags = {"--usb", "--interface", "--journal"
 
 int cmd_serve(const std::vector<std::string>& argv) {
   std::vector<std::string> with_value = kLiveFlags;
-  with_value.push_back("--model");
+  with_value.insert(with_value.end(), kHeldModelFlags.begin(), kHeldModelFlags.end());
   with_value.insert(with_value.end(), kGroupDecisionFlags.begin(), kGroupDecisionFlags.end());
   std::vector<std::string> switches = kGroupDecisionSwitches;
   switches.push_back("--simulate");
+  switches.push_back("--spectral");
   auto args = parse_args(argv, with_value, switches);
   if (!args.ok()) return usage_error(args.status().message());
   auto o = live_options(*args, "turnstyle-session.journal");
   if (!o.ok()) return usage_error(o.status().message());
-  std::shared_ptr<const Model> model;
-  if (auto m = args->value("--model")) {
-    auto loaded = load_model(*m);
-    if (!loaded.ok()) return fail(loaded.status());
-    model = std::make_shared<const Model>(std::move(*loaded));
-  }
+  auto held = held_model(*args, o->workers);
+  if (!held.ok()) return fail(held.status());
+  const std::shared_ptr<const Model> model = *held;
   auto decisions = group_decisions_flags(*args, model.get());
   if (!decisions.ok()) return usage_error(decisions.status().message());
   decisions->threads = o->workers;

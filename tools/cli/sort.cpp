@@ -1,4 +1,4 @@
-// `turnstyle sort --model MODEL MANIFEST [--multistep] [--threads N] [--quiet] [--json]`:
+// `turnstyle sort --model MODEL|--library DB MANIFEST [--multistep] [--threads N] [--quiet] [--json]`:
 // labels under the uniqueness constraint (§7.2.2), the model's shapes as the training set.
 // A label given in the manifest restricts that shape; a row with both labels joins the
 // training set.
@@ -10,30 +10,34 @@
 namespace turnstyle::cli {
 
 int cmd_sort(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--model", "--threads"}, {"--multistep", "--quiet", "--json"});
+  std::vector<std::string> with_value = kHeldModelFlags;
+  with_value.push_back("--threads");
+  auto args = parse_args(argv, with_value, {"--multistep", "--quiet", "--json", "--spectral"});
   if (!args.ok()) return usage_error(args.status().message());
-  if (!args->value("--model") || args->positional.size() != 1) return usage_error("sort needs --model MODEL and one MANIFEST");
+  if (!args->value("--model") == !args->value("--library") || args->positional.size() != 1) {
+    return usage_error("sort needs --model MODEL or --library DB, and one MANIFEST");
+  }
   auto threads = threads_flag(*args);
   if (!threads.ok()) return fail(threads.status());
-  auto model = load_model(*args->value("--model"));
+  auto model = held_model(*args, *threads);
   if (!model.ok()) return fail(model.status());
   auto entries = io::read_manifest(args->positional[0]);
   if (!entries.ok()) return fail(entries.status());
   std::vector<std::string> styles, functions;
   for (const io::ManifestEntry& e : *entries) {
     // Checked here for the line number (sort_with_model names the query).
-    if (auto f = model->function_id(e.function); !f.ok()) return fail(f.status().with_context("manifest line " + std::to_string(e.line)));
+    if (auto f = (*model)->function_id(e.function); !f.ok()) return fail(f.status().with_context("manifest line " + std::to_string(e.line)));
     styles.push_back(e.style);
     functions.push_back(e.function);
   }
-  auto features = manifest_features(*entries, model->features, *threads, args->has("--quiet"));
+  auto features = manifest_features(*entries, (*model)->features, *threads, args->has("--quiet"));
   if (!features.ok()) return fail(features.status());
-  auto sorted = sort_with_model(*model, *features, styles, functions, args->has("--multistep"), *threads);
+  auto sorted = sort_with_model(**model, *features, styles, functions, args->has("--multistep"), *threads);
   if (!sorted.ok()) return fail(sorted.status());
   std::vector<std::string> paths;
   for (const io::ManifestEntry& e : *entries) paths.push_back(e.path);
   const nlohmann::json result =
-      json::sort_result(paths, model->size(), sorted->sorted, sorted->given, sorted->style_names, model->function_names, args->has("--multistep"));
+      json::sort_result(paths, (*model)->size(), sorted->sorted, sorted->given, sorted->style_names, (*model)->function_names, args->has("--multistep"));
   if (args->has("--json")) {
     print_json(result);
     return 0;

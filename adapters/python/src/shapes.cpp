@@ -298,8 +298,13 @@ void bind_shapes(py::module_& m) {
       "functions' shapes): what `turnstyle classify --json` prints.");
   m.def(
       "sort",
-      [](const fs::path& manifest, const fs::path& model, bool multistep, unsigned threads) {
-        const Model m = value_of(io::read_model_file(model));
+      [](const fs::path& manifest, std::optional<fs::path> model, std::optional<fs::path> library, const std::string& descriptors,
+         bool spectral, std::size_t max_pairs, bool multistep, unsigned threads) {
+        one_of_model_or_library(model, library, "sort");
+        std::optional<LearnedLibrary> l;
+        if (library) l = open_learned(*library, metric_choice(descriptors, spectral));
+        const Model m = model ? value_of(io::read_model_file(*model))
+                              : value_of(without_gil([&] { return library_as_model(*l->store, l->model, max_pairs, threads); }));
         const std::vector<io::ManifestEntry> entries = value_of(io::read_manifest(manifest));
         std::vector<std::string> paths, styles, functions;
         for (const io::ManifestEntry& e : entries) {
@@ -311,9 +316,11 @@ void bind_shapes(py::module_& m) {
         const ModelSort sorted = value_of(without_gil([&] { return sort_with_model(m, features, styles, functions, multistep, threads); }));
         return to_python(json::sort_result(paths, m.size(), sorted.sorted, sorted.given, sorted.style_names, m.function_names, multistep));
       },
-      py::arg("manifest"), py::kw_only(), py::arg("model"), py::arg("multistep") = false, py::arg("threads") = 0,
+      py::arg("manifest"), py::kw_only(), py::arg("model") = py::none(), py::arg("library") = py::none(), py::arg("descriptors") = "all",
+      py::arg("spectral") = false, py::arg("max_pairs") = 100000, py::arg("multistep") = false, py::arg("threads") = 0,
       "Labels of a manifest's shapes under the uniqueness constraint (thesis §7.2.2; multistep: §7.2.2.1), the model's "
-      "shapes as the training set: what `turnstyle sort --json` prints.");
+      "shapes as the training set — or a learned library's, held as a model of at most max_pairs pairs: what "
+      "`turnstyle sort --json` prints.");
   m.def(
       "replace",
       [](const fs::path& patient, const std::string& missing, std::optional<fs::path> model, std::optional<fs::path> library,

@@ -112,6 +112,13 @@ def test_a_learned_library_answers_as_the_cli(chess, tmp_path):
         "classify", "--library", db, *OUTLINE, *queries, "--quiet", "--json")
     assert turnstyle.classify(queries, library=str(db), descriptors="outline", functions=["bishop", "pawn"]) == run_cli(
         "classify", "--library", db, *OUTLINE, "--function", "bishop,pawn", *queries, "--quiet", "--json")
+    manifest = tmp_path / "sort.csv"
+    manifest.write_text(f"path,style,function\n{chess / 'set02_pawn.glb'},newset,\n{chess / 'set02_rook.glb'},,\n")
+    assert turnstyle.sort(str(manifest), library=str(db), descriptors="outline", multistep=True) == run_cli(
+        "sort", "--library", db, *OUTLINE, manifest, "--multistep", "--quiet", "--json")
+    with pytest.raises(turnstyle.Error) as e:
+        turnstyle.sort(str(manifest), library=str(db), descriptors="outline", max_pairs=50)  # 15 shapes: 105 pairs
+    assert e.value.code == "limit_exceeded"
     patient = tmp_path / "patient.csv"
     patient.write_text("path,style,function\n" + "".join(f"{chess / f'set01_{f}.glb'},,{f}\n" for f in ("pawn", "queen")))
     assert turnstyle.replace(str(patient), "rook", library=str(db), descriptors="outline", top=2) == run_cli(

@@ -60,6 +60,13 @@ Status save_library_model(LibraryStore& store, const LibraryModel& model);
 /// (`turnstyle library learn`).
 Result<LibraryModel> load_library_model(const LibraryStore& store, MetricSet metrics, const FeatureOptions& features);
 
+/// The library's labelled shapes of the learned options held as a model with the learned
+/// metric (model_with_metric): what needs D_f between every shape — sort, serve, the C API —
+/// uses a library through it. A library learned from every pair and not grown since gives the
+/// model file `train --library` writes. kLimitExceeded when its shapes have more than
+/// `max_pairs` pairs (the metrics of every pair are computed and held).
+Result<Model> library_as_model(const LibraryStore& store, const LibraryModel& model, std::size_t max_pairs, unsigned threads = 0);
+
 std::vector<std::uint8_t> serialize(const LibraryModel& model);
 Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> bytes);
 

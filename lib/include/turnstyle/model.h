@@ -65,6 +65,12 @@ struct Model {
 /// computes the measurement error, every metric between every pair, TCF weights and D_f.
 Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options = {});
 
+/// A model of `shapes` with the metric (feature options, metric set, measurement error and
+/// consistency weights) of `metric` instead of one learned from them: the metrics and D_f
+/// between every pair, and the function consistency of D_f. Given train_model's metric of the
+/// same shapes it is train_model's model. What a learned library becomes for sort and serve.
+Result<Model> model_with_metric(std::vector<TrainingShape> shapes, const Model& metric, unsigned threads = 0);
+
 /// Learning from a sample of a large library's shapes (library_model.h): the weights of eq.
 /// 7.5 with TCF_k from every same-function pair of different styles in `sample` and σ_k from
 /// `sigma_pairs` pairs drawn uniformly (every pair when there are fewer), the measurement error
