@@ -47,6 +47,7 @@ function(turnstyle_test name)
 endfunction()
 
 turnstyle_test(test_checksum lib/test_checksum.cpp)
+turnstyle_test(test_bytes lib/test_bytes.cpp)
 turnstyle_test(test_mesh lib/test_mesh.cpp)
 turnstyle_test(test_validate lib/test_validate.cpp)
 turnstyle_test(test_repair lib/test_repair.cpp)

@@ -1,5 +1,6 @@
 #include "turnstyle/bytes.h"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -116,7 +117,10 @@ Result<Eigen::MatrixXd> ByteReader::matrix(const char* what, std::size_t max_ele
   TS_ASSIGN_OR_RETURN(std::uint32_t rows, u32(what));
   TS_ASSIGN_OR_RETURN(std::uint32_t cols, u32(what));
   const std::uint64_t count = static_cast<std::uint64_t>(rows) * cols;
-  if (count > max_elements) {
+  // An empty matrix may not claim a huge side either: Eigen's loops over a 0 × 4·10⁹ matrix
+  // walk every column (found by fuzz_blobs: a 343-byte blob took seconds).
+  const std::uint64_t side = std::max<std::uint64_t>(max_elements, 1);
+  if (count > max_elements || rows > side || cols > side) {
     return Status(ErrorCode::kParseError, context_ + ": " + what + " of " + std::to_string(rows) + " × " + std::to_string(cols) +
                                               " exceeds " + std::to_string(max_elements) + " entries");
   }

@@ -56,7 +56,8 @@ class ByteReader {
   Result<std::string> string(const char* what, std::size_t max_length = 1 << 16);
   /// What ByteWriter::strings wrote; the count is bounded by the bytes left.
   Result<std::vector<std::string>> strings(const char* what, std::size_t max_length = 1 << 16);
-  /// A matrix of at most max_elements entries, all finite.
+  /// A matrix of at most max_elements entries, all finite, neither side longer than
+  /// max(max_elements, 1) (also when it is empty).
   Result<Eigen::MatrixXd> matrix(const char* what, std::size_t max_elements);
   Result<Eigen::VectorXd> vector(const char* what, std::size_t max_elements);
   /// Checks the 4-byte magic.
