@@ -272,10 +272,10 @@ void bind_shapes(py::module_& m) {
         if (!functions.empty() && !library) raise_status(Status(ErrorCode::kInvalidArgument, "classify: functions= is a prefilter of library="));
         nlohmann::json results = nlohmann::json::array();
         if (model) {
-          const Model m = value_of(io::read_model_file(*model));
+          const Model m = value_of(without_gil([&] { return io::read_model_file(*model); }));
           const std::vector<ShapeFeatures> features = file_features(meshes, m.features, threads);
           for (std::size_t i = 0; i < meshes.size(); ++i) {
-            const Classification c = value_of(classify(m, features[i]));
+            const Classification c = value_of(without_gil([&] { return classify(m, features[i]); }));
             results.push_back(json::classification(meshes[i], c, m.style_names, m.function_names));
           }
         } else {
@@ -303,7 +303,7 @@ void bind_shapes(py::module_& m) {
         one_of_model_or_library(model, library, "sort");
         std::optional<LearnedLibrary> l;
         if (library) l = open_learned(*library, metric_choice(descriptors, spectral));
-        const Model m = model ? value_of(io::read_model_file(*model))
+        const Model m = model ? value_of(without_gil([&] { return io::read_model_file(*model); }))
                               : value_of(without_gil([&] { return library_as_model(*l->store, l->model, max_pairs, threads); }));
         const std::vector<io::ManifestEntry> entries = value_of(io::read_manifest(manifest));
         std::vector<std::string> paths, styles, functions;
@@ -333,7 +333,7 @@ void bind_shapes(py::module_& m) {
         for (const io::ManifestEntry& e : entries) functions.push_back(e.function);
         std::vector<LibraryCandidate> ranked;
         if (model) {
-          const Model m = value_of(io::read_model_file(*model));
+          const Model m = value_of(without_gil([&] { return io::read_model_file(*model); }));
           const std::vector<ShapeFeatures> features = file_features(paths_of(entries), m.features, threads);
           ranked = value_of(without_gil([&] { return replace_from_model(m, features, functions, missing, how); }));
         } else {
