@@ -125,9 +125,11 @@ case "$mode" in
     ./build-consumer/consumer
     # The C example against the installed library, on the recording the release tests made.
     (cd build/tests/c_api && "$OLDPWD"/build-consumer/replay_c session.journal | tail -1)
-    # The Python package as installed, imported from the stage with the interpreter CMake chose.
+    # The Python package as installed, imported from the stage with the interpreter CMake
+    # prefers (the system one; CMakeLists.txt).
     if [ -d build/adapters/python/turnstyle ]; then
-      python=$(sed -n 's/^Python3_EXECUTABLE:[A-Z]*=//p' build/CMakeCache.txt)
+      python=/usr/bin/python3
+      [ -x "$python" ] || python=python3
       PYTHONPATH=$(echo "$PWD"/build/stage/lib/python3*/dist-packages) "$python" -c \
         "import turnstyle; V, F = turnstyle.synthetic.icosphere(3); print('installed python module', turnstyle.__version__, 'λ₁ =', round(float(turnstyle.laplace_eigenpairs(V, F, 2)[0][1]), 3))"
     fi
