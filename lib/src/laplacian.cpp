@@ -1,6 +1,7 @@
 #include "turnstyle/laplacian.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -9,16 +10,28 @@ namespace {
 
 using Vec3 = Eigen::Vector3d;
 
-/// cot of the angle between u and v, clamped.
-double cotangent(const Vec3& u, const Vec3& v, std::int64_t& clamped) {
-  const double c = u.dot(v), s = u.cross(v).norm();
-  double cot = s > 0 ? c / s : (c >= 0 ? kCotangentBound : -kCotangentBound);
-  if (!std::isfinite(cot) || std::abs(cot) > kCotangentBound) {
-    cot = std::clamp(std::isfinite(cot) ? cot : (c >= 0 ? kCotangentBound : -kCotangentBound), -kCotangentBound,
-                     kCotangentBound);
+/// The cotangents of a triangle's three angles, corner k opposite edge (k+1, k+2). cot = dot /
+/// |cross|, and |cross| is twice the area at every corner, so the triple is (d₀, d₁, d₂)/2A.
+/// Where one would exceed kCotangentBound the whole triple is scaled down to it,
+/// bound · d / max|d|: a positive multiple of the exact triple (its limit as A → 0 on a zero-area
+/// triangle), so the triangle's stiffness stays positive semi-definite. Clamping each cotangent
+/// on its own does not: on CGAL's `man.off` five clamped slivers gave L two eigenvalues below
+/// −1600/area, and the eigensolver's inertia counts could never be met.
+std::array<double, 3> triangle_cotangents(const Vec3 (&p)[3], std::int64_t& clamped) {
+  std::array<double, 3> d{};
+  double largest = 0;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 u = p[(k + 1) % 3] - p[k], v = p[(k + 2) % 3] - p[k];
+    d[static_cast<std::size_t>(k)] = u.dot(v);
+    largest = std::max(largest, std::abs(d[static_cast<std::size_t>(k)]));
+  }
+  const double twice_area = (p[1] - p[0]).cross(p[2] - p[0]).norm();
+  double scale = twice_area > 0 ? 1.0 / twice_area : 0.0;
+  if (twice_area == 0 || largest * scale > kCotangentBound) {
+    scale = largest > 0 ? kCotangentBound / largest : 0.0;
     ++clamped;
   }
-  return cot;
+  return {d[0] * scale, d[1] * scale, d[2] * scale};
 }
 
 }  // namespace
@@ -30,10 +43,12 @@ Result<CotanLaplacian> cotan_laplacian(const Mesh& mesh) {
   std::vector<Eigen::Triplet<double>> t;
   t.reserve(static_cast<std::size_t>(12 * mesh.num_faces()));
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Vec3 p[3] = {mesh.positions.row(mesh.triangles(f, 0)), mesh.positions.row(mesh.triangles(f, 1)),
+                       mesh.positions.row(mesh.triangles(f, 2))};
+    const std::array<double, 3> cot = triangle_cotangents(p, out.clamped_cotangents);
     for (int k = 0; k < 3; ++k) {
-      const int i = mesh.triangles(f, (k + 1) % 3), j = mesh.triangles(f, (k + 2) % 3), o = mesh.triangles(f, k);
-      const Vec3 pi = mesh.positions.row(i), pj = mesh.positions.row(j), po = mesh.positions.row(o);
-      const double w = 0.5 * cotangent(pi - po, pj - po, out.clamped_cotangents);
+      const int i = mesh.triangles(f, (k + 1) % 3), j = mesh.triangles(f, (k + 2) % 3);
+      const double w = 0.5 * cot[static_cast<std::size_t>(k)];
       t.emplace_back(i, j, -w);
       t.emplace_back(j, i, -w);
       t.emplace_back(i, i, w);

@@ -56,7 +56,7 @@ TEST_CASE("the Dirichlet energy of a linear function is exact: fᵀLf = |∇f|²
   CHECK(f.dot(L->L * f) == doctest::Approx(13.0 * 2.0).epsilon(1e-12));
 }
 
-TEST_CASE("obtuse and degenerate triangles: Voronoi areas use the obtuse rule, cotangents are clamped and counted") {
+TEST_CASE("obtuse and degenerate triangles: Voronoi areas use the obtuse rule, cotangents are bounded, counted and stay positive semi-definite") {
   // One obtuse triangle: corner 0 has the 120° angle.
   const Mesh t = test::make({{0, 0, 0}, {1, 0, 0}, {-0.5, std::sqrt(3.0) / 2, 0}}, {{0, 1, 2}});
   auto M = mass_matrix(t, MassKind::kVoronoi);
@@ -76,6 +76,17 @@ TEST_CASE("obtuse and degenerate triangles: Voronoi areas use the obtuse rule, c
   REQUIRE(L.ok());
   CHECK(L->clamped_cotangents >= 1);
   CHECK(L->L.toDense().allFinite());
+  // Still positive semi-definite: the sliver's three cotangents are scaled together (clamped
+  // one by one, to (1e3, 1e3, −1e3), its stiffness had an eigenvalue of −1e3).
+  const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(L->L.toDense(), Eigen::EigenvaluesOnly).eigenvalues();
+  CHECK(ev.minCoeff() > -1e-9 * ev.maxCoeff());
+  // And a zero-area triangle (three collinear corners) gets its limit, rank one and finite.
+  const Mesh cap = test::make({{0, 0, 0}, {1, 0, 0}, {0.25, 0, 0}, {0.5, -1, 0}}, {{0, 1, 2}, {1, 0, 3}});
+  auto Lc = cotan_laplacian(cap);
+  REQUIRE(Lc.ok());
+  CHECK(Lc->L.toDense().allFinite());
+  const Eigen::VectorXd evc = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Lc->L.toDense(), Eigen::EigenvaluesOnly).eigenvalues();
+  CHECK(evc.minCoeff() > -1e-9 * evc.maxCoeff());
 }
 
 TEST_CASE("bad input to the operators is an error") {

@@ -13,7 +13,8 @@ namespace turnstyle {
 
 using SparseMatrix = Eigen::SparseMatrix<double>;
 
-/// Cotangents are clamped to ±kCotangentBound (angles closer to 0° or 180° than ~0.06°).
+/// A triangle whose cotangents would exceed ±kCotangentBound (an angle closer to 0° or 180° than
+/// ~0.06°) has all three scaled down together, so that L stays positive semi-definite.
 inline constexpr double kCotangentBound = 1e3;
 
 struct CotanLaplacian {
@@ -21,7 +22,7 @@ struct CotanLaplacian {
   /// L_ij = −(cot α_ij + cot β_ij)/2 for an edge ij (one term on a boundary edge),
   /// L_ii = −Σ_j L_ij. So fᵀLf = ∫|∇f|² for piecewise-linear f (the sign convention of −Δ).
   SparseMatrix L;
-  std::int64_t clamped_cotangents = 0;  ///< how many cotangents hit ±kCotangentBound
+  std::int64_t clamped_cotangents = 0;  ///< how many triangles were scaled down to ±kCotangentBound
 };
 
 /// Cotangent stiffness matrix. Error for a mesh that fails check_mesh.
