@@ -229,6 +229,17 @@ if(TARGET turnstyle_cli)
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
                 3d training "1.7,1.7,0.7/2.0,2.0,0.7")
       set_tests_properties(realdata_chess_3d PROPERTIES FIXTURES_REQUIRED realchess TIMEOUT 600)
+      # Sixteen real bodies (CGAL's data set, fetched from Debian's libcgal-demo) in three other
+      # poses each, classified against a model of their rest poses (issue 18's ≥ 95 %):
+      # docs/results.md, "Real data: bodies in other poses". Unsanitized only (~60 s).
+      set(realposes ${CMAKE_CURRENT_BINARY_DIR}/realposes)
+      add_test(NAME realdata_poses_fetch COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/realdata/fetch_poses.sh ${realposes} ${Python3_EXECUTABLE})
+      set_tests_properties(realdata_poses_fetch PROPERTIES FIXTURES_SETUP realposes TIMEOUT 300)
+      add_test(NAME realdata_poses_outline
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_poses.py $<TARGET_FILE:turnstyle_cli> ${realposes} outline 41)
+      add_test(NAME realdata_poses_3d
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_poses.py $<TARGET_FILE:turnstyle_cli> ${realposes} 3d 46)
+      set_tests_properties(realdata_poses_outline realdata_poses_3d PROPERTIES FIXTURES_REQUIRED realposes TIMEOUT 600)
     endif()
   endif()
 endif()

@@ -88,28 +88,28 @@ case "$mode" in
     stage "bootstrap" 180
     tools/bootstrap.sh
 
-    stage "release build (g++, warnings as errors)" 430
+    stage "release build (g++, warnings as errors)" 420
     configure build -DCMAKE_BUILD_TYPE=Release -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build
-    stage "release tests (CTest, demo report in Chromium)" 200
+    stage "release tests (CTest, demo report in Chromium)" 260
     (cd build && ctest --output-on-failure --timeout 1200 -j "$jobs")
 
-    stage "address + undefined sanitizers: build (clang)" 580
+    stage "address + undefined sanitizers: build (clang)" 540
     CC=clang CXX=clang++ configure build-asan "${sanitizer_flags[@]}" -DTURNSTYLE_SANITIZE=address,undefined \
       -DTURNSTYLE_BUILD_FUZZERS=ON -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build-asan
-    stage "address + undefined sanitizers: tests" 640
+    stage "address + undefined sanitizers: tests" 630
     # The demo itself runs in the Release build above; under the sanitizers its stages are
     # covered by the unit and CLI suites (a quick demo takes over 15 minutes there on 2 cores).
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --timeout 1200 -j "$jobs" -E "^(cli_demo|demo_report_in_chromium)$")
 
     seconds=${FUZZ_SECONDS:-60}
     if [ "$seconds" -gt 0 ]; then
-      stage "libFuzzer, ${seconds}s per target, $jobs at a time" 270
+      stage "libFuzzer, ${seconds}s per target, $jobs at a time" 260
       tests/fuzz/run_fuzzers.sh build-asan "$seconds"
     fi
 
-    stage "thread sanitizer: the worker pool, the session loop and the bridge" 180
+    stage "thread sanitizer: the worker pool, the session loop and the bridge" 190
     CC=clang CXX=clang++ configure build-tsan "${sanitizer_flags[@]}" -DTURNSTYLE_SANITIZE=thread -DTURNSTYLE_BUILD_TOOLS=OFF
     build build-tsan test_parallel test_session test_protocol test_groups
     ./build-tsan/tests/test_parallel
@@ -117,7 +117,7 @@ case "$mode" in
     ./build-tsan/tests/test_protocol
     ./build-tsan/tests/test_groups
 
-    stage "install + find_package consumer" 20
+    stage "install + find_package consumer" 15
     rm -rf build/stage build-consumer
     cmake --install build --prefix build/stage >/dev/null
     configure_project tests/consumer build-consumer -DCMAKE_PREFIX_PATH="$PWD/build/stage"

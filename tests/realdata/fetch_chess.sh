@@ -17,15 +17,7 @@ mkdir -p "$out"
 out=$(cd "$out" && pwd)
 debs=$(mktemp -d)
 trap 'rm -rf "$debs"' EXIT
-chmod 777 "$debs"  # apt-get download runs as _apt where it can
-# Versions pinned: the bounds of the real-data CTests were measured on these (Debian 12).
-# Three attempts, for a mirror that drops a connection.
-for attempt in 1 2 3; do
-  (cd "$debs" && apt-get download dreamchess-data=0.3.0-2 brutalchess=0.5.2+dfsg-8 povray-examples=1:3.7.0.10-2 >/dev/null) && break
-  [ "$attempt" = 3 ] && { echo "fetch_chess: apt-get download failed 3 times" >&2; exit 1; }
-  sleep 5
-done
-for d in "$debs"/*.deb; do dpkg -x "$d" "$debs/x"; done
+"$here/unpack_debs.sh" "$debs" dreamchess-data=0.3.0-2 brutalchess=0.5.2+dfsg-8 povray-examples=1:3.7.0.10-2
 pieces="$debs/x/usr/share/games/dreamchess/pieces/classic"
 models="$debs/x/usr/share/games/brutalchess/models"
 lathes="$debs/x/usr/share/doc/povray/examples/advanced/glasschess/chesspiece1.inc"
