@@ -217,12 +217,13 @@ if(TARGET turnstyle_cli)
     set_tests_properties(realdata_chess_fetch PROPERTIES FIXTURES_SETUP realchess TIMEOUT 300)
     add_test(NAME realdata_chess_outline
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
-              outline all "1.9,1.5,1.2/1.4,1.1,0.8")
+              outline all "1.6,1.5,0.7/1.2,1.1,0.7")
     set_tests_properties(realdata_chess_outline PROPERTIES FIXTURES_REQUIRED realchess)
     # Each real set on the turntable as one named group against a model of the other two:
-    # serve --sort places all 15 functions (outline; the pieces' own labels: 10).
+    # serve --sort places 13 of the 15 functions (outline, height+width; the pieces' own
+    # labels: 11; with --outline height 15 and 10, docs/results.md).
     add_test(NAME realdata_chess_groups
-      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_groups.py $<TARGET_FILE:turnstyle_cli> ${realchess} outline 15)
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_groups.py $<TARGET_FILE:turnstyle_cli> ${realchess} outline 13)
     set_tests_properties(realdata_chess_groups PROPERTIES FIXTURES_REQUIRED realchess)
     if(NOT TURNSTYLE_SANITIZE)
       add_test(NAME realdata_chess_3d

@@ -111,6 +111,7 @@ nlohmann::json training(const std::string& model_path, const Model& model, std::
           {"styles", model.style_names},
           {"functions", model.function_names},
           {"descriptors", metric_set_name(model.metric_set)},
+          {"outline", outline_metrics_name(model.outline_metrics)},
           {"consistency_defined", model.weights.consistency_defined},
           {"metrics", metrics(model)},
           {"bytes", bytes}};
@@ -122,6 +123,7 @@ nlohmann::json learned(const std::string& library_path, const LibraryModel& mode
   return {{"version", 1},
           {"library", library_path},
           {"descriptors", metric_set_name(m.metric_set)},
+          {"outline", outline_metrics_name(m.outline_metrics)},
           {"options", feature_options_key(m.features)},
           {"shapes", l.library_shapes},
           {"sample_shapes", l.sample_shapes},

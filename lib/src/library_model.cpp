@@ -190,6 +190,7 @@ std::vector<std::uint8_t> serialize(const LibraryModel& lm) {
   w.u32(LibraryModel::kVersion);
   write_feature_options(w, m.features);
   w.u32(static_cast<std::uint32_t>(m.metric_set));
+  w.u32(static_cast<std::uint32_t>(m.outline_metrics));
   w.strings(m.style_names);
   w.strings(m.function_names);
   w.matrix(m.descriptor_error);
@@ -205,8 +206,8 @@ Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> byt
   ByteReader r(bytes, "library model");
   TS_RETURN_IF_ERROR(r.magic(kModelMagic));
   TS_ASSIGN_OR_RETURN(std::uint32_t version, r.u32("version"));
-  if (version != LibraryModel::kVersion) {
-    return Status(ErrorCode::kUnsupported, "library model: version " + std::to_string(version) + " (this build reads " +
+  if (version != 1 && version != LibraryModel::kVersion) {
+    return Status(ErrorCode::kUnsupported, "library model: version " + std::to_string(version) + " (this build reads 1 to " +
                                                std::to_string(LibraryModel::kVersion) + ")");
   }
   TS_RETURN_IF_ERROR(r.verify_crc());
@@ -216,11 +217,12 @@ Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> byt
   TS_ASSIGN_OR_RETURN(std::uint32_t set, r.u32("metric set"));
   if (set > static_cast<std::uint32_t>(MetricSet::kAll)) return Status(ErrorCode::kParseError, "library model: unknown metric set");
   m.metric_set = static_cast<MetricSet>(set);
+  TS_ASSIGN_OR_RETURN(m.outline_metrics, read_outline_metrics(r, version));
   TS_ASSIGN_OR_RETURN(m.style_names, r.strings("style names", 4096));
   TS_ASSIGN_OR_RETURN(m.function_names, r.strings("function names", 4096));
   const std::size_t functions = m.function_names.size();
   TS_ASSIGN_OR_RETURN(m.descriptor_error, r.matrix("measurement error", kDescriptorCount * 4096));
-  m.metric_names = metric_names(m.metric_set, m.features);  // from the set and options, as a model file's
+  m.metric_names = metric_names(m.metric_set, m.features, m.outline_metrics);  // as a model file's
   TS_ASSIGN_OR_RETURN(m.weights, read_consistency_weights(r, m.metric_names.size()));
   TS_ASSIGN_OR_RETURN(m.function_consistency, r.matrix("function consistency", functions * functions));
   for (std::size_t* v : {&lm.learning.library_shapes, &lm.learning.sample_shapes, &lm.learning.sample_styles, &lm.learning.pairs}) {

@@ -9,6 +9,7 @@
 
 #include "turnstyle/bytes.h"
 #include "turnstyle/curves.h"
+#include "turnstyle/outline.h"
 #include "turnstyle/parallel.h"
 #include "turnstyle/random.h"
 
@@ -20,9 +21,10 @@ bool uses_descriptors(MetricSet s) { return s != MetricSet::kOutline; }
 
 }  // namespace
 
-std::vector<std::string> metric_names(MetricSet set, const FeatureOptions& f) {
+std::vector<std::string> metric_names(MetricSet set, const FeatureOptions& f, OutlineMetrics outline) {
   std::vector<std::string> names;
   if (uses_outline(set)) names.push_back("outline_ctiw");
+  if (uses_outline(set) && outline == OutlineMetrics::kHeightAndWidth) names.push_back("outline_ctiw_width");
   if (uses_descriptors(set)) {
     for (int k = 0; k < kDescriptorCount; ++k) names.push_back(descriptor_name(k));
     if (f.spectral) names.push_back("shape_dna");
@@ -57,6 +59,12 @@ Result<Eigen::VectorXd> pair_metrics(const Model& m, const ShapeFeatures& a, con
     co.with_path = false;
     TS_ASSIGN_OR_RETURN(Warping w, ctiw_distance(*a.outline, *b.outline, co));
     out(k++) = w.distance;
+    if (m.outline_metrics == OutlineMetrics::kHeightAndWidth) {
+      TS_ASSIGN_OR_RETURN(const Curve wa, unit_width_curve(*a.outline));
+      TS_ASSIGN_OR_RETURN(const Curve wb, unit_width_curve(*b.outline));
+      TS_ASSIGN_OR_RETURN(Warping ww, ctiw_distance(wa, wb, co));
+      out(k++) = ww.distance;
+    }
   }
   if (uses_descriptors(m.metric_set)) {
     out.segment(k, kDescriptorCount) = descriptor_distances(*a.descriptors, *b.descriptors, m.descriptor_error);
@@ -97,6 +105,21 @@ const char* metric_set_name(MetricSet set) {
     case MetricSet::kAll: return "all";
   }
   return "?";
+}
+
+const char* outline_metrics_name(OutlineMetrics outline) {
+  switch (outline) {
+    case OutlineMetrics::kUnitHeight: return "height";
+    case OutlineMetrics::kHeightAndWidth: return "height+width";
+  }
+  return "?";
+}
+
+Result<OutlineMetrics> parse_outline_metrics(const std::string& name) {
+  for (OutlineMetrics o : {OutlineMetrics::kUnitHeight, OutlineMetrics::kHeightAndWidth}) {
+    if (name == outline_metrics_name(o)) return o;
+  }
+  return Status(ErrorCode::kInvalidArgument, "unknown outline metrics '" + name + "' (height, height+width)");
 }
 
 Result<MetricSet> parse_metric_set(const std::string& name) {
@@ -151,7 +174,8 @@ Result<Model> prepare_model(std::vector<TrainingShape> shapes, const FeatureOpti
   Model m;
   m.features = features;
   m.metric_set = options.metrics;
-  m.metric_names = metric_names(options.metrics, features);
+  m.outline_metrics = options.outline;
+  m.metric_names = metric_names(options.metrics, features, options.outline);
   for (const TrainingShape& s : shapes) {
     if (s.style.empty() || s.function.empty()) {
       return Status(ErrorCode::kInvalidArgument, "training shape '" + s.path + "' lacks a style or function label");
@@ -183,7 +207,8 @@ Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOption
 }
 
 Result<Model> model_with_metric(std::vector<TrainingShape> shapes, const Model& metric, unsigned threads) {
-  TS_ASSIGN_OR_RETURN(Model m, prepare_model(std::move(shapes), metric.features, {.metrics = metric.metric_set, .threads = threads}));
+  TS_ASSIGN_OR_RETURN(Model m, prepare_model(std::move(shapes), metric.features,
+                                                   {.metrics = metric.metric_set, .threads = threads, .outline = metric.outline_metrics}));
   if (m.metric_names != metric.metric_names) return Status(ErrorCode::kInvalidArgument, "model_with_metric: the metric's names are not the shapes'");
   if (metric.descriptor_error.size() > 0) {
     if (metric.descriptor_error.rows() != m.descriptor_error.rows() || metric.descriptor_error.cols() != m.descriptor_error.cols()) {
@@ -367,6 +392,13 @@ void write_consistency_weights(ByteWriter& w, const ConsistencyWeights& weights)
   w.vector(weights.weight);
 }
 
+Result<OutlineMetrics> read_outline_metrics(ByteReader& r, std::uint32_t version) {
+  if (version < 2) return OutlineMetrics::kUnitHeight;
+  TS_ASSIGN_OR_RETURN(std::uint32_t outline, r.u32("outline metrics"));
+  if (outline > static_cast<std::uint32_t>(OutlineMetrics::kHeightAndWidth)) return Status(ErrorCode::kParseError, "unknown outline metrics");
+  return static_cast<OutlineMetrics>(outline);
+}
+
 Result<ConsistencyWeights> read_consistency_weights(ByteReader& r, std::size_t metrics) {
   ConsistencyWeights out;
   TS_ASSIGN_OR_RETURN(out.consistency_defined, r.flag("consistency flag"));
@@ -387,6 +419,7 @@ std::vector<std::uint8_t> serialize(const Model& m) {
   w.u32(Model::kVersion);
   write_feature_options(w, m.features);
   w.u32(static_cast<std::uint32_t>(m.metric_set));
+  w.u32(static_cast<std::uint32_t>(m.outline_metrics));
   w.strings(m.style_names);
   w.strings(m.function_names);
   w.u32(static_cast<std::uint32_t>(m.size()));
@@ -407,8 +440,8 @@ Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limit
   ByteReader r(bytes, "model");
   TS_RETURN_IF_ERROR(r.magic(kModelMagic));
   TS_ASSIGN_OR_RETURN(std::uint32_t version, r.u32("version"));
-  if (version != Model::kVersion) {
-    return Status(ErrorCode::kUnsupported, "model: version " + std::to_string(version) + " (this build reads " +
+  if (version != 1 && version != Model::kVersion) {
+    return Status(ErrorCode::kUnsupported, "model: version " + std::to_string(version) + " (this build reads 1 to " +
                                                std::to_string(Model::kVersion) + ")");
   }
   TS_RETURN_IF_ERROR(r.verify_crc());
@@ -418,7 +451,8 @@ Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limit
   TS_ASSIGN_OR_RETURN(std::uint32_t set, r.u32("metric set"));
   if (set > static_cast<std::uint32_t>(MetricSet::kAll)) return Status(ErrorCode::kParseError, "model: unknown metric set");
   m.metric_set = static_cast<MetricSet>(set);
-  m.metric_names = metric_names(m.metric_set, f);
+  TS_ASSIGN_OR_RETURN(m.outline_metrics, read_outline_metrics(r, version));
+  m.metric_names = metric_names(m.metric_set, f, m.outline_metrics);
   TS_ASSIGN_OR_RETURN(m.style_names, r.strings("style names", 4096));
   TS_ASSIGN_OR_RETURN(m.function_names, r.strings("function names", 4096));
   TS_ASSIGN_OR_RETURN(std::uint32_t n, r.u32("shape count"));

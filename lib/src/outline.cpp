@@ -324,4 +324,11 @@ Result<Outline> outline(const Mesh& mesh, const OutlineOptions& options) {
   return Outline{axis, std::move(curve)};
 }
 
+Result<Curve> unit_width_curve(const Curve& outline) {
+  if (outline.cols() != 2 || outline.rows() < 2) return Status(ErrorCode::kInvalidArgument, "unit_width_curve: not a (radius, height) curve");
+  const double width = outline.col(0).maxCoeff();
+  if (!(width > 0) || !std::isfinite(width)) return Status(ErrorCode::kDegenerateInput, "unit_width_curve: the outline has no width");
+  return Curve(outline / width);
+}
+
 }  // namespace turnstyle

@@ -494,6 +494,10 @@ ChessStyle random_chess_style(std::uint64_t seed, bool outlier) {
   s.proportion = rng.uniform(0.85, 1.15);
   s.head_scale = rng.uniform(0.75, 1.3);
   s.outlier = outlier;
+  // Each function's height varies by ±10 % between sets, as the real sets' do (synthetic.h),
+  // and its head by ±12 %; heights stay in the order of the functions.
+  for (std::size_t f = 1; f < s.height_ratio.size(); ++f) s.height_ratio[f] = rng.uniform(0.9, 1.1);
+  for (double& h : s.head_ratio) h = rng.uniform(0.88, 1.12);
   return s;
 }
 
@@ -513,8 +517,10 @@ void append_arc(std::vector<ProfilePoint>& p, double cy, double rx, double ry, d
 std::vector<ProfilePoint> chess_profile(ChessPiece piece, const ChessStyle& st) {
   constexpr double kPi = std::numbers::pi;
   const std::array<double, kChessPieces> heights = {1.0, 1.12, 1.45, 1.7, 1.9};
-  const double H = heights[static_cast<std::size_t>(piece)] * st.proportion;
-  const double hs = st.head_scale;
+  const auto f = static_cast<std::size_t>(piece);
+  double H = heights[f] * st.height_ratio[f] * st.proportion;
+  if (f > 0) H = std::max(H, 1.04 * heights[f - 1] * st.height_ratio[f - 1] * st.proportion);
+  const double hs = st.head_scale * st.head_ratio[f];
   std::vector<ProfilePoint> p = {{0.0, 0.0}};
   double y = 0.0, r_top = 0.0;
   if (st.outlier) {

@@ -6,7 +6,11 @@
 
 #include <doctest/doctest.h>
 
+#include "turnstyle/bytes.h"
+#include "turnstyle/checksum.h"
+#include "turnstyle/feature_blob.h"
 #include "turnstyle/model.h"
+#include "turnstyle/outline.h"
 #include "turnstyle/parallel.h"
 #include "turnstyle/processor.h"
 #include "turnstyle/synthetic.h"
@@ -221,6 +225,63 @@ TEST_CASE("model file: corrupted, truncated, wrong-version and wrong-magic files
   CHECK(model.style_id("heavy").value() == 1);
   CHECK(model.style_id("").value() == kUnknownLabel);
   CHECK(model.function_id("knight").status().code() == ErrorCode::kNotFound);
+}
+
+TEST_CASE("model: the outline metrics — height+width adds the CTIW at unit width, a version 1 file reads as unit height") {
+  // unit_width_curve: the widest radius becomes 1, the shape is kept.
+  Curve c(3, 2);
+  c << 0, 0, 2, 0.5, 0, 1;
+  const auto w = unit_width_curve(c);
+  REQUIRE(w.ok());
+  CHECK(w->col(0).maxCoeff() == doctest::Approx(1.0));
+  CHECK((*w)(1, 1) == doctest::Approx(0.25));
+  CHECK((*w)(2, 1) == doctest::Approx(0.5));
+  CHECK(unit_width_curve(Curve::Zero(3, 2)).status().code() == ErrorCode::kDegenerateInput);
+  CHECK_FALSE(unit_width_curve(Curve::Zero(3, 3)).ok());
+
+  const Model both = toy_model(MetricSet::kOutline);
+  CHECK(both.outline_metrics == OutlineMetrics::kHeightAndWidth);
+  CHECK(both.metric_names == std::vector<std::string>{"outline_ctiw", "outline_ctiw_width"});
+  std::vector<TrainingShape> shapes;
+  for (int i = 0; i < 9; ++i) shapes.push_back({"s" + std::to_string(i), kStyles[i / 3], kFunctions[i % 3], toy_features(false)[static_cast<std::size_t>(i)]});
+  auto height = train_model(shapes, quick_features(), {.metrics = MetricSet::kOutline, .threads = 2, .outline = OutlineMetrics::kUnitHeight});
+  REQUIRE(height.ok());
+  CHECK(height->metric_names == std::vector<std::string>{"outline_ctiw"});
+  // The unit-height metric is the same in both models; the width metric is another one.
+  auto m_both = metric_distances(both, toy_features(true)[4]);
+  auto m_height = metric_distances(*height, toy_features(true)[4]);
+  REQUIRE(m_both.ok());
+  REQUIRE(m_height.ok());
+  REQUIRE(m_both->rows() == 2);
+  REQUIRE(m_height->rows() == 1);
+  CHECK((m_both->row(0) - m_height->row(0)).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK((m_both->row(1) - m_both->row(0)).cwiseAbs().maxCoeff() > 1e-3);
+  auto parsed = parse_outline_metrics("height+width");
+  REQUIRE(parsed.ok());
+  CHECK(*parsed == OutlineMetrics::kHeightAndWidth);
+  CHECK(parse_outline_metrics("width").status().code() == ErrorCode::kInvalidArgument);
+
+  // A file written before the outline metrics were stored (version 1: no field after the
+  // metric set) is read as the thesis's unit height, and decides as that model does.
+  std::vector<std::uint8_t> bytes = serialize(*height);
+  ByteWriter options;
+  write_feature_options(options, height->features);
+  const std::size_t field = 4 + 4 + options.take().size() + 4;  // magic, version, options, metric set
+  REQUIRE(bytes[4] == Model::kVersion);
+  bytes[4] = 1;
+  bytes.erase(bytes.begin() + static_cast<std::ptrdiff_t>(field), bytes.begin() + static_cast<std::ptrdiff_t>(field + 4));
+  bytes.resize(bytes.size() - 4);
+  const std::uint32_t crc = crc32c(bytes);
+  for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<std::uint8_t>(crc >> (8 * i)));
+  auto old = deserialize_model(bytes);
+  REQUIRE_MESSAGE(old.ok(), old.status().message());
+  CHECK(old->outline_metrics == OutlineMetrics::kUnitHeight);
+  CHECK(old->metric_names == height->metric_names);
+  CHECK(old->combined == height->combined);
+  auto a = classify(*old, toy_features(true)[4]), b = classify(*height, toy_features(true)[4]);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  CHECK(a->likelihoods.function == b->likelihoods.function);
 }
 
 TEST_CASE("model: training refuses unlabelled shapes, duplicate labels and missing features") {

@@ -84,6 +84,30 @@ TEST_CASE("tentacle tips are the farthest vertices along their directions, order
   }
 }
 
+TEST_CASE("chess sets differ in each function's proportions, not by one scale, and their pieces stay in height order") {
+  // The height of a piece relative to the set's pawn: the highest point of its profile.
+  auto top = [](const synth::ChessStyle& st, synth::ChessPiece piece) {
+    double h = 0;
+    for (const synth::ProfilePoint& p : synth::chess_profile(piece, st)) h = std::max(h, p.height);
+    return h;
+  };
+  auto relative_height = [&](const synth::ChessStyle& st, synth::ChessPiece piece) { return top(st, piece) / top(st, synth::ChessPiece::kPawn); };
+  double lowest_king = 1e9, highest_king = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    const synth::ChessStyle st = synth::random_chess_style(seed);
+    for (int f = 1; f < synth::kChessPieces; ++f) {
+      CHECK(relative_height(st, static_cast<synth::ChessPiece>(f)) > relative_height(st, static_cast<synth::ChessPiece>(f - 1)));
+    }
+    const double king = relative_height(st, synth::ChessPiece::kKing);
+    lowest_king = std::min(lowest_king, king);
+    highest_king = std::max(highest_king, king);
+  }
+  // Real sets: 1.62 (BrutalChess) to 1.99 (DreamChess) pawns tall. One table times one scale
+  // would give every set the same ratio.
+  CHECK(lowest_king < 1.75);
+  CHECK(highest_king > 1.95);
+}
+
 TEST_CASE("a separate-head pawn is two closed parts that the prepare stage keeps, with the one-part pawn's outline") {
   synth::ChessStyle style = synth::random_chess_style(4);
   style.separate_head = true;

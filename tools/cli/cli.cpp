@@ -175,6 +175,7 @@ Result<MetricChoice> metric_flags(const Args& args) {
   MetricChoice c;
   TS_ASSIGN_OR_RETURN(c.set, parse_metric_set(args.value("--descriptors").value_or("all")));
   c.options = metric_feature_options(c.set, args.has("--spectral"));
+  TS_ASSIGN_OR_RETURN(c.outline, parse_outline_metrics(args.value("--outline").value_or("height+width")));
   return c;
 }
 

@@ -81,10 +81,13 @@ inline const std::vector<std::string> kGroupDecisionSwitches = {"--sort", "--mul
 /// [--strategy S] [--top N]), checked against the model (null: none loaded).
 Result<bridge::GroupDecisions> group_decisions_flags(const Args& args, const Model* model);
 /// The descriptor set of --descriptors (default all) and the feature options it and --spectral
-/// ask for: what train, library add and the --library queries compute or look up.
+/// ask for: what train, library add and the --library queries compute or look up; and the
+/// outline metrics of --outline height|height+width (default height+width) that train and
+/// library learn combine.
 struct MetricChoice {
   MetricSet set = MetricSet::kAll;
   FeatureOptions options;
+  OutlineMetrics outline = OutlineMetrics::kHeightAndWidth;
 };
 Result<MetricChoice> metric_flags(const Args& args);
 /// A library opened read-only with the model `library learn` kept for --descriptors and

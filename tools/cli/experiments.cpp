@@ -1,4 +1,4 @@
-// `turnstyle experiment chess --data DIR [--descriptors outline|3d|all] [--weights all|training]
+// `turnstyle experiment chess --data DIR [--descriptors outline|3d|all] [--outline height|height+width] [--weights all|training]
 // [--threads N] [--quiet] [--json]`: the chess sorting protocol of §7.5.1 / §7.5.6.
 #include "experiments.h"
 
@@ -136,9 +136,9 @@ Result<std::vector<TrainingShape>> labelled_features(const std::string& manifest
 }
 
 Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, MetricSet metrics,
-                                         unsigned threads, ChessWeights weights) {
+                                         unsigned threads, ChessWeights weights, OutlineMetrics outline) {
   ChessExperiment e;
-  TS_ASSIGN_OR_RETURN(e.model, train_model(std::move(shapes), features, {.metrics = metrics, .threads = threads}));
+  TS_ASSIGN_OR_RETURN(e.model, train_model(std::move(shapes), features, {.metrics = metrics, .threads = threads, .outline = outline}));
   const int styles = static_cast<int>(e.model.style_names.size()), functions = static_cast<int>(e.model.function_names.size());
   if (static_cast<std::size_t>(styles) * static_cast<std::size_t>(functions) != e.model.size()) {
     return Status(ErrorCode::kInvalidArgument, "the chess protocol needs every style × function exactly once (" + std::to_string(styles) + " × " +
@@ -156,14 +156,14 @@ Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, cons
 }
 
 Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet,
-                                             ChessWeights weights) {
+                                             ChessWeights weights, OutlineMetrics outline) {
   const FeatureOptions options = metric_feature_options(metrics, false);
   TS_ASSIGN_OR_RETURN(std::vector<TrainingShape> shapes, labelled_features(manifest, options, threads, quiet));
-  return chess_experiment(std::move(shapes), options, metrics, threads, weights);
+  return chess_experiment(std::move(shapes), options, metrics, threads, weights, outline);
 }
 
 int cmd_experiment(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--data", "--descriptors", "--threads", "--weights"}, {"--quiet", "--json"});
+  auto args = parse_args(argv, {"--data", "--descriptors", "--outline", "--threads", "--weights"}, {"--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1 || !args->value("--data")) return usage_error("experiment needs chess|teeth and --data DIR");
   auto threads = threads_flag(*args);
@@ -176,7 +176,9 @@ int cmd_experiment(const std::vector<std::string>& argv) {
   const std::string weights_name = args->value("--weights").value_or("all");
   if (weights_name != "all" && weights_name != "training") return usage_error("--weights is all or training, not '" + weights_name + "'");
   const ChessWeights weights = weights_name == "all" ? ChessWeights::kAllLabels : ChessWeights::kTrainingLabels;
-  auto e = run_chess_experiment(manifest, *set, *threads, args->has("--quiet"), weights);
+  auto outline = parse_outline_metrics(args->value("--outline").value_or("height+width"));
+  if (!outline.ok()) return fail(outline.status());
+  auto e = run_chess_experiment(manifest, *set, *threads, args->has("--quiet"), weights, *outline);
   if (!e.ok()) return fail(e.status());
   const auto& styles = e->model.style_names;
   const auto& functions = e->model.function_names;
@@ -193,6 +195,7 @@ int cmd_experiment(const std::vector<std::string>& argv) {
     print_json({{"version", 1},
                 {"experiment", "chess"},
                 {"descriptors", metric_set_name(*set)},
+                {"outline", outline_metrics_name(*outline)},
                 {"weights", weights_name},
                 {"shapes", shapes},
                 {"distances", distances},

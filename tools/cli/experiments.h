@@ -53,9 +53,11 @@ struct ChessExperiment {
   std::vector<RunMismatch> single, multistep;
 };
 Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, MetricSet metrics,
-                                         unsigned threads, ChessWeights weights = ChessWeights::kAllLabels);
+                                         unsigned threads, ChessWeights weights = ChessWeights::kAllLabels,
+                                         OutlineMetrics outline = OutlineMetrics::kHeightAndWidth);
 Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet,
-                                             ChessWeights weights = ChessWeights::kAllLabels);
+                                             ChessWeights weights = ChessWeights::kAllLabels,
+                                             OutlineMetrics outline = OutlineMetrics::kHeightAndWidth);
 /// Labelled shapes with features of every manifest row (features as `options`).
 Result<std::vector<TrainingShape>> labelled_features(const std::string& manifest, const FeatureOptions& options, unsigned threads,
                                                      bool quiet);

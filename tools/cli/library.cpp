@@ -2,7 +2,7 @@
 // `train --library DB` (train.cpp) from it.
 //   library add DB INPUT... [--descriptors outline|3d|all] [--spectral] [--threads N] [--shard I/N] [--quiet] [--json]
 //   library merge DB SHARD_DB... [--json]
-//   library learn DB [--descriptors outline|3d|all] [--spectral] [--max-pairs N] [--threads N] [--json]
+//   library learn DB [--descriptors outline|3d|all] [--spectral] [--outline height|height+width] [--max-pairs N] [--threads N] [--json]
 //   library info DB [--json]
 //   library remove DB SOURCE...
 //   library export DB MANIFEST
@@ -261,7 +261,7 @@ int library_learn(const Args& args) {
   auto store = io::SqliteLibrary::open(args.positional[1], io::LibraryAccess::kReadWrite);
   if (!store.ok()) return fail(store.status());
   LibraryLearningOptions options;
-  options.model = {.metrics = choice->set, .threads = *threads};
+  options.model = {.metrics = choice->set, .threads = *threads, .outline = choice->outline};
   options.max_pairs = static_cast<std::size_t>(*max_pairs);
   auto model = learn_library_model(**store, choice->options, options);
   if (!model.ok()) return fail(model.status().with_context(args.positional[1]));
@@ -325,7 +325,7 @@ int library_export(const Args& args) {
 }  // namespace
 
 int cmd_library(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--descriptors", "--threads", "--max-pairs", "--shard"}, {"--spectral", "--quiet", "--json"});
+  auto args = parse_args(argv, {"--descriptors", "--outline", "--threads", "--max-pairs", "--shard"}, {"--spectral", "--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.empty()) return usage_error("library needs add, merge, learn, info, remove or export");
   const std::string& what = args->positional[0];

@@ -51,9 +51,11 @@ constexpr Usage kUsages[] = {
         outline curves side by side as an SVG drawing (each resampled to N points,
         default 256)
 )"},
-    {"train", R"(  train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--threads N]
+    {"train", R"(  train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--outline height|height+width] [--threads N]
         every shape's outline curve and 3D descriptors, all dissimilarities and
-        the consistency weights (TCF), stored as a model file
+        the consistency weights (TCF), stored as a model file; --outline height
+        compares outlines at unit height only (the thesis), the default adds
+        their CTIW at unit width (the pieces' proportions)
 )"},
     {"train", R"(  train --library DB -o MODEL [--descriptors outline|3d|all] [--spectral]
         the same from a library's labelled shapes computed with those options
@@ -70,7 +72,7 @@ constexpr Usage kUsages[] = {
         adds the shapes of each SHARD_DB that DB does not hold, in order, in
         transactions (a cut-short merge resumes); shards of one add merged in
         order give the library one add over all inputs gives
-  library learn DB [--descriptors outline|3d|all] [--spectral] [--max-pairs N] [--threads N] [--json]
+  library learn DB [--descriptors outline|3d|all] [--spectral] [--outline height|height+width] [--max-pairs N] [--threads N] [--json]
         consistency weights (TCF) and σ's from the labelled shapes, kept in DB:
         every pair when at most N (default 100000), else a label-stratified
         sample of styles (what classify and replace --library use)
@@ -112,10 +114,11 @@ constexpr Usage kUsages[] = {
         6 mouths × 2 sides (mirror images) × 10 tooth crowns; mouth F repeats D
         with another tessellation
 )"},
-    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all] [--weights all|training] [--json]
+    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all] [--outline height|height+width] [--weights all|training] [--json]
         the sorting protocol of §7.5.1: every choice of one training style and
         one training function, single and multi-step assignment (Tables 7.3/7.4);
-        consistency weights from every label (§7.5.6) or each run's training labels
+        consistency weights from every label (§7.5.6) or each run's training labels;
+        --outline as for train (height: the thesis's tables)
 )"},
     {"experiment", R"(  experiment teeth --data DIR [--json]
         consistency weights and TCF, TCF per training subset (Table 7.10), and

@@ -1,4 +1,4 @@
-// `turnstyle train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--threads N]
+// `turnstyle train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--outline height|height+width] [--threads N]
 // [--quiet] [--json]`: every shape's features, all dissimilarities, TCF weights (§7.3.1);
 // `train --library DB -o MODEL ...` the same from a library's stored features.
 #include <algorithm>
@@ -32,7 +32,7 @@ Result<std::vector<TrainingShape>> training_set(const Args& args, const FeatureO
 }  // namespace
 
 int cmd_train(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"-o", "--descriptors", "--threads", "--library"}, {"--spectral", "--quiet", "--json"});
+  auto args = parse_args(argv, {"-o", "--descriptors", "--outline", "--threads", "--library"}, {"--spectral", "--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != (args->value("--library") ? 0u : 1u) || !args->value("-o")) {
     return usage_error("train needs MANIFEST (or --library DB) and -o MODEL");
@@ -44,7 +44,7 @@ int cmd_train(const std::vector<std::string>& argv) {
   auto training = training_set(*args, choice->options, *threads);
   if (!training.ok()) return fail(training.status());
   std::vector<TrainingShape> shapes = std::move(*training);
-  auto model = train_model(std::move(shapes), choice->options, {.metrics = choice->set, .threads = *threads});
+  auto model = train_model(std::move(shapes), choice->options, {.metrics = choice->set, .threads = *threads, .outline = choice->outline});
   if (!model.ok()) return fail(model.status());
   const std::vector<std::uint8_t> bytes = serialize(*model);
   if (Status s = io::write_file_bytes(*args->value("-o"), bytes); !s.ok()) return fail(s);

@@ -129,12 +129,13 @@ class Library {
     return value_of(without_gil([&] { return s.add_all(shapes); }));
   }
 
-  py::object learn(const std::string& descriptors, bool spectral, std::size_t max_pairs, unsigned threads) {
+  py::object learn(const std::string& descriptors, bool spectral, std::size_t max_pairs, unsigned threads, const std::string& outline_name) {
     const MetricChoice choice = metric_choice(descriptors, spectral);
+    const OutlineMetrics outline = value_of(parse_outline_metrics(outline_name));
     io::SqliteLibrary& s = store();
     const LibraryModel model = value_of(without_gil([&]() -> Result<LibraryModel> {
       LibraryLearningOptions options;
-      options.model = {.metrics = choice.set, .threads = threads};
+      options.model = {.metrics = choice.set, .threads = threads, .outline = outline};
       options.max_pairs = max_pairs;
       auto learned = learn_library_model(s, choice.options, options);
       if (!learned.ok()) return learned.status().with_context(path_);
@@ -237,11 +238,12 @@ void bind_shapes(py::module_& m) {
   m.def(
       "train",
       [](const fs::path& output, std::optional<fs::path> manifest, std::optional<fs::path> library, const std::string& descriptors,
-         bool spectral, unsigned threads) {
+         bool spectral, unsigned threads, const std::string& outline_name) {
         if (manifest.has_value() == library.has_value()) {
           raise_status(Status(ErrorCode::kInvalidArgument, "train needs manifest= or library= (one of them)"));
         }
         const MetricChoice choice = metric_choice(descriptors, spectral);
+        const OutlineMetrics outline = value_of(parse_outline_metrics(outline_name));
         std::vector<TrainingShape> shapes;
         if (library) {
           shapes = value_of(without_gil([&]() -> Result<std::vector<TrainingShape>> {
@@ -253,15 +255,16 @@ void bind_shapes(py::module_& m) {
           std::vector<ShapeFeatures> features = file_features(paths_of(entries), choice.options, threads);
           for (std::size_t i = 0; i < entries.size(); ++i) shapes.push_back({entries[i].path, entries[i].style, entries[i].function, std::move(features[i])});
         }
-        const Model model = value_of(without_gil([&] { return train_model(std::move(shapes), choice.options, {.metrics = choice.set, .threads = threads}); }));
+        const Model model = value_of(without_gil([&] { return train_model(std::move(shapes), choice.options, {.metrics = choice.set, .threads = threads, .outline = outline}); }));
         const std::vector<std::uint8_t> bytes = serialize(model);
         check(io::write_file_bytes(output, bytes));
         return to_python(json::training(output.string(), model, bytes.size()));
       },
       py::arg("output"), py::kw_only(), py::arg("manifest") = py::none(), py::arg("library") = py::none(), py::arg("descriptors") = "all",
-      py::arg("spectral") = false, py::arg("threads") = 0,
+      py::arg("spectral") = false, py::arg("threads") = 0, py::arg("outline") = "height+width",
       "Trains a model (thesis §7.3.1) from a manifest's files or a library's labelled shapes and writes it to `output`; "
-      "returns what `turnstyle train --json` prints.");
+      "outline='height' compares outlines at unit height only (the thesis), the default adds their CTIW at unit width. "
+      "Returns what `turnstyle train --json` prints.");
   m.def(
       "classify",
       [](const std::vector<fs::path>& mesh_paths, std::optional<fs::path> model, std::optional<fs::path> library,
@@ -371,7 +374,8 @@ void bind_shapes(py::module_& m) {
            "Stores many shapes in one transaction, all or none: rows are dicts with source, sha256, features and optionally "
            "style and function. Returns the ids in order.")
       .def("learn", &Library::learn, py::arg("descriptors") = "all", py::arg("spectral") = false, py::arg("max_pairs") = 100000,
-           py::arg("threads") = 0, "Learns and keeps the consistency weights and σ's: what `turnstyle library learn --json` prints.")
+           py::arg("threads") = 0, py::arg("outline") = "height+width",
+           "Learns and keeps the consistency weights and σ's (outline= as for train): what `turnstyle library learn --json` prints.")
       .def("merge", &Library::merge, py::arg("other"),
            "Adds the shapes of the library file `other` that this one does not hold (`turnstyle library merge`).")
       .def("close", &Library::close, "Closes the file (further calls raise turnstyle.Error).")

@@ -25,6 +25,20 @@ def test_train_gives_the_clis_model(chess, model, tmp_path):
     assert (tmp_path / "py.model").read_bytes() == path.read_bytes()
 
 
+def test_train_outline_metrics_as_the_cli(chess, model, tmp_path):
+    _, both = model
+    assert both["outline"] == "height+width"
+    assert [m["name"] for m in both["metrics"]] == ["outline_ctiw", "outline_ctiw_width"]
+    cli = run_cli("train", chess / "manifest.csv", "-o", tmp_path / "cli.model", *OUTLINE, "--outline", "height", "--quiet", "--json")
+    mine = turnstyle.train(tmp_path / "py.model", manifest=str(chess / "manifest.csv"), descriptors="outline", outline="height")
+    assert mine["outline"] == "height" and [m["name"] for m in mine["metrics"]] == ["outline_ctiw"]
+    assert (tmp_path / "py.model").read_bytes() == (tmp_path / "cli.model").read_bytes()
+    mine.pop("model"), cli.pop("model")
+    assert mine == cli
+    with pytest.raises(turnstyle.Error, match="unknown outline metrics 'width'"):
+        turnstyle.train(tmp_path / "bad.model", manifest=str(chess / "manifest.csv"), descriptors="outline", outline="width")
+
+
 def test_classify_sort_and_replace_give_the_clis_json(chess, model, tmp_path):
     path, _ = model
     queries = [str(chess / "set01_rook.glb"), str(chess / "set03_queen.glb")]

@@ -26,9 +26,21 @@ Result<MetricSet> parse_metric_set(const std::string& name);
 /// the 3D descriptors unless kOutline, and ShapeDNA when `spectral`.
 FeatureOptions metric_feature_options(MetricSet set, bool spectral);
 
+/// How outline curves are compared. The thesis scales every outline to unit height (§7.5.1),
+/// which hides a piece's proportions — how tall it stands against its own width — and those
+/// tell real sets apart: on the real chess sets (docs/results.md) the second CTIW halves the
+/// style mismatches of the thesis's protocol.
+enum class OutlineMetrics : std::uint32_t {
+  kUnitHeight = 0,      ///< "outline_ctiw" alone (the thesis; every model of file version 1)
+  kHeightAndWidth = 1,  ///< and "outline_ctiw_width": the CTIW of the curves at unit width
+};
+const char* outline_metrics_name(OutlineMetrics outline);  ///< "height", "height+width"
+Result<OutlineMetrics> parse_outline_metrics(const std::string& name);
+
 /// The metric names of a set for features computed with `features`, in the order
-/// metric_distances returns them: "outline_ctiw", the descriptors (descriptor_name), "shape_dna".
-std::vector<std::string> metric_names(MetricSet set, const FeatureOptions& features);
+/// metric_distances returns them: "outline_ctiw" (and "outline_ctiw_width"), the descriptors
+/// (descriptor_name), "shape_dna".
+std::vector<std::string> metric_names(MetricSet set, const FeatureOptions& features, OutlineMetrics outline = OutlineMetrics::kHeightAndWidth);
 
 struct TrainingShape {
   std::string path;
@@ -39,12 +51,15 @@ struct TrainingShape {
 struct ModelOptions {
   MetricSet metrics = MetricSet::kAll;
   unsigned threads = 0;  ///< pairwise distances in parallel (0 = hardware concurrency)
+  OutlineMetrics outline = OutlineMetrics::kHeightAndWidth;
 };
 
 struct Model {
-  static constexpr std::uint32_t kVersion = 1;
+  /// 2: the outline metrics are stored (version 1 files are read as kUnitHeight).
+  static constexpr std::uint32_t kVersion = 2;
   FeatureOptions features;  ///< what every query's features must be computed with
   MetricSet metric_set = MetricSet::kAll;
+  OutlineMetrics outline_metrics = OutlineMetrics::kHeightAndWidth;  ///< with an outline metric set
   std::vector<std::string> style_names, function_names;  ///< id → name, in order of first appearance
   std::vector<std::string> paths;
   std::vector<ShapeLabel> labels;
@@ -127,6 +142,9 @@ Result<ModelSort> sort_with_model(const Model& model, std::span<const ShapeFeatu
 /// one entry per metric of `metrics`.
 void write_consistency_weights(ByteWriter& w, const ConsistencyWeights& weights);
 Result<ConsistencyWeights> read_consistency_weights(ByteReader& r, std::size_t metrics);
+/// The outline metrics of a file of `version` (model and library model alike): stored from
+/// version 2 on, kUnitHeight before.
+Result<OutlineMetrics> read_outline_metrics(ByteReader& r, std::uint32_t version);
 
 std::vector<std::uint8_t> serialize(const Model& model);
 Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limits& limits = {});

@@ -56,6 +56,11 @@ struct Outline {
 /// are kept; smoothed, resampled by arc length and scaled to unit height.
 Result<Curve> outline_curve(const Mesh& mesh, const SymmetryAxis& axis, const OutlineOptions& options = {});
 
+/// An outline (radius, height) scaled so that its widest radius is 1 — the piece's height then
+/// says how tall it stands against its own width: what the second outline metric compares
+/// (model.h, OutlineMetrics). Error for a curve without a positive finite radius.
+Result<Curve> unit_width_curve(const Curve& outline);
+
 /// symmetry_axis followed by outline_curve.
 Result<Outline> outline(const Mesh& mesh, const OutlineOptions& options = {});
 

@@ -2,6 +2,7 @@
 // Every generator is deterministic: the same arguments (and seed) give the same mesh.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -103,6 +104,12 @@ struct ChessStyle {
   double collar_thickness = 0.04;
   double proportion = 1.0;         ///< height scale
   double head_scale = 1.0;
+  /// Per function (ChessPiece order): the set's own height and head size relative to the
+  /// common table. Real sets are not one table times a scale: relative to their pawns, the
+  /// kings of Debian's BrutalChess, DreamChess and glass sets stand 1.62, 1.99 and 1.82 tall,
+  /// their rooks 1.10, 1.12 and 1.27.
+  std::array<double, 5> height_ratio = {1.0, 1.0, 1.0, 1.0, 1.0};
+  std::array<double, 5> head_ratio = {1.0, 1.0, 1.0, 1.0, 1.0};
   bool outlier = false;
   /// The pawn's ball is a separate closed part set onto a neck, as CAD sets model it (Debian's
   /// BrutalChess: 18 % of the pawn's area): a scan pipeline must keep both parts.
