@@ -61,6 +61,15 @@ if(CMAKE_CROSSCOMPILING)
   endforeach()
 endif()
 
+# Every find_package(Python3) of the project — the test scripts' interpreter (the pose
+# generator of tests/realdata needs NumPy) and the Python module's below — prefers the system
+# interpreter, where tools/bootstrap.sh installs Debian's python3-numpy, -pytest and -dask, over
+# one first on PATH (a pyenv python3 on these VMs). Set before the first lookup: find_package
+# caches what it finds first, so a later preference only held from the second configure on.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+
 add_subdirectory(lib)
 if(TURNSTYLE_BUILD_IO)
   add_subdirectory(adapters)
@@ -87,9 +96,6 @@ if(TURNSTYLE_BUILD_IO AND NOT TURNSTYLE_BUILD_PYTHON STREQUAL "OFF")
     set(python_wanted TRUE)
   endif()
   if(python_wanted)
-    if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-      set(Python3_EXECUTABLE /usr/bin/python3)
-    endif()
     find_package(Python3 COMPONENTS Interpreter Development.Module)
     find_package(pybind11 2.6 CONFIG QUIET)
     if(Python3_FOUND AND pybind11_FOUND)

@@ -10,6 +10,8 @@
 set -euo pipefail
 out=${1:?usage: fetch_poses.sh OUT [PYTHON]}
 python=${2:-python3}
+"$python" -c "import numpy" 2>/dev/null ||
+  { echo "fetch_poses: $python has no NumPy (pose_meshes.py needs it; tools/bootstrap.sh installs python3-numpy)" >&2; exit 1; }
 here=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
