@@ -755,8 +755,21 @@ Mesh tooth_crown(ToothType type, const MouthStyle& style, bool mirror, int resol
   bool incisal = false;
   tooth_layout(type, axes, cusps, incisal);
   axes = axes.cwiseProduct(Eigen::Vector3d(style.width, style.depth, style.height));
-  // Ripple: a few fixed random plane waves per mouth.
-  Rng rng(style.texture_seed);
+  double wear = style.wear;
+  if (mirror) {
+    // The other side: alike, not equal (MouthStyle::side_variation).
+    Rng side(style.texture_seed * 0x9E3779B97F4A7C15ULL + 101 + static_cast<std::uint64_t>(type));
+    const double v = style.side_variation;
+    for (Cusp& c : cusps) {
+      c.x += 0.25 * v * side.uniform(-1.0, 1.0);
+      c.y += 0.25 * v * side.uniform(-1.0, 1.0);
+      c.height *= 1.0 + v * side.uniform(-1.0, 1.0);
+      c.width *= 1.0 + v * side.uniform(-1.0, 1.0);
+    }
+    wear = std::clamp(wear * (1.0 + 2.0 * v * side.uniform(-1.0, 1.0)), 0.0, 0.9);
+  }
+  // Ripple: a few fixed random plane waves per mouth side.
+  Rng rng(mirror ? style.texture_seed ^ 0x5DEECE66DULL : style.texture_seed);
   struct Wave {
     Eigen::Vector3d k;
     double phase;
@@ -766,7 +779,7 @@ Mesh tooth_crown(ToothType type, const MouthStyle& style, bool mirror, int resol
     Eigen::Vector3d k(rng.normal(), rng.normal(), rng.normal());
     waves.push_back({k.normalized() * rng.uniform(9.0, 16.0), rng.uniform(0, 2 * kPi)});
   }
-  const double relief_cap = 1.0 - style.wear;
+  const double relief_cap = 1.0 - wear;
   for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
     const Eigen::Vector3d n = m.positions.row(v).normalized();
     Eigen::Vector3d p = n.cwiseProduct(axes);

@@ -108,6 +108,28 @@ TEST_CASE("chess sets differ in each function's proportions, not by one scale, a
   CHECK(highest_king > 1.95);
 }
 
+TEST_CASE("the mirror side's crowns are alike but not mirror copies, unless side_variation is 0") {
+  synth::MouthStyle style = synth::random_mouth_style(7);
+  for (int t = 0; t < synth::kToothTypes; ++t) {
+    const auto type = static_cast<synth::ToothType>(t);
+    CAPTURE(t);
+    Mesh first = synth::tooth_crown(type, style, false);
+    first.positions.col(0) *= -1.0;  // mirrored by hand: what the other side was before
+    const Mesh other = synth::tooth_crown(type, style, true);
+    REQUIRE(other.num_vertices() == first.num_vertices());
+    const double size = (first.positions.colwise().maxCoeff() - first.positions.colwise().minCoeff()).norm();
+    const double apart = (other.positions - first.positions).rowwise().norm().maxCoeff();
+    CHECK(apart > 1e-3 * size);
+    CHECK(apart < 0.1 * size);
+    synth::MouthStyle exact = style;
+    exact.side_variation = 0.0;
+    exact.roughness = 0.0;  // the ripple of each side is its own
+    Mesh exact_first = synth::tooth_crown(type, exact, false);
+    exact_first.positions.col(0) *= -1.0;
+    CHECK((synth::tooth_crown(type, exact, true).positions - exact_first.positions).cwiseAbs().maxCoeff() < 1e-12);
+  }
+}
+
 TEST_CASE("a separate-head pawn is two closed parts that the prepare stage keeps, with the one-part pawn's outline") {
   synth::ChessStyle style = synth::random_chess_style(4);
   style.separate_head = true;

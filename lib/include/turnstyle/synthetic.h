@@ -143,12 +143,18 @@ struct MouthStyle {
   double roughness = 0.004;     ///< amplitude of the surface ripple, crown units
   double wear = 0.1;            ///< fraction of the cusp relief worn flat
   std::uint64_t texture_seed = 1;
+  /// How far the mirror side's crowns are from mirror copies of the first side's: each cusp's
+  /// height and width by up to this fraction, its position by up to a quarter of it (crown
+  /// units), the wear by up to twice it, and their surface ripple drawn anew. Real left and
+  /// right crowns of one mouth are alike, not equal.
+  double side_variation = 0.08;
 };
 MouthStyle random_mouth_style(std::uint64_t seed);
 
 /// A tooth crown: an ellipsoid of type-specific proportions with the type's occlusal relief
 /// (molars 4 or 5 cusps, premolars 2, the canine 1, incisors an incisal edge), shaped by the
-/// mouth's style. `mirror` gives the other side of the mouth (x negated). `resolution`
+/// mouth's style. `mirror` gives the other side of the mouth: x negated, and the crown varied
+/// by the style's side_variation (seeded by the style and type, so deterministic). `resolution`
 /// selects the tessellation: 0 an icosphere (level 4), 1 a latitude–longitude sphere (the
 /// "differently meshed" duplicates of §7.5.2). Posed at the origin, crown up (+z).
 Mesh tooth_crown(ToothType type, const MouthStyle& style, bool mirror, int resolution = 0);
