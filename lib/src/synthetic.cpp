@@ -768,8 +768,9 @@ Mesh tooth_crown(ToothType type, const MouthStyle& style, bool mirror, int resol
     }
     wear = std::clamp(wear * (1.0 + 2.0 * v * side.uniform(-1.0, 1.0)), 0.0, 0.9);
   }
-  // Ripple: a few fixed random plane waves per mouth side.
-  Rng rng(mirror ? style.texture_seed ^ 0x5DEECE66DULL : style.texture_seed);
+  // Ripple: a few fixed random plane waves per mouth side (one pattern for both sides when they
+  // are mirror copies).
+  Rng rng(mirror && style.side_variation > 0 ? style.texture_seed ^ 0x5DEECE66DULL : style.texture_seed);
   struct Wave {
     Eigen::Vector3d k;
     double phase;

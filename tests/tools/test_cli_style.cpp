@@ -489,7 +489,10 @@ TEST_CASE("cli: serve --sort places every piece of a chess set sent out of order
 TEST_CASE("cli: serve --replace ranks donors for a patient whose crowns are not in the library, the mirror side first, under every strategy, replay as live") {
   const fs::path d = fs::temp_directory_path() / ("turnstyle_cli_teeth_" + std::to_string(::getpid()));
   fs::remove_all(d);
-  REQUIRE(run("synth teeth -o " + d.string() + " --seed 3").code == 0);
+  // Mirror copies: the sides of one mouth are then each other's best donors under every
+  // strategy, which is what this case checks the serve / replay mechanics with (with the sides
+  // merely alike the "best" strategy finds the mirror first for 75 of 120, docs/results.md).
+  REQUIRE(run("synth teeth -o " + d.string() + " --seed 3 --mirror-copies").code == 0);
   // The library: mouth B (both sides) and a (A's mirror side) — never A itself. The patient:
   // A's eight other crowns (6M and 1I missing).
   std::string library = "path,style,function\n";

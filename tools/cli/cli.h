@@ -122,7 +122,7 @@ Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem
 
 /// Writes the synthetic teeth (6 mouths A–F × 2 sides, the second side as a–f mirrored, × 10
 /// tooth types; mouth F is mouth D meshed differently) as Draco GLB with a manifest.csv.
-Result<std::vector<io::ManifestEntry>> write_teeth_dataset(const std::filesystem::path& dir, std::uint64_t seed);
+Result<std::vector<io::ManifestEntry>> write_teeth_dataset(const std::filesystem::path& dir, std::uint64_t seed, bool mirror_copies = false);
 
 int cmd_train(const std::vector<std::string>& args);
 int cmd_replay(const std::vector<std::string>& args);

@@ -110,8 +110,9 @@ constexpr Usage kUsages[] = {
         scanned surfaces of revolution (noise, holes, random pose), Draco GLB;
         --multipart: each pawn's ball a separate part, as CAD sets have it
 )"},
-    {"synth", R"(  synth teeth -o DIR [--seed N]
-        6 mouths × 2 sides (mirror images) × 10 tooth crowns; mouth F repeats D
+    {"synth", R"(  synth teeth -o DIR [--seed N] [--mirror-copies]
+        6 mouths × 2 sides × 10 tooth crowns, the second side alike but not a
+        mirror copy (--mirror-copies: exact mirror images); mouth F repeats D
         with another tessellation
 )"},
     {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all] [--outline height|height+width] [--weights all|training] [--json]

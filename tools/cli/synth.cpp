@@ -62,12 +62,13 @@ Result<std::vector<io::ManifestEntry>> write_chess_dataset(const std::filesystem
   return out.finish();
 }
 
-Result<std::vector<io::ManifestEntry>> write_teeth_dataset(const std::filesystem::path& dir, std::uint64_t seed) {
+Result<std::vector<io::ManifestEntry>> write_teeth_dataset(const std::filesystem::path& dir, std::uint64_t seed, bool mirror_copies) {
   TS_ASSIGN_OR_RETURN(DatasetWriter out, DatasetWriter::create(dir));
   constexpr int kMouths = 6, kDuplicateOf = 3, kDuplicate = 5;  // F is D, meshed differently
   for (int mouth = 0; mouth < kMouths; ++mouth) {
     const int source = mouth == kDuplicate ? kDuplicateOf : mouth;
-    const synth::MouthStyle style = synth::random_mouth_style(seed * 100 + static_cast<std::uint64_t>(source));
+    synth::MouthStyle style = synth::random_mouth_style(seed * 100 + static_cast<std::uint64_t>(source));
+    if (mirror_copies) style.side_variation = 0.0;
     for (int side = 0; side < 2; ++side) {
       const std::string name(1, static_cast<char>((side == 0 ? 'A' : 'a') + mouth));
       for (int t = 0; t < synth::kToothTypes; ++t) {
@@ -95,7 +96,7 @@ Result<std::uint64_t> seed_flag(const Args& args) {
 }  // namespace
 
 int cmd_synth(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"-o", "--seed", "--sets"}, {"--draco", "--multipart"});
+  auto args = parse_args(argv, {"-o", "--seed", "--sets"}, {"--draco", "--multipart", "--mirror-copies"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1) return usage_error("synth needs a dataset name (shapes, chess)");
   if (args->positional[0] == "chess") {
@@ -114,7 +115,7 @@ int cmd_synth(const std::vector<std::string>& argv) {
     if (!out) return usage_error("synth needs -o DIR");
     auto seed = seed_flag(*args);
     if (!seed.ok()) return fail(seed.status());
-    auto entries = write_teeth_dataset(*out, *seed);
+    auto entries = write_teeth_dataset(*out, *seed, args->has("--mirror-copies"));
     if (!entries.ok()) return fail(entries.status());
     std::cerr << "wrote " << entries->size() << " teeth (6 mouths × 2 sides × 10 types; F is D meshed differently) and manifest.csv to " << *out << '\n';
     return 0;

@@ -145,8 +145,9 @@ struct MouthStyle {
   std::uint64_t texture_seed = 1;
   /// How far the mirror side's crowns are from mirror copies of the first side's: each cusp's
   /// height and width by up to this fraction, its position by up to a quarter of it (crown
-  /// units), the wear by up to twice it, and their surface ripple drawn anew. Real left and
-  /// right crowns of one mouth are alike, not equal.
+  /// units), the wear by up to twice it, and their surface ripple drawn anew (0: the first
+  /// side's crowns mirrored, ripple and all). Real left and right crowns of one mouth are alike,
+  /// not equal.
   double side_variation = 0.08;
 };
 MouthStyle random_mouth_style(std::uint64_t seed);
