@@ -206,29 +206,33 @@ if(TARGET turnstyle_cli)
     set_tests_properties(demo_report_in_chromium PROPERTIES FIXTURES_REQUIRED demo_report)
   endif()
   # Real data (issue 18): chess pieces made by others (DreamChess, BrutalChess, POV-Ray's glass
-  # chess), fetched from Debian's archive by tests/realdata/fetch_chess.sh (nothing of them is
-  # committed), sorted by the thesis's protocol; fails when the mean mismatches rise above the
-  # levels reached (docs/results.md, "Real data"). The 3D experiment (~20 s release, weights
-  # learned per run from its training labels) runs unsanitized only.
+  # chess and Ville Saari's set), fetched from Debian's archive by tests/realdata/fetch_chess.sh
+  # (nothing of them is committed), sorted by the thesis's protocol; fails when the mean
+  # mismatches rise above the levels reached (docs/results.md, "Real data"). The knights' data
+  # set is three of those sets with their knights (6 functions). The 3D experiment (~30 s in
+  # release, weights learned per run from its training labels) runs unsanitized only.
   option(TURNSTYLE_REAL_DATA_TESTS "Fetch real chess pieces from Debian's archive and guard the accuracy on them" ON)
   if(TURNSTYLE_REAL_DATA_TESTS AND Python3_Interpreter_FOUND)
     set(realchess ${CMAKE_CURRENT_BINARY_DIR}/realchess)
-    add_test(NAME realdata_chess_fetch COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/realdata/fetch_chess.sh ${realchess})
+    add_test(NAME realdata_chess_fetch COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/realdata/fetch_chess.sh ${realchess} ${Python3_EXECUTABLE})
     set_tests_properties(realdata_chess_fetch PROPERTIES FIXTURES_SETUP realchess TIMEOUT 300)
     add_test(NAME realdata_chess_outline
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
-              outline all "1.6,1.5,0.7/1.2,1.1,0.7")
-    set_tests_properties(realdata_chess_outline PROPERTIES FIXTURES_REQUIRED realchess)
-    # Each real set on the turntable as one named group against a model of the other two:
-    # serve --sort places 13 of the 15 functions (outline, height+width; the pieces' own
-    # labels: 11; with --outline height 15 and 10, docs/results.md).
+              outline all "1.65,1.2,1.0/1.2,1.1,0.6")
+    add_test(NAME realdata_knights_outline
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}/knights
+              outline all "1.4,0.6,1.4/0.5,0.4,0.5")
+    # Each real set on the turntable as one named group against a model of the other three:
+    # serve --sort places 20 of the 20 functions (outline, height+width; the pieces' own
+    # labels: 16; docs/results.md).
     add_test(NAME realdata_chess_groups
-      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_groups.py $<TARGET_FILE:turnstyle_cli> ${realchess} outline 13)
-    set_tests_properties(realdata_chess_groups PROPERTIES FIXTURES_REQUIRED realchess)
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_groups.py $<TARGET_FILE:turnstyle_cli> ${realchess} outline 19)
+    set_tests_properties(realdata_chess_outline realdata_knights_outline realdata_chess_groups PROPERTIES FIXTURES_REQUIRED realchess)
     if(NOT TURNSTYLE_SANITIZE)
       add_test(NAME realdata_chess_3d
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
-                3d training "1.7,1.7,0.7/2.0,2.0,0.7")
+                3d training "2.3,2.2,0.6/2.85,2.75,0.6")
+      # (The knights' 3D figure, 1.5 / 1.4 / 0.2, is measured by hand: another ~45 s of CI.)
       set_tests_properties(realdata_chess_3d PROPERTIES FIXTURES_REQUIRED realchess TIMEOUT 600)
       # Sixteen real bodies (CGAL's data set, fetched from Debian's libcgal-demo) in three other
       # poses each, classified against a model of their rest poses (issue 18's ≥ 95 %):

@@ -27,9 +27,14 @@ Curvatures fit_curvatures(const Patch& patch, const Eigen::Vector3d& base) {
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Vector3d q = (patch.points.row(i).transpose() - base) / scale;
     const double x = q.dot(u), y = q.dot(v);
+    double xp[5] = {1, x, 0, 0, 0}, yp[5] = {1, y, 0, 0, 0};  // powers by products (std::pow was a sixth of the time)
+    for (int d = 2; d <= degree; ++d) {
+      xp[d] = xp[d - 1] * x;
+      yp[d] = yp[d - 1] * y;
+    }
     int t = 0;
     for (int d = 0; d <= degree; ++d) {
-      for (int j = 0; j <= d; ++j) A(i, t++) = std::pow(x, d - j) * std::pow(y, j);
+      for (int j = 0; j <= d; ++j) A(i, t++) = xp[d - j] * yp[j];
     }
     rhs(i) = q.dot(w);
   }

@@ -14,6 +14,9 @@ PointIndex::PointIndex(Eigen::Matrix<double, Eigen::Dynamic, 3> points) : points
   std::iota(order_.begin(), order_.end(), 0);
   nodes_.reserve(static_cast<std::size_t>(2 * points_.rows() / 8 + 2));
   if (points_.rows() > 0) build(0, static_cast<std::int32_t>(points_.rows()), 0);
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> ordered(points_.rows(), 3);
+  for (std::size_t i = 0; i < order_.size(); ++i) ordered.row(static_cast<Eigen::Index>(i)) = points_.row(order_[i]);
+  points_ = std::move(ordered);
 }
 
 std::int32_t PointIndex::build(std::int32_t begin, std::int32_t end, int depth) {
@@ -51,7 +54,7 @@ void PointIndex::radius_search(const Eigen::Vector3d& q, double r, std::vector<s
     const Node& n = nodes_[stack[--top]];
     if (n.axis < 0) {
       for (std::int32_t i = n.begin; i < n.end; ++i) {
-        if ((points_.row(order_[i]).transpose() - q).squaredNorm() <= r2) out.push_back(order_[i]);
+        if ((points_.row(i).transpose() - q).squaredNorm() <= r2) out.push_back(order_[static_cast<std::size_t>(i)]);
       }
       continue;
     }
@@ -72,8 +75,9 @@ Result<SurfaceNeighborhoods> SurfaceNeighborhoods::build(const Mesh& mesh, const
   n.face_area_ = face_areas(mesh);
   n.face_normal_ = face_normals(mesh);
   n.area_ = n.face_area_.sum();
-  // Prefix lengths: the full set, then halving down to 4 × target.
-  for (std::int64_t size = options.dense_samples; size >= 4 * options.target_points; size /= 2) {
+  // Prefix lengths: the full set, then halving down to 4 × target (the full set always, also
+  // when it is smaller than that).
+  for (std::int64_t size = options.dense_samples; size == options.dense_samples || size >= 4 * options.target_points; size /= 2) {
     n.level_sizes_.push_back(size);
     n.levels_.emplace_back(n.dense_.positions.topRows(size));
   }

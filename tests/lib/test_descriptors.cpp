@@ -89,6 +89,59 @@ TEST_CASE("curvature by quadric fitting: sphere 1/R, cylinder (0, 1/R), plane 0 
   CHECK(pmin + pmax < 1e-9);
 }
 
+TEST_CASE("a patch too small for the dense sampling is drawn on the triangles, uniform in the ball, also on slivers") {
+  // 1000 dense samples on 16 units of area: a ball of radius 0.2 expects 8, under half the 64
+  // wanted, so the patch is drawn on the triangles themselves. On two large triangles and on
+  // 80 slivers of aspect 40 the points must lie in the ball and on the surface, and be uniform
+  // there: mean at the centre, mean squared distance r²/2 (a flat disc).
+  const double r = 0.2;
+  for (const int strips : {1, 40}) {  // two triangles; 80 slivers
+    CAPTURE(strips);
+    auto nb = SurfaceNeighborhoods::build(synth::rectangle(4, 4, 1, strips), {1000, 64, 96, 3});
+    REQUIRE(nb.ok());
+    for (const Eigen::Vector3d& c : {Eigen::Vector3d(2, 2, 0), Eigen::Vector3d(1.3, 2.71, 0)}) {
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      double squared = 0;
+      int count = 0;
+      for (std::uint64_t salt = 0; salt < 40; ++salt) {
+        const Patch p = nb->patch(c, r, salt);
+        REQUIRE(p.points.rows() == 64);
+        for (Eigen::Index i = 0; i < p.points.rows(); ++i) {
+          const Eigen::Vector3d q = p.points.row(i).transpose();
+          REQUIRE((q - c).norm() <= r * (1 + 1e-12));
+          REQUIRE(std::abs(q.z()) < 1e-12);
+          REQUIRE(std::abs(p.normals(i, 2)) == doctest::Approx(1.0));
+          mean += q;
+          squared += (q - c).squaredNorm();
+          ++count;
+        }
+      }
+      CHECK((mean / count - c).norm() < 0.01);
+      CHECK(squared / count == doctest::Approx(r * r / 2).epsilon(0.05));
+    }
+  }
+  // On a curved surface of large triangles (an icosahedron), every point lies on one of them.
+  const Mesh ico = synth::icosphere(0);
+  auto nb = SurfaceNeighborhoods::build(ico, {1000, 64, 96, 5});
+  REQUIRE(nb.ok());
+  const Eigen::Vector3d c = ico.positions.row(0).transpose();  // a vertex: five faces meet there
+  const Patch p = nb->patch(c, 0.15, 1);
+  REQUIRE(p.points.rows() == 64);
+  for (Eigen::Index i = 0; i < p.points.rows(); ++i) {
+    const Eigen::Vector3d q = p.points.row(i).transpose();
+    bool on_face = false;
+    for (Eigen::Index f = 0; f < ico.num_faces() && !on_face; ++f) {
+      const Eigen::Vector3d a = ico.positions.row(ico.triangles(f, 0)).transpose(), b = ico.positions.row(ico.triangles(f, 1)).transpose(),
+                            d = ico.positions.row(ico.triangles(f, 2)).transpose();
+      const Eigen::Vector3d n = (b - a).cross(d - a).normalized();
+      on_face = std::abs(n.dot(q - a)) < 1e-12 && (b - a).cross(q - a).dot(n) >= -1e-12 && (d - b).cross(q - b).dot(n) >= -1e-12 &&
+                (a - d).cross(q - d).dot(n) >= -1e-12;
+    }
+    CAPTURE(i);
+    CHECK(on_face);
+  }
+}
+
 TEST_CASE("covariance eigenvalues of a flat disc patch are (r²/4, r²/4, 0)") {
   auto nb = SurfaceNeighborhoods::build(synth::rectangle(4, 4, 40, 40), {400000, 3000, 4000, 9});
   REQUIRE(nb.ok());
@@ -219,6 +272,10 @@ TEST_CASE("sampling and neighbourhoods refuse bad input") {
   NeighborhoodOptions bad;
   bad.target_points = 2;
   CHECK(SurfaceNeighborhoods::build(synth::icosphere(2), bad).status().code() == ErrorCode::kInvalidArgument);
+  // A dense sampling under 4 × target_points is one level, not none (patch() indexed an empty list).
+  auto small = SurfaceNeighborhoods::build(synth::icosphere(2), {64, 64, 96, 1});
+  REQUIRE(small.ok());
+  CHECK(small->patch({0, 0, 1}, 0.3).points.rows() > 0);
   CHECK(soft_histogram(std::vector<double>{0.5}, 1.0, 0.0, 8).sum() == 0.0);  // empty range
 }
 

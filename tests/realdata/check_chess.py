@@ -4,8 +4,9 @@ fetch_chess.sh and fails when a mean mismatch count rises above its bound.
 
 Usage: check_chess.py TURNSTYLE DATA_DIR outline|3d all|training BOUNDS
 BOUNDS: six numbers "total,function,style/total,function,style" for single-step/multi-step,
-the levels reached (docs/results.md) plus a margin of 0.4 mismatch per run (six runs of the
-fifteen one mismatch worse) for floating-point ties that break differently on other builds.
+the levels reached (docs/results.md) plus a margin of 0.4 mismatch per run (eight runs of the
+twenty one mismatch worse) for floating-point ties that break differently on other builds.
+DATA_DIR/manifest.csv: complete sets, every style x function once (fetch_chess.sh).
 """
 import json
 import subprocess
@@ -30,11 +31,16 @@ def main(argv):
         return 1
     result = json.loads(run.stdout)
     runs = len(result["single"]["runs"])
-    if runs != 15:
-        print(f"expected 15 runs (3 sets x 5 functions), got {runs}", file=sys.stderr)
+    shapes = len(result["shapes"])
+    styles = len({s["style"] for s in result["shapes"]})
+    functions = len({s["function"] for s in result["shapes"]})
+    if runs != styles * functions or shapes != runs or styles < 3:
+        print(f"expected one run per style x function of at least 3 complete sets, got {runs} runs of {shapes} shapes", file=sys.stderr)
         return 1
+    unknowns = (styles - 1) * (functions - 1)
     failed = False
-    print(f"real chess, {descriptors}, weights from {weights} labels: mean mismatches per run of 8 unknowns (measured / bound)")
+    print(f"real chess ({styles} sets x {functions} functions), {descriptors}, weights from {weights} labels: "
+          f"mean mismatches per run of {unknowns} unknowns (measured / bound)")
     for name in ("single", "multistep"):
         mean = result[name]["mean"]
         measured = [mean["total"], mean["function_mismatches"], mean["style_mismatches"]]

@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
 """Real-data guard of the live group decision (issue 19): each real chess set in turn comes onto
 the (simulated) turntable as one group named by its set, out of order, against a model of the
-other two sets; `serve --sort` must place at least MIN_RIGHT of the 15 pieces' functions right in
-all, and never fewer than the pieces' own labels do (the uniqueness constraint must help, not
+other sets; `serve --sort` must place at least MIN_RIGHT of all the pieces' functions right,
+and never fewer than the pieces' own labels do (the uniqueness constraint must help, not
 hurt). Prints both counts.
 
 Usage: check_groups.py TURNSTYLE DATA_DIR outline|3d MIN_RIGHT
+DATA_DIR/manifest.csv: complete sets (fetch_chess.sh writes two: 4 sets × 5 functions, and
+knights/ with 3 sets × 6 functions).
 """
 import csv
 import json
@@ -14,7 +16,7 @@ import subprocess
 import sys
 import tempfile
 
-ORDER = ["queen", "pawn", "king", "rook", "bishop"]  # the order the scanner sends them
+SCAN_ORDER = ["queen", "pawn", "king", "knight", "rook", "bishop"]  # the order the scanner sends them
 
 
 def main(argv):
@@ -25,6 +27,8 @@ def main(argv):
     with open(os.path.join(data, "manifest.csv"), newline="") as f:
         rows = list(csv.DictReader(f))
     sets = sorted({r["style"] for r in rows})
+    functions = {r["function"] for r in rows}
+    ORDER = [f for f in SCAN_ORDER if f in functions] + sorted(functions - set(SCAN_ORDER))
     grouped = own = 0
     with tempfile.TemporaryDirectory() as tmp:
         for held in sets:
@@ -49,14 +53,14 @@ def main(argv):
             lines = [json.loads(l) for l in serve.stdout.splitlines()]
             scans = {l["scan_id"]: l for l in lines if l["type"] == "scan"}
             decisions = [l for l in lines if l["type"] == "group_sort"]
-            if len(scans) != 5 or len(decisions) != 1 or "assignments" not in decisions[0]:
-                print(f"{held}: expected 5 scan lines and one group_sort, got {serve.stdout}", file=sys.stderr)
+            if len(scans) != len(ORDER) or len(decisions) != 1 or "assignments" not in decisions[0]:
+                print(f"{held}: expected {len(ORDER)} scan lines and one group_sort, got {serve.stdout}", file=sys.stderr)
                 return 1
             set_own = sum(scans[i + 1]["function"] == f for i, f in enumerate(ORDER))
             set_grouped = sum(a["function"] == ORDER[a["scan_id"] - 1] and a["style"] == held for a in decisions[0]["assignments"])
-            print(f"{held} on the turntable, model of the other sets ({descriptors}): group_sort {set_grouped}/5, own labels {set_own}/5")
+            print(f"{held} on the turntable, model of the other sets ({descriptors}): group_sort {set_grouped}/{len(ORDER)}, own labels {set_own}/{len(ORDER)}")
             grouped, own = grouped + set_grouped, own + set_own
-    print(f"in all: group_sort {grouped}/15 functions right, each piece's own labels {own}/15 (bound {min_right})")
+    print(f"in all: group_sort {grouped}/{len(rows)} functions right, each piece's own labels {own}/{len(rows)} (bound {min_right})")
     if grouped < min_right or grouped < own:
         print("below the level reached" if grouped < min_right else "the group sort lost to the pieces' own labels", file=sys.stderr)
         return 1

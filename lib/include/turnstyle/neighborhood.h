@@ -21,7 +21,6 @@ class PointIndex {
   /// Indices of the points within distance r of q (any order), appended to `out`.
   void radius_search(const Eigen::Vector3d& q, double r, std::vector<std::int32_t>& out) const;
   std::int64_t size() const { return points_.rows(); }
-  const Eigen::Matrix<double, Eigen::Dynamic, 3>& points() const { return points_; }
 
  private:
   struct Node {
@@ -32,8 +31,10 @@ class PointIndex {
   };
   std::int32_t build(std::int32_t begin, std::int32_t end, int depth);
 
-  Eigen::Matrix<double, Eigen::Dynamic, 3> points_;
-  std::vector<std::int32_t> order_;
+  // Row-major and, once built, in the tree's order (a leaf's points are one contiguous block;
+  // column-major rows picked by index were a cache miss per coordinate).
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> points_;
+  std::vector<std::int32_t> order_;  // order_[i]: the caller's index of points_.row(i)
   std::vector<Node> nodes_;
 };
 
