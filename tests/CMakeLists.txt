@@ -222,18 +222,19 @@ if(TARGET turnstyle_cli)
     add_test(NAME realdata_knights_outline
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}/knights
               outline all "1.4,0.6,1.4/0.5,0.4,0.5")
-    # Each real set on the turntable as one named group against a model of the other three:
-    # serve --sort places 20 of the 20 functions (outline, height+width; the pieces' own
-    # labels: 16; docs/results.md).
-    add_test(NAME realdata_chess_groups
-      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_groups.py $<TARGET_FILE:turnstyle_cli> ${realchess} outline 19)
-    set_tests_properties(realdata_chess_outline realdata_knights_outline realdata_chess_groups PROPERTIES FIXTURES_REQUIRED realchess)
+    set_tests_properties(realdata_chess_outline realdata_knights_outline PROPERTIES FIXTURES_REQUIRED realchess)
     if(NOT TURNSTYLE_SANITIZE)
+      # Each real set on the turntable as one named group against a model of the other three:
+      # serve --sort places 20 of the 20 functions (outline, height+width; the pieces' own
+      # labels: 16; docs/results.md). Unsanitized only (four trainings: ~125 s under ASan; the
+      # group decision's memory safety is the CLI suites' serve --sort cases).
+      add_test(NAME realdata_chess_groups
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_groups.py $<TARGET_FILE:turnstyle_cli> ${realchess} outline 19)
       add_test(NAME realdata_chess_3d
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
                 3d training "2.3,2.2,0.6/2.85,2.75,0.6")
       # (The knights' 3D figure, 1.5 / 1.4 / 0.2, is measured by hand: another ~45 s of CI.)
-      set_tests_properties(realdata_chess_3d PROPERTIES FIXTURES_REQUIRED realchess TIMEOUT 600)
+      set_tests_properties(realdata_chess_3d realdata_chess_groups PROPERTIES FIXTURES_REQUIRED realchess TIMEOUT 600)
       # Sixteen real bodies (CGAL's data set, fetched from Debian's libcgal-demo) in three other
       # poses each, classified against a model of their rest poses (issue 18's ≥ 95 %):
       # docs/results.md, "Real data: bodies in other poses". Unsanitized only (~60 s).

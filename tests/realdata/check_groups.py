@@ -28,7 +28,7 @@ def main(argv):
         rows = list(csv.DictReader(f))
     sets = sorted({r["style"] for r in rows})
     functions = {r["function"] for r in rows}
-    ORDER = [f for f in SCAN_ORDER if f in functions] + sorted(functions - set(SCAN_ORDER))
+    order = [f for f in SCAN_ORDER if f in functions] + sorted(functions - set(SCAN_ORDER))
     grouped = own = 0
     with tempfile.TemporaryDirectory() as tmp:
         for held in sets:
@@ -46,19 +46,19 @@ def main(argv):
                 return 1
             pieces = {r["function"]: os.path.join(data, r["path"]) for r in rows if r["style"] == held}
             serve = subprocess.run([cli, "serve", "--model", model, "--journal", os.path.join(tmp, held + ".journal"), "--simulate"] +
-                                   [pieces[f] for f in ORDER] + ["--sort", "--group-name", held], capture_output=True, text=True)
+                                   [pieces[f] for f in order] + ["--sort", "--group-name", held], capture_output=True, text=True)
             if serve.returncode != 0:
                 print(f"serve of {held} failed ({serve.returncode}): {serve.stderr.strip()}", file=sys.stderr)
                 return 1
             lines = [json.loads(l) for l in serve.stdout.splitlines()]
             scans = {l["scan_id"]: l for l in lines if l["type"] == "scan"}
             decisions = [l for l in lines if l["type"] == "group_sort"]
-            if len(scans) != len(ORDER) or len(decisions) != 1 or "assignments" not in decisions[0]:
-                print(f"{held}: expected {len(ORDER)} scan lines and one group_sort, got {serve.stdout}", file=sys.stderr)
+            if len(scans) != len(order) or len(decisions) != 1 or "assignments" not in decisions[0]:
+                print(f"{held}: expected {len(order)} scan lines and one group_sort, got {serve.stdout}", file=sys.stderr)
                 return 1
-            set_own = sum(scans[i + 1]["function"] == f for i, f in enumerate(ORDER))
-            set_grouped = sum(a["function"] == ORDER[a["scan_id"] - 1] and a["style"] == held for a in decisions[0]["assignments"])
-            print(f"{held} on the turntable, model of the other sets ({descriptors}): group_sort {set_grouped}/{len(ORDER)}, own labels {set_own}/{len(ORDER)}")
+            set_own = sum(scans[i + 1]["function"] == f for i, f in enumerate(order))
+            set_grouped = sum(a["function"] == order[a["scan_id"] - 1] and a["style"] == held for a in decisions[0]["assignments"])
+            print(f"{held} on the turntable, model of the other sets ({descriptors}): group_sort {set_grouped}/{len(order)}, own labels {set_own}/{len(order)}")
             grouped, own = grouped + set_grouped, own + set_own
     print(f"in all: group_sort {grouped}/{len(rows)} functions right, each piece's own labels {own}/{len(rows)} (bound {min_right})")
     if grouped < min_right or grouped < own:
