@@ -163,9 +163,7 @@ class Parser:
                 else:
                     self.take()
             elif token in SKIPPED_WORDS or token == "open" and node.kind == "cylinder":
-                self.take()
-                if token == "open":
-                    node.params["open"] = True
+                self.take()  # an open cylinder is still a solid in CSG: nothing to record
             elif token == "#declare":
                 self.declaration()
             else:
