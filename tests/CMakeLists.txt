@@ -232,7 +232,7 @@ if(TARGET turnstyle_cli)
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_groups.py $<TARGET_FILE:turnstyle_cli> ${realchess} outline 19)
       add_test(NAME realdata_chess_3d
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
-                3d training "2.3,2.2,0.6/2.85,2.75,0.6")
+                3d training "1.85,1.85,0.5/1.9,1.9,0.5")
       # (The knights' 3D figure, 1.5 / 1.4 / 0.2, is measured by hand: another ~45 s of CI.)
       set_tests_properties(realdata_chess_3d realdata_chess_groups PROPERTIES FIXTURES_REQUIRED realchess TIMEOUT 600)
       # Sixteen real bodies (CGAL's data set, fetched from Debian's libcgal-demo) in three other

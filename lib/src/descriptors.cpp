@@ -50,13 +50,18 @@ LocalDescriptors local_descriptors(const SurfaceNeighborhoods& neighborhoods, co
                                    double bounding_radius, std::uint64_t salt) {
   LocalDescriptors d = LocalDescriptors::Constant(NAN);
   for (std::size_t ri = 0; ri < kDescriptorRadii.size(); ++ri) {
-    const double r = kDescriptorRadii[ri] * bounding_radius;
+    // The ball measured: the one asked for, or the smallest 1.25^k larger that the mesh resolves.
+    const double nominal = kDescriptorRadii[ri] * bounding_radius;
+    double r = nominal;
+    bool resolved = neighborhoods.resolves(base, r, kMinPatchVertices);
+    for (; !resolved && r < kDescriptorRadii.back() * bounding_radius; resolved = neighborhoods.resolves(base, r, kMinPatchVertices)) r *= 1.25;
+    if (!resolved) continue;
     const Patch patch = neighborhoods.patch(base, r, salt * 8 + ri);
     const int o = static_cast<int>(ri) * kPerRadius;
     const Curvatures k = fit_curvatures(patch, base);
     if (k.ok) {
-      d(o) = std::clamp(k.min * r, -2.0, 2.0);
-      d(o + 1) = std::clamp(k.max * r, -2.0, 2.0);
+      d(o) = std::clamp(k.min * nominal, -2.0, 2.0);
+      d(o + 1) = std::clamp(k.max * nominal, -2.0, 2.0);
     }
     if (patch.points.rows() >= 3) d.segment<3>(o + 2) = covariance_eigenvalues(patch, r);
     if (static_cast<int>(ri) < kSlippageRadii) {
@@ -224,8 +229,10 @@ Result<DescriptorSet> deserialize_descriptor_set(std::span<const std::uint8_t> b
   if (std::memcmp(bytes.data(), kMagic, 4) != 0) return Status(ErrorCode::kParseError, "descriptor set: bad magic");
   const std::uint32_t version = get_u32(bytes.data() + 4), bins = get_u32(bytes.data() + 8), rows = get_u32(bytes.data() + 12);
   if (version != DescriptorSet::kVersion) {
+    // Histograms of another version were sampled differently: comparing them with this
+    // build's would be a silent wrong distance, so they are computed again instead.
     return Status(ErrorCode::kUnsupported, "descriptor set: version " + std::to_string(version) + " (this build reads " +
-                                               std::to_string(DescriptorSet::kVersion) + ")");
+                                               std::to_string(DescriptorSet::kVersion) + "; compute the features again)");
   }
   if (rows != kDescriptorCount || bins < 2 || bins > 4096) return Status(ErrorCode::kParseError, "descriptor set: bad layout");
   const std::size_t expected = 16 + 2 * static_cast<std::size_t>(rows) * bins * 8 + 4;

@@ -35,6 +35,12 @@ Result<FeatureOptions> read_feature_options(ByteReader& r) {
   return f;
 }
 
+Status check_older_descriptors(const FeatureOptions& options, const std::string& what, std::uint32_t version) {
+  if (!options.descriptors) return Status();
+  return Status(ErrorCode::kUnsupported, what + ": version " + std::to_string(version) +
+                                             " holds 3D descriptors sampled by an older build; compute its features again");
+}
+
 void write_shape_features(ByteWriter& w, const ShapeFeatures& f) {
   w.u32(f.outline ? 1 : 0);
   if (f.outline) w.matrix(*f.outline);
@@ -91,13 +97,14 @@ Result<FeatureBlob> deserialize_features(std::span<const std::uint8_t> bytes, co
   ByteReader r(bytes, "feature blob");
   TS_RETURN_IF_ERROR(r.magic(kBlobMagic));
   TS_ASSIGN_OR_RETURN(std::uint32_t version, r.u32("version"));
-  if (version != kFeatureBlobVersion) {
+  if (version != 1 && version != kFeatureBlobVersion) {
     return Status(ErrorCode::kUnsupported, "feature blob: version " + std::to_string(version) + " (this build reads " +
                                                std::to_string(kFeatureBlobVersion) + ")");
   }
   TS_RETURN_IF_ERROR(r.verify_crc());
   FeatureBlob blob;
   TS_ASSIGN_OR_RETURN(blob.options, read_feature_options(r));
+  if (version < kFeatureBlobVersion) TS_RETURN_IF_ERROR(check_older_descriptors(blob.options, "feature blob", version));
   TS_ASSIGN_OR_RETURN(blob.features, read_shape_features(r, blob.options));
   TS_RETURN_IF_ERROR(r.finish());
   const FeatureOptions& o = blob.options;

@@ -206,7 +206,7 @@ Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> byt
   ByteReader r(bytes, "library model");
   TS_RETURN_IF_ERROR(r.magic(kModelMagic));
   TS_ASSIGN_OR_RETURN(std::uint32_t version, r.u32("version"));
-  if (version != 1 && version != LibraryModel::kVersion) {
+  if (version < 1 || version > LibraryModel::kVersion) {
     return Status(ErrorCode::kUnsupported, "library model: version " + std::to_string(version) + " (this build reads 1 to " +
                                                std::to_string(LibraryModel::kVersion) + ")");
   }
@@ -214,6 +214,7 @@ Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> byt
   LibraryModel lm;
   Model& m = lm.metric;
   TS_ASSIGN_OR_RETURN(m.features, read_feature_options(r));
+  if (version < LibraryModel::kVersion) TS_RETURN_IF_ERROR(check_older_descriptors(m.features, "library model", version));
   TS_ASSIGN_OR_RETURN(std::uint32_t set, r.u32("metric set"));
   if (set > static_cast<std::uint32_t>(MetricSet::kAll)) return Status(ErrorCode::kParseError, "library model: unknown metric set");
   m.metric_set = static_cast<MetricSet>(set);

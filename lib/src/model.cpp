@@ -440,13 +440,14 @@ Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limit
   ByteReader r(bytes, "model");
   TS_RETURN_IF_ERROR(r.magic(kModelMagic));
   TS_ASSIGN_OR_RETURN(std::uint32_t version, r.u32("version"));
-  if (version != 1 && version != Model::kVersion) {
+  if (version < 1 || version > Model::kVersion) {
     return Status(ErrorCode::kUnsupported, "model: version " + std::to_string(version) + " (this build reads 1 to " +
                                                std::to_string(Model::kVersion) + ")");
   }
   TS_RETURN_IF_ERROR(r.verify_crc());
   Model m;
   TS_ASSIGN_OR_RETURN(m.features, read_feature_options(r));
+  if (version < Model::kVersion) TS_RETURN_IF_ERROR(check_older_descriptors(m.features, "model", version));
   const FeatureOptions& f = m.features;
   TS_ASSIGN_OR_RETURN(std::uint32_t set, r.u32("metric set"));
   if (set > static_cast<std::uint32_t>(MetricSet::kAll)) return Status(ErrorCode::kParseError, "model: unknown metric set");

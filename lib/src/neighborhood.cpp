@@ -45,23 +45,16 @@ std::int32_t PointIndex::build(std::int32_t begin, std::int32_t end, int depth) 
 }
 
 void PointIndex::radius_search(const Eigen::Vector3d& q, double r, std::vector<std::int32_t>& out) const {
-  if (nodes_.empty()) return;
-  const double r2 = r * r;
-  std::int32_t stack[128];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& n = nodes_[stack[--top]];
-    if (n.axis < 0) {
-      for (std::int32_t i = n.begin; i < n.end; ++i) {
-        if ((points_.row(i).transpose() - q).squaredNorm() <= r2) out.push_back(order_[static_cast<std::size_t>(i)]);
-      }
-      continue;
-    }
-    const double d = q(n.axis) - n.split;
-    if (d - r <= 0 && top < 127) stack[top++] = n.left;
-    if (d + r >= 0 && top < 127) stack[top++] = n.right;
-  }
+  visit_within(q, r, [&](std::int32_t i) {
+    out.push_back(i);
+    return true;
+  });
+}
+
+int PointIndex::count_within(const Eigen::Vector3d& q, double r, int limit) const {
+  int count = 0;
+  if (limit > 0) visit_within(q, r, [&](std::int32_t) { return ++count < limit; });
+  return count;
 }
 
 Result<SurfaceNeighborhoods> SurfaceNeighborhoods::build(const Mesh& mesh, const NeighborhoodOptions& options) {
@@ -91,6 +84,7 @@ Result<SurfaceNeighborhoods> SurfaceNeighborhoods::build(const Mesh& mesh, const
     }
   }
   n.centroids_ = PointIndex(std::move(centroids));
+  n.vertices_ = PointIndex(mesh.positions);
   return n;
 }
 
@@ -122,25 +116,66 @@ Patch SurfaceNeighborhoods::patch(const Eigen::Vector3d& centre, double r, std::
     }
     return out;
   }
-  // Too sparse: sample the triangles near the centre directly, keeping points inside the ball.
+  // Too sparse: sample the surface inside the ball directly. Each triangle that meets the ball
+  // proposes points uniformly in a rectangle of its plane: its bounding box in a frame along
+  // its longest edge, cut to the square around the disc its plane cuts from the ball; a point
+  // counts when it is in the triangle and in the disc. (Drawing on the whole triangle and
+  // keeping what falls in the ball rejected nearly everything on a long CAD sliver or a
+  // triangle much larger than the ball.) Choosing triangles by rectangle area keeps the
+  // accepted points uniform on the surface within the ball.
   hits.clear();
   centroids_.radius_search(centre, r + max_centroid_reach_, hits);
-  if (hits.empty()) return out;
-  std::vector<double> cumulative(hits.size());
+  struct Proposal {
+    std::int32_t face;
+    Eigen::Vector3d origin, e1, e2;  // the longest edge's start, along it, across it (in plane)
+    double length, cx, cy;           // the triangle: (0, 0), (length, 0), (cx, cy), cy > 0
+    double fx, fy, rho2;             // the disc: centre and squared radius
+    double x0, x1, y0, y1;           // the rectangle drawn from
+  };
+  std::vector<Proposal> proposals;
+  std::vector<double> cumulative;
   double total = 0;
-  for (std::size_t i = 0; i < hits.size(); ++i) cumulative[i] = (total += face_area_(hits[i]));
+  for (std::int32_t f : hits) {
+    const Eigen::Vector3d n = face_normal_.row(f).transpose();
+    Eigen::Vector3d v[3];
+    for (int k = 0; k < 3; ++k) v[k] = mesh.positions.row(mesh.triangles(f, k)).transpose();
+    const double height = n.dot(centre - v[0]);
+    if (!(std::abs(height) <= r) || !(face_area_(f) > 0)) continue;
+    int k = 0;  // the longest edge v[k] → v[k+1], in the face's winding (so cy > 0)
+    for (int j = 1; j < 3; ++j) {
+      if ((v[(j + 1) % 3] - v[j]).squaredNorm() > (v[(k + 1) % 3] - v[k]).squaredNorm()) k = j;
+    }
+    Proposal q{.face = f, .origin = v[k], .e1 = v[(k + 1) % 3] - v[k], .e2 = {}, .length = 0, .cx = 0, .cy = 0,
+               .fx = 0, .fy = 0, .rho2 = r * r - height * height, .x0 = 0, .x1 = 0, .y0 = 0, .y1 = 0};
+    q.length = q.e1.norm();
+    q.e1 /= q.length;
+    q.e2 = n.cross(q.e1);
+    const Eigen::Vector3d c = v[(k + 2) % 3] - q.origin, foot = centre - height * n - q.origin;
+    q.cx = c.dot(q.e1);
+    q.cy = c.dot(q.e2);
+    q.fx = foot.dot(q.e1);
+    q.fy = foot.dot(q.e2);
+    const double rho = std::sqrt(q.rho2);
+    q.x0 = std::max(0.0, q.fx - rho);
+    q.x1 = std::min(q.length, q.fx + rho);
+    q.y0 = std::max(0.0, q.fy - rho);
+    q.y1 = std::min(q.cy, q.fy + rho);
+    if (!(q.x1 > q.x0 && q.y1 > q.y0)) continue;
+    proposals.push_back(q);
+    cumulative.push_back(total += (q.x1 - q.x0) * (q.y1 - q.y0));
+  }
+  if (proposals.empty()) return out;
   std::vector<Eigen::Vector3d> pts, nrm;
   const int attempts = 200 * options_.max_points;
   for (int a = 0; a < attempts && static_cast<int>(pts.size()) < options_.target_points && total > 0; ++a) {
     const auto it = std::upper_bound(cumulative.begin(), cumulative.end(), rng.uniform() * total);
-    const std::int32_t f = hits[static_cast<std::size_t>(std::min<std::ptrdiff_t>(it - cumulative.begin(), hits.size() - 1))];
-    const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
-    const Eigen::Vector3d p = (1 - r1) * mesh.positions.row(mesh.triangles(f, 0)).transpose() +
-                              r1 * (1 - r2) * mesh.positions.row(mesh.triangles(f, 1)).transpose() +
-                              r1 * r2 * mesh.positions.row(mesh.triangles(f, 2)).transpose();
-    if ((p - centre).norm() > r) continue;
-    pts.push_back(p);
-    nrm.push_back(face_normal_.row(f).transpose());
+    const Proposal& q = proposals[static_cast<std::size_t>(std::min<std::ptrdiff_t>(it - cumulative.begin(), proposals.size() - 1))];
+    const double x = q.x0 + (q.x1 - q.x0) * rng.uniform(), y = q.y0 + (q.y1 - q.y0) * rng.uniform();
+    // In the disc, and left of the edges (length, 0) → (cx, cy) and (cx, cy) → (0, 0).
+    if ((x - q.fx) * (x - q.fx) + (y - q.fy) * (y - q.fy) > q.rho2) continue;
+    if ((q.cx - q.length) * y - q.cy * (x - q.length) < 0 || q.cy * x - q.cx * y < 0) continue;
+    pts.push_back(q.origin + x * q.e1 + y * q.e2);
+    nrm.push_back(face_normal_.row(q.face).transpose());
   }
   out.points.resize(static_cast<Eigen::Index>(pts.size()), 3);
   out.normals.resize(static_cast<Eigen::Index>(pts.size()), 3);

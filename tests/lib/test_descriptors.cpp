@@ -27,7 +27,10 @@ TEST_CASE("PointIndex radius search equals brute force") {
       if ((p.row(i).transpose() - c).norm() <= r) want.push_back(static_cast<std::int32_t>(i));
     }
     REQUIRE(got == want);
+    // count_within: the same count, stopped at the limit.
+    for (const int limit : {1, 6, 100000}) CHECK(index.count_within(c, r, limit) == std::min<int>(limit, static_cast<int>(want.size())));
   }
+  CHECK(index.count_within(Eigen::Vector3d::Zero(), 1.0, 0) == 0);
 }
 
 namespace {
@@ -140,6 +143,44 @@ TEST_CASE("a patch too small for the dense sampling is drawn on the triangles, u
     CAPTURE(i);
     CHECK(on_face);
   }
+}
+
+TEST_CASE("a radius the mesh does not resolve is measured on the smallest larger ball that holds six vertices") {
+  // On a level-4 icosphere (edge ≈ 0.06) the balls of radius 0.01 and 0.04 hold 0 to 3 mesh
+  // vertices: there the surface is a few facets. Each radius is measured on a ball grown until
+  // it holds six, and κ·r is reported at the radius asked for — on the unit sphere κ = 1
+  // whatever the ball, so κ_max·r must be r at every radius, also the grown ones.
+  const Mesh sphere = synth::icosphere(4);
+  auto nb = SurfaceNeighborhoods::build(sphere, {20000, 64, 96, 2});
+  REQUIRE(nb.ok());
+  auto bases = sample_surface(sphere, 60, 4);
+  REQUIRE(bases.ok());
+  int grown = 0, as_asked = 0;
+  for (Eigen::Index b = 0; b < bases->positions.rows(); ++b) {
+    const Eigen::Vector3d base = bases->positions.row(b).transpose();
+    const LocalDescriptors d = local_descriptors(*nb, base, 1.0, static_cast<std::uint64_t>(b));
+    for (std::size_t ri = 0; ri < kDescriptorRadii.size(); ++ri) {
+      const double r = kDescriptorRadii[ri];
+      int inside = 0;
+      for (Eigen::Index v = 0; v < sphere.positions.rows(); ++v) inside += (sphere.positions.row(v).transpose() - base).norm() <= r;
+      CHECK(nb->resolves(base, r, kMinPatchVertices) == (inside >= kMinPatchVertices));
+      (inside >= kMinPatchVertices ? as_asked : grown) += 1;
+      const int o = static_cast<int>(ri) * 5;
+      CAPTURE(r);
+      CHECK(d(o + 1) == doctest::Approx(r).epsilon(0.1));
+      CHECK(d(o) == doctest::Approx(r).epsilon(0.1));
+    }
+  }
+  CHECK(grown > 60);
+  CHECK(as_asked > 60);
+  // An icosahedron (12 vertices) resolves no ball up to the largest radius around a face's
+  // centre: nothing is measured there.
+  const Mesh ico = synth::icosphere(0);
+  auto coarse = SurfaceNeighborhoods::build(ico, {2000, 64, 96, 2});
+  REQUIRE(coarse.ok());
+  const Eigen::Vector3d centre =
+      (ico.positions.row(ico.triangles(0, 0)) + ico.positions.row(ico.triangles(0, 1)) + ico.positions.row(ico.triangles(0, 2))).transpose() / 3.0;
+  CHECK(local_descriptors(*coarse, centre, 1.0).array().isNaN().all());
 }
 
 TEST_CASE("covariance eigenvalues of a flat disc patch are (r²/4, r²/4, 0)") {

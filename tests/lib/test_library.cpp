@@ -8,6 +8,7 @@
 #include <doctest/doctest.h>
 
 #include "support/library_contract.h"
+#include "turnstyle/checksum.h"
 #include "turnstyle/feature_blob.h"
 #include "turnstyle/library_model.h"
 #include "turnstyle/model.h"
@@ -49,8 +50,25 @@ TEST_CASE("feature blob: round trip, the options it carries, and refusals of dam
     CHECK_FALSE(deserialize_features(std::span(blob.data(), n)).ok());
   }
   std::vector<std::uint8_t> other_version = blob;
-  other_version[4] = 2;
+  other_version[4] = kFeatureBlobVersion + 1;
   CHECK(deserialize_features(other_version).status().code() == ErrorCode::kUnsupported);
+  // A version 1 blob (descriptors sampled before DescriptorSet version 2) is read only
+  // without descriptors; with them it is refused, saying to compute the features again.
+  auto as_version_1 = [](std::vector<std::uint8_t> bytes) {
+    bytes[4] = 1;
+    bytes.resize(bytes.size() - 4);
+    const std::uint32_t sum = crc32c(bytes);
+    for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<std::uint8_t>(sum >> (8 * i)));
+    return bytes;
+  };
+  const Status old_descriptors = deserialize_features(as_version_1(blob)).status();
+  CHECK(old_descriptors.code() == ErrorCode::kUnsupported);
+  CHECK(old_descriptors.message().find("compute its features again") != std::string::npos);
+  FeatureOptions outline_only = o;
+  outline_only.descriptors = false;
+  auto old_outline = deserialize_features(as_version_1(serialize_features(bare, outline_only)));
+  REQUIRE_MESSAGE(old_outline.ok(), old_outline.status().message());
+  CHECK(*old_outline->features.outline == *f.outline);
   std::vector<std::uint8_t> crc = blob;
   crc[blob.size() / 2] ^= 1;
   CHECK(deserialize_features(crc).status().code() == ErrorCode::kCorrupted);

@@ -244,7 +244,9 @@ TEST_CASE("model: the outline metrics — height+width adds the CTIW at unit wid
   CHECK(both.metric_names == std::vector<std::string>{"outline_ctiw", "outline_ctiw_width"});
   std::vector<TrainingShape> shapes;
   for (int i = 0; i < 9; ++i) shapes.push_back({"s" + std::to_string(i), kStyles[i / 3], kFunctions[i % 3], toy_features(false)[static_cast<std::size_t>(i)]});
-  auto height = train_model(shapes, quick_features(), {.metrics = MetricSet::kOutline, .threads = 2, .outline = OutlineMetrics::kUnitHeight});
+  FeatureOptions outline_only = quick_features();
+  outline_only.descriptors = false;  // an older file is read only without 3D descriptors
+  auto height = train_model(shapes, outline_only, {.metrics = MetricSet::kOutline, .threads = 2, .outline = OutlineMetrics::kUnitHeight});
   REQUIRE(height.ok());
   CHECK(height->metric_names == std::vector<std::string>{"outline_ctiw"});
   // The unit-height metric is the same in both models; the width metric is another one.
@@ -282,6 +284,18 @@ TEST_CASE("model: the outline metrics — height+width adds the CTIW at unit wid
   REQUIRE(a.ok());
   REQUIRE(b.ok());
   CHECK(a->likelihoods.function == b->likelihoods.function);
+
+  // A version 2 file (same layout) whose options include the 3D descriptors holds histograms
+  // sampled before DescriptorSet version 2: refused, not compared with this build's.
+  std::vector<std::uint8_t> v2 = serialize(both);
+  REQUIRE(both.features.descriptors);
+  v2[4] = 2;
+  v2.resize(v2.size() - 4);
+  const std::uint32_t v2_crc = crc32c(v2);
+  for (int i = 0; i < 4; ++i) v2.push_back(static_cast<std::uint8_t>(v2_crc >> (8 * i)));
+  const Status refused = deserialize_model(v2).status();
+  CHECK(refused.code() == ErrorCode::kUnsupported);
+  CHECK(refused.message().find("model: version 2 holds 3D descriptors") != std::string::npos);
 }
 
 TEST_CASE("model: training refuses unlabelled shapes, duplicate labels and missing features") {

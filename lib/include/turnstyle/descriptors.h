@@ -28,6 +28,14 @@ inline constexpr int kD2Descriptor = kLocalDescriptors;
 inline constexpr std::array<double, 4> kDescriptorRadii = {0.01, 0.04, 0.16, 0.64};
 inline constexpr int kSlippageRadii = 3;  ///< slippage at the first three radii
 
+/// Mesh vertices a ball must hold for its patch to be measured (the six coefficients of the
+/// quadric that a curvature fit needs). With fewer, the surface in the ball is a few flat
+/// facets — a coarse CAD mesh at the smallest radius — and curvature, covariance and slippage
+/// would read the triangulation (facet edges), not the shape: such a radius is measured on the
+/// smallest ball r·1.25^k that holds six (issue 18; docs/results.md, "Small patches on coarse
+/// CAD meshes").
+inline constexpr int kMinPatchVertices = 6;
+
 /// Stable name of descriptor i, e.g. "curvature_min@0.04", "slippage_eig3@0.16",
 /// "slippage_tshare0@0.01", "d2".
 std::string descriptor_name(int i);
@@ -35,7 +43,11 @@ std::string descriptor_name(int i);
 /// The 56 values at one base point: curvatures κ·r (min, max) and covariance eigenvalues / r²
 /// at each radius, then for each slippage radius the 6 eigenvalues and the 6 translational
 /// shares. Value ranges (the fixed histogram ranges): κ·r ∈ [−2, 2], covariance ∈ [0, 0.5],
-/// slippage eigenvalues and shares ∈ [0, 1]. NaN where a patch was too sparse.
+/// slippage eigenvalues and shares ∈ [0, 1]. A radius whose ball holds fewer than
+/// kMinPatchVertices mesh vertices is measured on the smallest ball r·1.25^k that holds them
+/// (κ still times the r asked for: a curvature is one whatever the ball; covariance and
+/// slippage relative to the ball measured); NaN where a patch was too sparse or no ball up to
+/// 1.25 × the largest radius holds them.
 using LocalDescriptors = Eigen::Matrix<double, kLocalDescriptors, 1>;
 LocalDescriptors local_descriptors(const SurfaceNeighborhoods& neighborhoods, const Eigen::Vector3d& base,
                                    double bounding_radius, std::uint64_t salt = 0);
@@ -60,7 +72,7 @@ struct DescriptorOptions {
 
 /// Histograms of one shape: for every descriptor, one soft histogram per sampling.
 struct DescriptorSet {
-  static constexpr std::uint32_t kVersion = 1;
+  static constexpr std::uint32_t kVersion = 2;  ///< 2: patches filled, unresolved radii NaN
   int bins = 0;
   /// kDescriptorCount × bins each; first and second sampling.
   Eigen::MatrixXd first, second;

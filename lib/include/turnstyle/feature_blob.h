@@ -16,7 +16,7 @@
 namespace turnstyle {
 
 /// Version of the blob layout (after the magic).
-inline constexpr std::uint32_t kFeatureBlobVersion = 1;
+inline constexpr std::uint32_t kFeatureBlobVersion = 2;  ///< 2: DescriptorSet version 2's sampling
 
 /// A shape's features with the options they were computed with.
 struct FeatureBlob {
@@ -27,7 +27,7 @@ struct FeatureBlob {
 /// "TSFB", version, the options that shape the features (threads excluded), the features,
 /// CRC-32C.
 std::vector<std::uint8_t> serialize_features(const ShapeFeatures& features, const FeatureOptions& options);
-/// Reads a blob: magic, version (kUnsupported for another), CRC (kCorrupted), option ranges,
+/// Reads a blob: magic, version (kUnsupported for another; version 1 without descriptors is read), CRC (kCorrupted), option ranges,
 /// and every array against the options (outline samples × 2, 56 × bins histograms, ShapeDNA
 /// count), all finite; at most limits.max_input_bytes.
 Result<FeatureBlob> deserialize_features(std::span<const std::uint8_t> bytes, const Limits& limits = {});
@@ -41,6 +41,10 @@ std::string feature_options_key(const FeatureOptions& options);
 /// features, without magic or checksum.
 void write_feature_options(ByteWriter& w, const FeatureOptions& options);
 Result<FeatureOptions> read_feature_options(ByteReader& r);
+/// A file of an older layout (blob 1, model and library model 1–2) is read only when its
+/// options leave the 3D descriptors out: its histograms were sampled before DescriptorSet
+/// version 2 and would not compare with this build's. kUnsupported, naming `what` and `version`.
+Status check_older_descriptors(const FeatureOptions& options, const std::string& what, std::uint32_t version);
 void write_shape_features(ByteWriter& w, const ShapeFeatures& features);
 /// Features as written by write_shape_features, checked against `options`' array sizes.
 Result<ShapeFeatures> read_shape_features(ByteReader& r, const FeatureOptions& options);

@@ -55,8 +55,9 @@ struct ModelOptions {
 };
 
 struct Model {
-  /// 2: the outline metrics are stored (version 1 files are read as kUnitHeight).
-  static constexpr std::uint32_t kVersion = 2;
+  /// 2: the outline metrics are stored (version 1 files are read as kUnitHeight). 3: 3D
+  /// descriptors of DescriptorSet version 2 (older files are read only without descriptors).
+  static constexpr std::uint32_t kVersion = 3;
   FeatureOptions features;  ///< what every query's features must be computed with
   MetricSet metric_set = MetricSet::kAll;
   OutlineMetrics outline_metrics = OutlineMetrics::kHeightAndWidth;  ///< with an outline metric set

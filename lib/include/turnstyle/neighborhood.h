@@ -20,7 +20,12 @@ class PointIndex {
 
   /// Indices of the points within distance r of q (any order), appended to `out`.
   void radius_search(const Eigen::Vector3d& q, double r, std::vector<std::int32_t>& out) const;
+  /// The number of points within distance r of q, counted up to `limit` (the search stops there).
+  int count_within(const Eigen::Vector3d& q, double r, int limit) const;
   std::int64_t size() const { return points_.rows(); }
+  /// Calls visit(index) for the points within distance r of q (any order) while it returns true.
+  template <class Visit>
+  void visit_within(const Eigen::Vector3d& q, double r, Visit&& visit) const;
 
  private:
   struct Node {
@@ -37,6 +42,27 @@ class PointIndex {
   std::vector<std::int32_t> order_;  // order_[i]: the caller's index of points_.row(i)
   std::vector<Node> nodes_;
 };
+
+template <class Visit>
+void PointIndex::visit_within(const Eigen::Vector3d& q, double r, Visit&& visit) const {
+  if (nodes_.empty()) return;
+  const double r2 = r * r;
+  std::int32_t stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& n = nodes_[stack[--top]];
+    if (n.axis < 0) {
+      for (std::int32_t i = n.begin; i < n.end; ++i) {
+        if ((points_.row(i).transpose() - q).squaredNorm() <= r2 && !visit(order_[static_cast<std::size_t>(i)])) return;
+      }
+      continue;
+    }
+    const double d = q(n.axis) - n.split;
+    if (d - r <= 0 && top < 127) stack[top++] = n.left;
+    if (d + r >= 0 && top < 127) stack[top++] = n.right;
+  }
+}
 
 /// Points (with their face normals) sampled within a ball on the surface.
 struct Patch {
@@ -66,6 +92,13 @@ class SurfaceNeighborhoods {
 
   double surface_area() const { return area_; }
 
+  /// Whether the mesh resolves the ball of radius r around `centre`: at least `vertices` of its
+  /// vertices lie within it. With fewer the surface there is a few flat facets, and what a
+  /// patch measures (curvature, covariance, slippage) is the triangulation, not the shape.
+  bool resolves(const Eigen::Vector3d& centre, double r, int vertices) const {
+    return vertices_.count_within(centre, r, vertices) >= vertices;
+  }
+
  private:
   Mesh mesh_copy_;
   NeighborhoodOptions options_;
@@ -73,6 +106,7 @@ class SurfaceNeighborhoods {
   std::vector<std::int64_t> level_sizes_;
   std::vector<PointIndex> levels_;
   PointIndex centroids_;
+  PointIndex vertices_;
   Eigen::VectorXd face_area_;
   Eigen::Matrix<double, Eigen::Dynamic, 3> face_normal_;
   double max_centroid_reach_ = 0.0;
