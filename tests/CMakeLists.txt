@@ -233,8 +233,12 @@ if(TARGET turnstyle_cli)
       add_test(NAME realdata_chess_3d
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
                 3d training "1.85,1.85,0.5/1.9,1.9,0.5")
-      # (The knights' 3D figure, 1.5 / 1.4 / 0.2, is measured by hand: another ~45 s of CI.)
-      set_tests_properties(realdata_chess_3d realdata_chess_groups PROPERTIES FIXTURES_REQUIRED realchess TIMEOUT 600)
+      # The knights with 3D descriptors (0.89 / 0.89 / 0.00 and 0.44 / 0.44 / 0.00; ~7 s since
+      # small patches are measured where the mesh resolves them).
+      add_test(NAME realdata_knights_3d
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}/knights
+                3d training "1.4,1.4,0.5/0.95,0.95,0.5")
+      set_tests_properties(realdata_chess_3d realdata_knights_3d realdata_chess_groups PROPERTIES FIXTURES_REQUIRED realchess TIMEOUT 600)
       # Sixteen real bodies (CGAL's data set, fetched from Debian's libcgal-demo) in three other
       # poses each, classified against a model of their rest poses (issue 18's ≥ 95 %):
       # docs/results.md, "Real data: bodies in other poses". Unsanitized only (~60 s).
