@@ -72,7 +72,7 @@ struct DescriptorOptions {
 
 /// Histograms of one shape: for every descriptor, one soft histogram per sampling.
 struct DescriptorSet {
-  static constexpr std::uint32_t kVersion = 2;  ///< 2: patches filled, unresolved radii NaN
+  static constexpr std::uint32_t kVersion = 2;  ///< 2: patches filled, unresolved radii grown
   int bins = 0;
   /// kDescriptorCount × bins each; first and second sampling.
   Eigen::MatrixXd first, second;

@@ -27,9 +27,10 @@ struct FeatureBlob {
 /// "TSFB", version, the options that shape the features (threads excluded), the features,
 /// CRC-32C.
 std::vector<std::uint8_t> serialize_features(const ShapeFeatures& features, const FeatureOptions& options);
-/// Reads a blob: magic, version (kUnsupported for another; version 1 without descriptors is read), CRC (kCorrupted), option ranges,
-/// and every array against the options (outline samples × 2, 56 × bins histograms, ShapeDNA
-/// count), all finite; at most limits.max_input_bytes.
+/// Reads a blob: magic, version (kUnsupported for another; version 1 only without
+/// descriptors), CRC (kCorrupted), option ranges, and every array against the options (outline
+/// samples × 2, 56 × bins histograms, ShapeDNA count), all finite; at most
+/// limits.max_input_bytes.
 Result<FeatureBlob> deserialize_features(std::span<const std::uint8_t> bytes, const Limits& limits = {});
 
 /// A canonical text of the options that shape the features (not `threads`): equal for two
