@@ -303,6 +303,16 @@ TEST_CASE("library model: the kept blob round-trips, and damaged or truncated bl
   std::vector<std::uint8_t> other = bytes;
   other[0] = 'X';
   CHECK_FALSE(deserialize_library_model(other).ok());
+  // Version 2 (same layout) with 3D descriptors: sampled before DescriptorSet version 2, refused.
+  std::vector<std::uint8_t> v2 = bytes;
+  REQUIRE(v2[4] == LibraryModel::kVersion);
+  v2[4] = 2;
+  v2.resize(v2.size() - 4);
+  const std::uint32_t sum = crc32c(v2);
+  for (int i = 0; i < 4; ++i) v2.push_back(static_cast<std::uint8_t>(sum >> (8 * i)));
+  const Status refused = deserialize_library_model(v2).status();
+  CHECK(refused.code() == ErrorCode::kUnsupported);
+  CHECK(refused.message().find("library model: version 2 holds 3D descriptors") != std::string::npos);
 }
 
 namespace {
