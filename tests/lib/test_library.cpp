@@ -8,7 +8,7 @@
 #include <doctest/doctest.h>
 
 #include "support/library_contract.h"
-#include "turnstyle/checksum.h"
+#include "support/resealed.h"
 #include "turnstyle/feature_blob.h"
 #include "turnstyle/library_model.h"
 #include "turnstyle/model.h"
@@ -54,19 +54,12 @@ TEST_CASE("feature blob: round trip, the options it carries, and refusals of dam
   CHECK(deserialize_features(other_version).status().code() == ErrorCode::kUnsupported);
   // A version 1 blob (descriptors sampled before DescriptorSet version 2) is read only
   // without descriptors; with them it is refused, saying to compute the features again.
-  auto as_version_1 = [](std::vector<std::uint8_t> bytes) {
-    bytes[4] = 1;
-    bytes.resize(bytes.size() - 4);
-    const std::uint32_t sum = crc32c(bytes);
-    for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<std::uint8_t>(sum >> (8 * i)));
-    return bytes;
-  };
-  const Status old_descriptors = deserialize_features(as_version_1(blob)).status();
+  const Status old_descriptors = deserialize_features(test::with_version(blob, 1)).status();
   CHECK(old_descriptors.code() == ErrorCode::kUnsupported);
   CHECK(old_descriptors.message().find("compute its features again") != std::string::npos);
   FeatureOptions outline_only = o;
   outline_only.descriptors = false;
-  auto old_outline = deserialize_features(as_version_1(serialize_features(bare, outline_only)));
+  auto old_outline = deserialize_features(test::with_version(serialize_features(bare, outline_only), 1));
   REQUIRE_MESSAGE(old_outline.ok(), old_outline.status().message());
   CHECK(*old_outline->features.outline == *f.outline);
   std::vector<std::uint8_t> crc = blob;
@@ -304,13 +297,8 @@ TEST_CASE("library model: the kept blob round-trips, and damaged or truncated bl
   other[0] = 'X';
   CHECK_FALSE(deserialize_library_model(other).ok());
   // Version 2 (same layout) with 3D descriptors: sampled before DescriptorSet version 2, refused.
-  std::vector<std::uint8_t> v2 = bytes;
-  REQUIRE(v2[4] == LibraryModel::kVersion);
-  v2[4] = 2;
-  v2.resize(v2.size() - 4);
-  const std::uint32_t sum = crc32c(v2);
-  for (int i = 0; i < 4; ++i) v2.push_back(static_cast<std::uint8_t>(sum >> (8 * i)));
-  const Status refused = deserialize_library_model(v2).status();
+  REQUIRE(bytes[4] == LibraryModel::kVersion);
+  const Status refused = deserialize_library_model(test::with_version(bytes, 2)).status();
   CHECK(refused.code() == ErrorCode::kUnsupported);
   CHECK(refused.message().find("library model: version 2 holds 3D descriptors") != std::string::npos);
 }

@@ -6,8 +6,8 @@
 
 #include <doctest/doctest.h>
 
+#include "support/resealed.h"
 #include "turnstyle/bytes.h"
-#include "turnstyle/checksum.h"
 #include "turnstyle/feature_blob.h"
 #include "turnstyle/model.h"
 #include "turnstyle/outline.h"
@@ -272,10 +272,7 @@ TEST_CASE("model: the outline metrics — height+width adds the CTIW at unit wid
   REQUIRE(bytes[4] == Model::kVersion);
   bytes[4] = 1;
   bytes.erase(bytes.begin() + static_cast<std::ptrdiff_t>(field), bytes.begin() + static_cast<std::ptrdiff_t>(field + 4));
-  bytes.resize(bytes.size() - 4);
-  const std::uint32_t crc = crc32c(bytes);
-  for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<std::uint8_t>(crc >> (8 * i)));
-  auto old = deserialize_model(bytes);
+  auto old = deserialize_model(test::resealed(bytes));
   REQUIRE_MESSAGE(old.ok(), old.status().message());
   CHECK(old->outline_metrics == OutlineMetrics::kUnitHeight);
   CHECK(old->metric_names == height->metric_names);
@@ -287,13 +284,8 @@ TEST_CASE("model: the outline metrics — height+width adds the CTIW at unit wid
 
   // A version 2 file (same layout) whose options include the 3D descriptors holds histograms
   // sampled before DescriptorSet version 2: refused, not compared with this build's.
-  std::vector<std::uint8_t> v2 = serialize(both);
   REQUIRE(both.features.descriptors);
-  v2[4] = 2;
-  v2.resize(v2.size() - 4);
-  const std::uint32_t v2_crc = crc32c(v2);
-  for (int i = 0; i < 4; ++i) v2.push_back(static_cast<std::uint8_t>(v2_crc >> (8 * i)));
-  const Status refused = deserialize_model(v2).status();
+  const Status refused = deserialize_model(test::with_version(serialize(both), 2)).status();
   CHECK(refused.code() == ErrorCode::kUnsupported);
   CHECK(refused.message().find("model: version 2 holds 3D descriptors") != std::string::npos);
 }
