@@ -105,6 +105,46 @@ struct EdgeSamples {
   std::int64_t* pred;
 };
 
+/// q(x) = a x² + 2 b x + c, the squared length of a segment whose end moves with x.
+struct SquaredLength {
+  double a, b, c;
+};
+
+/// argmin over [lo, hi] of √q0(x) + √q1(x), a convex function (each root is the norm of an
+/// affine function of x): Newton's method on the derivative from `start`, kept inside the bracket
+/// of the derivative's sign change and bisecting when a step leaves it.
+double minimize_root_sum(const SquaredLength& q0, const SquaredLength& q1, double lo, double hi, double start) {
+  // First and second derivative of the sum at x. A root at its zero (a kink, where the segment
+  // has no length) contributes nothing: its one-sided slopes bracket zero.
+  auto slope = [&](double x, double& d1, double& d2) {
+    d1 = d2 = 0.0;
+    for (const SquaredLength* q : {&q0, &q1}) {
+      const double v = (q->a * x + 2 * q->b) * x + q->c;
+      if (!(v > 1e-300)) continue;
+      const double r = std::sqrt(v);
+      d1 += (q->a * x + q->b) / r;
+      d2 += std::max(0.0, q->a * q->c - q->b * q->b) / (v * r);
+    }
+  };
+  double d1 = 0, d2 = 0;
+  slope(lo, d1, d2);
+  if (d1 >= 0) return lo;
+  slope(hi, d1, d2);
+  if (d1 <= 0) return hi;
+  double x = (start > lo && start < hi) ? start : 0.5 * (lo + hi);
+  for (int it = 0; it < 100 && hi - lo > 1e-13; ++it) {
+    slope(x, d1, d2);
+    if (d1 == 0) break;
+    (d1 < 0 ? lo : hi) = x;
+    double next = d2 > 0 ? x - d1 / d2 : lo - 1.0;
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    const double step = std::abs(next - x);
+    x = next;
+    if (step <= 1e-13) break;
+  }
+  return x;
+}
+
 class CtiwGrid {
  public:
   CtiwGrid(const Curve& a, const Curve& b, int resolution)
@@ -185,9 +225,24 @@ class CtiwGrid {
             std::clamp<Eigen::Index>(static_cast<Eigen::Index>(std::floor(mt)), 0, m_ - 1)};
   }
 
+  /// |w + y g|² as the quadratic of y it is, for the move (Δs, Δt) = (ds + y es, dt + y et)
+  /// inside `cell` (w = A ds − B dt, g = A es − B et, A and B the cell's segments).
+  SquaredLength squared_length(std::pair<Eigen::Index, Eigen::Index> cell, double ds, double es, double dt, double et) const {
+    SquaredLength q{0, 0, 0};
+    for (Eigen::Index k = 0; k < a_.cols(); ++k) {
+      const double A = a_(cell.first + 1, k) - a_(cell.first, k), B = b_(cell.second + 1, k) - b_(cell.second, k);
+      const double w = A * ds - B * dt, g = A * es - B * et;
+      q.a += g * g;
+      q.b += w * g;
+      q.c += w * w;
+    }
+    return q;
+  }
+
   /// Continuous refinement of the DP path: every crossing of a cell edge slides along its
-  /// edge to the minimum of its two (convex) segment costs, the route and monotonicity kept.
-  /// Removes most of the Steiner discretization error; returns the path length.
+  /// edge to the minimum of its two (convex) segment costs, the route and monotonicity kept
+  /// (sweeps of exact one-crossing minimizations, minimize_root_sum). Removes most of the
+  /// Steiner discretization error; returns the path length.
   double refine(std::vector<std::pair<double, double>>& path) const {
     auto length = [&] {
       double total = 0.0;
@@ -197,15 +252,27 @@ class CtiwGrid {
       }
       return total;
     };
+    // Which edge each crossing slides on, fixed by the route: a crossing that reaches an end
+    // of its edge stays free to leave it. Corners stay where they are.
+    struct Slide {
+      bool free = false, on_s = false;
+      double base = 0.0;
+    };
+    std::vector<Slide> slides(path.size());
+    for (std::size_t k = 1; k + 1 < path.size(); ++k) {
+      const auto& p = path[k];
+      const bool on_s = p.first == std::floor(p.first), on_t = p.second == std::floor(p.second);
+      if (on_s != on_t) slides[k] = {true, on_s, std::floor(on_s ? p.second : p.first)};
+    }
     double before = length();
     for (int sweep = 0; sweep < 30; ++sweep) {
       for (std::size_t k = 1; k + 1 < path.size(); ++k) {
+        if (!slides[k].free) continue;
         auto& p = path[k];
-        const bool on_s = p.first == std::floor(p.first), on_t = p.second == std::floor(p.second);
-        if (on_s == on_t) continue;  // corners stay where they are
+        const bool on_s = slides[k].on_s;
+        const double base = slides[k].base;
         const auto c0 = cell_of(path[k - 1], p), c1 = cell_of(p, path[k + 1]);
         double& x = on_s ? p.second : p.first;
-        const double base = std::floor(x);
         double lo = std::max(base, on_s ? path[k - 1].second : path[k - 1].first);
         double hi = std::min(base + 1.0, on_s ? path[k + 1].second : path[k + 1].first);
         if (!(hi > lo)) continue;
@@ -216,20 +283,14 @@ class CtiwGrid {
           x = keep;
           return c;
         };
-        // Golden-section search of the convex cost on [lo, hi].
-        constexpr double kGolden = 0.6180339887498949;
-        double m1 = hi - kGolden * (hi - lo), m2 = lo + kGolden * (hi - lo);
-        double f1 = f(m1), f2 = f(m2);
-        for (int it = 0; it < 40 && hi - lo > 1e-10; ++it) {
-          if (f1 <= f2) {
-            hi = m2, m2 = m1, f2 = f1;
-            m1 = hi - kGolden * (hi - lo), f1 = f(m1);
-          } else {
-            lo = m1, m1 = m2, f1 = f2;
-            m2 = lo + kGolden * (hi - lo), f2 = f(m2);
-          }
-        }
-        const double best = 0.5 * (lo + hi);
+        // The two segments' squared lengths as quadratics of the move y = x' − x (p moving by y
+        // along its edge lengthens the step in by y and shortens the step out by y).
+        const auto& prev = path[k - 1];
+        const auto& next = path[k + 1];
+        const double es = on_s ? 0.0 : 1.0, et = on_s ? 1.0 : 0.0;
+        const SquaredLength in = squared_length(c0, p.first - prev.first, es, p.second - prev.second, et);
+        const SquaredLength out = squared_length(c1, next.first - p.first, -es, next.second - p.second, -et);
+        const double best = x + minimize_root_sum(in, out, lo - x, hi - x, 0.0);
         if (f(best) < f(x)) x = best;
       }
       const double after = length();
@@ -253,13 +314,19 @@ class CtiwGrid {
     return den > 0 ? num / den : 0.0;
   }
 
+  /// The samples of one edge in increasing u: its ends, the k_ evenly spaced Steiner points
+  /// and the projected point when it is inside.
   void init_edge(EdgeSamples e, double projected) {
+    const bool inside = projected > 1e-12 && projected < 1 - 1e-12;
     e.count = 0;
     e.u[e.count++] = 0.0;
-    for (int k = 1; k <= k_; ++k) e.u[e.count++] = static_cast<double>(k) / (k_ + 1);
-    if (projected > 1e-12 && projected < 1 - 1e-12) e.u[e.count++] = projected;
+    for (int k = 1; k <= k_; ++k) {
+      const double u = static_cast<double>(k) / (k_ + 1);
+      if (inside && projected < u && e.u[e.count - 1] <= projected) e.u[e.count++] = projected;
+      e.u[e.count++] = u;
+    }
+    if (inside && projected >= e.u[e.count - 1]) e.u[e.count++] = projected;
     e.u[e.count++] = 1.0;
-    std::sort(e.u, e.u + e.count);
     for (int k = 0; k < e.count; ++k) {
       e.value[k] = kInf;
       e.pred[k] = -1;
@@ -314,18 +381,25 @@ class CtiwGrid {
       BB += B * B;
     }
     auto cost = [&](double ds, double dt) { return std::sqrt(std::max(0.0, ds * ds * AA - 2 * ds * dt * AB + dt * dt * BB)); };
-    // Entries (left: s = 0, t = u; bottom: s = u, t = 0 in cell-local coordinates).
+    // |A Δs − B Δt| ≥ | |A| Δs − |B| Δt |: an entry that cannot beat the best so far even at
+    // this bound is passed over without its square root.
+    const double lenA = std::sqrt(AA), lenB = std::sqrt(BB);
+    auto bound = [&](double ds, double dt) { return std::abs(lenA * ds - lenB * dt); };
+    // Entries (left: s = 0, t = u; bottom: s = u, t = 0 in cell-local coordinates), in
+    // increasing u: the first one past the exit ends the monotone moves.
     auto relax = [&](EdgeSamples out, int k, double xs, double xt) {
       double best = out.value[k];
       std::int64_t arg = out.pred[k];
-      for (int e = 0; e < left.count; ++e) {
-        if (left.u[e] > xt || left.value[e] == kInf) continue;
-        const double v = left.value[e] + cost(xs, xt - left.u[e]);
+      for (int e = 0; e < left.count && left.u[e] <= xt; ++e) {
+        const double dt = xt - left.u[e];
+        if (left.value[e] + bound(xs, dt) >= best) continue;
+        const double v = left.value[e] + cost(xs, dt);
         if (v < best) best = v, arg = vid(i, j, e);
       }
-      for (int e = 0; e < bottom.count; ++e) {
-        if (bottom.u[e] > xs || bottom.value[e] == kInf) continue;
-        const double v = bottom.value[e] + cost(xs - bottom.u[e], xt);
+      for (int e = 0; e < bottom.count && bottom.u[e] <= xs; ++e) {
+        const double ds = xs - bottom.u[e];
+        if (bottom.value[e] + bound(ds, xt) >= best) continue;
+        const double v = bottom.value[e] + cost(ds, xt);
         if (v < best) best = v, arg = hid(i, j, e);
       }
       out.value[k] = best;
