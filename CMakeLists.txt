@@ -43,6 +43,11 @@ endif()
 if(TURNSTYLE_SANITIZE)
   target_compile_options(turnstyle_flags INTERFACE -fsanitize=${TURNSTYLE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(turnstyle_flags INTERFACE -fsanitize=${TURNSTYLE_SANITIZE})
+  # Instrumented code is larger, so clang's inliner leaves Eigen's small fixed-size kernels
+  # (its EIGEN_STRONG_INLINE functions) as calls: in the sanitizer trees they are forced
+  # inline, as an optimized build inlines them. The instrumentation is the same; the suites
+  # run faster (docs/benchmarks.md, "Sanitizer trees").
+  target_compile_definitions(turnstyle_flags INTERFACE "EIGEN_STRONG_INLINE=inline __attribute__((always_inline))")
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
