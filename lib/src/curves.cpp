@@ -290,7 +290,8 @@ class CtiwGrid {
         const double es = on_s ? 0.0 : 1.0, et = on_s ? 1.0 : 0.0;
         const SquaredLength in = squared_length(c0, p.first - prev.first, es, p.second - prev.second, et);
         const SquaredLength out = squared_length(c1, next.first - p.first, -es, next.second - p.second, -et);
-        const double best = x + minimize_root_sum(in, out, lo - x, hi - x, 0.0);
+        // Clamped: x + (lo − x) may round past lo, and the path must stay monotone.
+        const double best = std::clamp(x + minimize_root_sum(in, out, lo - x, hi - x, 0.0), lo, hi);
         if (f(best) < f(x)) x = best;
       }
       const double after = length();
