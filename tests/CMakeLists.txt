@@ -230,14 +230,16 @@ if(TARGET turnstyle_cli)
       # group decision's memory safety is the CLI suites' serve --sort cases).
       add_test(NAME realdata_chess_groups
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_groups.py $<TARGET_FILE:turnstyle_cli> ${realchess} outline 19)
+      # 3D descriptors with each run's training weights (no TCF is defined: every family of
+      # metrics weighs the same): 0.60 / 0.60 / 0.00 and 0.30 / 0.30 / 0.00; the bounds leave
+      # the ±0.4 that another sampling seed moves them (docs/results.md).
       add_test(NAME realdata_chess_3d
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}
-                3d training "1.85,1.85,0.5/1.9,1.9,0.5")
-      # The knights with 3D descriptors (0.89 / 0.89 / 0.00 and 0.44 / 0.44 / 0.00; ~7 s since
-      # small patches are measured where the mesh resolves them).
+                3d training "1.0,1.0,0.5/0.8,0.8,0.5")
+      # The knights with 3D descriptors (0.44 / 0.44 / 0.00 single- and multi-step; ~7 s).
       add_test(NAME realdata_knights_3d
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}/knights
-                3d training "1.4,1.4,0.5/0.95,0.95,0.5")
+                3d training "0.9,0.9,0.5/0.9,0.9,0.5")
       set_tests_properties(realdata_chess_3d realdata_knights_3d realdata_chess_groups PROPERTIES FIXTURES_REQUIRED realchess TIMEOUT 600)
       # Sixteen real bodies (CGAL's data set, fetched from Debian's libcgal-demo) in three other
       # poses each, classified against a model of their rest poses (issue 18's ≥ 95 %):
@@ -248,8 +250,15 @@ if(TARGET turnstyle_cli)
       add_test(NAME realdata_poses_outline
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_poses.py $<TARGET_FILE:turnstyle_cli> ${realposes} outline 41)
       add_test(NAME realdata_poses_3d
-        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_poses.py $<TARGET_FILE:turnstyle_cli> ${realposes} 3d 46)
-      set_tests_properties(realdata_poses_outline realdata_poses_3d PROPERTIES FIXTURES_REQUIRED realposes TIMEOUT 600)
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_poses.py $<TARGET_FILE:turnstyle_cli> ${realposes} 3d 47)
+      # The isometry-invariant metrics: ShapeDNA and the ADF signature with the 3D descriptors
+      # (48 of 48) and alone (--descriptors spectral: 47).
+      add_test(NAME realdata_poses_3d_spectral
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_poses.py $<TARGET_FILE:turnstyle_cli> ${realposes} 3d+spectral 48)
+      add_test(NAME realdata_poses_spectral
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_poses.py $<TARGET_FILE:turnstyle_cli> ${realposes} spectral 47)
+      set_tests_properties(realdata_poses_outline realdata_poses_3d realdata_poses_3d_spectral realdata_poses_spectral
+                           PROPERTIES FIXTURES_REQUIRED realposes TIMEOUT 600)
     endif()
   endif()
 endif()

@@ -56,7 +56,7 @@ typedef struct turnstyle_session turnstyle_session;
 /* Loads and validates a model file (`turnstyle train`). On error *out is NULL. */
 int turnstyle_model_load(const char* path, turnstyle_model** out, char* error, size_t error_capacity);
 /* Opens a shape library (`turnstyle library`, SQLite) and holds its labelled shapes with the
- * metric `turnstyle library learn` kept for `descriptors` ("outline", "3d" or "all"; NULL: "all")
+ * metric `turnstyle library learn` kept for `descriptors` ("outline", "3d", "all" or "spectral"; NULL: "all")
  * and `spectral` (0 or 1) as a model, as `serve --library` does: the library as it is now, at
  * most `max_pairs` shape pairs (0: 100000; more is TURNSTYLE_E_LIMIT_EXCEEDED). Nothing learned
  * for those options is TURNSTYLE_E_NOT_FOUND. On error *out is NULL. */

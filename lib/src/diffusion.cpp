@@ -1,7 +1,10 @@
 #include "turnstyle/diffusion.h"
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <string>
+#include <vector>
 
 namespace turnstyle {
 
@@ -55,6 +58,61 @@ Result<Eigen::VectorXd> normalized_auto_diffusion(const Eigenbasis& basis, doubl
     }
     return Result<Eigen::VectorXd>(Eigen::VectorXd(k / trace));
   });
+}
+
+Result<Eigen::VectorXd> adf_signature(const Eigenbasis& basis, const Eigen::VectorXd& vertex_area) {
+  TS_ASSIGN_OR_RETURN(const double lambda1, first_nonzero_eigenvalue(basis));
+  const Eigen::Index n = basis.vertices();
+  if (vertex_area.size() != n) return Status(ErrorCode::kInvalidArgument, "ADF signature: not one area per vertex");
+  const double total = vertex_area.sum();
+  if (!(total > 0) || !std::isfinite(total) || (vertex_area.array() < 0).any()) {
+    return Status(ErrorCode::kInvalidArgument, "ADF signature: vertex areas must be non-negative with a positive sum");
+  }
+  Eigen::MatrixXd adf = Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(kAdfSignatureTimes.size()));
+  with_vectors(basis, [&](const auto& V) {
+    for (Eigen::Index i = basis.zero_modes; i < basis.values.size(); ++i) {
+      const auto squared = V.col(i).template cast<double>().cwiseAbs2();
+      for (std::size_t j = 0; j < kAdfSignatureTimes.size(); ++j) {
+        adf.col(static_cast<Eigen::Index>(j)) += std::exp(-kAdfSignatureTimes[j] * basis.values(i) / lambda1) * squared;
+      }
+    }
+  });
+  Eigen::VectorXd out(kAdfSignatureSize);
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
+  for (Eigen::Index j = 0; j < adf.cols(); ++j) {
+    const auto column = adf.col(j);
+    const double mean = vertex_area.dot(column) / total;
+    if (!(mean > 0) || !std::isfinite(mean)) return Status(ErrorCode::kInvalidArgument, "ADF signature: the ADF is not finite and positive");
+    std::iota(order.begin(), order.end(), Eigen::Index{0});
+    std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) { return column(a) < column(b); });
+    // Linear interpolation between the sorted values at their cumulative area shares.
+    double below = 0.0, share = 0.0, previous = column(order[0]);
+    std::size_t next = 0;
+    for (int q = 0; q < kAdfSignatureQuantiles; ++q) {
+      const double wanted = (q + 0.5) / kAdfSignatureQuantiles;
+      double value = previous;
+      while (next < order.size()) {
+        const double here = column(order[next]);
+        const double at = (share + vertex_area(order[next])) / total;
+        if (at >= wanted) {
+          value = (next == 0 || at <= below) ? here : previous + (here - previous) * (wanted - below) / (at - below);
+          break;
+        }
+        share += vertex_area(order[next]);
+        below = at, previous = here;
+        ++next;
+      }
+      if (next == order.size()) value = previous;
+      out(j * kAdfSignatureQuantiles + q) = std::log(std::max(value / mean, 1e-12));
+    }
+  }
+  return out;
+}
+
+double adf_signature_distance(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  const Eigen::Index n = std::min(a.size(), b.size());
+  if (n == 0) return 0.0;
+  return (a.head(n) - b.head(n)).cwiseAbs().mean();
 }
 
 Eigen::MatrixXd heat_kernel_signature(const Eigenbasis& basis, std::span<const double> times) {

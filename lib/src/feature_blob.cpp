@@ -3,6 +3,7 @@
 #include <string>
 
 #include "turnstyle/descriptors.h"
+#include "turnstyle/diffusion.h"
 
 namespace turnstyle {
 namespace {
@@ -41,6 +42,12 @@ Status check_older_descriptors(const FeatureOptions& options, const std::string&
                                              " holds 3D descriptors sampled by an older build; compute its features again");
 }
 
+Status check_older_spectral(const FeatureOptions& options, const std::string& what, std::uint32_t version) {
+  if (!options.spectral) return Status();
+  return Status(ErrorCode::kUnsupported, what + ": version " + std::to_string(version) +
+                                             " holds spectral features without the ADF signature; compute its features again");
+}
+
 void write_shape_features(ByteWriter& w, const ShapeFeatures& f) {
   w.u32(f.outline ? 1 : 0);
   if (f.outline) w.matrix(*f.outline);
@@ -51,7 +58,10 @@ void write_shape_features(ByteWriter& w, const ShapeFeatures& f) {
     w.matrix(f.descriptors->second);
   }
   w.u32(f.shape_dna ? 1 : 0);
-  if (f.shape_dna) w.vector(*f.shape_dna);
+  if (f.shape_dna) {
+    w.vector(*f.shape_dna);
+    w.vector(f.adf_signature ? *f.adf_signature : Eigen::VectorXd());  // the spectral block: ShapeDNA, then the ADF signature
+  }
 }
 
 Result<ShapeFeatures> read_shape_features(ByteReader& r, const FeatureOptions& o) {
@@ -78,6 +88,9 @@ Result<ShapeFeatures> read_shape_features(ByteReader& r, const FeatureOptions& o
   if (has_dna) {
     TS_ASSIGN_OR_RETURN(Eigen::VectorXd dna, r.vector("ShapeDNA", 4096));
     f.shape_dna = std::move(dna);
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, r.vector("ADF signature", kAdfSignatureSize));
+    if (adf.size() != 0 && adf.size() != kAdfSignatureSize) return Status(ErrorCode::kParseError, "ADF signature of the wrong length");
+    if (adf.size() != 0) f.adf_signature = std::move(adf);
   }
   return f;
 }
@@ -97,14 +110,15 @@ Result<FeatureBlob> deserialize_features(std::span<const std::uint8_t> bytes, co
   ByteReader r(bytes, "feature blob");
   TS_RETURN_IF_ERROR(r.magic(kBlobMagic));
   TS_ASSIGN_OR_RETURN(std::uint32_t version, r.u32("version"));
-  if (version != 1 && version != kFeatureBlobVersion) {
+  if (version < 1 || version > kFeatureBlobVersion) {
     return Status(ErrorCode::kUnsupported, "feature blob: version " + std::to_string(version) + " (this build reads " +
                                                std::to_string(kFeatureBlobVersion) + ")");
   }
   TS_RETURN_IF_ERROR(r.verify_crc());
   FeatureBlob blob;
   TS_ASSIGN_OR_RETURN(blob.options, read_feature_options(r));
-  if (version < kFeatureBlobVersion) TS_RETURN_IF_ERROR(check_older_descriptors(blob.options, "feature blob", version));
+  if (version < 2) TS_RETURN_IF_ERROR(check_older_descriptors(blob.options, "feature blob", version));
+  if (version < 3) TS_RETURN_IF_ERROR(check_older_spectral(blob.options, "feature blob", version));
   TS_ASSIGN_OR_RETURN(blob.features, read_shape_features(r, blob.options));
   TS_RETURN_IF_ERROR(r.finish());
   const FeatureOptions& o = blob.options;

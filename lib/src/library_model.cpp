@@ -214,9 +214,10 @@ Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> byt
   LibraryModel lm;
   Model& m = lm.metric;
   TS_ASSIGN_OR_RETURN(m.features, read_feature_options(r));
-  if (version < LibraryModel::kVersion) TS_RETURN_IF_ERROR(check_older_descriptors(m.features, "library model", version));
+  if (version < 3) TS_RETURN_IF_ERROR(check_older_descriptors(m.features, "library model", version));
+  if (version < 4) TS_RETURN_IF_ERROR(check_older_spectral(m.features, "library model", version));
   TS_ASSIGN_OR_RETURN(std::uint32_t set, r.u32("metric set"));
-  if (set > static_cast<std::uint32_t>(MetricSet::kAll)) return Status(ErrorCode::kParseError, "library model: unknown metric set");
+  if (set > static_cast<std::uint32_t>(MetricSet::kSpectral)) return Status(ErrorCode::kParseError, "library model: unknown metric set");
   m.metric_set = static_cast<MetricSet>(set);
   TS_ASSIGN_OR_RETURN(m.outline_metrics, read_outline_metrics(r, version));
   TS_ASSIGN_OR_RETURN(m.style_names, r.strings("style names", 4096));

@@ -9,6 +9,7 @@
 
 #include "turnstyle/bytes.h"
 #include "turnstyle/curves.h"
+#include "turnstyle/diffusion.h"
 #include "turnstyle/outline.h"
 #include "turnstyle/parallel.h"
 #include "turnstyle/random.h"
@@ -16,8 +17,10 @@
 namespace turnstyle {
 namespace {
 
-bool uses_outline(MetricSet s) { return s != MetricSet::kDescriptors; }
-bool uses_descriptors(MetricSet s) { return s != MetricSet::kOutline; }
+bool uses_outline(MetricSet s) { return s == MetricSet::kOutline || s == MetricSet::kAll; }
+bool uses_descriptors(MetricSet s) { return s == MetricSet::kDescriptors || s == MetricSet::kAll; }
+/// The spectral metrics: the set of them alone, or with the 3D descriptors when computed.
+bool uses_spectral(MetricSet s, const FeatureOptions& f) { return s == MetricSet::kSpectral || (uses_descriptors(s) && f.spectral); }
 
 }  // namespace
 
@@ -27,7 +30,10 @@ std::vector<std::string> metric_names(MetricSet set, const FeatureOptions& f, Ou
   if (uses_outline(set) && outline == OutlineMetrics::kHeightAndWidth) names.push_back("outline_ctiw_width");
   if (uses_descriptors(set)) {
     for (int k = 0; k < kDescriptorCount; ++k) names.push_back(descriptor_name(k));
-    if (f.spectral) names.push_back("shape_dna");
+  }
+  if (uses_spectral(set, f)) {
+    names.push_back("shape_dna");
+    names.push_back("adf_signature");
   }
   return names;
 }
@@ -42,8 +48,13 @@ Status check_features(const ShapeFeatures& s, MetricSet set, const FeatureOption
     if (!s.descriptors || s.descriptors->first.rows() != kDescriptorCount || s.descriptors->bins != f.descriptor_bins) {
       return Status(ErrorCode::kInvalidArgument, who + ": no descriptor histograms with " + std::to_string(f.descriptor_bins) + " bins");
     }
-    if (f.spectral && (!s.shape_dna || s.shape_dna->size() != f.shape_dna_count)) {
+  }
+  if (uses_spectral(set, f)) {
+    if (!s.shape_dna || s.shape_dna->size() != f.shape_dna_count) {
       return Status(ErrorCode::kInvalidArgument, who + ": no ShapeDNA of " + std::to_string(f.shape_dna_count) + " eigenvalues");
+    }
+    if (!s.adf_signature || s.adf_signature->size() != kAdfSignatureSize) {
+      return Status(ErrorCode::kInvalidArgument, who + ": no ADF signature of " + std::to_string(kAdfSignatureSize) + " values");
     }
   }
   return Status();
@@ -69,7 +80,10 @@ Result<Eigen::VectorXd> pair_metrics(const Model& m, const ShapeFeatures& a, con
   if (uses_descriptors(m.metric_set)) {
     out.segment(k, kDescriptorCount) = descriptor_distances(*a.descriptors, *b.descriptors, m.descriptor_error);
     k += kDescriptorCount;
-    if (m.features.spectral) out(k++) = shape_dna_distance(*a.shape_dna, *b.shape_dna);
+  }
+  if (uses_spectral(m.metric_set, m.features)) {
+    out(k++) = shape_dna_distance(*a.shape_dna, *b.shape_dna);
+    out(k++) = adf_signature_distance(*a.adf_signature, *b.adf_signature);
   }
   return out;
 }
@@ -90,7 +104,7 @@ int intern(std::vector<std::string>& names, const std::string& name) {
 
 /// D_f and its function consistency from the per-metric training matrices.
 Status finish_training(Model& m, const std::vector<Eigen::MatrixXd>& metrics) {
-  TS_ASSIGN_OR_RETURN(m.weights, consistency_weights(metrics, m.labels, static_cast<int>(m.function_names.size())));
+  TS_ASSIGN_OR_RETURN(m.weights, consistency_weights(metrics, m.labels, static_cast<int>(m.function_names.size()), metric_families(m.metric_names)));
   TS_ASSIGN_OR_RETURN(m.combined, combine_metrics(metrics, m.weights));
   m.function_consistency = function_consistency(m.combined, m.labels, static_cast<int>(m.function_names.size()));
   return Status();
@@ -103,6 +117,7 @@ const char* metric_set_name(MetricSet set) {
     case MetricSet::kOutline: return "outline";
     case MetricSet::kDescriptors: return "3d";
     case MetricSet::kAll: return "all";
+    case MetricSet::kSpectral: return "spectral";
   }
   return "?";
 }
@@ -123,18 +138,28 @@ Result<OutlineMetrics> parse_outline_metrics(const std::string& name) {
 }
 
 Result<MetricSet> parse_metric_set(const std::string& name) {
-  for (MetricSet s : {MetricSet::kOutline, MetricSet::kDescriptors, MetricSet::kAll}) {
+  for (MetricSet s : {MetricSet::kOutline, MetricSet::kDescriptors, MetricSet::kAll, MetricSet::kSpectral}) {
     if (name == metric_set_name(s)) return s;
   }
-  return Status(ErrorCode::kInvalidArgument, "unknown descriptor set '" + name + "' (outline, 3d, all)");
+  return Status(ErrorCode::kInvalidArgument, "unknown descriptor set '" + name + "' (outline, 3d, all, spectral)");
 }
 
 FeatureOptions metric_feature_options(MetricSet set, bool spectral) {
   FeatureOptions o;
-  o.outline = set != MetricSet::kDescriptors;
-  o.descriptors = set != MetricSet::kOutline;
-  o.spectral = spectral;
+  o.outline = uses_outline(set);
+  o.descriptors = uses_descriptors(set);
+  o.spectral = spectral || set == MetricSet::kSpectral;
   return o;
+}
+
+std::vector<int> metric_families(const std::vector<std::string>& names) {
+  std::vector<int> out;
+  std::vector<std::string> seen;  // family keys in order of first appearance
+  for (const std::string& name : names) {
+    const std::string key = name.rfind("outline_", 0) == 0 ? "outline" : name.substr(0, name.find('@'));
+    out.push_back(intern(seen, key));
+  }
+  return out;
 }
 
 Result<int> Model::style_id(const std::string& name) const { return id_of(style_names, name, "style"); }
@@ -291,7 +316,7 @@ Result<Model> learn_from_sample(std::vector<TrainingShape> sample, const Feature
     sigma(at) = metric_scale(std::move(drawn));
     tcf(at) = sigma(at) > 0 ? total_consistency(consistency_of(row)) : std::numeric_limits<double>::quiet_NaN();
   }
-  TS_ASSIGN_OR_RETURN(m.weights, weights_from_consistency(tcf, sigma));
+  TS_ASSIGN_OR_RETURN(m.weights, weights_from_consistency(tcf, sigma, metric_families(m.metric_names)));
   m.function_consistency = consistency_of(m.weights.weight.transpose() * values);
   m.paths.clear();
   m.labels.clear();
@@ -447,10 +472,11 @@ Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limit
   TS_RETURN_IF_ERROR(r.verify_crc());
   Model m;
   TS_ASSIGN_OR_RETURN(m.features, read_feature_options(r));
-  if (version < Model::kVersion) TS_RETURN_IF_ERROR(check_older_descriptors(m.features, "model", version));
+  if (version < 3) TS_RETURN_IF_ERROR(check_older_descriptors(m.features, "model", version));
+  if (version < 4) TS_RETURN_IF_ERROR(check_older_spectral(m.features, "model", version));
   const FeatureOptions& f = m.features;
   TS_ASSIGN_OR_RETURN(std::uint32_t set, r.u32("metric set"));
-  if (set > static_cast<std::uint32_t>(MetricSet::kAll)) return Status(ErrorCode::kParseError, "model: unknown metric set");
+  if (set > static_cast<std::uint32_t>(MetricSet::kSpectral)) return Status(ErrorCode::kParseError, "model: unknown metric set");
   m.metric_set = static_cast<MetricSet>(set);
   TS_ASSIGN_OR_RETURN(m.outline_metrics, read_outline_metrics(r, version));
   m.metric_names = metric_names(m.metric_set, f, m.outline_metrics);

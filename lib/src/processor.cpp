@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include "turnstyle/diffusion.h"
+#include "turnstyle/laplacian.h"
 #include "turnstyle/model.h"
 #include "turnstyle/normalize.h"
 #include "turnstyle/repair.h"
@@ -30,6 +32,9 @@ Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResu
     TS_ASSIGN_OR_RETURN(Eigenbasis basis, mesh_eigenbasis(mesh, eo));
     TS_ASSIGN_OR_RETURN(Eigen::VectorXd dna, shape_dna(basis, surface_area(mesh), o.shape_dna_count));
     result.features.shape_dna = std::move(dna);
+    TS_ASSIGN_OR_RETURN(const SparseMatrix mass, mass_matrix(mesh));
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, adf_signature(basis, mass.diagonal()));
+    result.features.adf_signature = std::move(adf);
     result.eigenbasis = std::make_shared<const Eigenbasis>(std::move(basis));
   }
   result.timings.spectral = elapsed_ms(start);

@@ -344,10 +344,20 @@ double metric_scale(std::vector<double> distances) {
   return std::max(median(std::move(distances)), kMinSigmaOfMean * mean);
 }
 
-Result<ConsistencyWeights> weights_from_consistency(const Eigen::VectorXd& tcf, const Eigen::VectorXd& sigma) {
+Result<ConsistencyWeights> weights_from_consistency(const Eigen::VectorXd& tcf, const Eigen::VectorXd& sigma, std::span<const int> families) {
   if (tcf.size() == 0 || tcf.size() != sigma.size()) {
     return Status(ErrorCode::kInvalidArgument, "consistency weights: one TCF and one σ per metric expected");
   }
+  if (!families.empty() && static_cast<Eigen::Index>(families.size()) != tcf.size()) {
+    return Status(ErrorCode::kInvalidArgument, "consistency weights: one family per metric expected");
+  }
+  // Without consistency a metric's share of D_f is 1 / (its family's size).
+  auto family_size = [&](Eigen::Index m) {
+    if (families.empty()) return 1.0;
+    int members = 0;  // those that can tell shapes apart
+    for (Eigen::Index j = 0; j < sigma.size(); ++j) members += families[static_cast<std::size_t>(j)] == families[static_cast<std::size_t>(m)] && sigma(j) > 0;
+    return static_cast<double>(members);
+  };
   if (!(sigma.array() > 0).any()) {
     return Status(ErrorCode::kDegenerateInput, "consistency weights: every metric has a zero median distance");
   }
@@ -366,7 +376,7 @@ Result<ConsistencyWeights> weights_from_consistency(const Eigen::VectorXd& tcf, 
     if (!(w.sigma(m) > 0)) {
       w.weight(m) = 0.0;  // a metric that cannot tell the training shapes apart
     } else if (!w.consistency_defined) {
-      w.weight(m) = std::exp(-2.0) / w.sigma(m);
+      w.weight(m) = std::exp(-2.0) / (w.sigma(m) * family_size(m));
     } else if (std::isnan(w.tcf(m))) {
       w.weight(m) = 0.0;  // its consistency cannot be judged while the others' can
     } else {
@@ -377,7 +387,7 @@ Result<ConsistencyWeights> weights_from_consistency(const Eigen::VectorXd& tcf, 
 }
 
 Result<ConsistencyWeights> consistency_weights(std::span<const Eigen::MatrixXd> metrics, std::span<const ShapeLabel> labels,
-                                               int functions) {
+                                               int functions, std::span<const int> families) {
   if (metrics.empty()) return Status(ErrorCode::kInvalidArgument, "consistency weights need at least one metric");
   const auto n = static_cast<Eigen::Index>(labels.size());
   const auto k = static_cast<Eigen::Index>(metrics.size());
@@ -393,7 +403,7 @@ Result<ConsistencyWeights> consistency_weights(std::span<const Eigen::MatrixXd> 
     sigma(m) = metric_scale(std::move(upper));
     tcf(m) = sigma(m) > 0 ? total_consistency(function_consistency(d, labels, functions)) : kNaN;
   }
-  return weights_from_consistency(tcf, sigma);
+  return weights_from_consistency(tcf, sigma, families);
 }
 
 Result<Eigen::MatrixXd> combine_metrics(std::span<const Eigen::MatrixXd> metrics, const ConsistencyWeights& weights) {

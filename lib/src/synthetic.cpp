@@ -8,6 +8,7 @@
 #include <numbers>
 #include <unordered_map>
 
+#include "turnstyle/diffusion.h"
 #include "turnstyle/random.h"
 
 namespace turnstyle::synth {
@@ -859,6 +860,14 @@ ShapeFeatures synthetic_shape_features(int style, int function, const FeatureOpt
     Eigen::VectorXd dna(options.shape_dna_count);
     for (Eigen::Index i = 0; i < dna.size(); ++i) dna(i) = static_cast<double>(i + 1) * growth * (1.0 + 0.01 * noise.normal());
     f.shape_dna = dna;
+    // Log-quantiles rising within each time, their spread set by the function and the style.
+    const double spread = function_rng.uniform(0.5, 1.5) * (1.0 + 0.05 * style_rng.normal());
+    Eigen::VectorXd adf(kAdfSignatureSize);
+    for (Eigen::Index i = 0; i < adf.size(); ++i) {
+      const double q = (static_cast<double>(i % kAdfSignatureQuantiles) + 0.5) / kAdfSignatureQuantiles - 0.5;
+      adf(i) = spread * q + 0.02 * noise.normal();
+    }
+    f.adf_signature = adf;
   }
   return f;
 }

@@ -110,3 +110,85 @@ TEST_CASE("ADF, HKS and heat-kernel rows from a single-precision basis agree wit
   CHECK(relative(*row_f, *row_d) > 0);  // really the rounded basis
   CHECK_FALSE(heat_kernel_row(*f, f->vertices(), 0.5).ok());
 }
+
+namespace {
+Result<Eigen::VectorXd> adf_signature_of(const Mesh& m, int k) {
+  EigenOptions eo;
+  eo.k = k;
+  TS_ASSIGN_OR_RETURN(auto basis, mesh_eigenbasis(m, eo));
+  TS_ASSIGN_OR_RETURN(auto M, mass_matrix(m));
+  return adf_signature(basis, M.diagonal());
+}
+}  // namespace
+
+TEST_CASE("ADF signature: weighted quantiles of the ADF over its mean, interpolated between vertices") {
+  // One eigenpair whose φ² is 1, 2, 3, 4 on four vertices of equal area: ADF_t ∝ φ² at every t,
+  // its ratios to the mean 0.4, 0.8, 1.2, 1.6 at area shares 0.25, 0.5, 0.75, 1.
+  Eigenbasis b;
+  b.values = Eigen::VectorXd::Constant(1, 2.0);
+  b.vectors = Eigen::Vector4d(1.0, 2.0, 3.0, 4.0).cwiseSqrt();
+  auto s = adf_signature(b, Eigen::Vector4d::Constant(0.25));
+  REQUIRE(s.ok());
+  REQUIRE(s->size() == kAdfSignatureSize);
+  const double expected[kAdfSignatureQuantiles] = {0.4, 0.4, 0.4, 0.56, 0.72, 0.88, 1.04, 1.2, 1.36, 1.52};
+  for (Eigen::Index j = 0; j < static_cast<Eigen::Index>(kAdfSignatureTimes.size()); ++j) {
+    for (int q = 0; q < kAdfSignatureQuantiles; ++q) {
+      CAPTURE(j);
+      CAPTURE(q);
+      CHECK((*s)(j * kAdfSignatureQuantiles + q) == doctest::Approx(std::log(expected[q])).epsilon(1e-12));
+    }
+  }
+  CHECK(adf_signature_distance(*s, *s) == 0.0);
+  CHECK(adf_signature_distance(*s, Eigen::VectorXd::Zero(kAdfSignatureSize)) == doctest::Approx(s->cwiseAbs().mean()));
+  // The areas weigh the vertices: with half of the surface on the last vertex the mean is 3,
+  // the ratios 1/3, 2/3, 1, 4/3 at shares 1/6, 1/3, 1/2, 1, and the 95 % quantile 1 + 0.9 / 3.
+  auto heavy = adf_signature(b, Eigen::Vector4d(1.0, 1.0, 1.0, 3.0) / 6.0);
+  REQUIRE(heavy.ok());
+  CHECK((*heavy)(kAdfSignatureQuantiles - 1) == doctest::Approx(std::log(1.3)).epsilon(1e-12));
+  CHECK((*heavy)(0) == doctest::Approx(std::log(1.0 / 3.0)).epsilon(1e-12));
+  // Errors: areas not one per vertex, negative or summing to zero, a basis of zero modes only.
+  CHECK(adf_signature(b, Eigen::Vector3d::Constant(1.0)).status().code() == ErrorCode::kInvalidArgument);
+  CHECK(adf_signature(b, Eigen::Vector4d(1.0, -1.0, 1.0, 1.0)).status().code() == ErrorCode::kInvalidArgument);
+  CHECK(adf_signature(b, Eigen::Vector4d::Zero()).status().code() == ErrorCode::kInvalidArgument);
+  b.zero_modes = 1;
+  CHECK_FALSE(adf_signature(b, Eigen::Vector4d::Constant(0.25)).ok());
+}
+
+TEST_CASE("ADF signature of a sphere is zero: its ADF is constant over complete eigenspaces") {
+  // 1 + 3 + 5 + 7 + 9 pairs: the zero mode and the spherical harmonics of degree 1 to 4, whose
+  // squares sum to a constant on each degree (the addition theorem).
+  // (Measured: 1.3e-3 at level 4.) A basis that cuts degree 5's eleven harmonics after six
+  // breaks the symmetry (0.10), and an ellipsoid (one axis doubled) is far from the sphere (0.09).
+  auto sphere = adf_signature_of(synth::icosphere(4), 25);
+  REQUIRE(sphere.ok());
+  CHECK(sphere->cwiseAbs().maxCoeff() < 5e-3);
+  auto cut = adf_signature_of(synth::icosphere(4), 31);
+  REQUIRE(cut.ok());
+  CHECK(cut->cwiseAbs().maxCoeff() > 0.05);
+  Mesh ellipsoid = synth::icosphere(4);
+  ellipsoid.positions.col(2) *= 2.0;
+  auto other = adf_signature_of(ellipsoid, 25);
+  REQUIRE(other.ok());
+  CHECK(adf_signature_distance(*sphere, *other) > 0.05);
+}
+
+TEST_CASE("ADF signature is invariant under rigid motion, uniform scaling and vertex order") {
+  const Mesh m = synth::tentacles({0.8, 1.3, 1.8}, 4, 9).mesh;
+  auto a = adf_signature_of(m, 31);
+  REQUIRE(a.ok());
+  auto b = adf_signature_of(synth::transform_mesh(m, synth::random_similarity(4, 10.0, 0.5, 3.0)), 31);
+  REQUIRE(b.ok());
+  CHECK((*a - *b).cwiseAbs().maxCoeff() < 1e-6);
+  // The vertices reversed (the triangles renumbered with them).
+  Mesh reversed = m;
+  const Eigen::Index n = m.num_vertices();
+  for (Eigen::Index v = 0; v < n; ++v) reversed.positions.row(n - 1 - v) = m.positions.row(v);
+  reversed.triangles = m.triangles.unaryExpr([n](auto v) { return static_cast<decltype(v)>(n - 1 - v); });
+  auto c = adf_signature_of(reversed, 31);
+  REQUIRE(c.ok());
+  CHECK((*a - *c).cwiseAbs().maxCoeff() < 1e-6);
+  // A different shape is not within that tolerance.
+  auto d = adf_signature_of(synth::tentacles({0.8, 1.3, 2.4}, 4, 9).mesh, 31);
+  REQUIRE(d.ok());
+  CHECK(adf_signature_distance(*a, *d) > 0.01);
+}

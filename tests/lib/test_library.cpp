@@ -32,6 +32,7 @@ TEST_CASE("feature blob: round trip, the options it carries, and refusals of dam
   CHECK(back->features.descriptors->first == f.descriptors->first);
   CHECK(back->features.descriptors->bins == 16);
   CHECK(*back->features.shape_dna == *f.shape_dna);
+  CHECK(*back->features.adf_signature == *f.adf_signature);
   CHECK(back->features.symmetry_score == f.symmetry_score);
   // Without the optional parts.
   ShapeFeatures bare;
@@ -59,9 +60,27 @@ TEST_CASE("feature blob: round trip, the options it carries, and refusals of dam
   CHECK(old_descriptors.message().find("compute its features again") != std::string::npos);
   FeatureOptions outline_only = o;
   outline_only.descriptors = false;
+  outline_only.spectral = false;
   auto old_outline = deserialize_features(test::with_version(serialize_features(bare, outline_only), 1));
   REQUIRE_MESSAGE(old_outline.ok(), old_outline.status().message());
   CHECK(*old_outline->features.outline == *f.outline);
+  // A version 2 blob's spectral block is ShapeDNA alone: with spectral options it is refused,
+  // without them (3D descriptors of the current sampling) read.
+  const Status old_spectral = deserialize_features(test::with_version(blob, 2)).status();
+  CHECK(old_spectral.code() == ErrorCode::kUnsupported);
+  CHECK(old_spectral.message().find("feature blob: version 2 holds spectral features without the ADF signature") != std::string::npos);
+  FeatureOptions no_spectral = o;
+  no_spectral.spectral = false;
+  ShapeFeatures without_spectral = f;
+  without_spectral.shape_dna.reset();
+  without_spectral.adf_signature.reset();
+  auto version_2 = deserialize_features(test::with_version(serialize_features(without_spectral, no_spectral), 2));
+  REQUIRE_MESSAGE(version_2.ok(), version_2.status().message());
+  CHECK(version_2->features.descriptors->first == f.descriptors->first);
+  // An ADF signature of another length is a parse error.
+  ShapeFeatures short_adf = f;
+  short_adf.adf_signature = Eigen::VectorXd::Zero(kAdfSignatureSize - 1);
+  CHECK(deserialize_features(serialize_features(short_adf, o)).status().code() == ErrorCode::kParseError);
   std::vector<std::uint8_t> crc = blob;
   crc[blob.size() / 2] ^= 1;
   CHECK(deserialize_features(crc).status().code() == ErrorCode::kCorrupted);

@@ -1,6 +1,7 @@
 // The Processor (stages, thread safety) and Model (training, classification, file format) on
 // small surfaces of revolution whose profiles combine a "function" head with a "style" base.
 #include <cmath>
+#include <set>
 #include <thread>
 #include <vector>
 
@@ -8,6 +9,7 @@
 
 #include "support/resealed.h"
 #include "turnstyle/bytes.h"
+#include "turnstyle/diffusion.h"
 #include "turnstyle/feature_blob.h"
 #include "turnstyle/model.h"
 #include "turnstyle/outline.h"
@@ -104,6 +106,8 @@ TEST_CASE("processor: every stage runs, timings are reported, and concurrent sca
   CHECK(r->features.descriptors->bins == 16);
   REQUIRE(r->features.shape_dna);
   CHECK(r->features.shape_dna->size() == 10);
+  REQUIRE(r->features.adf_signature);
+  CHECK(r->features.adf_signature->size() == kAdfSignatureSize);
   REQUIRE(r->eigenbasis);
   CHECK(r->eigenbasis->zero_modes == 1);
   CHECK(r->timings.spectral > 0);
@@ -288,6 +292,70 @@ TEST_CASE("model: the outline metrics — height+width adds the CTIW at unit wid
   const Status refused = deserialize_model(test::with_version(serialize(both), 2)).status();
   CHECK(refused.code() == ErrorCode::kUnsupported);
   CHECK(refused.message().find("model: version 2 holds 3D descriptors") != std::string::npos);
+}
+
+TEST_CASE("model: the spectral set — ShapeDNA and the ADF signature alone, one family each, older spectral files refused") {
+  FeatureOptions o = metric_feature_options(MetricSet::kSpectral, false);
+  CHECK_FALSE(o.outline);
+  CHECK_FALSE(o.descriptors);
+  CHECK(o.spectral);
+  CHECK(parse_metric_set("spectral").value() == MetricSet::kSpectral);
+  CHECK(metric_names(MetricSet::kSpectral, o, OutlineMetrics::kHeightAndWidth) == std::vector<std::string>{"shape_dna", "adf_signature"});
+  CHECK(metric_names(MetricSet::kOutline, o, OutlineMetrics::kUnitHeight) == std::vector<std::string>{"outline_ctiw"});
+  const std::vector<std::string> all = metric_names(MetricSet::kAll, o, OutlineMetrics::kHeightAndWidth);
+  REQUIRE(all.size() == 2 + kDescriptorCount + 2);
+  CHECK(all[all.size() - 2] == "shape_dna");
+  CHECK(all.back() == "adf_signature");
+  const std::vector<int> families = metric_families(all);
+  CHECK(families[0] == families[1]);  // the two outline CTIWs
+  std::set<int> curvature_min, slippage_eig3;  // one kind of local descriptor at every radius
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    if (all[i].rfind("curvature_min@", 0) == 0) curvature_min.insert(families[i]);
+    if (all[i].rfind("slippage_eig3@", 0) == 0) slippage_eig3.insert(families[i]);
+  }
+  CHECK(curvature_min.size() == 1);
+  CHECK(slippage_eig3.size() == 1);
+  CHECK(*curvature_min.begin() != *slippage_eig3.begin());
+  const std::set<int> distinct(families.begin(), families.end());
+  CHECK(distinct.size() == 1 + 17 + 3);  // outline, the 17 local kinds (5 at four radii, 12 at three), D2, ShapeDNA, ADF signature
+  CHECK(metric_families({"d2", "shape_dna"}) == std::vector<int>{0, 1});
+
+  // Trained on the nine toy pieces' spectral features alone: with one style and all functions
+  // no TCF is defined, so each metric weighs exp(−2) / σ; save → load decides alike.
+  o.shape_dna_count = 10;
+  o.threads = 1;
+  const Processor p(o);
+  std::vector<TrainingShape> shapes;
+  for (int f = 0; f < 3; ++f) {
+    auto features = p.features(toy_piece(0, f));
+    REQUIRE(features.ok());
+    CHECK_FALSE(features->outline);
+    CHECK_FALSE(features->descriptors);
+    shapes.push_back({kFunctions[f], kStyles[0], kFunctions[f], std::move(*features)});
+  }
+  std::vector<TrainingShape> missing = shapes;
+  missing[1].features.adf_signature.reset();
+  const Status refused = train_model(missing, o, {.metrics = MetricSet::kSpectral}).status();
+  CHECK(refused.message().find("no ADF signature") != std::string::npos);
+  auto model = train_model(shapes, o, {.metrics = MetricSet::kSpectral, .threads = 1});
+  REQUIRE_MESSAGE(model.ok(), model.status().message());
+  CHECK(model->metric_names.size() == 2);
+  CHECK_FALSE(model->weights.consistency_defined);
+  CHECK(model->weights.weight(1) == doctest::Approx(std::exp(-2.0) / model->weights.sigma(1)));
+  auto query = p.features(toy_piece(0, 2, 44, 2e-3, 7));
+  REQUIRE(query.ok());
+  auto c = classify(*model, *query);
+  REQUIRE(c.ok());
+  CHECK(c->function == 2);
+  const std::vector<std::uint8_t> bytes = serialize(*model);
+  auto loaded = deserialize_model(bytes);
+  REQUIRE_MESSAGE(loaded.ok(), loaded.status().message());
+  CHECK(loaded->metric_set == MetricSet::kSpectral);
+  CHECK(loaded->combined == model->combined);
+  // A version 3 file (no ADF signature in the spectral block) with spectral features is refused.
+  const Status old = deserialize_model(test::with_version(bytes, 3)).status();
+  CHECK(old.code() == ErrorCode::kUnsupported);
+  CHECK(old.message().find("model: version 3 holds spectral features without the ADF signature") != std::string::npos);
 }
 
 TEST_CASE("model: training refuses unlabelled shapes, duplicate labels and missing features") {

@@ -387,6 +387,38 @@ TEST_CASE("consistency weights: equal weights when no TCF is defined — bad inp
   CHECK(combine_metrics(std::vector<Eigen::MatrixXd>{}, *with_flat).status().code() == ErrorCode::kInvalidArgument);
 }
 
+TEST_CASE("consistency weights: without a TCF each family of metrics weighs as one — with one, families change nothing") {
+  // Three metrics of one family and one of its own, all with σ = 1 (off-diagonal ones).
+  const Eigen::MatrixXd ones = Eigen::MatrixXd::Ones(3, 3) - Eigen::MatrixXd::Identity(3, 3);
+  std::vector<Eigen::MatrixXd> metrics = {ones, ones, ones, ones};
+  const std::vector<ShapeLabel> labels = {{0, 0}, {1, 0}, {2, 1}};
+  const std::vector<int> families = {0, 0, 0, 1};
+  auto w = consistency_weights(metrics, labels, 2, families);
+  REQUIRE(w.ok());
+  CHECK_FALSE(w->consistency_defined);
+  for (int m = 0; m < 3; ++m) CHECK(w->weight(m) == doctest::Approx(std::exp(-2.0) / 3.0));
+  CHECK(w->weight(3) == doctest::Approx(std::exp(-2.0)));
+  // A member that cannot tell shapes apart (σ = 0) gets no weight and no share of its family's.
+  metrics[2].setZero();
+  w = consistency_weights(metrics, labels, 2, families);
+  REQUIRE(w.ok());
+  CHECK(w->weight(2) == 0.0);
+  CHECK(w->weight(0) == doctest::Approx(std::exp(-2.0) / 2.0));
+  CHECK(consistency_weights(metrics, labels, 2, std::vector<int>{0, 1}).status().code() == ErrorCode::kInvalidArgument);
+  // With a defined TCF the weights are eq. 7.5's, families or not.
+  Rng rng(5);
+  const std::vector<ShapeLabel> grid = grid_labels(4, 3);
+  const std::vector<int> no_copies(4, -1);
+  const Eigen::MatrixXd base = latent_metric(4, 3, no_copies, 1.0, 0.0, rng);
+  const std::vector<Eigen::MatrixXd> learned = {base + random_symmetric(12, rng, 0.0, 0.5), base + random_symmetric(12, rng, 0.0, 0.5),
+                                                random_symmetric(12, rng, 0.5, 3.0)};
+  auto plain = consistency_weights(learned, grid, 3), grouped = consistency_weights(learned, grid, 3, std::vector<int>{0, 0, 1});
+  REQUIRE(plain.ok());
+  REQUIRE(grouped.ok());
+  REQUIRE(plain->consistency_defined);
+  CHECK(plain->weight == grouped->weight);
+}
+
 TEST_CASE("replacement: a mirror copy of the patient's style is the top candidate for every missing function") {
   Rng rng(23);
   const int styles = 7, functions = 6;

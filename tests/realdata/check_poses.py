@@ -4,7 +4,7 @@ body (fetch_poses.sh's rest.csv: sixteen CGAL bodies, one style), classifies the
 poses (poses.csv) and fails when fewer than MIN_RIGHT of them get their body as the function.
 Prints every miss and the count.
 
-Usage: check_poses.py TURNSTYLE DATA_DIR outline|3d|all[+spectral] MIN_RIGHT
+Usage: check_poses.py TURNSTYLE DATA_DIR outline|3d|all[+spectral]|spectral MIN_RIGHT
 """
 import csv
 import json

@@ -7,6 +7,7 @@
 #include <doctest/doctest.h>
 
 #include "turnstyle/descriptors.h"
+#include "turnstyle/diffusion.h"
 #include "turnstyle/feature_blob.h"
 #include "turnstyle/library.h"
 #include "turnstyle/random.h"
@@ -31,6 +32,7 @@ inline ShapeFeatures synthetic_features(std::uint64_t seed, const FeatureOptions
   d.second = Eigen::MatrixXd::NullaryExpr(kDescriptorCount, o.descriptor_bins, [&] { return rng.uniform(); });
   f.descriptors = d;
   f.shape_dna = Eigen::VectorXd::NullaryExpr(o.shape_dna_count, [&] { return rng.uniform(0, 100); });
+  f.adf_signature = Eigen::VectorXd::NullaryExpr(kAdfSignatureSize, [&] { return rng.uniform(-3, 3); });
   return f;
 }
 
@@ -82,6 +84,7 @@ inline void check_library_contract(LibraryStore& store) {
                  CHECK(*s.features.outline == *expected.outline);
                  CHECK(s.features.descriptors->second == expected.descriptors->second);
                  CHECK(*s.features.shape_dna == *expected.shape_dna);
+                 CHECK(*s.features.adf_signature == *expected.adf_signature);
                  CHECK(s.features.symmetry_score == expected.symmetry_score);
                  return Status();
                })

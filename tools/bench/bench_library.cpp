@@ -9,7 +9,7 @@
 // pair: the weights, and the top-10 candidates under both (when it is at most 2000: every pair
 // of 10⁴ shapes is 5·10⁷).
 // Usage: bench_library DIR [--sizes 1000,10000,100000] [--functions 32] [--patient 7]
-//                          [--descriptors outline|3d|all] [--threads 2] [--reuse 1]
+//                          [--descriptors outline|3d|all|spectral] [--threads 2] [--reuse 1]
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -229,7 +229,7 @@ bool sampling_error(const Setup& setup, std::size_t n, const std::filesystem::pa
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all] [--threads T]\n");
+    std::fprintf(stderr, "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T]\n");
     return 2;
   }
   Setup setup;

@@ -173,7 +173,10 @@ std::vector<TrainingShape> restricted(const std::vector<TrainingShape>& shapes, 
     TrainingShape s = shapes[i];
     if (!options.descriptors) s.features.descriptors.reset();
     if (!options.outline) s.features.outline.reset();
-    if (!options.spectral) s.features.shape_dna.reset();
+    if (!options.spectral) {
+      s.features.shape_dna.reset();
+      s.features.adf_signature.reset();
+    }
     out.push_back(std::move(s));
   }
   return out;

@@ -62,6 +62,7 @@ Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, cons
   const Model& m = e.model;
   const int functions = static_cast<int>(m.function_names.size());
   TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> metrics, training_metrics(m, threads));
+  const std::vector<int> families = metric_families(m.metric_names);
   std::vector<int> all(m.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
 
@@ -81,7 +82,7 @@ Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, cons
     const std::vector<int> idx = shapes_of(m, styles);
     std::vector<ShapeLabel> labels;
     for (int i : idx) labels.push_back(m.labels[static_cast<std::size_t>(i)]);
-    TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(submatrices(metrics, idx, idx), labels, functions));
+    TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(submatrices(metrics, idx, idx), labels, functions, families));
     TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, combine_metrics(metrics, w));
     std::string name;
     for (char c : mouths) name += std::string(1, c) + static_cast<char>(std::tolower(c));
@@ -102,7 +103,7 @@ Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, cons
     const std::vector<int> library = shapes_of(m, others), patient = shapes_of(m, {patient_style});
     std::vector<ShapeLabel> library_labels;
     for (int i : library) library_labels.push_back(m.labels[static_cast<std::size_t>(i)]);
-    TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(submatrices(metrics, library, library), library_labels, functions));
+    TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(submatrices(metrics, library, library), library_labels, functions, families));
     TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d_library, combine_metrics(submatrices(metrics, library, library), w));
     TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d_patient, combine_metrics(submatrices(metrics, patient, library), w));
     const Eigen::MatrixXd cs = function_consistency(d_library, library_labels, functions);

@@ -1,4 +1,4 @@
-// `turnstyle experiment chess --data DIR [--descriptors outline|3d|all] [--outline height|height+width] [--weights all|training]
+// `turnstyle experiment chess --data DIR [--descriptors outline|3d|all|spectral] [--outline height|height+width] [--weights all|training]
 // [--threads N] [--quiet] [--json]`: the chess sorting protocol of §7.5.1 / §7.5.6.
 #include "experiments.h"
 
@@ -49,13 +49,13 @@ Result<std::vector<RunMismatch>> chess_protocol(const Eigen::MatrixXd& distances
   return runs;
 }
 
-Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vector<Eigen::MatrixXd>& metrics,
+Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vector<Eigen::MatrixXd>& metrics, std::span<const int> families,
                                                                  const std::vector<ShapeLabel>& truth, int styles, int functions,
                                                                  bool multistep, unsigned threads) {
   std::vector<RunMismatch> runs(static_cast<std::size_t>(styles) * static_cast<std::size_t>(functions));
   TS_RETURN_IF_ERROR(parallel_for(runs.size(), threads, [&](std::size_t r) -> Status {
     const std::vector<ShapeLabel> known = run_training(truth, runs[r], r, functions);
-    TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(metrics, known, functions));
+    TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(metrics, known, functions, families));
     TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, combine_metrics(metrics, w));
     return count_mismatches(d, known, truth, styles, functions, multistep, runs[r]);
   }));
@@ -150,8 +150,9 @@ Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, cons
     return e;
   }
   TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> per_metric, training_metrics(e.model, threads));
-  TS_ASSIGN_OR_RETURN(e.single, chess_protocol_training_weights(per_metric, e.model.labels, styles, functions, false, threads));
-  TS_ASSIGN_OR_RETURN(e.multistep, chess_protocol_training_weights(per_metric, e.model.labels, styles, functions, true, threads));
+  const std::vector<int> families = metric_families(e.model.metric_names);
+  TS_ASSIGN_OR_RETURN(e.single, chess_protocol_training_weights(per_metric, families, e.model.labels, styles, functions, false, threads));
+  TS_ASSIGN_OR_RETURN(e.multistep, chess_protocol_training_weights(per_metric, families, e.model.labels, styles, functions, true, threads));
   return e;
 }
 

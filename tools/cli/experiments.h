@@ -1,6 +1,7 @@
 // Internal to the turnstyle CLI: the thesis's experiment protocols (§7.5), shared by
 // `turnstyle experiment` and `turnstyle demo`.
 #pragma once
+#include <span>
 #include <string>
 #include <vector>
 
@@ -25,9 +26,9 @@ Result<std::vector<RunMismatch>> chess_protocol(const Eigen::MatrixXd& distances
                                                 int functions, bool multistep, unsigned threads);
 
 /// The same protocol with D_f learned in each run from that run's training labels alone (eq. 7.5
-/// on the known shapes; `metrics` are the per-metric matrices), so that no label of an unknown
-/// shape reaches the weights.
-Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vector<Eigen::MatrixXd>& metrics,
+/// on the known shapes; `metrics` are the per-metric matrices, `families` their metric_families),
+/// so that no label of an unknown shape reaches the weights.
+Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vector<Eigen::MatrixXd>& metrics, std::span<const int> families,
                                                                  const std::vector<ShapeLabel>& truth, int styles, int functions,
                                                                  bool multistep, unsigned threads);
 

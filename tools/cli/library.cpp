@@ -1,8 +1,8 @@
 // `turnstyle library add|learn|info|remove|export` — the shape library in SQLite (issue 21), and
 // `train --library DB` (train.cpp) from it.
-//   library add DB INPUT... [--descriptors outline|3d|all] [--spectral] [--threads N] [--shard I/N] [--quiet] [--json]
+//   library add DB INPUT... [--descriptors outline|3d|all|spectral] [--spectral] [--threads N] [--shard I/N] [--quiet] [--json]
 //   library merge DB SHARD_DB... [--json]
-//   library learn DB [--descriptors outline|3d|all] [--spectral] [--outline height|height+width] [--max-pairs N] [--threads N] [--json]
+//   library learn DB [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--max-pairs N] [--threads N] [--json]
 //   library info DB [--json]
 //   library remove DB SOURCE...
 //   library export DB MANIFEST

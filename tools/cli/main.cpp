@@ -51,17 +51,19 @@ constexpr Usage kUsages[] = {
         outline curves side by side as an SVG drawing (each resampled to N points,
         default 256)
 )"},
-    {"train", R"(  train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--outline height|height+width] [--threads N]
+    {"train", R"(  train MANIFEST -o MODEL [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--threads N]
         every shape's outline curve and 3D descriptors, all dissimilarities and
         the consistency weights (TCF), stored as a model file; --outline height
         compares outlines at unit height only (the thesis), the default adds
-        their CTIW at unit width (the pieces' proportions)
+        their CTIW at unit width (the pieces' proportions); --spectral adds
+        ShapeDNA and the ADF signature to the 3D descriptors, --descriptors
+        spectral uses those two alone (isometry-invariant: one body's poses)
 )"},
-    {"train", R"(  train --library DB -o MODEL [--descriptors outline|3d|all] [--spectral]
+    {"train", R"(  train --library DB -o MODEL [--descriptors outline|3d|all|spectral] [--spectral]
         the same from a library's labelled shapes computed with those options
         (no feature is computed again)
 )"},
-    {"library", R"(  library add DB MANIFEST|JOURNAL... [--descriptors outline|3d|all] [--spectral] [--threads N] [--shard I/N]
+    {"library", R"(  library add DB MANIFEST|JOURNAL... [--descriptors outline|3d|all|spectral] [--spectral] [--threads N] [--shard I/N]
         features of every input (a manifest's files, a journal's scans) on all
         cores into the SQLite library DB (created if missing), each stored as it
         is done; inputs stored already (same bytes, same options) are skipped, so
@@ -72,7 +74,7 @@ constexpr Usage kUsages[] = {
         adds the shapes of each SHARD_DB that DB does not hold, in order, in
         transactions (a cut-short merge resumes); shards of one add merged in
         order give the library one add over all inputs gives
-  library learn DB [--descriptors outline|3d|all] [--spectral] [--outline height|height+width] [--max-pairs N] [--threads N] [--json]
+  library learn DB [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--max-pairs N] [--threads N] [--json]
         consistency weights (TCF) and σ's from the labelled shapes, kept in DB:
         every pair when at most N (default 100000), else a label-stratified
         sample of styles (what classify and replace --library use)
@@ -85,20 +87,20 @@ constexpr Usage kUsages[] = {
 )"},
     {"classify", R"(  classify --model MODEL MESH... [--json]
         independent style and function labels with their likelihoods
-  classify --library DB [--descriptors outline|3d|all] [--spectral] [--function F[,F...]] MESH... [--json]
+  classify --library DB [--descriptors outline|3d|all|spectral] [--spectral] [--function F[,F...]] MESH... [--json]
         the same against a library's shapes, streamed (after library learn);
         --function: only those functions' shapes are read (the query is one of them)
 )"},
     {"sort", R"(  sort --model MODEL MANIFEST [--multistep] [--json]
         labels under the uniqueness constraint (assignment), optionally multi-step
-  sort --library DB [--descriptors outline|3d|all] [--spectral] [--max-pairs N] MANIFEST ...
+  sort --library DB [--descriptors outline|3d|all|spectral] [--spectral] [--max-pairs N] MANIFEST ...
         the same with a library's labelled shapes and learned metric held as the
         model (D_f between every shape: at most N pairs, default 100000)
 )"},
     {"replace", R"(  replace --model MODEL --patient MANIFEST --missing FUNCTION
           [--strategy average|weighted|best] [--top N] [--json]
         the model's shapes of FUNCTION ranked as replacements for the patient
-  replace --library DB [--descriptors outline|3d|all] [--spectral] --patient MANIFEST --missing FUNCTION ...
+  replace --library DB [--descriptors outline|3d|all|spectral] [--spectral] --patient MANIFEST --missing FUNCTION ...
         the same from a library, reading only the shapes of the patient's
         functions and FUNCTION (after library learn)
 )"},
@@ -115,7 +117,7 @@ constexpr Usage kUsages[] = {
         mirror copy (--mirror-copies: exact mirror images); mouth F repeats D
         with another tessellation
 )"},
-    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all] [--outline height|height+width] [--weights all|training] [--json]
+    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all|spectral] [--outline height|height+width] [--weights all|training] [--json]
         the sorting protocol of §7.5.1: every choice of one training style and
         one training function, single and multi-step assignment (Tables 7.3/7.4);
         consistency weights from every label (§7.5.6) or each run's training labels;

@@ -1,4 +1,4 @@
-// `turnstyle train MANIFEST -o MODEL [--descriptors outline|3d|all] [--spectral] [--outline height|height+width] [--threads N]
+// `turnstyle train MANIFEST -o MODEL [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--threads N]
 // [--quiet] [--json]`: every shape's features, all dissimilarities, TCF weights (§7.3.1);
 // `train --library DB -o MODEL ...` the same from a library's stored features.
 #include <algorithm>

@@ -65,6 +65,14 @@ Eigenbasis diffusion_basis(const Mesh& mesh, double t) {
   }));
 }
 
+/// The basis the features' spectral stage computes for `count` ShapeDNA values (processor.cpp):
+/// count + 1 eigenpairs, at most #V − 1.
+Result<Eigenbasis> spectral_stage_basis(const Mesh& mesh, int count) {
+  EigenOptions options;
+  options.k = std::min<int>(count + 1, static_cast<int>(mesh.num_vertices()) - 1);
+  return mesh_eigenbasis(mesh, options);
+}
+
 py::array_t<double> column_array(const Eigen::VectorXd& v) {
   py::array_t<double> out(v.size());
   std::copy_n(v.data(), v.size(), out.mutable_data());
@@ -275,14 +283,25 @@ void bind_geometry(py::module_& m) {
       [](const VertexArray& V, const FaceArray& F, int count) {
         const Mesh mesh = mesh_of(V, F);
         return column_array(value_of(without_gil([&]() -> Result<Eigen::VectorXd> {
-          EigenOptions options;
-          options.k = std::min<int>(count + 1, static_cast<int>(mesh.num_vertices()) - 1);  // as the features' spectral stage
-          TS_ASSIGN_OR_RETURN(Eigenbasis basis, mesh_eigenbasis(mesh, options));
+          TS_ASSIGN_OR_RETURN(Eigenbasis basis, spectral_stage_basis(mesh, count));
           return turnstyle::shape_dna(basis, surface_area(mesh), count);
         })));
       },
       py::arg("V"), py::arg("F"), py::arg("count") = 30,
       "ShapeDNA (thesis §3.4.3): the first `count` non-zero eigenvalues scaled by the surface area (isometry-invariant).");
+  m.def(
+      "adf_signature",
+      [](const VertexArray& V, const FaceArray& F, int count) {
+        const Mesh mesh = mesh_of(V, F);
+        return column_array(value_of(without_gil([&]() -> Result<Eigen::VectorXd> {
+          TS_ASSIGN_OR_RETURN(Eigenbasis basis, spectral_stage_basis(mesh, count));
+          TS_ASSIGN_OR_RETURN(SparseMatrix mass, mass_matrix(mesh));
+          return turnstyle::adf_signature(basis, mass.diagonal());
+        })));
+      },
+      py::arg("V"), py::arg("F"), py::arg("count") = 30,
+      "The ADF signature (60 values: area quantiles of the ADF over its mean at six times, log; isometry- and "
+      "scale-invariant) from the basis of `count` non-zero eigenpairs the features' spectral stage uses.");
 
   py::module_ synth = m.def_submodule("synthetic", "Meshes with known answers, for tests and examples.");
   synth.def(

@@ -172,6 +172,13 @@ def test_descriptors_and_shape_dna():
     # A sphere's: λ·area/(4π) = l(l+1) once scaled by the area (ShapeDNA is scale-invariant).
     V2 = 3.0 * V
     assert turnstyle.shape_dna(V2, F, count=8) == pytest.approx(dna, rel=1e-6)
+    # The ADF signature of a sphere from complete eigenspaces (degrees 1 to 4: 24 non-zero
+    # pairs) is ~0: its ADF is constant; scaled, it is the same; an ellipsoid's is not.
+    adf = turnstyle.adf_signature(V, F, count=24)
+    assert adf.shape == (60,) and np.abs(adf).max() < 0.02
+    assert turnstyle.adf_signature(V2, F, count=24) == pytest.approx(adf, abs=1e-6)
+    E = V * np.array([1.0, 1.0, 2.0])
+    assert np.abs(turnstyle.adf_signature(E, F, count=24) - adf).mean() > 0.05
 
 
 def test_long_calls_release_the_gil():

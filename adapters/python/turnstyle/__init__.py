@@ -13,6 +13,7 @@ from turnstyle._turnstyle import (  # noqa: F401
     Error,
     Library,
     __version__,
+    adf_signature,
     auto_diffusion,
     classify,
     cotan_laplacian,
@@ -42,7 +43,7 @@ from turnstyle._turnstyle import (  # noqa: F401
 )
 
 __all__ = [
-    "Error", "Library", "__version__", "auto_diffusion", "classify", "cotan_laplacian", "decode_mesh",
+    "Error", "Library", "__version__", "adf_signature", "auto_diffusion", "classify", "cotan_laplacian", "decode_mesh",
     "descriptors", "feature_options", "features", "file_features", "heat_kernel_signature",
     "laplace_eigenpairs", "mass_matrix", "options_key", "outline", "prepare", "read_manifest", "read_mesh", "reeb_graph", "repair",
     "replace", "sha256_file", "shape_dna", "skeleton", "sort", "synthetic", "train", "validate",

@@ -1,7 +1,7 @@
 """Feature extraction of many inputs on a Dask cluster, into a shape library (issue 22).
 
     python3 -m turnstyle.batch MANIFEST... --library DB [--scheduler ADDRESS | --local N]
-        [--descriptors outline|3d|all] [--spectral] [--retries N] [--window N] [--quiet] [--json]
+        [--descriptors outline|3d|all|spectral] [--spectral] [--retries N] [--window N] [--quiet] [--json]
 
 Each task reads its own input file and returns its SHA-256 and feature blob
 (turnstyle.file_features, what `turnstyle library add` computes); the driver — this process —
@@ -207,7 +207,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     where = p.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://head:8786")
     where.add_argument("--local", type=int, metavar="N", help="a LocalCluster of N worker processes (default: every core)")
-    p.add_argument("--descriptors", choices=("outline", "3d", "all"), default="all")
+    p.add_argument("--descriptors", choices=("outline", "3d", "all", "spectral"), default="all")
     p.add_argument("--spectral", action="store_true")
     p.add_argument("--retries", type=int, default=2, help="retries of a failing task (default 2)")
     p.add_argument("--window", type=int, default=0, help="inputs in flight at most (default 8 per worker)")

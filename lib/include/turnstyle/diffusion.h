@@ -2,6 +2,7 @@
 // Diffusion Function, its normalized form, the heat kernel signature and heat-kernel rows.
 #pragma once
 
+#include <array>
 #include <span>
 
 #include <Eigen/Core>
@@ -33,6 +34,23 @@ Eigen::MatrixXd heat_kernel_signature(const Eigenbasis& basis, std::span<const d
 
 /// Row K(x, ·, t) = Σᵢ exp(−λᵢ t) φᵢ(x) φᵢ(·).
 Result<Eigen::VectorXd> heat_kernel_row(const Eigenbasis& basis, Eigen::Index x, double t);
+
+/// Times of adf_signature, relative to 1/λ₁ (as §5.2's t), and its area quantiles per time.
+inline constexpr std::array<double, 6> kAdfSignatureTimes = {0.05, 0.1, 0.2, 0.35, 0.6, 1.0};
+inline constexpr int kAdfSignatureQuantiles = 10;
+inline constexpr Eigen::Index kAdfSignatureSize = static_cast<Eigen::Index>(kAdfSignatureTimes.size()) * kAdfSignatureQuantiles;
+
+/// The ADF's distribution over the surface, a signature of the whole shape (beyond the
+/// thesis, which reads the ADF's extrema, §5.3): for each t of kAdfSignatureTimes, the
+/// `vertex_area`-weighted quantiles at 5 %, 15 %, …, 95 % of ln(ADF_t(x) / mean ADF_t), with
+/// ADF_t = Σ_{i ≥ 1} exp(−t λᵢ/λ₁) φᵢ² over the basis as it is (no §5.4 truncation: a fixed
+/// spectral resolution, as ShapeDNA's count). Invariant to isometries (poses of one body),
+/// scale and vertex order. kAdfSignatureSize values, time-major. Errors: no non-zero
+/// eigenvalue, areas not one per vertex or not positive in sum, a non-finite ADF.
+Result<Eigen::VectorXd> adf_signature(const Eigenbasis& basis, const Eigen::VectorXd& vertex_area);
+
+/// Mean |aᵢ − bᵢ| over the common length (0 when either is empty).
+double adf_signature_distance(const Eigen::VectorXd& a, const Eigen::VectorXd& b);
 
 /// Exactly the eigenpairs ADF_t needs: λ₁ from a small solve, then band mode up to
 /// adf_lambda_max (at least zero_modes + 2 pairs).

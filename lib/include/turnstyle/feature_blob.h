@@ -16,7 +16,7 @@
 namespace turnstyle {
 
 /// Version of the blob layout (after the magic).
-inline constexpr std::uint32_t kFeatureBlobVersion = 2;  ///< 2: DescriptorSet version 2's sampling
+inline constexpr std::uint32_t kFeatureBlobVersion = 3;  ///< 2: DescriptorSet version 2's sampling; 3: the ADF signature
 
 /// A shape's features with the options they were computed with.
 struct FeatureBlob {
@@ -28,9 +28,9 @@ struct FeatureBlob {
 /// CRC-32C.
 std::vector<std::uint8_t> serialize_features(const ShapeFeatures& features, const FeatureOptions& options);
 /// Reads a blob: magic, version (kUnsupported for another; version 1 only without
-/// descriptors), CRC (kCorrupted), option ranges, and every array against the options (outline
-/// samples × 2, 56 × bins histograms, ShapeDNA count), all finite; at most
-/// limits.max_input_bytes.
+/// descriptors, versions 1–2 only without spectral features), CRC (kCorrupted), option
+/// ranges, and every array against the options (outline samples × 2, 56 × bins histograms,
+/// ShapeDNA count, kAdfSignatureSize), all finite; at most limits.max_input_bytes.
 Result<FeatureBlob> deserialize_features(std::span<const std::uint8_t> bytes, const Limits& limits = {});
 
 /// A canonical text of the options that shape the features (not `threads`): equal for two
@@ -46,6 +46,10 @@ Result<FeatureOptions> read_feature_options(ByteReader& r);
 /// options leave the 3D descriptors out: its histograms were sampled before DescriptorSet
 /// version 2 and would not compare with this build's. kUnsupported, naming `what` and `version`.
 Status check_older_descriptors(const FeatureOptions& options, const std::string& what, std::uint32_t version);
+/// A file of a layout before the ADF signature (blob 1–2, model and library model 1–3) is read
+/// only when its options leave the spectral features out: its spectral block holds ShapeDNA
+/// alone. kUnsupported, naming `what` and `version`.
+Status check_older_spectral(const FeatureOptions& options, const std::string& what, std::uint32_t version);
 void write_shape_features(ByteWriter& w, const ShapeFeatures& features);
 /// Features as written by write_shape_features, checked against `options`' array sizes.
 Result<ShapeFeatures> read_shape_features(ByteReader& r, const FeatureOptions& options);

@@ -36,7 +36,7 @@ struct LibraryLearning {
 /// A library's learned metric: a Model without shapes (names, measurement error, weights,
 /// function consistency of D_f) and how it was learned.
 struct LibraryModel {
-  static constexpr std::uint32_t kVersion = 3;  ///< as Model's: 2 outline metrics, 3 DescriptorSet 2
+  static constexpr std::uint32_t kVersion = 4;  ///< as Model's: 2 outline metrics, 3 DescriptorSet 2, 4 ADF signature
   Model metric;
   LibraryLearning learning;
 };

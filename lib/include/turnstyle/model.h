@@ -18,13 +18,21 @@
 namespace turnstyle {
 
 /// Which dissimilarities a model combines: the outline CTIW distance (§7.4.1), the 3D
-/// descriptors (56 local + D2, and ShapeDNA when the features have it; §7.4.2), or all.
-enum class MetricSet { kOutline, kDescriptors, kAll };
-const char* metric_set_name(MetricSet set);  ///< "outline", "3d", "all"
+/// descriptors (56 local + D2, §7.4.2, and the spectral metrics when the features have them),
+/// all of these, or the spectral metrics alone — ShapeDNA (§3.4.3) and the ADF signature, both
+/// invariant to isometries: what tells one body in other poses from another.
+enum class MetricSet { kOutline, kDescriptors, kAll, kSpectral };
+const char* metric_set_name(MetricSet set);  ///< "outline", "3d", "all", "spectral"
 Result<MetricSet> parse_metric_set(const std::string& name);
-/// The default feature options with what `set` needs computed: the outline unless kDescriptors,
-/// the 3D descriptors unless kOutline, and ShapeDNA when `spectral`.
+/// The default feature options with what `set` needs computed: the outline for kOutline and
+/// kAll, the 3D descriptors for kDescriptors and kAll, the spectral features for kSpectral or
+/// when `spectral`.
 FeatureOptions metric_feature_options(MetricSet set, bool spectral);
+/// The family id of each metric of `names` (metric_names order), for consistency_weights: one
+/// measurement at several scales is one family — the outline CTIW at unit height and at unit
+/// width, each of the 17 local descriptors at its radii ("curvature_min@…") — and each
+/// global metric (D2, ShapeDNA, the ADF signature) is a family of its own.
+std::vector<int> metric_families(const std::vector<std::string>& names);
 
 /// How outline curves are compared. The thesis scales every outline to unit height (§7.5.1),
 /// which hides a piece's proportions — how tall it stands against its own width — and those
@@ -57,7 +65,8 @@ struct ModelOptions {
 struct Model {
   /// 2: the outline metrics are stored (version 1 files are read as kUnitHeight). 3: 3D
   /// descriptors of DescriptorSet version 2 (older files are read only without descriptors).
-  static constexpr std::uint32_t kVersion = 3;
+  /// 4: the ADF signature in the spectral block (older files are read only without it).
+  static constexpr std::uint32_t kVersion = 4;
   FeatureOptions features;  ///< what every query's features must be computed with
   MetricSet metric_set = MetricSet::kAll;
   OutlineMetrics outline_metrics = OutlineMetrics::kHeightAndWidth;  ///< with an outline metric set

@@ -26,7 +26,7 @@ struct Classification;
 struct FeatureOptions {
   bool outline = true;          ///< symmetry axis + outline curve (§7.5.1)
   bool descriptors = true;      ///< the 56 local descriptors + D2 (§7.4.2)
-  bool spectral = false;        ///< eigenbasis → ShapeDNA (§3.4.3)
+  bool spectral = false;        ///< eigenbasis → ShapeDNA (§3.4.3) and the ADF signature (diffusion.h)
   int outline_samples = 128;    ///< points per outline curve
   int ctiw_resolution = 2;      ///< CtiwOptions::resolution for outline distances
   int shape_dna_count = 30;     ///< non-zero eigenvalues kept
@@ -45,6 +45,7 @@ struct ShapeFeatures {
   double symmetry_score = 0.0;
   std::optional<DescriptorSet> descriptors;
   std::optional<Eigen::VectorXd> shape_dna;
+  std::optional<Eigen::VectorXd> adf_signature;  ///< kAdfSignatureSize values, with shape_dna
 };
 
 /// Wall time of each stage of one process() call, milliseconds.

@@ -128,15 +128,20 @@ double total_consistency(const Eigen::MatrixXd& consistency);
 /// Weights of eq. 7.5 for metrics d_k: weight_k = exp(−2 TCF_k / mean TCF) / σ_k, σ_k the
 /// median training distance (at least ¼ of the mean distance, see style.cpp), the mean over the metrics whose TCF is defined. A metric with
 /// σ_k = 0, or with no TCF while others have one, gets weight 0. When no TCF is defined (no two
-/// functions with two common style pairs) every metric gets exp(−2) / σ_k, so D_f is an
-/// equal-weight sum of normalized metrics; `consistency_defined` says which case it was.
-/// Error when every metric has σ_k = 0.
+/// functions with two common style pairs) every family of metrics weighs the same: metric k
+/// gets exp(−2) / (σ_k · the size of its family), so D_f is an equal-weight sum of each
+/// family's mean normalized metric (beyond the thesis, which leaves the case open: one
+/// descriptor at four radii would otherwise outvote a global one 4 to 1, and the 56 local
+/// histograms D2 56 to 1; model.h's metric_families). `families` gives each metric's family
+/// id (empty: every metric its own; a member with σ_k = 0 does not count); `consistency_defined`
+/// says which case it was. Error when every metric has σ_k = 0, or when `families` is not one
+/// id per metric.
 struct ConsistencyWeights {
   Eigen::VectorXd tcf, sigma, weight;
   bool consistency_defined = false;
 };
 Result<ConsistencyWeights> consistency_weights(std::span<const Eigen::MatrixXd> metrics, std::span<const ShapeLabel> labels,
-                                               int functions);
+                                               int functions, std::span<const int> families = {});
 
 /// σ_k of eq. 7.5 from one metric's training distances (every pair, or a uniform sample of
 /// pairs): their median, at least ¼ of their mean (see style.cpp); 0 for none.
@@ -144,7 +149,8 @@ double metric_scale(std::vector<double> distances);
 
 /// The weights of eq. 7.5 from each metric's TCF_k (NaN = undefined) and σ_k, combined as
 /// consistency_weights describes (what learning from a sample of pairs uses).
-Result<ConsistencyWeights> weights_from_consistency(const Eigen::VectorXd& tcf, const Eigen::VectorXd& sigma);
+Result<ConsistencyWeights> weights_from_consistency(const Eigen::VectorXd& tcf, const Eigen::VectorXd& sigma,
+                                                    std::span<const int> families = {});
 
 /// D_f = Σ_k weight_k · d_k (eq. 7.5) for matrices of one shape (training × training, or the
 /// rows of queries against the training set).
