@@ -1,6 +1,7 @@
 #include "turnstyle/diffusion.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <string>
@@ -16,6 +17,21 @@ Result<double> first_nonzero_eigenvalue(const Eigenbasis& basis) {
 }
 
 namespace {
+
+/// Σ_{i ≥ first} exp(−t_j λᵢ) φᵢ² for each time t_j (absolute): #V by #times, one eigenvector
+/// at a time (no squared copy of the basis).
+Eigen::MatrixXd diffusion_diagonal(const Eigenbasis& basis, Eigen::Index first, std::span<const double> times) {
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(basis.vertices(), static_cast<Eigen::Index>(times.size()));
+  with_vectors(basis, [&](const auto& V) {
+    for (Eigen::Index i = first; i < basis.values.size(); ++i) {
+      const auto squared = V.col(i).template cast<double>().cwiseAbs2();
+      for (std::size_t j = 0; j < times.size(); ++j) {
+        h.col(static_cast<Eigen::Index>(j)) += std::exp(-times[j] * std::max(basis.values(i), 0.0)) * squared;
+      }
+    }
+  });
+  return h;
+}
 
 Status check_truncation(const Eigenbasis& basis, double lambda1, double t, double delta) {
   if (!(t > 0) || !(delta > 0 && delta < 1)) return Status(ErrorCode::kInvalidArgument, "ADF needs t > 0 and 0 < δ < 1");
@@ -68,15 +84,9 @@ Result<Eigen::VectorXd> adf_signature(const Eigenbasis& basis, const Eigen::Vect
   if (!(total > 0) || !std::isfinite(total) || (vertex_area.array() < 0).any()) {
     return Status(ErrorCode::kInvalidArgument, "ADF signature: vertex areas must be non-negative with a positive sum");
   }
-  Eigen::MatrixXd adf = Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(kAdfSignatureTimes.size()));
-  with_vectors(basis, [&](const auto& V) {
-    for (Eigen::Index i = basis.zero_modes; i < basis.values.size(); ++i) {
-      const auto squared = V.col(i).template cast<double>().cwiseAbs2();
-      for (std::size_t j = 0; j < kAdfSignatureTimes.size(); ++j) {
-        adf.col(static_cast<Eigen::Index>(j)) += std::exp(-kAdfSignatureTimes[j] * basis.values(i) / lambda1) * squared;
-      }
-    }
-  });
+  std::array<double, kAdfSignatureTimes.size()> times{};
+  for (std::size_t j = 0; j < times.size(); ++j) times[j] = kAdfSignatureTimes[j] / lambda1;
+  const Eigen::MatrixXd adf = diffusion_diagonal(basis, basis.zero_modes, times);
   Eigen::VectorXd out(kAdfSignatureSize);
   std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
   for (Eigen::Index j = 0; j < adf.cols(); ++j) {
@@ -115,19 +125,7 @@ double adf_signature_distance(const Eigen::VectorXd& a, const Eigen::VectorXd& b
   return (a.head(n) - b.head(n)).cwiseAbs().mean();
 }
 
-Eigen::MatrixXd heat_kernel_signature(const Eigenbasis& basis, std::span<const double> times) {
-  // One eigenvector at a time (no squared copy of the basis): h(·, j) = Σ_i e^{−t_j λ_i} φ_i².
-  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(basis.vertices(), static_cast<Eigen::Index>(times.size()));
-  with_vectors(basis, [&](const auto& V) {
-    for (Eigen::Index i = 0; i < basis.values.size(); ++i) {
-      const auto squared = V.col(i).template cast<double>().cwiseAbs2();
-      for (std::size_t j = 0; j < times.size(); ++j) {
-        h.col(static_cast<Eigen::Index>(j)) += std::exp(-times[j] * std::max(basis.values(i), 0.0)) * squared;
-      }
-    }
-  });
-  return h;
-}
+Eigen::MatrixXd heat_kernel_signature(const Eigenbasis& basis, std::span<const double> times) { return diffusion_diagonal(basis, 0, times); }
 
 Result<Eigen::VectorXd> heat_kernel_row(const Eigenbasis& basis, Eigen::Index x, double t) {
   if (x < 0 || x >= basis.vertices()) return Status(ErrorCode::kInvalidArgument, "vertex out of range");

@@ -139,6 +139,7 @@ TEST_CASE("ADF signature: weighted quantiles of the ADF over its mean, interpola
     }
   }
   CHECK(adf_signature_distance(*s, *s) == 0.0);
+  CHECK(adf_signature_distance(*s, Eigen::VectorXd()) == 0.0);  // nothing in common
   CHECK(adf_signature_distance(*s, Eigen::VectorXd::Zero(kAdfSignatureSize)) == doctest::Approx(s->cwiseAbs().mean()));
   // The areas weigh the vertices: with half of the surface on the last vertex the mean is 3,
   // the ratios 1/3, 2/3, 1, 4/3 at shares 1/6, 1/3, 1/2, 1, and the 95 % quantile 1 + 0.9 / 3.

@@ -179,6 +179,8 @@ def test_descriptors_and_shape_dna():
     assert turnstyle.adf_signature(V2, F, count=24) == pytest.approx(adf, abs=1e-6)
     E = V * np.array([1.0, 1.0, 2.0])
     assert np.abs(turnstyle.adf_signature(E, F, count=24) - adf).mean() > 0.05
+    with pytest.raises(turnstyle.Error):  # count 0: the basis holds the zero mode alone
+        turnstyle.adf_signature(V, F, count=0)
 
 
 def test_long_calls_release_the_gil():
