@@ -47,12 +47,13 @@ Curvatures fit_curvatures(const Patch& patch, const Eigen::Vector3d& base) {
   Eigen::Matrix2d I, II;
   I << 1 + fx * fx, fx * fy, fx * fy, 1 + fy * fy;
   II << fxx / g, fxy / g, fxy / g, fyy / g;
+  // The principal curvatures are the eigenvalues of the shape operator I⁻¹ II, real (it is
+  // self-adjoint in I's inner product): H ± √(H² − K), H its half trace, K its determinant.
   const Eigen::Matrix2d S = I.inverse() * II;
-  Eigen::EigenSolver<Eigen::Matrix2d> es(S);
-  const Eigen::Vector2d k = es.eigenvalues().real();
+  const double h = 0.5 * S.trace(), spread = std::sqrt(std::max(h * h - S.determinant(), 0.0));
   // w points outward, so a convex surface curves towards −w: convex = positive.
-  out.min = -std::max(k(0), k(1)) / scale;
-  out.max = -std::min(k(0), k(1)) / scale;
+  out.min = -(h + spread) / scale;
+  out.max = -(h - spread) / scale;
   out.ok = std::isfinite(out.min) && std::isfinite(out.max);
   return out;
 }
