@@ -88,24 +88,24 @@ case "$mode" in
     stage "bootstrap" 180
     tools/bootstrap.sh
 
-    stage "release build (g++, warnings as errors)" 420
+    stage "release build (g++, warnings as errors)" 570
     configure build -DCMAKE_BUILD_TYPE=Release -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build
-    stage "release tests (CTest, demo report in Chromium)" 260
+    stage "release tests (CTest, demo report in Chromium)" 280
     (cd build && ctest --output-on-failure --timeout 1200 -j "$jobs")
 
-    stage "address + undefined sanitizers: build (clang)" 540
+    stage "address + undefined sanitizers: build (clang)" 630
     CC=clang CXX=clang++ configure build-asan "${sanitizer_flags[@]}" -DTURNSTYLE_SANITIZE=address,undefined \
       -DTURNSTYLE_BUILD_FUZZERS=ON -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build-asan
-    stage "address + undefined sanitizers: tests" 630
+    stage "address + undefined sanitizers: tests" 380
     # The demo itself runs in the Release build above; under the sanitizers its stages are
     # covered by the unit and CLI suites (a quick demo takes over 15 minutes there on 2 cores).
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --timeout 1200 -j "$jobs" -E "^(cli_demo|demo_report_in_chromium)$")
 
     seconds=${FUZZ_SECONDS:-60}
     if [ "$seconds" -gt 0 ]; then
-      stage "libFuzzer, ${seconds}s per target, $jobs at a time" 260
+      stage "libFuzzer, ${seconds}s per target, $jobs at a time" 250
       tests/fuzz/run_fuzzers.sh build-asan "$seconds"
     fi
 
@@ -117,7 +117,7 @@ case "$mode" in
     ./build-tsan/tests/test_protocol
     ./build-tsan/tests/test_groups
 
-    stage "install + find_package consumer" 15
+    stage "install + find_package consumer" 10
     rm -rf build/stage build-consumer
     cmake --install build --prefix build/stage >/dev/null
     configure_project tests/consumer build-consumer -DCMAKE_PREFIX_PATH="$PWD/build/stage"
@@ -134,7 +134,7 @@ case "$mode" in
         "import turnstyle; V, F = turnstyle.synthetic.icosphere(3); print('installed python module', turnstyle.__version__, 'λ₁ =', round(float(turnstyle.laplace_eigenpairs(V, F, 2)[0][1]), 3))"
     fi
 
-    stage "aarch64 cross-build of the core, quick suites under qemu-user" 200
+    stage "aarch64 cross-build of the core, quick suites under qemu-user" 210
     # The quick suites (emulation is ~20× slower; the heavy numerics run natively above); only
     # the core library and those suites are built.
     quick=(checksum mesh validate repair normalize synthetic curves outline slippage)
