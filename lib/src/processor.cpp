@@ -29,11 +29,13 @@ Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResu
     EigenOptions eo;
     eo.k = std::min<int>(o.shape_dna_count + 1, static_cast<int>(mesh.num_vertices()) - 1);
     eo.threads = o.threads;
-    TS_ASSIGN_OR_RETURN(Eigenbasis basis, mesh_eigenbasis(mesh, eo));
+    // L and M once: the eigenpairs and the ADF signature's vertex areas both need M.
+    TS_ASSIGN_OR_RETURN(const CotanLaplacian L, cotan_laplacian(mesh));
+    TS_ASSIGN_OR_RETURN(const SparseMatrix M, mass_matrix(mesh));
+    TS_ASSIGN_OR_RETURN(Eigenbasis basis, laplace_eigenpairs(L.L, M, eo));
     TS_ASSIGN_OR_RETURN(Eigen::VectorXd dna, shape_dna(basis, surface_area(mesh), o.shape_dna_count));
     result.features.shape_dna = std::move(dna);
-    TS_ASSIGN_OR_RETURN(const SparseMatrix mass, mass_matrix(mesh));
-    TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, adf_signature(basis, mass.diagonal()));
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, adf_signature(basis, M.diagonal()));
     result.features.adf_signature = std::move(adf);
     result.eigenbasis = std::make_shared<const Eigenbasis>(std::move(basis));
   }
