@@ -75,6 +75,7 @@ if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3)
 endif()
 
+include(cmake/TurnstyleTesting.cmake)
 add_subdirectory(lib)
 if(TURNSTYLE_BUILD_IO)
   add_subdirectory(adapters)

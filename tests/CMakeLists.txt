@@ -1,5 +1,6 @@
 find_package(doctest REQUIRED)
 include(doctest)
+include(${PROJECT_SOURCE_DIR}/cmake/TurnstyleTesting.cmake)
 
 # Data paths reach the tests as compile definitions, never through the working directory.
 set(TURNSTYLE_TEST_DEFS
@@ -31,7 +32,7 @@ endif()
 function(turnstyle_test name)
   turnstyle_check_test_names(${ARGN})
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE turnstyle turnstyle_flags turnstyle_doctest_main)
+  target_link_libraries(${name} PRIVATE turnstyle_synth turnstyle turnstyle_flags turnstyle_doctest_main)
   if(name MATCHES "^test_(roundtrip|third_party|malformed|gltf_security|manifest)$")
     target_link_libraries(${name} PRIVATE turnstyle_io)
   endif()
@@ -90,19 +91,30 @@ if(TARGET turnstyle_io)
     find_program(UMOCKDEV_WRAPPER umockdev-wrapper REQUIRED)
     turnstyle_check_test_names(bridge/test_usb.cpp)
     add_executable(test_usb bridge/test_usb.cpp bridge/usb_scanner_emulator.cpp)
-    target_link_libraries(test_usb PRIVATE turnstyle_bridge PkgConfig::UMOCKDEV turnstyle_doctest_main turnstyle_flags)
+    target_link_libraries(test_usb PRIVATE turnstyle_bridge turnstyle_synth PkgConfig::UMOCKDEV turnstyle_doctest_main turnstyle_flags)
     target_include_directories(test_usb PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     set_target_properties(test_usb PROPERTIES CROSSCOMPILING_EMULATOR
       "env;ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0;${UMOCKDEV_WRAPPER}")
     doctest_discover_tests(test_usb TEST_PREFIX "test_usb:")
     # Discovery that found no case would leave nothing to fail: the suite's own count is a test.
-    add_test(NAME test_usb_case_count COMMAND test_usb --count)
-    set_tests_properties(test_usb_case_count PROPERTIES PASS_REGULAR_EXPRESSION "test cases passing the current filters: [4-9]")
+    turnstyle_output_test(test_usb_case_count "test cases passing the current filters: [4-9]" COMMAND test_usb --count)
   endif()
   add_subdirectory(fuzz)
 endif()
 
 # House rule: no core public header includes an adapter, bridge or solver dependency.
+# House rule: every include in the core points down a layer (lib/CMakeLists.txt), and the check
+# can fail: a tree with an upward include is refused, with the offending line named.
+string(REPLACE ";" " " layers "${TURNSTYLE_CORE_LAYERS}")
+add_test(NAME core_layers_point_down
+  COMMAND ${CMAKE_COMMAND} -DLIB_DIR=${PROJECT_SOURCE_DIR}/lib "-DLAYERS=${layers}"
+  -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
+turnstyle_output_test(core_layers_check_refuses_an_upward_include
+  "base/upward.h: layer base includes \"turnstyle/mesh/mesh.h\" of layer mesh, which is not below it.*src/mesh/sideways.cpp: includes \"turnstyle/io/gltf.h\", which is not a core layer"
+  EXIT 1
+  COMMAND ${CMAKE_COMMAND} -DLIB_DIR=${CMAKE_CURRENT_SOURCE_DIR}/fixtures/layers_upward "-DLAYERS=${layers}"
+  -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
+
 add_test(NAME public_headers_are_dependency_free
   COMMAND ${CMAKE_COMMAND} -DHEADER_DIR=${PROJECT_SOURCE_DIR}/lib/include -P ${PROJECT_SOURCE_DIR}/cmake/check_public_headers.cmake)
 
@@ -115,21 +127,20 @@ if(TARGET turnstyle_cli)
     set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION "^turnstyle: ${regex}\nexit=${code}\n$")
   endfunction()
   # The whole help lists every command; a command's --help is its own usage alone, exit 0.
-  add_test(NAME cli_help COMMAND turnstyle_cli --help)
-  set_tests_properties(cli_help PROPERTIES PASS_REGULAR_EXPRESSION
-    "usage: turnstyle COMMAND.*  info MESH.*  analyze MESH.*  outline MESH.*  train MANIFEST.*  classify --model.*  sort --model.*  replace --model.*  synth shapes.*  experiment chess.*  replay JOURNAL.*  serve --usb.*  record --usb.*  demo \\[--report.*exit code 0 on success")
-  add_test(NAME cli_command_help COMMAND turnstyle_cli analyze --help)
-  set_tests_properties(cli_command_help PROPERTIES PASS_REGULAR_EXPRESSION "  analyze MESH \\[--outline\\].*  analyze MESH --salient"
+  turnstyle_output_test(cli_help
+    "usage: turnstyle COMMAND.*  info MESH.*  analyze MESH.*  outline MESH.*  train MANIFEST.*  classify --model.*  sort --model.*  replace --model.*  synth shapes.*  experiment chess.*  replay JOURNAL.*  serve --usb.*  record --usb.*  demo \\[--report.*exit code 0 on success"
+    COMMAND turnstyle_cli --help)
+  turnstyle_output_test(cli_command_help "  analyze MESH \\[--outline\\].*  analyze MESH --salient" COMMAND turnstyle_cli analyze --help)
+  set_tests_properties(cli_command_help PROPERTIES
     FAIL_REGULAR_EXPRESSION "train MANIFEST|unknown option")
   cli_expect_error(cli_unknown_command_help 2 "unknown command 'frobnicate' \\(see turnstyle --help\\)" frobnicate --help)
   # outline --samples is honoured (the SVG path has 2 × N points) and range-checked.
-  add_test(NAME cli_outline_samples COMMAND sh -c "\"$0\" outline synth:pawn --samples 7 --svg \"$1\" && grep -o ' L' \"$1\" | wc -l"
+  turnstyle_output_test(cli_outline_samples "wrote 1 outline\\(s\\) to [^\n]*\n13\n$"
+    COMMAND sh -c "\"$0\" outline synth:pawn --samples 7 --svg \"$1\" && grep -o ' L' \"$1\" | wc -l"
     $<TARGET_FILE:turnstyle_cli> ${CMAKE_CURRENT_BINARY_DIR}/outline_samples.svg)
-  set_tests_properties(cli_outline_samples PROPERTIES PASS_REGULAR_EXPRESSION "wrote 1 outline\\(s\\) to [^\n]*\n13\n$")
   cli_expect_error(cli_outline_samples_refused 2 "--samples needs a count 2..65536 \\(see turnstyle --help\\)"
     outline synth:pawn --samples 1 --svg ${CMAKE_CURRENT_BINARY_DIR}/unused.svg)
-  add_test(NAME cli_info_builtin COMMAND turnstyle_cli info synth:genus2 --json)
-  set_tests_properties(cli_info_builtin PROPERTIES PASS_REGULAR_EXPRESSION "\"genus\": 2")
+  turnstyle_output_test(cli_info_builtin "\"genus\": 2" COMMAND turnstyle_cli info synth:genus2 --json)
   cli_expect_error(cli_info_missing_file 1 "not_found: '/nonexistent/file.glb' is not a readable file" info /nonexistent/file.glb)
   cli_expect_error(cli_library_no_subcommand 2 "library needs add, merge, learn, info, remove or export \\(see turnstyle --help\\)" library)
   cli_expect_error(cli_library_unknown_subcommand 2 "library: unknown subcommand 'grow' \\(add, merge, learn, info, remove, export\\) \\(see turnstyle --help\\)" library grow x.db)
@@ -158,17 +169,17 @@ if(TARGET turnstyle_cli)
                    replace --patient p.csv --missing king)
   cli_expect_error(cli_train_library_and_manifest 2 "train needs MANIFEST \\(or --library DB\\) and -o MODEL \\(see turnstyle --help\\)"
                    train m.csv --library x.db -o m.model)
+  cli_expect_error(cli_experiment_teeth_refuses_chess_flags 2 "experiment teeth takes no --descriptors \\(its metrics are the 3D descriptors\\) \\(see turnstyle --help\\)"
+                   experiment teeth --data /nonexistent --descriptors bogus)
+  cli_expect_error(cli_experiment_teeth_refuses_weights 2 "experiment teeth takes no --weights \\(its metrics are the 3D descriptors\\) \\(see turnstyle --help\\)"
+                   experiment teeth --data /nonexistent --weights all)
   cli_expect_error(cli_experiment_bad_weights 2 "--weights is all or training, not 'bogus' \\(see turnstyle --help\\)"
                    experiment chess --data /nonexistent --weights bogus)
-  add_test(NAME cli_analyze_reeb COMMAND turnstyle_cli analyze synth:genus2 --reeb --t 0.5 --json)
-  set_tests_properties(cli_analyze_reeb PROPERTIES PASS_REGULAR_EXPRESSION "\"loops\": 2")
+  turnstyle_output_test(cli_analyze_reeb "\"loops\": 2" COMMAND turnstyle_cli analyze synth:genus2 --reeb --t 0.5 --json)
   # Single-precision eigenvectors: the same Reeb graph, and the JSON says which precision.
-  add_test(NAME cli_analyze_reeb_float32 COMMAND turnstyle_cli analyze synth:genus2 --reeb --t 0.5 --float32 --json)
-  set_tests_properties(cli_analyze_reeb_float32 PROPERTIES PASS_REGULAR_EXPRESSION "\"loops\": 2")
-  add_test(NAME cli_analyze_eigen_float32 COMMAND turnstyle_cli analyze synth:tentacles --eigen 70 --float32 --json)
-  set_tests_properties(cli_analyze_eigen_float32 PROPERTIES PASS_REGULAR_EXPRESSION "\"vectors\": \"float32\"")
-  add_test(NAME cli_analyze_salient COMMAND turnstyle_cli analyze synth:tentacles --salient --json)
-  set_tests_properties(cli_analyze_salient PROPERTIES PASS_REGULAR_EXPRESSION "\"samples\": 73")
+  turnstyle_output_test(cli_analyze_reeb_float32 "\"loops\": 2" COMMAND turnstyle_cli analyze synth:genus2 --reeb --t 0.5 --float32 --json)
+  turnstyle_output_test(cli_analyze_eigen_float32 "\"vectors\": \"float32\"" COMMAND turnstyle_cli analyze synth:tentacles --eigen 70 --float32 --json)
+  turnstyle_output_test(cli_analyze_salient "\"samples\": 73" COMMAND turnstyle_cli analyze synth:tentacles --salient --json)
   # serve / record without the scanner: a one-line message and exit code 1, promptly.
   foreach(cmd "serve" "record -o ${CMAKE_CURRENT_BINARY_DIR}/unused.journal")
     string(REGEX MATCH "^[a-z]+" name "${cmd}")
@@ -187,9 +198,9 @@ if(TARGET turnstyle_cli)
     COMMAND sh -c "rm -rf \"$1\" && \"$0\" synth shapes -o \"$1\" && cd \"$1\" && \"$0\" record --simulate icosphere.glb torus.glb bent_tube.glb -o session.journal"
             $<TARGET_FILE:turnstyle_cli> ${c_api_dir})
   set_tests_properties(c_api_recording PROPERTIES FIXTURES_SETUP c_api_recording)
-  add_test(NAME c_api_replay COMMAND c_api_replay ${c_api_dir}/session.journal WORKING_DIRECTORY ${c_api_dir})
-  set_tests_properties(c_api_replay PROPERTIES FIXTURES_REQUIRED c_api_recording
-    PASS_REGULAR_EXPRESSION "missing scanner: [a-z_]+: USB.*foreign journal: parse_error: journal .*foreign.stl' refused, left as it is.*decisions without a model: group decisions need a model.*[1-9][0-9]* results by callback \\([0-9]+ errors\\), [1-9][0-9]* by polling")
+  turnstyle_output_test(c_api_replay "missing scanner: [a-z_]+: USB.*foreign journal: parse_error: journal .*foreign.stl' refused, left as it is.*decisions without a model: group decisions need a model.*[1-9][0-9]* results by callback \\([0-9]+ errors\\), [1-9][0-9]* by polling"
+    COMMAND c_api_replay ${c_api_dir}/session.journal)
+  set_tests_properties(c_api_replay PROPERTIES FIXTURES_REQUIRED c_api_recording WORKING_DIRECTORY ${c_api_dir})
   # --link-fd takes only a connected SOCK_SEQPACKET socket (descriptor 9 is not open here).
   cli_expect_error(cli_serve_link_fd_refused 2 "invalid_argument: file descriptor 9 is not a SOCK_SEQPACKET socket"
                    serve --link-fd 9 --journal ${CMAKE_CURRENT_BINARY_DIR}/unused.journal)
@@ -268,9 +279,9 @@ endif()
 if(TARGET turnstyle_cli)
   find_package(nlohmann_json 3.9 REQUIRED)
   # The Slurm job-array example of docs/library.md, run with the task ids set by hand.
-  add_test(NAME slurm_example COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm_example.sh $<TARGET_FILE:turnstyle_cli>
+  turnstyle_output_test(slurm_example "slurm example: 3 shards merged = one add \\(10 shapes\\)"
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm_example.sh $<TARGET_FILE:turnstyle_cli>
     ${PROJECT_SOURCE_DIR}/docs/examples/slurm_library.sh ${CMAKE_CURRENT_BINARY_DIR}/slurm_example)
-  set_tests_properties(slurm_example PROPERTIES PASS_REGULAR_EXPRESSION "slurm example: 3 shards merged = one add \\(10 shapes\\)")
   turnstyle_check_test_names(tools/test_cli_library.cpp)
   add_executable(test_cli_library tools/test_cli_library.cpp)
   target_link_libraries(test_cli_library PRIVATE turnstyle_doctest_main nlohmann_json::nlohmann_json turnstyle_bridge turnstyle_io turnstyle_store turnstyle_flags)
@@ -294,3 +305,19 @@ if(TARGET turnstyle_cli)
   add_dependencies(test_serve_crash turnstyle_cli)
   doctest_discover_tests(test_serve_crash TEST_PREFIX "test_serve_crash:")
 endif()
+
+# Every program under tools/ answers --help with its usage and exit 0, and a benchmark refuses an
+# option where its data folder or count is due (bench_library --help once filled a folder so named).
+if(TARGET bench_curves)
+  foreach(bench bench_assignment bench_bridge bench_curves bench_descriptors bench_eigs bench_groups
+          bench_library bench_reeb bench_scan_latency bench_sort)
+    turnstyle_output_test(${bench}_help "^usage: ${bench} " COMMAND ${bench} --help)
+  endforeach()
+  turnstyle_output_test(bench_library_refuses_an_option_for_its_folder "^usage: bench_library DIR" EXIT 2
+    COMMAND bench_library --sizes 10)
+endif()
+foreach(script build.sh bootstrap.sh bench/eigs.sh bench/assignment.sh bench/get_openblas.sh bench/serve_kills.sh)
+  string(REPLACE "/" "_" id ${script})
+  turnstyle_output_test(tools_${id}_help "Usage|usage|README commands|Installs every"
+    COMMAND ${PROJECT_SOURCE_DIR}/tools/${script} --help)
+endforeach()

@@ -20,7 +20,7 @@ add_executable(turnstyle_cli
   cli/train.cpp
 )
 set_target_properties(turnstyle_cli PROPERTIES OUTPUT_NAME turnstyle)
-target_link_libraries(turnstyle_cli PRIVATE turnstyle_bridge turnstyle_io turnstyle_store turnstyle_json turnstyle nlohmann_json::nlohmann_json turnstyle_flags)
+target_link_libraries(turnstyle_cli PRIVATE turnstyle_bridge turnstyle_io turnstyle_store turnstyle_json turnstyle_synth turnstyle nlohmann_json::nlohmann_json turnstyle_flags)
 install(TARGETS turnstyle_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(TURNSTYLE_BUILD_BENCH)
   add_subdirectory(bench)

@@ -2,6 +2,8 @@
 # Installs every Debian package turnstyle needs to build, test and fuzz. Idempotent: packages
 # already present are left alone, and apt is not touched when nothing is missing.
 # --bench adds the benchmarks' peers (SciPy, threadpoolctl); CI does not need them.
+# --help: this header.
+case "${1:-}" in -h|--help) sed -n '2,/^# --help: this header/{/^# --help: this header/d;s/^# \{0,1\}//;p}' "$0"; exit 0 ;; esac
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git python3

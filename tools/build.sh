@@ -10,6 +10,8 @@
 #           them) on both cores.
 # Every stage has a time budget (seconds, for a 2-core machine; the sum is CI's 45-minute target):
 # a stage over its budget says so, and the table of stage times closes the run.
+# --help: this header.
+case "${1:-}" in -h|--help) sed -n '2,/^# --help: this header/{/^# --help: this header/d;s/^# \{0,1\}//;p}' "$0"; exit 0 ;; esac
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mode=${1:-test}

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "turnstyle/feature_blob.h"
+#include "turnstyle/shape/feature_blob.h"
 
 namespace turnstyle::json {
 namespace {

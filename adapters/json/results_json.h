@@ -8,14 +8,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include "turnstyle/library_model.h"
-#include "turnstyle/model.h"
-#include "turnstyle/outline.h"
-#include "turnstyle/reeb.h"
-#include "turnstyle/repair.h"
-#include "turnstyle/skeleton.h"
-#include "turnstyle/style.h"
-#include "turnstyle/validate.h"
+#include "turnstyle/decide/model.h"
+#include "turnstyle/decide/style.h"
+#include "turnstyle/mesh/repair.h"
+#include "turnstyle/mesh/validate.h"
+#include "turnstyle/reeb/reeb.h"
+#include "turnstyle/reeb/skeleton.h"
+#include "turnstyle/shape/outline.h"
+#include "turnstyle/store/library_model.h"
 
 namespace turnstyle::json {
 

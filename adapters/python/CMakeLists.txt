@@ -6,7 +6,7 @@ find_package(pybind11 2.6 CONFIG REQUIRED)  # found by the top-level CMakeLists.
 set(package_dir ${CMAKE_CURRENT_BINARY_DIR}/turnstyle)
 pybind11_add_module(turnstyle_python MODULE NO_EXTRAS src/module.cpp src/geometry.cpp src/shapes.cpp)
 set_target_properties(turnstyle_python PROPERTIES OUTPUT_NAME _turnstyle LIBRARY_OUTPUT_DIRECTORY ${package_dir})
-target_link_libraries(turnstyle_python PRIVATE turnstyle_json turnstyle_store turnstyle_io turnstyle turnstyle_flags)
+target_link_libraries(turnstyle_python PRIVATE turnstyle_json turnstyle_store turnstyle_io turnstyle_synth turnstyle turnstyle_flags)
 # The package's Python files beside the extension (configure_file: copied again whenever one
 # changes).
 foreach(f __init__.py __init__.pyi py.typed batch.py)
@@ -14,11 +14,11 @@ foreach(f __init__.py __init__.pyi py.typed batch.py)
 endforeach()
 
 if(TURNSTYLE_BUILD_TESTS AND TARGET turnstyle_cli)
-  add_test(NAME python_tests
+  turnstyle_output_test(python_tests "[0-9]+ passed"
     COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(python_tests PROPERTIES
     ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};TURNSTYLE_CLI=$<TARGET_FILE:turnstyle_cli>;PYTHONDONTWRITEBYTECODE=1"
-    PASS_REGULAR_EXPRESSION "[0-9]+ passed" FAIL_REGULAR_EXPRESSION "[0-9]+ (failed|error)")
+    FAIL_REGULAR_EXPRESSION "[0-9]+ (failed|error)")
 endif()
 
 # cmake --install: the package into <prefix>/lib/python3.X/dist-packages/turnstyle, where

@@ -1,6 +1,6 @@
 #include "turnstyle/io/mesh_features.h"
 
-#include "turnstyle/parallel.h"
+#include "turnstyle/base/parallel.h"
 
 namespace turnstyle::io {
 

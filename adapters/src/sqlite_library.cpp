@@ -8,8 +8,8 @@
 #include <fstream>
 #include <system_error>
 
-#include "turnstyle/feature_blob.h"
-#include "turnstyle/version.h"
+#include "turnstyle/base/version.h"
+#include "turnstyle/shape/feature_blob.h"
 
 namespace turnstyle::io {
 namespace {

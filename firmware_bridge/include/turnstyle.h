@@ -2,11 +2,11 @@
  *
  * A session receives scans (live from the scanner over USB, or from a recording: the journal
  * `turnstyle record` or `serve` wrote) and turns each into a result: one JSON line of the
- * "scan result" schema in docs/results.md, labelled by style and function when a model is
+ * "scan result" schema in docs/json.md, labelled by style and function when a model is
  * loaded. Scans belong to groups (a chess set on the turntable, one patient's mouth): the
  * scanner's, or the host's (turnstyle_session_group_begin/end). When a group ends and its scans
  * are processed, the decisions the options ask for follow — "group_sort" and "group_replace"
- * JSON lines (docs/results.md) — by their own callback or poll. Results come by callback or by
+ * JSON lines (docs/json.md) — by their own callback or poll. Results come by callback or by
  * polling, on the thread that calls
  * turnstyle_session_poll. Every function returns an error code (TURNSTYLE_OK = 0) and never
  * lets an exception through; turnstyle_strerror names a code, turnstyle_session_last_error

@@ -11,15 +11,15 @@
 #include <string>
 #include <thread>
 
+#include "turnstyle/base/version.h"
 #include "turnstyle/bridge/group_decision.h"
 #include "turnstyle/bridge/scan_result.h"
 #include "turnstyle/bridge/session_loop.h"
-#include "turnstyle/version.h"
 #include "turnstyle/bridge/usb.h"
+#include "turnstyle/decide/model.h"
 #include "turnstyle/io/model_file.h"
 #include "turnstyle/io/sqlite_library.h"
-#include "turnstyle/library_model.h"
-#include "turnstyle/model.h"
+#include "turnstyle/store/library_model.h"
 
 struct turnstyle_model {
   std::shared_ptr<const turnstyle::Model> model;

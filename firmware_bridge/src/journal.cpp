@@ -7,7 +7,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "turnstyle/checksum.h"
+#include "turnstyle/base/checksum.h"
 
 namespace turnstyle::bridge {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <cstring>
 
-#include "turnstyle/checksum.h"
+#include "turnstyle/base/checksum.h"
 
 namespace turnstyle::bridge {
 namespace {

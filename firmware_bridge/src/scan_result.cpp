@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "turnstyle/decide/model.h"
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/model.h"
 
 namespace turnstyle::bridge {
 namespace {

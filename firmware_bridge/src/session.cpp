@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "turnstyle/checksum.h"
+#include "turnstyle/base/checksum.h"
 
 namespace turnstyle::bridge {
 
@@ -63,8 +63,13 @@ void ScanSender::finish(ScanOutcome outcome, std::string why) {
 }
 
 void ScanSender::start_frame(FrameType type, std::vector<std::uint8_t> payload) {
-  in_flight_ = Frame{type, next_sequence_++, std::move(payload)};
-  in_flight_bytes_ = encode_frame(*in_flight_).value();
+  Frame frame{type, next_sequence_++, std::move(payload)};
+  // Every frame this sender builds fits (chunks are clamped to kMaxChunkBytes, names to 255
+  // bytes); should one not, its scan fails with the reason instead of throwing.
+  auto bytes = encode_frame(frame);
+  if (!bytes.ok()) return finish(ScanOutcome::kFailed, bytes.status().to_string());
+  in_flight_ = std::move(frame);
+  in_flight_bytes_ = std::move(bytes).value();
   attempts_ = 0;
   storage_refused_ = false;
   waited_ = options_.timeout_steps;  // send at once

@@ -11,8 +11,8 @@
 #include <fstream>
 #include <utility>
 
-#include "turnstyle/bytes.h"
-#include "turnstyle/version.h"
+#include "turnstyle/base/bytes.h"
+#include "turnstyle/base/version.h"
 
 namespace turnstyle::bridge {
 namespace {

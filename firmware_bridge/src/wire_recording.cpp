@@ -5,8 +5,8 @@
 #include <chrono>
 #include <utility>
 
-#include "turnstyle/bytes.h"
-#include "turnstyle/checksum.h"
+#include "turnstyle/base/bytes.h"
+#include "turnstyle/base/checksum.h"
 #include "turnstyle/io/mesh_io.h"
 
 namespace turnstyle::bridge {

@@ -12,10 +12,10 @@
 
 #include <doctest/doctest.h>
 
+#include "turnstyle/base/random.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/session.h"
-#include "turnstyle/random.h"
 
 using namespace turnstyle;
 using namespace turnstyle::bridge;

@@ -2,9 +2,9 @@
 // corrupted, truncated and oversized input without trusting a length field.
 #include <doctest/doctest.h>
 
+#include "turnstyle/base/checksum.h"
+#include "turnstyle/base/random.h"
 #include "turnstyle/bridge/protocol.h"
-#include "turnstyle/checksum.h"
-#include "turnstyle/random.h"
 
 using namespace turnstyle;
 using namespace turnstyle::bridge;

@@ -17,12 +17,12 @@
 
 #include "support/temp_path.h"
 
+#include "turnstyle/base/random.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/session.h"
 #include "turnstyle/bridge/session_file.h"
 #include "turnstyle/bridge/wire_recording.h"
-#include "turnstyle/random.h"
 
 using namespace turnstyle;
 using namespace turnstyle::bridge;

@@ -15,12 +15,12 @@
 #include "support/temp_path.h"
 
 #include "turnstyle.h"
+#include "turnstyle/base/random.h"
 #include "turnstyle/bridge/session_loop.h"
+#include "turnstyle/decide/model.h"
 #include "turnstyle/io/gltf.h"
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/model.h"
-#include "turnstyle/random.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/synth/synthetic.h"
 #include "usb_scanner_emulator.h"
 
 namespace fs = std::filesystem;

@@ -4,12 +4,12 @@
 #include <filesystem>
 #include <string>
 
+#include "turnstyle/base/version.h"
 #include "turnstyle/io/gltf.h"
 #include "turnstyle/io/mesh_io.h"
 #include "turnstyle/io/sqlite_library.h"
-#include "turnstyle/synthetic.h"
-#include "turnstyle/validate.h"
-#include "turnstyle/version.h"
+#include "turnstyle/mesh/validate.h"
+#include "turnstyle/synth/synthetic.h"
 
 int main() {
   const turnstyle::Mesh torus = turnstyle::synth::uv_torus(1.0, 0.3, 24, 12);

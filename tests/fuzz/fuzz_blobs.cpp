@@ -6,10 +6,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "turnstyle/checksum.h"
-#include "turnstyle/feature_blob.h"
-#include "turnstyle/library_model.h"
-#include "turnstyle/model.h"
+#include "turnstyle/base/checksum.h"
+#include "turnstyle/decide/model.h"
+#include "turnstyle/shape/feature_blob.h"
+#include "turnstyle/store/library_model.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::vector<std::uint8_t> bytes(data, data + size);

@@ -9,9 +9,9 @@
 
 #include <vector>
 
+#include "turnstyle/base/checksum.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/wire_recording.h"
-#include "turnstyle/checksum.h"
 
 using namespace turnstyle::bridge;
 

@@ -16,9 +16,9 @@
 
 #include <fuzzer/FuzzedDataProvider.h>
 
+#include "turnstyle/base/checksum.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/session.h"
-#include "turnstyle/checksum.h"
 
 using namespace turnstyle;
 using namespace turnstyle::bridge;

@@ -9,7 +9,7 @@
 #include "turnstyle/io/draco.h"
 #include "turnstyle/io/gltf.h"
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/synth/synthetic.h"
 
 #if defined(__unix__)
 #include <sys/resource.h>

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/validate.h"
+#include "turnstyle/mesh/validate.h"
 
 using namespace turnstyle;
 namespace fs = std::filesystem;

@@ -7,9 +7,9 @@
 #include "turnstyle/io/mesh_io.h"
 #include "turnstyle/io/ply.h"
 #include "turnstyle/io/stl.h"
-#include "turnstyle/repair.h"
-#include "turnstyle/synthetic.h"
-#include "turnstyle/validate.h"
+#include "turnstyle/mesh/repair.h"
+#include "turnstyle/mesh/validate.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

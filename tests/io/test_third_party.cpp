@@ -7,8 +7,8 @@
 #include <sstream>
 
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/repair.h"
-#include "turnstyle/validate.h"
+#include "turnstyle/mesh/repair.h"
+#include "turnstyle/mesh/validate.h"
 
 using namespace turnstyle;
 namespace fs = std::filesystem;

@@ -2,7 +2,7 @@
 // header cannot make the reader allocate or loop beyond what the bytes and the bound allow.
 #include <doctest/doctest.h>
 
-#include "turnstyle/bytes.h"
+#include "turnstyle/base/bytes.h"
 
 using namespace turnstyle;
 

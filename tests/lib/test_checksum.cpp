@@ -5,8 +5,8 @@
 
 #include <doctest/doctest.h>
 
-#include "turnstyle/checksum.h"
-#include "turnstyle/random.h"
+#include "turnstyle/base/checksum.h"
+#include "turnstyle/base/random.h"
 
 using namespace turnstyle;
 

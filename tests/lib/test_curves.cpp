@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "turnstyle/curves.h"
-#include "turnstyle/random.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/shape/curves.h"
 
 using namespace turnstyle;
 

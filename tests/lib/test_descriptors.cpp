@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "turnstyle/descriptors.h"
-#include "turnstyle/local_shape.h"
-#include "turnstyle/random.h"
-#include "turnstyle/sampling.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/mesh/sampling.h"
+#include "turnstyle/shape/descriptors.h"
+#include "turnstyle/shape/local_shape.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

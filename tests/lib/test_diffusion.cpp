@@ -2,9 +2,9 @@
 
 #include <cmath>
 
-#include "turnstyle/diffusion.h"
-#include "turnstyle/synthetic.h"
-#include "turnstyle/topology.h"
+#include "turnstyle/mesh/topology.h"
+#include "turnstyle/spectral/diffusion.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

@@ -6,11 +6,11 @@
 
 #include <set>
 
-#include "turnstyle/diffusion.h"
-#include "turnstyle/evolution.h"
-#include "turnstyle/laplacian.h"
-#include "turnstyle/synthetic.h"
 #include "support/adf_basis.h"
+#include "turnstyle/reeb/evolution.h"
+#include "turnstyle/spectral/diffusion.h"
+#include "turnstyle/spectral/laplacian.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

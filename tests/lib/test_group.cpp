@@ -8,8 +8,8 @@
 
 #include <doctest/doctest.h>
 
-#include "turnstyle/group.h"
-#include "turnstyle/random.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/decide/group.h"
 
 using namespace turnstyle;
 

@@ -4,9 +4,9 @@
 #include <cmath>
 
 #include "support/meshes.h"
-#include "turnstyle/laplacian.h"
-#include "turnstyle/spectral.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/spectral/laplacian.h"
+#include "turnstyle/spectral/spectral.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

@@ -9,10 +9,10 @@
 
 #include "support/library_contract.h"
 #include "support/resealed.h"
-#include "turnstyle/feature_blob.h"
-#include "turnstyle/library_model.h"
-#include "turnstyle/model.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/decide/model.h"
+#include "turnstyle/shape/feature_blob.h"
+#include "turnstyle/store/library_model.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

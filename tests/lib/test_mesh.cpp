@@ -3,9 +3,9 @@
 #include <cmath>
 
 #include "support/meshes.h"
-#include "turnstyle/mesh.h"
-#include "turnstyle/random.h"
-#include "turnstyle/status.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/base/status.h"
+#include "turnstyle/mesh/mesh.h"
 
 using namespace turnstyle;
 

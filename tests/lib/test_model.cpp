@@ -8,14 +8,14 @@
 #include <doctest/doctest.h>
 
 #include "support/resealed.h"
-#include "turnstyle/bytes.h"
-#include "turnstyle/diffusion.h"
-#include "turnstyle/feature_blob.h"
-#include "turnstyle/model.h"
-#include "turnstyle/outline.h"
-#include "turnstyle/parallel.h"
-#include "turnstyle/processor.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/base/bytes.h"
+#include "turnstyle/base/parallel.h"
+#include "turnstyle/decide/model.h"
+#include "turnstyle/pipeline/processor.h"
+#include "turnstyle/shape/feature_blob.h"
+#include "turnstyle/shape/outline.h"
+#include "turnstyle/spectral/diffusion.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

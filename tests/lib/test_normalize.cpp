@@ -5,9 +5,9 @@
 #include <vector>
 
 #include "support/meshes.h"
-#include "turnstyle/normalize.h"
-#include "turnstyle/random.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/mesh/normalize.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <numeric>
 
-#include "turnstyle/ordering.h"
-#include "turnstyle/random.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/spectral/ordering.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

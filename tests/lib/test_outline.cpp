@@ -2,9 +2,9 @@
 
 #include <cmath>
 
-#include "turnstyle/outline.h"
-#include "turnstyle/repair.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/mesh/repair.h"
+#include "turnstyle/shape/outline.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

@@ -7,7 +7,7 @@
 
 #include <doctest/doctest.h>
 
-#include "turnstyle/parallel.h"
+#include "turnstyle/base/parallel.h"
 
 using namespace turnstyle;
 

@@ -5,13 +5,13 @@
 
 #include <doctest/doctest.h>
 
-#include "turnstyle/diffusion.h"
-#include "turnstyle/laplacian.h"
-#include "turnstyle/random.h"
-#include "turnstyle/reeb.h"
-#include "turnstyle/spectral.h"
-#include "turnstyle/synthetic.h"
-#include "turnstyle/topology.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/mesh/topology.h"
+#include "turnstyle/reeb/reeb.h"
+#include "turnstyle/spectral/diffusion.h"
+#include "turnstyle/spectral/laplacian.h"
+#include "turnstyle/spectral/spectral.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

@@ -1,11 +1,11 @@
 #include <doctest/doctest.h>
 
 #include "support/meshes.h"
-#include "turnstyle/processor.h"
-#include "turnstyle/random.h"
-#include "turnstyle/repair.h"
-#include "turnstyle/synthetic.h"
-#include "turnstyle/validate.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/mesh/repair.h"
+#include "turnstyle/mesh/validate.h"
+#include "turnstyle/pipeline/processor.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

@@ -6,11 +6,11 @@
 #include <map>
 #include <set>
 
-#include "turnstyle/diffusion.h"
-#include "turnstyle/laplacian.h"
-#include "turnstyle/skeleton.h"
-#include "turnstyle/synthetic.h"
 #include "support/adf_basis.h"
+#include "turnstyle/reeb/skeleton.h"
+#include "turnstyle/spectral/diffusion.h"
+#include "turnstyle/spectral/laplacian.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

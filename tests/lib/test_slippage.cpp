@@ -1,8 +1,8 @@
 #include <doctest/doctest.h>
 
 #include "support/patches.h"
-#include "turnstyle/slippage.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/shape/slippage.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <numeric>
 
-#include "turnstyle/ordering.h"
-#include "turnstyle/random.h"
-#include "turnstyle/sparse_ldlt.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/spectral/ordering.h"
+#include "turnstyle/spectral/sparse_ldlt.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

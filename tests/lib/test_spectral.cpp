@@ -3,8 +3,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "turnstyle/spectral.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/spectral/spectral.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

@@ -8,8 +8,8 @@
 
 #include <doctest/doctest.h>
 
-#include "turnstyle/random.h"
-#include "turnstyle/style.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/decide/style.h"
 
 using namespace turnstyle;
 

@@ -2,13 +2,13 @@
 
 #include <cmath>
 
-#include "turnstyle/curves.h"
-#include "turnstyle/outline.h"
-#include "turnstyle/processor.h"
-#include "turnstyle/repair.h"
-#include "turnstyle/topology.h"
-#include "turnstyle/synthetic.h"
-#include "turnstyle/validate.h"
+#include "turnstyle/mesh/repair.h"
+#include "turnstyle/mesh/topology.h"
+#include "turnstyle/mesh/validate.h"
+#include "turnstyle/pipeline/processor.h"
+#include "turnstyle/shape/curves.h"
+#include "turnstyle/shape/outline.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 

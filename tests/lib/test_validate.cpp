@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "support/meshes.h"
-#include "turnstyle/synthetic.h"
-#include "turnstyle/validate.h"
+#include "turnstyle/mesh/validate.h"
+#include "turnstyle/synth/synthetic.h"
 
 using namespace turnstyle;
 using test::make;

@@ -1,7 +1,7 @@
 // Test helper: the eigenbasis ADF_t needs on a mesh (cotan L, Voronoi M, adf_eigenbasis).
 #pragma once
-#include "turnstyle/diffusion.h"
-#include "turnstyle/laplacian.h"
+#include "turnstyle/spectral/diffusion.h"
+#include "turnstyle/spectral/laplacian.h"
 
 namespace turnstyle::testing {
 

@@ -6,11 +6,11 @@
 
 #include <doctest/doctest.h>
 
-#include "turnstyle/descriptors.h"
-#include "turnstyle/diffusion.h"
-#include "turnstyle/feature_blob.h"
-#include "turnstyle/library.h"
-#include "turnstyle/random.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/shape/descriptors.h"
+#include "turnstyle/shape/feature_blob.h"
+#include "turnstyle/spectral/diffusion.h"
+#include "turnstyle/store/library.h"
 
 namespace turnstyle::test {
 

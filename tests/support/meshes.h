@@ -5,7 +5,7 @@
 #include <cmath>
 #include <initializer_list>
 
-#include "turnstyle/mesh.h"
+#include "turnstyle/mesh/mesh.h"
 
 namespace turnstyle::test {
 

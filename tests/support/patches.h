@@ -4,7 +4,7 @@
 #include <cmath>
 #include <functional>
 
-#include "turnstyle/mesh.h"
+#include "turnstyle/mesh/mesh.h"
 
 namespace turnstyle::test {
 

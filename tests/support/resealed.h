@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "turnstyle/checksum.h"
+#include "turnstyle/base/checksum.h"
 
 namespace turnstyle::test {
 

@@ -15,9 +15,9 @@
 
 #include "support/run_cli.h"
 #include "turnstyle.h"
-#include "turnstyle/feature_blob.h"
 #include "turnstyle/io/model_file.h"
 #include "turnstyle/io/sqlite_library.h"
+#include "turnstyle/shape/feature_blob.h"
 
 namespace fs = std::filesystem;
 using namespace turnstyle;

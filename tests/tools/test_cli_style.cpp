@@ -1,5 +1,5 @@
 // End to end through the `turnstyle` program: synth chess → train → classify / sort / replace,
-// the JSON contracts of docs/results.md, and refusals of bad models and manifests.
+// the JSON contracts of docs/json.md, and refusals of bad models and manifests.
 #include <array>
 #include <cstdio>
 #include <filesystem>

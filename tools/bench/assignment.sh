@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Assignment benchmark on one matrix: ours vs SciPy linear_sum_assignment (python3-scipy).
 # Usage: tools/bench/assignment.sh BUILD_DIR N [SEED]
+# --help: this header.
+case "${1:-}" in -h|--help) sed -n '2,/^# --help: this header/{/^# --help: this header/d;s/^# \{0,1\}//;p}' "$0"; exit 0 ;; esac
 set -euo pipefail
 build=$1; n=$2; seed=${3:-1}
 dir=$(mktemp -d)

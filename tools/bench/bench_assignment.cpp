@@ -10,17 +10,19 @@
 #include <limits>
 #include <vector>
 
-#include "turnstyle/random.h"
-#include "turnstyle/style.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/decide/style.h"
+
+#include "bench_usage.h"
 
 using namespace turnstyle;
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_assignment N [SEED] [--write FILE]\n");
-    return 2;
-  }
-  const int n = std::atoi(argv[1]);
+  const char* usage = "usage: bench_assignment N [SEED] [--write FILE]";
+  bench::answer_help(argc, argv, usage);
+  const char* count = bench::positional(argc, argv, 1, nullptr, usage);
+  if (count == nullptr) bench::refuse(usage);
+  const int n = std::atoi(count);
   const std::uint64_t seed = argc > 2 && std::strcmp(argv[2], "--write") != 0 ? std::strtoull(argv[2], nullptr, 10) : 1;
   const char* write = nullptr;
   for (int i = 2; i + 1 < argc; ++i) {

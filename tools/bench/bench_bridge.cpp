@@ -9,18 +9,22 @@
 #include <filesystem>
 #include <vector>
 
+#include "turnstyle/base/random.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/session.h"
-#include "turnstyle/random.h"
+
+#include "bench_usage.h"
 
 using namespace turnstyle;
 using namespace turnstyle::bridge;
 
 int main(int argc, char** argv) {
-  const int scans = argc > 1 ? std::atoi(argv[1]) : 20;
-  const double mb = argc > 2 ? std::atof(argv[2]) : 2.0;
-  const std::filesystem::path dir = argc > 3 ? argv[3] : std::filesystem::temp_directory_path();
+  const char* usage = "usage: bench_bridge [SCANS (20)] [MB per scan (2)] [DIR (the temporary folder)]";
+  bench::answer_help(argc, argv, usage);
+  const int scans = std::atoi(bench::positional(argc, argv, 1, "20", usage));
+  const double mb = std::atof(bench::positional(argc, argv, 2, "2", usage));
+  const std::filesystem::path dir = argc > 3 ? bench::positional(argc, argv, 3, "", usage) : std::filesystem::temp_directory_path().c_str();
   const auto bytes = static_cast<std::size_t>(mb * 1024 * 1024);
   Rng rng(1);
   std::vector<std::vector<std::uint8_t>> payloads(static_cast<std::size_t>(scans), std::vector<std::uint8_t>(bytes));

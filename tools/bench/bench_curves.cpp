@@ -7,10 +7,12 @@
 #include <cstring>
 #include <string>
 
-#include "turnstyle/curves.h"
-#include "turnstyle/outline.h"
-#include "turnstyle/random.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/shape/curves.h"
+#include "turnstyle/shape/outline.h"
+#include "turnstyle/synth/synthetic.h"
+
+#include "bench_usage.h"
 
 using namespace turnstyle;
 
@@ -42,6 +44,7 @@ std::vector<synth::ProfilePoint> random_profile(Rng& rng) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  bench::answer_help(argc, argv, "usage: bench_curves [--curves N (45)] [--samples N (256)] [--resolution R] [--threads T (2)]");
   int count = 45, samples = 256, resolution = CtiwOptions{}.resolution;
   unsigned threads = 2;
   for (int i = 1; i + 1 < argc; i += 2) {

@@ -6,12 +6,15 @@
 #include <cstdlib>
 #include <string>
 
-#include "turnstyle/descriptors.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/shape/descriptors.h"
+#include "turnstyle/synth/synthetic.h"
+
+#include "bench_usage.h"
 
 using namespace turnstyle;
 
 int main(int argc, char** argv) {
+  bench::answer_help(argc, argv, "usage: bench_descriptors [--vertices N (~100000)]");
   int rings = 400;
   if (argc == 3 && std::string(argv[1]) == "--vertices") rings = std::max(8, std::atoi(argv[2]) / 256);
   std::vector<synth::ProfilePoint> p = {{0, 0}, {1, 0}, {1, 0.15}, {0.45, 0.35}, {0.33, 1.0}, {0.7, 0.9}, {0.3, 1.1}, {0.26, 1.4}, {0, 1.6}};

@@ -14,18 +14,20 @@
 #include <unsupported/Eigen/SparseExtra>
 
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/repair.h"
-#include "turnstyle/spectral.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/mesh/repair.h"
+#include "turnstyle/spectral/spectral.h"
+#include "turnstyle/synth/synthetic.h"
+
+#include "bench_usage.h"
 
 using namespace turnstyle;
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_eigs make DIR --vertices N [--mesh FILE] | solve DIR --k K [--threads T]\n");
-    return 2;
-  }
-  const std::string mode = argv[1], dir = mode == "mesh" || argc < 3 ? "" : argv[2];
+  const char* usage = "usage: bench_eigs make DIR --vertices N [--mesh FILE] | solve DIR --k K [--threads T] | mesh --vertices N [--k K] [--repeat R]";
+  bench::answer_help(argc, argv, usage);
+  const char* first = bench::positional(argc, argv, 1, nullptr, usage);
+  if (first == nullptr) bench::refuse(usage);
+  const std::string mode = first, dir = mode == "mesh" || argc < 3 ? "" : bench::positional(argc, argv, 2, "", usage);
   int repeat = 1;
   std::int64_t vertices = 10000;
   int k = 100;

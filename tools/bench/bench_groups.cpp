@@ -19,12 +19,14 @@
 #include <optional>
 #include <vector>
 
+#include "turnstyle/base/random.h"
 #include "turnstyle/bridge/group_decision.h"
 #include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/io/gltf.h"
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/random.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/synth/synthetic.h"
+
+#include "bench_usage.h"
 
 using namespace turnstyle;
 using namespace turnstyle::bridge;
@@ -220,7 +222,9 @@ int patient_against_library() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::filesystem::path dir = argc > 1 ? argv[1] : std::filesystem::temp_directory_path();
+  const char* usage = "usage: bench_groups [DIR (the temporary folder)]";
+  bench::answer_help(argc, argv, usage);
+  const std::filesystem::path dir = argc > 1 ? bench::positional(argc, argv, 1, "", usage) : std::filesystem::temp_directory_path().c_str();
   if (int rc = patient_against_library(); rc != 0) return rc;
   return chess_session(dir);
 }

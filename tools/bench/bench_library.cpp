@@ -26,10 +26,12 @@
 #include <string>
 #include <vector>
 
-#include "turnstyle/feature_blob.h"
 #include "turnstyle/io/sqlite_library.h"
-#include "turnstyle/library_model.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/shape/feature_blob.h"
+#include "turnstyle/store/library_model.h"
+#include "turnstyle/synth/synthetic.h"
+
+#include "bench_usage.h"
 
 using namespace turnstyle;
 using Clock = std::chrono::steady_clock;
@@ -228,12 +230,12 @@ bool sampling_error(const Setup& setup, std::size_t n, const std::filesystem::pa
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T]\n");
-    return 2;
-  }
+  const char* usage = "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T]";
+  bench::answer_help(argc, argv, usage);
+  const char* dir = bench::positional(argc, argv, 1, nullptr, usage);
+  if (dir == nullptr) bench::refuse(usage);
   Setup setup;
-  setup.dir = argv[1];
+  setup.dir = dir;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string flag = argv[i], value = argv[i + 1];
     if (flag == "--sizes") {

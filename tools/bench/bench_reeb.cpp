@@ -9,13 +9,17 @@
 #include <numeric>
 #include <vector>
 
-#include "turnstyle/reeb.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/reeb/reeb.h"
+#include "turnstyle/synth/synthetic.h"
+
+#include "bench_usage.h"
 
 using namespace turnstyle;
 
 int main(int argc, char** argv) {
-  const int level = argc > 1 ? std::atoi(argv[1]) : 8;
+  const char* usage = "usage: bench_reeb [ICOSPHERE LEVEL (8)]";
+  bench::answer_help(argc, argv, usage);
+  const int level = std::atoi(bench::positional(argc, argv, 1, "8", usage));
   const Mesh m = synth::icosphere(level);
   const Eigen::VectorXd f = m.positions * Eigen::Vector3d(0.3, -0.5, 0.81).normalized();
   auto t0 = std::chrono::steady_clock::now();

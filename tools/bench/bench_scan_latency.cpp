@@ -14,15 +14,19 @@
 #include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/io/draco.h"
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/synth/synthetic.h"
+
+#include "bench_usage.h"
 
 using namespace turnstyle;
 using namespace turnstyle::bridge;
 using Clock = std::chrono::steady_clock;
 
 int main(int argc, char** argv) {
-  const int scans = argc > 1 ? std::atoi(argv[1]) : 3;
-  const std::filesystem::path dir = argc > 2 ? argv[2] : std::filesystem::temp_directory_path();
+  const char* usage = "usage: bench_scan_latency [SCANS (3)] [DIR (the temporary folder)]";
+  bench::answer_help(argc, argv, usage);
+  const int scans = std::atoi(bench::positional(argc, argv, 1, "3", usage));
+  const std::filesystem::path dir = argc > 2 ? bench::positional(argc, argv, 2, "", usage) : std::filesystem::temp_directory_path().c_str();
   const Mesh piece = synth::revolution_surface(synth::chess_profile(synth::ChessPiece::kQueen, synth::random_chess_style(3)), 250, 400);
   auto drc = io::encode_draco(piece);
   if (!drc.ok()) return std::fprintf(stderr, "%s\n", drc.status().to_string().c_str()), 1;

@@ -14,12 +14,15 @@
 #include <limits>
 #include <vector>
 
-#include "turnstyle/random.h"
-#include "turnstyle/style.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/decide/style.h"
+
+#include "bench_usage.h"
 
 using namespace turnstyle;
 
 int main(int argc, char** argv) {
+  bench::answer_help(argc, argv, "usage: bench_sort [STYLES ≥ 2 (9)] [FUNCTIONS ≥ 2 (5)] [SEED (1)] [--repeats R] [--threads T] [--labels]");
   std::vector<long> numbers;
   int repeats = 5;
   unsigned threads = 1;

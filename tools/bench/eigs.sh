@@ -7,6 +7,8 @@
 # VECTORS=float32 has ours store the eigenvectors in single precision (EigenOptions::float_vectors).
 # Needs python3-scipy (tools/bootstrap.sh --bench).
 # Usage: [OPENBLAS_DIR=DIR] [SCIPY_SYMMETRIC=1] [SCIPY_STOCK=0] [VECTORS=float32] tools/bench/eigs.sh BUILD_DIR VERTICES K [MESH_FILE]
+# --help: this header.
+case "${1:-}" in -h|--help) sed -n '2,/^# --help: this header/{/^# --help: this header/d;s/^# \{0,1\}//;p}' "$0"; exit 0 ;; esac
 set -euo pipefail
 build=$1; n=$2; k=$3; mesh=${4:-}
 dir=$(mktemp -d)

@@ -2,6 +2,8 @@
 # Unpacks Debian's libopenblas0-pthread into DIR without installing it (so the machine's own
 # numpy keeps its BLAS) and prints the library folder to pass as OPENBLAS_DIR to eigs.sh.
 # Usage: tools/bench/get_openblas.sh DIR
+# --help: this header.
+case "${1:-}" in -h|--help) sed -n '2,/^# --help: this header/{/^# --help: this header/d;s/^# \{0,1\}//;p}' "$0"; exit 0 ;; esac
 set -euo pipefail
 dir=$(realpath -m "$1")
 mkdir -p "$dir"

@@ -5,6 +5,11 @@ With "symmetric", the shift-invert operator is SuperLU in symmetric mode (minimu
 A + Aᵀ, diagonal pivots, BENCHMARKING.md: a further 1.2–1.8× for SciPy) passed as OPinv.
 Usage: scipy_eigsh.py DIR K [SIGMA [symmetric]]"""
 import sys, time
+
+if any(a in ("-h", "--help") for a in sys.argv[1:]):
+    sys.exit(print(__doc__))
+if len(sys.argv) < 3:
+    sys.exit(__doc__)
 import numpy as np
 import scipy.io, scipy.sparse.linalg as sla
 

@@ -3,6 +3,8 @@
 # KILLS times (default 100; CI's test runs 20) while a scanner on a socket streams scans; prints
 # the kills, the acknowledged scans checked after them, and any scan lost (there must be none).
 # Usage: tools/bench/serve_kills.sh BUILD_DIR [KILLS]
+# --help: this header.
+case "${1:-}" in -h|--help) sed -n '2,/^# --help: this header/{/^# --help: this header/d;s/^# \{0,1\}//;p}' "$0"; exit 0 ;; esac
 set -euo pipefail
 build=$1; kills=${2:-100}
 SECONDS=0

@@ -14,9 +14,9 @@
 #include <mutex>
 #include <unistd.h>
 
+#include "turnstyle/base/parallel.h"
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/parallel.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/synth/synthetic.h"
 
 namespace turnstyle::cli {
 

@@ -10,13 +10,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "turnstyle/base/status.h"
 #include "turnstyle/bridge/group_decision.h"
+#include "turnstyle/decide/model.h"
 #include "turnstyle/io/format.h"
 #include "turnstyle/io/manifest.h"
 #include "turnstyle/io/sqlite_library.h"
-#include "turnstyle/library_model.h"
-#include "turnstyle/model.h"
-#include "turnstyle/status.h"
+#include "turnstyle/store/library_model.h"
 
 namespace turnstyle::cli {
 

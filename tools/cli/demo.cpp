@@ -16,9 +16,9 @@
 #include "cli.h"
 #include "experiments.h"
 #include "report.h"
+#include "turnstyle/bridge/group_decision.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/link.h"
-#include "turnstyle/bridge/group_decision.h"
 #include "turnstyle/bridge/session.h"
 #include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/io/mesh_io.h"
@@ -307,8 +307,11 @@ int cmd_demo(const std::vector<std::string>& argv) {
               report.teeth.model.size(), report.timings.back().second);
   std::printf("bridge: every scan sent over the loopback link and journaled; %llu packets, %llu injected faults recovered\n",
               static_cast<unsigned long long>(packets), static_cast<unsigned long long>(faults));
-  std::printf("chess sorting, mean mismatches per run of %zu (thesis: outline 17.6/10.4/11.2, multi-step 14.8/8.7/9.6)\n",
-              report.chess_outline.single.size());
+  const std::size_t pieces = report.chess_outline.model.size(), functions = report.chess_outline.model.function_names.size();
+  const std::size_t unknowns = pieces - (pieces / functions + functions - 1);  // all but one set and one function
+  std::printf("chess sorting, mean mismatches over %zu runs of %zu unknown pieces each (thesis, 32 unknowns: outline 17.6/10.4/11.2, "
+              "multi-step 14.8/8.7/9.6)\n",
+              report.chess_outline.single.size(), unknowns);
   line("outline curves, single-step", report.chess_outline.single);
   line("outline curves, multi-step", report.chess_outline.multistep);
   line("3D descriptors, single-step", report.chess_3d.single);

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "cli.h"
-#include "turnstyle/parallel.h"
+#include "turnstyle/base/parallel.h"
 
 namespace turnstyle::cli {
 
@@ -39,27 +39,31 @@ Status count_mismatches(const Eigen::MatrixXd& distances, const std::vector<Shap
 
 }  // namespace
 
-Result<std::vector<RunMismatch>> chess_protocol(const Eigen::MatrixXd& distances, const std::vector<ShapeLabel>& truth, int styles,
+Result<std::vector<RunMismatch>> chess_protocol(const RunDistances& distances, const std::vector<ShapeLabel>& truth, int styles,
                                                 int functions, bool multistep, unsigned threads) {
   std::vector<RunMismatch> runs(static_cast<std::size_t>(styles) * static_cast<std::size_t>(functions));
   TS_RETURN_IF_ERROR(parallel_for(runs.size(), threads, [&](std::size_t r) -> Status {
     const std::vector<ShapeLabel> known = run_training(truth, runs[r], r, functions);
-    return count_mismatches(distances, known, truth, styles, functions, multistep, runs[r]);
+    TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, distances(known));
+    return count_mismatches(d, known, truth, styles, functions, multistep, runs[r]);
   }));
   return runs;
+}
+
+Result<std::vector<RunMismatch>> chess_protocol(const Eigen::MatrixXd& distances, const std::vector<ShapeLabel>& truth, int styles,
+                                                int functions, bool multistep, unsigned threads) {
+  return chess_protocol([&](const std::vector<ShapeLabel>&) -> Result<Eigen::MatrixXd> { return distances; }, truth, styles, functions,
+                        multistep, threads);
 }
 
 Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vector<Eigen::MatrixXd>& metrics, std::span<const int> families,
                                                                  const std::vector<ShapeLabel>& truth, int styles, int functions,
                                                                  bool multistep, unsigned threads) {
-  std::vector<RunMismatch> runs(static_cast<std::size_t>(styles) * static_cast<std::size_t>(functions));
-  TS_RETURN_IF_ERROR(parallel_for(runs.size(), threads, [&](std::size_t r) -> Status {
-    const std::vector<ShapeLabel> known = run_training(truth, runs[r], r, functions);
+  const RunDistances learned = [&](const std::vector<ShapeLabel>& known) -> Result<Eigen::MatrixXd> {
     TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(metrics, known, functions, families));
-    TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, combine_metrics(metrics, w));
-    return count_mismatches(d, known, truth, styles, functions, multistep, runs[r]);
-  }));
-  return runs;
+    return combine_metrics(metrics, w);
+  };
+  return chess_protocol(learned, truth, styles, functions, multistep, threads);
 }
 
 Eigen::Vector3d mean_mismatches(const std::vector<RunMismatch>& runs) {
@@ -170,7 +174,13 @@ int cmd_experiment(const std::vector<std::string>& argv) {
   auto threads = threads_flag(*args);
   if (!threads.ok()) return fail(threads.status());
   const std::string manifest = (std::filesystem::path(*args->value("--data")) / "manifest.csv").string();
-  if (args->positional[0] == "teeth") return cmd_experiment_teeth(manifest, *threads, args->has("--quiet"), args->has("--json"));
+  if (args->positional[0] == "teeth") {
+    // The teeth protocol has one setting (3D descriptors, weights from every label, §7.5.2).
+    for (const char* flag : {"--descriptors", "--outline", "--weights"}) {
+      if (args->value(flag)) return usage_error(std::string("experiment teeth takes no ") + flag + " (its metrics are the 3D descriptors)");
+    }
+    return cmd_experiment_teeth(manifest, *threads, args->has("--quiet"), args->has("--json"));
+  }
   if (args->positional[0] != "chess") return usage_error("unknown experiment '" + args->positional[0] + "' (chess, teeth)");
   auto set = parse_metric_set(args->value("--descriptors").value_or("outline"));
   if (!set.ok()) return fail(set.status());

@@ -1,6 +1,7 @@
 // Internal to the turnstyle CLI: the thesis's experiment protocols (§7.5), shared by
 // `turnstyle experiment` and `turnstyle demo`.
 #pragma once
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -8,8 +9,8 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "turnstyle/model.h"
-#include "turnstyle/style.h"
+#include "turnstyle/decide/model.h"
+#include "turnstyle/decide/style.h"
 
 namespace turnstyle::cli {
 
@@ -20,8 +21,16 @@ struct RunMismatch {
   int total = 0, function_wrong = 0, style_wrong = 0;
 };
 
+/// The dissimilarities one run sorts with, given that run's training labels (unknowns empty).
+using RunDistances = std::function<Result<Eigen::MatrixXd>(const std::vector<ShapeLabel>& known)>;
+
 /// Every choice of one training style and one training function (styles × functions runs),
-/// sorted single-step or multi-step, on `threads` threads.
+/// each sorted single-step or multi-step with `distances(its training labels)`, on `threads`
+/// threads: the one run loop of the protocol.
+Result<std::vector<RunMismatch>> chess_protocol(const RunDistances& distances, const std::vector<ShapeLabel>& truth, int styles,
+                                                int functions, bool multistep, unsigned threads);
+
+/// The protocol with one D_f for every run.
 Result<std::vector<RunMismatch>> chess_protocol(const Eigen::MatrixXd& distances, const std::vector<ShapeLabel>& truth, int styles,
                                                 int functions, bool multistep, unsigned threads);
 

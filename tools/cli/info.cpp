@@ -4,9 +4,9 @@
 #include "cli.h"
 #include "results_json.h"
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/normalize.h"
-#include "turnstyle/repair.h"
-#include "turnstyle/validate.h"
+#include "turnstyle/mesh/normalize.h"
+#include "turnstyle/mesh/repair.h"
+#include "turnstyle/mesh/validate.h"
 
 namespace turnstyle::cli {
 

@@ -16,13 +16,14 @@
 
 #include "cli.h"
 #include "results_json.h"
+#include "turnstyle/base/checksum.h"
+#include "turnstyle/base/limits.h"
+#include "turnstyle/base/parallel.h"
 #include "turnstyle/bridge/journal.h"
-#include "turnstyle/checksum.h"
-#include "turnstyle/feature_blob.h"
 #include "turnstyle/io/mesh_io.h"
 #include "turnstyle/io/sqlite_library.h"
-#include "turnstyle/limits.h"
-#include "turnstyle/parallel.h"
+#include "turnstyle/pipeline/processor.h"
+#include "turnstyle/shape/feature_blob.h"
 
 namespace turnstyle::cli {
 namespace {

@@ -8,8 +8,8 @@
 
 #include "cli.h"
 #include "experiments.h"
+#include "turnstyle/base/version.h"
 #include "turnstyle/bridge/usb.h"
-#include "turnstyle/version.h"
 
 namespace {
 

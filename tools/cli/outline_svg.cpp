@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "cli.h"
-#include "turnstyle/outline.h"
+#include "turnstyle/shape/outline.h"
 
 namespace turnstyle::cli {
 

@@ -9,9 +9,9 @@
 #include <optional>
 
 #include "cli.h"
+#include "turnstyle/base/parallel.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/scan_result.h"
-#include "turnstyle/parallel.h"
 
 namespace turnstyle::cli {
 

@@ -9,11 +9,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "turnstyle/diffusion.h"
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/laplacian.h"
-#include "turnstyle/normalize.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/mesh/normalize.h"
+#include "turnstyle/spectral/diffusion.h"
+#include "turnstyle/spectral/laplacian.h"
+#include "turnstyle/synth/synthetic.h"
 
 namespace turnstyle::cli {
 namespace {
@@ -243,7 +243,7 @@ Result<ReebFigure> tentacles_reeb_figure(double t) {
 }
 
 /// The live session's groups: each scan's own labels beside the group's decision, and the
-/// replacement candidates (the JSON lines of docs/results.md, as tables).
+/// replacement candidates (the JSON lines of docs/json.md, as tables).
 std::string live_session_html(const std::vector<LiveGroup>& live) {
   std::ostringstream h;
   h << "<h2>Live session: decisions per group (§7.2.2, §7.3.2)</h2><p>Each group's scans were streamed by the scanner simulator "

@@ -5,9 +5,9 @@
 #include <vector>
 
 #include "experiments.h"
-#include "turnstyle/mesh.h"
-#include "turnstyle/reeb.h"
-#include "turnstyle/skeleton.h"
+#include "turnstyle/mesh/mesh.h"
+#include "turnstyle/reeb/reeb.h"
+#include "turnstyle/reeb/skeleton.h"
 
 namespace turnstyle::cli {
 

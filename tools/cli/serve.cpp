@@ -16,11 +16,11 @@
 #include <thread>
 
 #include "cli.h"
+#include "turnstyle/base/version.h"
 #include "turnstyle/bridge/scan_result.h"
 #include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/bridge/usb.h"
 #include "turnstyle/bridge/wire_recording.h"
-#include "turnstyle/version.h"
 
 namespace turnstyle::cli {
 namespace {

@@ -7,7 +7,7 @@
 #include "cli.h"
 #include "turnstyle/io/gltf.h"
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/synthetic.h"
+#include "turnstyle/synth/synthetic.h"
 
 namespace turnstyle::cli {
 

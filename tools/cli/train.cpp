@@ -9,7 +9,7 @@
 #include "results_json.h"
 #include "turnstyle/io/mesh_io.h"
 #include "turnstyle/io/sqlite_library.h"
-#include "turnstyle/library.h"
+#include "turnstyle/store/library.h"
 
 namespace turnstyle::cli {
 

@@ -12,8 +12,8 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
-#include "turnstyle/mesh.h"
-#include "turnstyle/status.h"
+#include "turnstyle/base/status.h"
+#include "turnstyle/mesh/mesh.h"
 
 namespace turnstyle::python {
 

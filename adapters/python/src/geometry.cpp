@@ -10,18 +10,18 @@
 
 #include "bindings.h"
 #include "results_json.h"
-#include "turnstyle/descriptors.h"
-#include "turnstyle/diffusion.h"
 #include "turnstyle/io/mesh_io.h"
-#include "turnstyle/laplacian.h"
-#include "turnstyle/outline.h"
-#include "turnstyle/processor.h"
-#include "turnstyle/reeb.h"
-#include "turnstyle/repair.h"
-#include "turnstyle/skeleton.h"
-#include "turnstyle/spectral.h"
-#include "turnstyle/synthetic.h"
-#include "turnstyle/validate.h"
+#include "turnstyle/mesh/repair.h"
+#include "turnstyle/mesh/validate.h"
+#include "turnstyle/pipeline/processor.h"
+#include "turnstyle/reeb/reeb.h"
+#include "turnstyle/reeb/skeleton.h"
+#include "turnstyle/shape/descriptors.h"
+#include "turnstyle/shape/outline.h"
+#include "turnstyle/spectral/diffusion.h"
+#include "turnstyle/spectral/laplacian.h"
+#include "turnstyle/spectral/spectral.h"
+#include "turnstyle/synth/synthetic.h"
 
 namespace turnstyle::python {
 namespace {
@@ -81,7 +81,10 @@ py::array_t<double> column_array(const Eigen::VectorXd& v) {
 
 }  // namespace
 
-void bind_geometry(py::module_& m) {
+namespace {
+
+/// Mesh files and bytes in, (V, F) arrays out.
+void bind_mesh_io(py::module_& m) {
   m.def(
       "read_mesh",
       [](const std::filesystem::path& path) {
@@ -101,6 +104,10 @@ void bind_geometry(py::module_& m) {
         return arrays_of(imported.mesh);
       },
       py::arg("data"), "Decodes a mesh held in memory (the format told by its bytes: GLB, .drc, PLY, OBJ, STL, OFF) as (V, F).");
+}
+
+/// Validation, repair and the prepare stage.
+void bind_mesh_checks(py::module_& m) {
   m.def(
       "validate",
       [](const VertexArray& V, const FaceArray& F) {
@@ -137,6 +144,10 @@ void bind_geometry(py::module_& m) {
       py::arg("V"), py::arg("F"),
       "The prepare stage every feature computation starts from (weld at 1e-9 of the diagonal, repair, scan debris "
       "dropped): (V, F, actions).");
+}
+
+/// The Laplace–Beltrami operators and their eigenpairs (§2.1.3).
+void bind_operators(py::module_& m) {
   m.def(
       "cotan_laplacian",
       [](const VertexArray& V, const FaceArray& F) {
@@ -186,6 +197,10 @@ void bind_geometry(py::module_& m) {
       "The k smallest eigenpairs of L φ = λ M φ (shift-invert Lanczos, thesis §2.1.3, §3.4): (values (k,), vectors (#V, k)) "
       "with M-orthonormal vectors, float64 or float32 (dtype=numpy.float32 halves the answer; computed in double). The "
       "vectors are the library's own buffer, not a copy. The GIL is released while solving.");
+}
+
+/// Diffusion, Reeb graphs and skeletons (chapters 5 and 6).
+void bind_diffusion(py::module_& m) {
   m.def(
       "auto_diffusion",
       [](const VertexArray& V, const FaceArray& F, double t, bool normalized) {
@@ -242,6 +257,10 @@ void bind_geometry(py::module_& m) {
       py::arg("V"), py::arg("F"), py::arg("t") = 0.5, py::arg("kappa") = 0.05, py::arg("refinements") = 2,
       "The ADF skeleton (thesis §5.5): joints, bones (with their points), segments and, per vertex, its segment "
       "('vertex_segment', int32 array).");
+}
+
+/// The shape features: outline, local descriptors, ShapeDNA, the ADF signature.
+void bind_shape_features(py::module_& m) {
   m.def(
       "outline",
       [](const VertexArray& V, const FaceArray& F, int samples) {
@@ -302,7 +321,10 @@ void bind_geometry(py::module_& m) {
       py::arg("V"), py::arg("F"), py::arg("count") = 30,
       "The ADF signature (60 values: area quantiles of the ADF over its mean at six times, log; isometry- and "
       "scale-invariant) from the basis of `count` non-zero eigenpairs the features' spectral stage uses.");
+}
 
+/// turnstyle.synthetic: meshes with known answers.
+void bind_synthetic(py::module_& m) {
   py::module_ synth = m.def_submodule("synthetic", "Meshes with known answers, for tests and examples.");
   synth.def(
       "icosphere", [](int level, double radius) { return arrays_of(synth::icosphere(level, radius)); }, py::arg("level") = 4,
@@ -313,6 +335,17 @@ void bind_geometry(py::module_& m) {
   synth.def(
       "bumpy_sphere", [](std::int64_t vertices, std::uint64_t seed) { return arrays_of(synth::bumpy_sphere(vertices, seed)); },
       py::arg("vertices"), py::arg("seed") = 1, "A sphere with smooth bumps of about `vertices` vertices (the benchmarks' mesh).");
+}
+
+}  // namespace
+
+void bind_geometry(py::module_& m) {
+  bind_mesh_io(m);
+  bind_mesh_checks(m);
+  bind_operators(m);
+  bind_diffusion(m);
+  bind_shape_features(m);
+  bind_synthetic(m);
 }
 
 }  // namespace turnstyle::python

@@ -3,7 +3,7 @@
 #include <string>
 
 #include "bindings.h"
-#include "turnstyle/version.h"
+#include "turnstyle/base/version.h"
 
 namespace turnstyle::python {
 

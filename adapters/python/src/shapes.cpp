@@ -8,17 +8,17 @@
 
 #include "bindings.h"
 #include "results_json.h"
-#include "turnstyle/checksum.h"
-#include "turnstyle/feature_blob.h"
+#include "turnstyle/base/checksum.h"
+#include "turnstyle/base/limits.h"
+#include "turnstyle/decide/model.h"
 #include "turnstyle/io/manifest.h"
 #include "turnstyle/io/mesh_features.h"
 #include "turnstyle/io/mesh_io.h"
 #include "turnstyle/io/model_file.h"
 #include "turnstyle/io/sqlite_library.h"
-#include "turnstyle/library.h"
-#include "turnstyle/library_model.h"
-#include "turnstyle/limits.h"
-#include "turnstyle/model.h"
+#include "turnstyle/shape/feature_blob.h"
+#include "turnstyle/store/library.h"
+#include "turnstyle/store/library_model.h"
 
 namespace turnstyle::python {
 namespace {
@@ -169,7 +169,10 @@ class Library {
 
 }  // namespace
 
-void bind_shapes(py::module_& m) {
+namespace {
+
+/// Manifests and input digests.
+void bind_manifests(py::module_& m) {
   m.def(
       "read_manifest",
       [](const fs::path& path) {
@@ -198,6 +201,10 @@ void bind_shapes(py::module_& m) {
         }));
       },
       py::arg("path"), "The SHA-256 of a file's bytes as 64 lowercase hex digits (what a library records of an input).");
+}
+
+/// Feature blobs of meshes and files, and the options they are computed with.
+void bind_features(py::module_& m) {
   m.def(
       "features",
       [](const VertexArray& V, const FaceArray& F, const std::string& descriptors, bool spectral) {
@@ -235,6 +242,10 @@ void bind_shapes(py::module_& m) {
       "options_key", [](const std::string& descriptors, bool spectral) { return feature_options_key(metric_choice(descriptors, spectral).options); },
       py::arg("descriptors") = "all", py::arg("spectral") = false,
       "The feature options key (as `turnstyle library info` lists them) of the features computed for these metrics.");
+}
+
+/// Models and independent labels (§7.2.1): train, classify.
+void bind_decisions(py::module_& m) {
   m.def(
       "train",
       [](const fs::path& output, std::optional<fs::path> manifest, std::optional<fs::path> library, const std::string& descriptors,
@@ -299,6 +310,10 @@ void bind_shapes(py::module_& m) {
       "Independent style and function labels with their likelihoods (thesis §7.2.1) of mesh files, against a model file "
       "or a learned library (descriptors/spectral choose the library's learned model; functions= reads only those "
       "functions' shapes): what `turnstyle classify --json` prints.");
+}
+
+/// Labels under the uniqueness constraint (§7.2.2) and replacement candidates (§7.3.2).
+void bind_assignments(py::module_& m) {
   m.def(
       "sort",
       [](const fs::path& manifest, std::optional<fs::path> model, std::optional<fs::path> library, const std::string& descriptors,
@@ -357,7 +372,10 @@ void bind_shapes(py::module_& m) {
       py::arg("threads") = 0,
       "Donor styles ranked for a patient's missing function (thesis §7.3.2, §7.5.3), from a model file or a learned "
       "library: what `turnstyle replace --json` prints.");
+}
 
+/// turnstyle.Library: the SQLite shape library.
+void bind_library(py::module_& m) {
   py::class_<Library>(m, "Library", "A shape library in SQLite, as `turnstyle library` keeps it (docs/library.md).")
       .def(py::init<const fs::path&, bool, bool>(), py::arg("path"), py::kw_only(), py::arg("create") = false, py::arg("read_only") = false,
            "Opens the library at `path` (create=True makes a missing or empty file one; read_only=True never writes). "
@@ -381,6 +399,16 @@ void bind_shapes(py::module_& m) {
       .def("close", &Library::close, "Closes the file (further calls raise turnstyle.Error).")
       .def("__enter__", [](Library& l) -> Library& { return l; })
       .def("__exit__", [](Library& l, py::args) { l.close(); });
+}
+
+}  // namespace
+
+void bind_shapes(py::module_& m) {
+  bind_manifests(m);
+  bind_features(m);
+  bind_decisions(m);
+  bind_assignments(m);
+  bind_library(m);
 }
 
 }  // namespace turnstyle::python

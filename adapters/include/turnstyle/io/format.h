@@ -7,8 +7,8 @@
 #include <string_view>
 #include <vector>
 
-#include "turnstyle/limits.h"
-#include "turnstyle/mesh.h"
+#include "turnstyle/base/limits.h"
+#include "turnstyle/mesh/mesh.h"
 
 namespace turnstyle::io {
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <string_view>
 #include <vector>
-#include "turnstyle/status.h"
+#include "turnstyle/base/status.h"
 
 namespace turnstyle::io {
 

@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
+#include "turnstyle/base/status.h"
 #include "turnstyle/io/format.h"
-#include "turnstyle/processor.h"
-#include "turnstyle/status.h"
+#include "turnstyle/pipeline/processor.h"
 
 namespace turnstyle::io {
 

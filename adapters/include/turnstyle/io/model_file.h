@@ -3,8 +3,8 @@
 #pragma once
 #include <filesystem>
 
-#include "turnstyle/model.h"
-#include "turnstyle/status.h"
+#include "turnstyle/base/status.h"
+#include "turnstyle/decide/model.h"
 
 namespace turnstyle::io {
 

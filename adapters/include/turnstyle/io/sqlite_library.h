@@ -7,8 +7,8 @@
 #include <memory>
 #include <string>
 
-#include "turnstyle/library.h"
-#include "turnstyle/status.h"
+#include "turnstyle/base/status.h"
+#include "turnstyle/store/library.h"
 
 struct sqlite3;
 

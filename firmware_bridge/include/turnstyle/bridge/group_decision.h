@@ -1,4 +1,4 @@
-// A session's group decisions as the JSON lines every consumer sees (docs/results.md,
+// A session's group decisions as the JSON lines every consumer sees (docs/json.md,
 // "group_sort" / "group_replace"): what the host asked for (GroupDecisions), the group as the
 // session has it when it ends (SessionGroup: its stored end, its processed scans), and the lines
 // computed from them with group.h. The same text live (serve, the C API) and replayed, since
@@ -13,11 +13,11 @@
 #include <vector>
 
 #include "turnstyle/bridge/journal.h"
-#include "turnstyle/group.h"
+#include "turnstyle/decide/group.h"
 
 namespace turnstyle::bridge {
 
-/// The group decisions schema's version (docs/results.md).
+/// The group decisions schema's version (docs/json.md).
 inline constexpr int kGroupDecisionVersion = 1;
 
 /// Which decisions the host wants when a group ends.

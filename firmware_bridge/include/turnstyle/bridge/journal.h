@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
+#include "turnstyle/base/limits.h"
+#include "turnstyle/base/status.h"
 #include "turnstyle/bridge/protocol.h"
 #include "turnstyle/bridge/session_file.h"
-#include "turnstyle/limits.h"
-#include "turnstyle/status.h"
 
 namespace turnstyle::bridge {
 

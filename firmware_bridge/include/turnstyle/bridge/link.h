@@ -9,8 +9,8 @@
 #include <span>
 #include <vector>
 
-#include "turnstyle/random.h"
-#include "turnstyle/status.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/base/status.h"
 
 namespace turnstyle::bridge {
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "turnstyle/status.h"
+#include "turnstyle/base/status.h"
 
 namespace turnstyle::bridge {
 

@@ -1,4 +1,4 @@
-// One scan's result as the JSON line every consumer sees (docs/results.md, "scan result"):
+// One scan's result as the JSON line every consumer sees (docs/json.md, "scan result"):
 // the same text whether the scan arrived live (serve, the C API, RESULT frames) or is replayed
 // from a recording, so "replay gives the same results as live" holds by construction.
 #pragma once
@@ -8,12 +8,12 @@
 #include <string_view>
 
 #include "turnstyle/bridge/journal.h"
-#include "turnstyle/group.h"
-#include "turnstyle/processor.h"
+#include "turnstyle/decide/group.h"
+#include "turnstyle/pipeline/processor.h"
 
 namespace turnstyle::bridge {
 
-/// The scan result schema's version (docs/results.md).
+/// The scan result schema's version (docs/json.md).
 inline constexpr int kScanResultVersion = 2;
 
 /// What processing one stored scan gave: its JSON line and, when a model classified it, what a

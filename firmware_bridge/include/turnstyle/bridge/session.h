@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "turnstyle/base/limits.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/protocol.h"
-#include "turnstyle/limits.h"
 
 namespace turnstyle::bridge {
 

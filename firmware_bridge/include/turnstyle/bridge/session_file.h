@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-#include "turnstyle/status.h"
+#include "turnstyle/base/status.h"
 
 namespace turnstyle::bridge {
 

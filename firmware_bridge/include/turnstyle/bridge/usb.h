@@ -7,8 +7,8 @@
 #include <string>
 #include <string_view>
 
+#include "turnstyle/base/status.h"
 #include "turnstyle/bridge/link.h"
-#include "turnstyle/status.h"
 
 namespace turnstyle::bridge {
 

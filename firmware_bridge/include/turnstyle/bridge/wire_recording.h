@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "turnstyle/base/limits.h"
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/session_file.h"
-#include "turnstyle/limits.h"
 
 namespace turnstyle::bridge {
 

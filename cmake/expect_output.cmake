@@ -1,0 +1,36 @@
+# Runs a command and passes when both its exit code and its output are as expected:
+#   cmake -DREGEX_FILE=FILE [-DEXIT=CODE] -P expect_output.cmake -- COMMAND ARGS...
+# The output (stdout and stderr, merged) must match the regular expression in FILE (CTest's
+# syntax, that of PASS_REGULAR_EXPRESSION), and the exit code must be EXIT (0 unless given).
+# A PASS_REGULAR_EXPRESSION alone would pass whatever the exit code: a crash, or a sanitizer's
+# report after the matched text. The output is echoed, so FAIL_REGULAR_EXPRESSION still applies.
+if(NOT DEFINED EXIT)
+  set(EXIT 0)
+endif()
+set(command "")
+set(take FALSE)
+math(EXPR last "${CMAKE_ARGC} - 1")
+foreach(i RANGE ${last})
+  if(take)
+    list(APPEND command "${CMAKE_ARGV${i}}")
+  elseif(CMAKE_ARGV${i} STREQUAL "--")
+    set(take TRUE)
+  endif()
+endforeach()
+if(NOT REGEX_FILE OR NOT command)
+  message(FATAL_ERROR "usage: cmake -DREGEX_FILE=FILE [-DEXIT=CODE] -P expect_output.cmake -- COMMAND ARGS...")
+endif()
+file(READ "${REGEX_FILE}" regex)
+execute_process(COMMAND ${command} RESULT_VARIABLE code OUTPUT_VARIABLE output ERROR_VARIABLE output)
+message("${output}")
+set(failed "")
+if(NOT code STREQUAL "${EXIT}")
+  list(APPEND failed "exit code ${code}, expected ${EXIT}")
+endif()
+if(NOT output MATCHES "${regex}")
+  list(APPEND failed "output does not match: ${regex}")
+endif()
+if(failed)
+  list(JOIN failed "; " text)
+  message(FATAL_ERROR "${text}")
+endif()

@@ -1,0 +1,109 @@
+#include "turnstyle/pipeline/processor.h"
+
+#include <chrono>
+
+#include "turnstyle/decide/model.h"
+#include "turnstyle/mesh/normalize.h"
+#include "turnstyle/mesh/repair.h"
+#include "turnstyle/spectral/diffusion.h"
+#include "turnstyle/spectral/laplacian.h"
+
+namespace turnstyle {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double elapsed_ms(Clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
+}
+
+/// Components smaller than this fraction of the largest one's area, or away from it, are
+/// debris; the others are parts of the piece (BrutalChess's pawn head is 21 % of its body, its
+/// bishop's tip 0.2 %).
+constexpr double kMinPartArea = 1e-3;
+
+/// The stages after prepare, on a prepared mesh; fills `result`.
+Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResult& result) {
+  auto start = Clock::now();
+  if (o.spectral) {
+    EigenOptions eo;
+    eo.k = std::min<int>(o.shape_dna_count + 1, static_cast<int>(mesh.num_vertices()) - 1);
+    eo.threads = o.threads;
+    // L and M once: the eigenpairs and the ADF signature's vertex areas both need M.
+    TS_ASSIGN_OR_RETURN(const CotanLaplacian L, cotan_laplacian(mesh));
+    TS_ASSIGN_OR_RETURN(const SparseMatrix M, mass_matrix(mesh));
+    TS_ASSIGN_OR_RETURN(Eigenbasis basis, laplace_eigenpairs(L.L, M, eo));
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd dna, shape_dna(basis, surface_area(mesh), o.shape_dna_count));
+    result.features.shape_dna = std::move(dna);
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, adf_signature(basis, M.diagonal()));
+    result.features.adf_signature = std::move(adf);
+    result.eigenbasis = std::make_shared<const Eigenbasis>(std::move(basis));
+  }
+  result.timings.spectral = elapsed_ms(start);
+  start = Clock::now();
+  if (o.outline) {
+    OutlineOptions oo;
+    oo.samples = o.outline_samples;
+    TS_ASSIGN_OR_RETURN(Outline out, outline(mesh, oo));
+    result.features.symmetry_score = out.axis.symmetry_score;
+    result.features.outline = std::move(out.curve);
+  }
+  result.timings.outline = elapsed_ms(start);
+  start = Clock::now();
+  if (o.descriptors) {
+    DescriptorOptions d;
+    d.base_points = o.descriptor_base_points;
+    d.bins = o.descriptor_bins;
+    d.seed = o.seed;
+    d.threads = o.threads;
+    TS_ASSIGN_OR_RETURN(DescriptorSet set, compute_descriptors(mesh, d));
+    result.features.descriptors = std::move(set);
+  }
+  result.timings.describe = elapsed_ms(start);
+  return Status();
+}
+
+}  // namespace
+
+Result<Mesh> prepare_mesh(const Mesh& mesh, std::vector<std::string>* actions) {
+  RepairOptions ro;
+  ro.weld_tolerance = 1e-9 * bounding_box(mesh).diagonal();
+  ro.min_component_area = kMinPartArea;
+  ro.drop_detached_components = true;
+  TS_ASSIGN_OR_RETURN(RepairedMesh repaired, repair_mesh(mesh, ro));
+  if (actions != nullptr) *actions = repaired.report.actions();
+  TS_ASSIGN_OR_RETURN(NormalizedMesh normalized, normalize_mesh(repaired.mesh, ScaleMode::kUnitRadius));
+  return std::move(normalized.mesh);
+}
+
+Processor::Processor(FeatureOptions options) : options_(options) {}
+
+Processor::Processor(std::shared_ptr<const Model> model) : model_(std::move(model)) {
+  if (model_) options_ = model_->features;
+}
+
+Result<ShapeFeatures> Processor::features(const Mesh& mesh) const {
+  TS_ASSIGN_OR_RETURN(Mesh prepared, prepare_mesh(mesh));
+  ProcessResult result;
+  TS_RETURN_IF_ERROR(run_feature_stages(prepared, options_, result));
+  return std::move(result.features);
+}
+
+Result<ProcessResult> Processor::process(const Mesh& mesh) const {
+  ProcessResult result;
+  auto start = Clock::now();
+  TS_ASSIGN_OR_RETURN(Mesh prepared, prepare_mesh(mesh, &result.repairs));
+  result.vertices = static_cast<std::int64_t>(prepared.num_vertices());
+  result.faces = static_cast<std::int64_t>(prepared.num_faces());
+  result.timings.prepare = elapsed_ms(start);
+  TS_RETURN_IF_ERROR(run_feature_stages(prepared, options_, result));
+  if (model_) {
+    start = Clock::now();
+    TS_ASSIGN_OR_RETURN(Classification c, classify(*model_, result.features));
+    result.classification = std::make_shared<const Classification>(std::move(c));
+    result.timings.decide = elapsed_ms(start);
+  }
+  return result;
+}
+
+}  // namespace turnstyle

@@ -1,7 +1,0 @@
-#include "turnstyle/version.h"
-
-namespace turnstyle {
-
-const char* version_string() noexcept { return TURNSTYLE_VERSION_STRING; }
-
-}  // namespace turnstyle
