@@ -2,7 +2,8 @@
 # command's exit code (0 unless EXIT is given) and that its output matches REGEX
 # (cmake/expect_output.cmake). Use it wherever a test reads the text: a plain
 # PASS_REGULAR_EXPRESSION ignores the exit code. A first argument naming an executable target
-# runs that target's file, as in add_test.
+# runs that target's file, as in add_test. An argument may not hold a semicolon (CMake would split
+# it into two).
 function(turnstyle_output_test name regex)
   cmake_parse_arguments(PARSE_ARGV 2 arg "" "EXIT" "COMMAND")
   if(NOT arg_COMMAND)

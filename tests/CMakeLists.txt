@@ -103,6 +103,12 @@ if(TARGET turnstyle_io)
 endif()
 
 # House rule: no core public header includes an adapter, bridge or solver dependency.
+# turnstyle_output_test checks the exit code as well as the text: the same matching text passes
+# with the expected code and fails with another one.
+turnstyle_output_test(output_test_checks_the_exit_code "^matched\n" EXIT 3 COMMAND sh -c "echo matched && exit 3")
+turnstyle_output_test(output_test_refuses_another_exit_code "^matched\n" COMMAND sh -c "echo matched && exit 3")
+set_tests_properties(output_test_refuses_another_exit_code PROPERTIES WILL_FAIL TRUE)
+
 # House rule: every include in the core points down a layer (lib/CMakeLists.txt), and the check
 # can fail: a tree with an upward include is refused, with the offending line named.
 string(REPLACE ";" " " layers "${TURNSTYLE_CORE_LAYERS}")
