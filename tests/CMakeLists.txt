@@ -179,6 +179,10 @@ if(TARGET turnstyle_cli)
                    experiment teeth --data /nonexistent --descriptors bogus)
   cli_expect_error(cli_experiment_teeth_refuses_weights 2 "experiment teeth takes no --weights \\(its metrics are the 3D descriptors\\) \\(see turnstyle --help\\)"
                    experiment teeth --data /nonexistent --weights all)
+  cli_expect_error(cli_experiment_folds_without_weights 2 "--folds learns the weights on the other folds' sets, so it takes no --weights \\(see turnstyle --help\\)"
+                   experiment chess --data /nonexistent --folds 3 --weights all)
+  cli_expect_error(cli_experiment_one_fold 2 "--folds needs a count 2..64 \\(see turnstyle --help\\)"
+                   experiment chess --data /nonexistent --folds 1)
   cli_expect_error(cli_experiment_bad_weights 2 "--weights is all or training, not 'bogus' \\(see turnstyle --help\\)"
                    experiment chess --data /nonexistent --weights bogus)
   turnstyle_output_test(cli_analyze_reeb "\"loops\": 2" COMMAND turnstyle_cli analyze synth:genus2 --reeb --t 0.5 --json)
@@ -258,6 +262,26 @@ if(TARGET turnstyle_cli)
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realchess}/knights
                 3d training "0.9,0.9,0.5/0.9,0.9,0.5")
       set_tests_properties(realdata_chess_3d realdata_knights_3d realdata_chess_groups PROPERTIES FIXTURES_REQUIRED realchess TIMEOUT 600)
+      # The nine real sets (issue 37): the four above and the five of tests/fixtures/real/chess,
+      # on which no method was chosen before they were added. 9-set runs of the protocol with each
+      # run's training weights (experiment chess's default), train's default descriptors (all)
+      # and the outline; and leave-sets-out (--folds 3: weights learned with every label of the
+      # other six sets). Bounds: the levels of 2026-12-24 (docs/results.md) plus 0.4 mismatch per
+      # run, or 0.03 of the unknowns, for ties that break differently on other builds.
+      set(realnine ${CMAKE_CURRENT_BINARY_DIR}/realnine)
+      add_test(NAME realdata_nine_sets COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/realdata/nine_sets.sh ${realnine} ${realchess}
+               ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/real/chess)
+      set_tests_properties(realdata_nine_sets PROPERTIES FIXTURES_REQUIRED realchess FIXTURES_SETUP realnine)
+      add_test(NAME realdata_nine_outline
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realnine}
+                outline default "9.15,4.6,6.45/6.4,2.0,5.2")
+      add_test(NAME realdata_nine_all
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realnine}
+                all training "10.0,7.8,4.35/7.8,6.2,3.5")
+      add_test(NAME realdata_nine_folds_all
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_folds.py $<TARGET_FILE:turnstyle_cli> ${realnine}
+                all 3 "0.275,0.24,0.085/0.235,0.205,0.08")
+      set_tests_properties(realdata_nine_outline realdata_nine_all realdata_nine_folds_all PROPERTIES FIXTURES_REQUIRED realnine TIMEOUT 600)
       # Sixteen real bodies (CGAL's data set, fetched from Debian's libcgal-demo) in three other
       # poses each, classified against a model of their rest poses (issue 18's ≥ 95 %):
       # docs/results.md, "Real data: bodies in other poses". Unsanitized only (~60 s).

@@ -2,7 +2,8 @@
 """Real-data guard (issue 18): runs `turnstyle experiment chess` on the pieces fetched by
 fetch_chess.sh and fails when a mean mismatch count rises above its bound.
 
-Usage: check_chess.py TURNSTYLE DATA_DIR outline|3d all|training BOUNDS
+Usage: check_chess.py TURNSTYLE DATA_DIR outline|3d|all all|training|default BOUNDS
+(default: no --weights flag, which must mean training.)
 BOUNDS: six numbers "total,function,style/total,function,style" for single-step/multi-step,
 the levels reached (docs/results.md) plus a margin of 0.4 mismatch per run (eight runs of the
 twenty one mismatch worse) for floating-point ties that break differently on other builds.
@@ -23,13 +24,18 @@ def main(argv):
         print("BOUNDS needs single/multi", file=sys.stderr)
         return 2
     bounds = {name: [float(x) for x in text.split(",")] for name, text in zip(("single", "multistep"), steps)}
-    run = subprocess.run([cli, "experiment", "chess", "--data", data, "--descriptors", descriptors, "--weights", weights,
-                          "--json", "--quiet"],
+    flags = [] if weights == "default" else ["--weights", weights]
+    run = subprocess.run([cli, "experiment", "chess", "--data", data, "--descriptors", descriptors, *flags, "--json", "--quiet"],
                          capture_output=True, text=True, check=False)
     if run.returncode != 0:
         print(f"experiment failed ({run.returncode}): {run.stderr.strip()}", file=sys.stderr)
         return 1
     result = json.loads(run.stdout)
+    expected = "training" if weights == "default" else weights
+    if result["weights"] != expected or ("distances" in result) != (expected == "all"):
+        print(f"weights '{result['weights']}' (expected {expected}); an all-label D_f "
+              f"{'present' if 'distances' in result else 'absent'} (only the all-label setting holds one)", file=sys.stderr)
+        return 1
     runs = len(result["single"]["runs"])
     shapes = len(result["shapes"])
     styles = len({s["style"] for s in result["shapes"]})

@@ -2,6 +2,7 @@
 // [--threads N] [--quiet] [--json]`: the chess sorting protocol of §7.5.1 / §7.5.6.
 #include "experiments.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -64,6 +65,77 @@ Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vect
     return combine_metrics(metrics, w);
   };
   return chess_protocol(learned, truth, styles, functions, multistep, threads);
+}
+
+namespace {
+
+/// The rows and columns `keep` of every metric.
+std::vector<Eigen::MatrixXd> restrict_metrics(const std::vector<Eigen::MatrixXd>& metrics, const std::vector<Eigen::Index>& keep) {
+  std::vector<Eigen::MatrixXd> out;
+  out.reserve(metrics.size());
+  for (const Eigen::MatrixXd& m : metrics) out.push_back(m(keep, keep));
+  return out;
+}
+
+/// The shapes of the styles `styles` (model style ids), with their labels renumbered so that
+/// those styles are 0, 1, … in order; functions keep their ids.
+std::vector<Eigen::Index> shapes_of(const Model& model, const std::vector<int>& styles, std::vector<ShapeLabel>& labels) {
+  std::vector<Eigen::Index> keep;
+  labels.clear();
+  for (std::size_t i = 0; i < model.size(); ++i) {
+    const auto it = std::find(styles.begin(), styles.end(), model.labels[i].style);
+    if (it == styles.end()) continue;
+    keep.push_back(static_cast<Eigen::Index>(i));
+    labels.push_back({static_cast<int>(it - styles.begin()), model.labels[i].function});
+  }
+  return keep;
+}
+
+}  // namespace
+
+Result<std::vector<SetFold>> chess_leave_sets_out(const Model& model, const std::vector<Eigen::MatrixXd>& metrics, int folds,
+                                                  unsigned threads) {
+  const int styles = static_cast<int>(model.style_names.size()), functions = static_cast<int>(model.function_names.size());
+  if (folds < 2 || styles < 2 * folds) {
+    return Status(ErrorCode::kInvalidArgument, "leave-sets-out needs 2 or more folds of at least 2 sets each (" + std::to_string(styles) +
+                                                   " sets, " + std::to_string(folds) + " folds)");
+  }
+  const std::vector<int> families = metric_families(model.metric_names);
+  std::vector<SetFold> out(static_cast<std::size_t>(folds));
+  for (int f = 0; f < folds; ++f) {
+    SetFold& fold = out[static_cast<std::size_t>(f)];
+    std::vector<int> test, train;
+    for (int s = 0; s < styles; ++s) {
+      (s % folds == f ? test : train).push_back(s);
+      (s % folds == f ? fold.test_sets : fold.learned_on).push_back(model.style_names[static_cast<std::size_t>(s)]);
+    }
+    std::vector<ShapeLabel> train_labels, test_labels;
+    const std::vector<Eigen::Index> train_shapes = shapes_of(model, train, train_labels), test_shapes = shapes_of(model, test, test_labels);
+    TS_ASSIGN_OR_RETURN(fold.weights, consistency_weights(restrict_metrics(metrics, train_shapes), train_labels, functions, families));
+    const std::vector<Eigen::MatrixXd> test_metrics = restrict_metrics(metrics, test_shapes);
+    TS_ASSIGN_OR_RETURN(const Eigen::MatrixXd d, combine_metrics(test_metrics, fold.weights));
+    const int test_styles = static_cast<int>(test.size());
+    fold.unknowns = (test_styles - 1) * (functions - 1);
+    TS_ASSIGN_OR_RETURN(fold.single, chess_protocol(d, test_labels, test_styles, functions, false, threads));
+    TS_ASSIGN_OR_RETURN(fold.multistep, chess_protocol(d, test_labels, test_styles, functions, true, threads));
+    TS_ASSIGN_OR_RETURN(fold.baseline_single,
+                        chess_protocol_training_weights(test_metrics, families, test_labels, test_styles, functions, false, threads));
+    TS_ASSIGN_OR_RETURN(fold.baseline_multistep,
+                        chess_protocol_training_weights(test_metrics, families, test_labels, test_styles, functions, true, threads));
+  }
+  return out;
+}
+
+Eigen::Vector3d mismatch_fractions(const std::vector<SetFold>& folds, std::vector<RunMismatch> SetFold::*runs) {
+  Eigen::Vector3d wrong = Eigen::Vector3d::Zero();
+  double unknowns = 0;
+  for (const SetFold& fold : folds) {
+    for (const RunMismatch& r : fold.*runs) {
+      wrong += Eigen::Vector3d(r.total, r.function_wrong, r.style_wrong);
+      unknowns += fold.unknowns;
+    }
+  }
+  return unknowns > 0 ? Eigen::Vector3d(wrong / unknowns) : wrong;
 }
 
 Eigen::Vector3d mean_mismatches(const std::vector<RunMismatch>& runs) {
@@ -167,8 +239,72 @@ Result<ChessExperiment> run_chess_experiment(const std::string& manifest, Metric
   return chess_experiment(std::move(shapes), options, metrics, threads, weights, outline);
 }
 
+namespace {
+
+/// `experiment chess --folds K`: chess_leave_sets_out on the manifest's sets, as text or JSON.
+int chess_folds(const std::string& manifest, MetricSet set, OutlineMetrics outline, int folds, unsigned threads, bool quiet, bool json) {
+  const FeatureOptions options = metric_feature_options(set, false);
+  auto shapes = labelled_features(manifest, options, threads, quiet);
+  if (!shapes.ok()) return fail(shapes.status());
+  auto model = train_model(std::move(*shapes), options, {.metrics = set, .threads = threads, .outline = outline});
+  if (!model.ok()) return fail(model.status());
+  if (model->style_names.size() * model->function_names.size() != model->size()) {
+    return fail(Status(ErrorCode::kInvalidArgument, "the chess protocol needs every style × function exactly once"));
+  }
+  auto metrics = training_metrics(*model, threads);
+  if (!metrics.ok()) return fail(metrics.status());
+  auto result = chess_leave_sets_out(*model, *metrics, folds, threads);
+  if (!result.ok()) return fail(result.status());
+  const auto fractions = [&](std::vector<RunMismatch> SetFold::*runs) {
+    const Eigen::Vector3d f = mismatch_fractions(*result, runs);
+    return nlohmann::json{{"total", f(0)}, {"function_mismatches", f(1)}, {"style_mismatches", f(2)}};
+  };
+  if (json) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const SetFold& fold : *result) {
+      list.push_back({{"test_sets", fold.test_sets}, {"learned_on", fold.learned_on}, {"unknowns_per_run", fold.unknowns},
+                      {"consistency_defined", fold.weights.consistency_defined},
+                      {"single", mismatch_json(fold.single, fold.test_sets, model->function_names)},
+                      {"multistep", mismatch_json(fold.multistep, fold.test_sets, model->function_names)},
+                      {"baseline_single", mismatch_json(fold.baseline_single, fold.test_sets, model->function_names)},
+                      {"baseline_multistep", mismatch_json(fold.baseline_multistep, fold.test_sets, model->function_names)}});
+    }
+    print_json({{"version", 1}, {"experiment", "chess"}, {"descriptors", metric_set_name(set)}, {"outline", outline_metrics_name(outline)},
+                {"weights", "learned on the other folds"}, {"folds", list},
+                {"fractions", {{"single", fractions(&SetFold::single)}, {"multistep", fractions(&SetFold::multistep)},
+                               {"baseline_single", fractions(&SetFold::baseline_single)},
+                               {"baseline_multistep", fractions(&SetFold::baseline_multistep)}}}});
+    return 0;
+  }
+  std::cout << "chess sorting, descriptors: " << metric_set_name(set) << ", leave sets out: " << folds << " folds of "
+            << model->style_names.size() << " sets; D_f's weights learned (eq. 7.5) with every label of the other folds' sets, the "
+            << "protocol run on each fold's sets\n";
+  auto percent = [](const Eigen::Vector3d& f) {
+    char cell[64];
+    std::snprintf(cell, sizeof cell, "%4.1f %% / %4.1f %% / %4.1f %%", 100 * f(0), 100 * f(1), 100 * f(2));
+    return std::string(cell);
+  };
+  for (std::size_t f = 0; f < result->size(); ++f) {
+    const SetFold& fold = (*result)[f];
+    std::string sets;
+    for (const std::string& s : fold.test_sets) sets += (sets.empty() ? "" : ", ") + s;
+    std::cout << "\nfold " << f + 1 << ": " << sets << " (" << fold.unknowns << " unknowns per run; weights "
+              << (fold.weights.consistency_defined ? "from the TCF" : "equal per family: no TCF defined") << ")\n"
+              << "single-step assignment\n" << mismatch_table(fold.single, fold.test_sets, model->function_names)
+              << "multi-step assignment\n" << mismatch_table(fold.multistep, fold.test_sets, model->function_names);
+  }
+  std::cout << "\nunknowns mismatched over every run (total / function / style)\n"
+            << "  weights learned on the other folds, single-step   " << percent(mismatch_fractions(*result, &SetFold::single)) << '\n'
+            << "  weights learned on the other folds, multi-step    " << percent(mismatch_fractions(*result, &SetFold::multistep)) << '\n'
+            << "  each run's training labels only, single-step      " << percent(mismatch_fractions(*result, &SetFold::baseline_single)) << '\n'
+            << "  each run's training labels only, multi-step       " << percent(mismatch_fractions(*result, &SetFold::baseline_multistep)) << '\n';
+  return 0;
+}
+
+}  // namespace
+
 int cmd_experiment(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--data", "--descriptors", "--outline", "--threads", "--weights"}, {"--quiet", "--json"});
+  auto args = parse_args(argv, {"--data", "--descriptors", "--outline", "--threads", "--weights", "--folds"}, {"--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1 || !args->value("--data")) return usage_error("experiment needs chess|teeth and --data DIR");
   auto threads = threads_flag(*args);
@@ -176,7 +312,7 @@ int cmd_experiment(const std::vector<std::string>& argv) {
   const std::string manifest = (std::filesystem::path(*args->value("--data")) / "manifest.csv").string();
   if (args->positional[0] == "teeth") {
     // The teeth protocol has one setting (3D descriptors, weights from every label, §7.5.2).
-    for (const char* flag : {"--descriptors", "--outline", "--weights"}) {
+    for (const char* flag : {"--descriptors", "--outline", "--weights", "--folds"}) {
       if (args->value(flag)) return usage_error(std::string("experiment teeth takes no ") + flag + " (its metrics are the 3D descriptors)");
     }
     return cmd_experiment_teeth(manifest, *threads, args->has("--quiet"), args->has("--json"));
@@ -184,11 +320,19 @@ int cmd_experiment(const std::vector<std::string>& argv) {
   if (args->positional[0] != "chess") return usage_error("unknown experiment '" + args->positional[0] + "' (chess, teeth)");
   auto set = parse_metric_set(args->value("--descriptors").value_or("outline"));
   if (!set.ok()) return fail(set.status());
-  const std::string weights_name = args->value("--weights").value_or("all");
+  // Weights from each run's training labels by default: the unknowns' labels never reach D_f.
+  // `--weights all` is the thesis's §7.5.6 setting (every label known when learning).
+  const std::string weights_name = args->value("--weights").value_or("training");
   if (weights_name != "all" && weights_name != "training") return usage_error("--weights is all or training, not '" + weights_name + "'");
   const ChessWeights weights = weights_name == "all" ? ChessWeights::kAllLabels : ChessWeights::kTrainingLabels;
   auto outline = parse_outline_metrics(args->value("--outline").value_or("height+width"));
   if (!outline.ok()) return fail(outline.status());
+  if (args->value("--folds")) {
+    if (args->value("--weights")) return usage_error("--folds learns the weights on the other folds' sets, so it takes no --weights");
+    const auto folds = count_flag(*args, "--folds", 2, 64, 3);
+    if (!folds.ok()) return usage_error(folds.status().message());
+    return chess_folds(manifest, *set, *outline, static_cast<int>(*folds), *threads, args->has("--quiet"), args->has("--json"));
+  }
   auto e = run_chess_experiment(manifest, *set, *threads, args->has("--quiet"), weights, *outline);
   if (!e.ok()) return fail(e.status());
   const auto& styles = e->model.style_names;
@@ -203,15 +347,17 @@ int cmd_experiment(const std::vector<std::string>& argv) {
       const auto row = e->model.combined.row(static_cast<Eigen::Index>(i));
       distances.push_back(std::vector<double>(row.begin(), row.end()));
     }
-    print_json({{"version", 1},
-                {"experiment", "chess"},
-                {"descriptors", metric_set_name(*set)},
-                {"outline", outline_metrics_name(*outline)},
-                {"weights", weights_name},
-                {"shapes", shapes},
-                {"distances", distances},
-                {"single", mismatch_json(e->single, styles, functions)},
-                {"multistep", mismatch_json(e->multistep, styles, functions)}});
+    nlohmann::json doc = {{"version", 1},
+                          {"experiment", "chess"},
+                          {"descriptors", metric_set_name(*set)},
+                          {"outline", outline_metrics_name(*outline)},
+                          {"weights", weights_name},
+                          {"shapes", shapes},
+                          {"single", mismatch_json(e->single, styles, functions)},
+                          {"multistep", mismatch_json(e->multistep, styles, functions)}};
+    // The D_f of every label is the §7.5.6 setting's alone: no run of the training setting sorts with it.
+    if (weights == ChessWeights::kAllLabels) doc["distances"] = distances;
+    print_json(doc);
     return 0;
   }
   std::cout << "chess sorting, descriptors: " << metric_set_name(*set) << ", consistency weights from "

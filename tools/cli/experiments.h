@@ -68,6 +68,23 @@ Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, cons
 Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet,
                                              ChessWeights weights = ChessWeights::kAllLabels,
                                              OutlineMetrics outline = OutlineMetrics::kHeightAndWidth);
+/// Leave-sets-out evaluation of the chess protocol: the sets (styles) dealt into `folds`
+/// groups (style s into fold s mod folds, in the model's style order); for each fold, the
+/// weights of eq. 7.5 are learned with every label of the other folds' sets, and the protocol
+/// runs on the fold's own sets alone with D_f of those weights. `baseline_*` are the same
+/// runs with each run's training labels as the only labels (equal family weights where eq. 7.5
+/// is undefined): what learning from the other sets adds, on the same runs.
+struct SetFold {
+  std::vector<std::string> test_sets, learned_on;
+  ConsistencyWeights weights;  ///< learned on `learned_on`
+  int unknowns = 0;            ///< unknown shapes per run
+  std::vector<RunMismatch> single, multistep, baseline_single, baseline_multistep;
+};
+Result<std::vector<SetFold>> chess_leave_sets_out(const Model& model, const std::vector<Eigen::MatrixXd>& metrics, int folds,
+                                                  unsigned threads);
+/// The fraction of the unknowns mismatched (total, function, style) over every run of the folds.
+Eigen::Vector3d mismatch_fractions(const std::vector<SetFold>& folds, std::vector<RunMismatch> SetFold::*runs);
+
 /// Labelled shapes with features of every manifest row (features as `options`).
 Result<std::vector<TrainingShape>> labelled_features(const std::string& manifest, const FeatureOptions& options, unsigned threads,
                                                      bool quiet);

@@ -117,10 +117,13 @@ constexpr Usage kUsages[] = {
         mirror copy (--mirror-copies: exact mirror images); mouth F repeats D
         with another tessellation
 )"},
-    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all|spectral] [--outline height|height+width] [--weights all|training] [--json]
+    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all|spectral] [--outline height|height+width] [--weights training|all] [--folds K] [--json]
         the sorting protocol of §7.5.1: every choice of one training style and
         one training function, single and multi-step assignment (Tables 7.3/7.4);
-        consistency weights from every label (§7.5.6) or each run's training labels;
+        consistency weights from each run's training labels (the default) or
+        from every label, the unknowns' included (all: the thesis's §7.5.6);
+        --folds K: leave sets out, the weights learned with every label of the
+        other folds' sets and the protocol run on each fold's sets;
         --outline as for train (height: the thesis's tables)
 )"},
     {"experiment", R"(  experiment teeth --data DIR [--json]

@@ -1,0 +1,60 @@
+#!/usr/bin/env python3
+"""Leave-sets-out guard (issue 37): runs `turnstyle experiment chess --folds K` and fails when
+a fold learned its weights on one of the sets it is measured on, when a set is measured in no
+fold or in two, or when the fraction of unknowns mismatched rises above its bound.
+
+Usage: check_folds.py TURNSTYLE DATA_DIR DESCRIPTORS FOLDS BOUNDS
+BOUNDS: "total,function,style/total,function,style", fractions of the unknowns for single- and
+multi-step assignment with the weights learned on the other folds (docs/results.md).
+"""
+import json
+import subprocess
+import sys
+
+
+def main(argv):
+    if len(argv) != 6:
+        print(__doc__, file=sys.stderr)
+        return 2
+    cli, data, descriptors, folds, bounds_text = argv[1:]
+    steps = bounds_text.split("/")
+    if len(steps) != 2:
+        print("BOUNDS needs single/multi", file=sys.stderr)
+        return 2
+    bounds = {name: [float(x) for x in text.split(",")] for name, text in zip(("single", "multistep"), steps)}
+    run = subprocess.run([cli, "experiment", "chess", "--data", data, "--descriptors", descriptors, "--folds", folds, "--json", "--quiet"],
+                         capture_output=True, text=True, check=False)
+    if run.returncode != 0:
+        print(f"experiment failed ({run.returncode}): {run.stderr.strip()}", file=sys.stderr)
+        return 1
+    result = json.loads(run.stdout)
+    failed = False
+    measured_in = {}
+    for i, fold in enumerate(result["folds"]):
+        leaked = set(fold["test_sets"]) & set(fold["learned_on"])
+        if leaked:
+            print(f"fold {i + 1} learned on the sets it is measured on: {sorted(leaked)}", file=sys.stderr)
+            failed = True
+        for s in fold["test_sets"]:
+            measured_in.setdefault(s, []).append(i + 1)
+    every = set(result["folds"][0]["test_sets"]) | set(result["folds"][0]["learned_on"])
+    if len(result["folds"]) != int(folds) or set(measured_in) != every or any(len(v) != 1 for v in measured_in.values()):
+        print(f"expected {folds} folds measuring each of {len(every)} sets once, got {measured_in}", file=sys.stderr)
+        failed = True
+    print(f"real chess, {descriptors}, {folds} folds of {len(every)} sets, weights learned on the other folds: "
+          f"fraction of the unknowns mismatched (measured / bound)")
+    for name in ("single", "multistep"):
+        f = result["fractions"][name]
+        base = result["fractions"]["baseline_" + name]
+        measured = [f["total"], f["function_mismatches"], f["style_mismatches"]]
+        over = [m > b + 1e-9 for m, b in zip(measured, bounds[name])]
+        cells = ", ".join(f"{label} {m:.3f} / {b:.3f}{' OVER' if o else ''}"
+                          for label, m, b, o in zip(("total", "function", "style"), measured, bounds[name], over))
+        print(f"  {name}: {cells}  (each run's training labels only: {base['total']:.3f} / {base['function_mismatches']:.3f} / "
+              f"{base['style_mismatches']:.3f})")
+        failed |= any(over)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
