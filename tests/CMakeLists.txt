@@ -274,13 +274,13 @@ if(TARGET turnstyle_cli)
       set_tests_properties(realdata_nine_sets PROPERTIES FIXTURES_REQUIRED realchess FIXTURES_SETUP realnine)
       add_test(NAME realdata_nine_outline
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realnine}
-                outline default "9.15,4.6,6.45/6.4,2.0,5.2")
+                outline default "13.2,6.0,9.7/9.2,2.95,7.75")
       add_test(NAME realdata_nine_all
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli> ${realnine}
-                all training "10.0,7.8,4.35/7.8,6.2,3.5")
+                all training "10.15,7.85,4.4/8.0,5.9,4.2")
       add_test(NAME realdata_nine_folds_all
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_folds.py $<TARGET_FILE:turnstyle_cli> ${realnine}
-                all 3 "0.275,0.24,0.085/0.235,0.205,0.08")
+                all 3 "0.195,0.16,0.08/0.175,0.14,0.08")
       set_tests_properties(realdata_nine_outline realdata_nine_all realdata_nine_folds_all PROPERTIES FIXTURES_REQUIRED realnine TIMEOUT 600)
       # Sixteen real bodies (CGAL's data set, fetched from Debian's libcgal-demo) in three other
       # poses each, classified against a model of their rest poses (issue 18's ≥ 95 %):

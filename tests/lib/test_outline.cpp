@@ -48,7 +48,74 @@ Curve truth_unit_height(const std::vector<synth::ProfilePoint>& p) {
   return c;
 }
 
+/// A low-poly n-sided prism around the y axis, as game and 3D-printing exports make them:
+/// circumradius r from height h0 to h1, its caps fans from their first rim vertex (no centre
+/// vertex), appended to `mesh` as a separate component.
+void append_prism(Mesh& mesh, int n, double r, double h0, double h1) {
+  const auto base = static_cast<std::int32_t>(mesh.num_vertices());
+  Positions p(mesh.num_vertices() + 2 * n, 3);
+  p.topRows(mesh.num_vertices()) = mesh.positions;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * M_PI * i / n;
+    p.row(base + i) << r * std::cos(a), h0, r * std::sin(a);
+    p.row(base + n + i) << r * std::cos(a), h1, r * std::sin(a);
+  }
+  std::vector<Eigen::Vector3i> faces;
+  for (int i = 0; i < n; ++i) {
+    const int j = (i + 1) % n;
+    faces.emplace_back(base + i, base + n + i, base + j);
+    faces.emplace_back(base + j, base + n + i, base + n + j);
+  }
+  for (int i = 1; i + 1 < n; ++i) {
+    faces.emplace_back(base, base + i + 1, base + i);
+    faces.emplace_back(base + n, base + n + i, base + n + i + 1);
+  }
+  Triangles t(mesh.num_faces() + static_cast<Eigen::Index>(faces.size()), 3);
+  t.topRows(mesh.num_faces()) = mesh.triangles;
+  for (std::size_t f = 0; f < faces.size(); ++f) t.row(mesh.num_faces() + static_cast<Eigen::Index>(f)) = faces[f].transpose();
+  mesh.positions = std::move(p);
+  mesh.triangles = std::move(t);
+}
+
 }  // namespace
+
+TEST_CASE("a low-poly piece of separate parts: the outline is their silhouette, caps without a centre vertex included") {
+  // Two octagonal prisms stacked, each its own component, caps fanned from a rim vertex: the
+  // (height, radius) image of a cap triangle reaches the axis although its vertices all sit on
+  // the rim. Mapping vertices alone would leave the caps out, and the trace would run along the
+  // axis between the parts. Truth: the circumradius at every height, 1.0 below 0.4, 0.5 above.
+  Mesh mesh;
+  append_prism(mesh, 8, 1.0, 0.0, 0.4);
+  append_prism(mesh, 8, 0.5, 0.4, 1.0);
+  SymmetryAxis axis;
+  axis.point = Eigen::Vector3d::Zero();
+  axis.direction = Eigen::Vector3d::UnitY();
+  axis.height = 1.0;
+  OutlineOptions options;
+  options.samples = 400;
+  auto curve = outline_curve(mesh, axis, options);
+  REQUIRE(curve.ok());
+  const double px = 1.0 / options.raster;
+  int checked = 0;
+  for (Eigen::Index i = 0; i < curve->rows(); ++i) {
+    const double r = (*curve)(i, 0), h = (*curve)(i, 1);
+    if (h > 0.05 && h < 0.35) {
+      CHECK(r == doctest::Approx(1.0).epsilon(8 * px));
+      ++checked;
+    }
+    if (h > 0.45 && h < 0.95) {
+      CHECK(r == doctest::Approx(0.5).epsilon(16 * px));
+      ++checked;
+    }
+  }
+  CHECK(checked > 100);
+  // The step between the parts is drawn, not a dip to the axis: every point off the ends lies
+  // at least the upper part's radius out.
+  for (Eigen::Index i = 1; i + 1 < curve->rows(); ++i) {
+    const double h = (*curve)(i, 1);
+    if (h > 0.02 && h < 0.98) CHECK((*curve)(i, 0) > 0.45);
+  }
+}
 
 TEST_CASE("a posed, scaled, noisy surface of revolution: axis within 1°, outline within 1 % of height, overhang kept") {
   const auto profile = collar_profile();

@@ -199,6 +199,59 @@ bool pixel_overlaps(double x, double y, const std::array<Eigen::Vector2d, 3>& t)
   return true;  // the box axes are covered by the bounding-box loop of the caller
 }
 
+/// The (height, radius) half-plane as a pixel raster: height along x (from hmin, `pad` pixels
+/// of margin), radius along y from the axis, square pixels of side `px`.
+struct HalfPlaneRaster {
+  Vec3 point, direction;  // the axis
+  double hmin = 0, px = 1;
+  int pad = 0, width = 0, rows = 0;
+  std::vector<std::uint8_t> occupied;
+
+  Eigen::Vector2d pixel_of(const Vec3& p) const {
+    const Vec3 q = p - point;
+    const double h = q.dot(direction);
+    return {(h - hmin) / px + pad, (q - h * direction).norm() / px};
+  }
+  std::uint8_t& at(int x, int y) { return occupied[static_cast<std::size_t>(y) * width + x]; }
+
+  /// Marks every pixel the 2-D triangle overlaps (conservative).
+  void fill(const std::array<Eigen::Vector2d, 3>& t) {
+    const int x0 = std::max(0, static_cast<int>(std::floor(std::min({t[0].x(), t[1].x(), t[2].x()}))));
+    const int x1 = std::min(width - 1, static_cast<int>(std::floor(std::max({t[0].x(), t[1].x(), t[2].x()}))));
+    const int y0 = std::max(0, static_cast<int>(std::floor(std::min({t[0].y(), t[1].y(), t[2].y()}))));
+    const int y1 = std::min(rows - 1, static_cast<int>(std::floor(std::max({t[0].y(), t[1].y(), t[2].y()}))));
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = x0; x <= x1; ++x) {
+        if (!at(x, y) && pixel_overlaps(x, y, t)) at(x, y) = 1;
+      }
+    }
+  }
+
+  /// Marks the image of a 3-D triangle. The map to (height, radius) is not linear — the radius
+  /// is the distance to the axis, convex along the triangle — so the image of a wide facet
+  /// around the axis, or of a cap without a centre vertex, reaches radii well inside its
+  /// vertices' images. A triangle whose edge midpoints or centroid lie more than half a pixel
+  /// from the 2-D triangle of its vertices' images is split at its edge midpoints (at most
+  /// `depth` times) until each piece is that close.
+  void fill(const Vec3& a, const Vec3& b, const Vec3& c, int depth) {
+    const std::array<Eigen::Vector2d, 3> t = {pixel_of(a), pixel_of(b), pixel_of(c)};
+    const Vec3 ab = 0.5 * (a + b), bc = 0.5 * (b + c), ca = 0.5 * (c + a);
+    const double deviation = std::max({std::abs(pixel_of(ab).y() - 0.5 * (t[0].y() + t[1].y())),
+                                       std::abs(pixel_of(bc).y() - 0.5 * (t[1].y() + t[2].y())),
+                                       std::abs(pixel_of(ca).y() - 0.5 * (t[2].y() + t[0].y())),
+                                       std::abs(pixel_of((a + b + c) / 3.0).y() - (t[0].y() + t[1].y() + t[2].y()) / 3.0)});
+    if (depth == 0 || !(deviation > 0.5)) return fill(t);
+    fill(a, ab, ca, depth - 1);
+    fill(ab, b, bc, depth - 1);
+    fill(ca, bc, c, depth - 1);
+    fill(ab, bc, ca, depth - 1);
+  }
+};
+
+/// Splits of one triangle that outline_curve allows (4^12 pieces at most; a piece is then a
+/// few pixels even for a cap as wide as the piece is tall at raster 16384).
+constexpr int kMaxSplitDepth = 12;
+
 }  // namespace
 
 Result<Curve> outline_curve(const Mesh& mesh, const SymmetryAxis& axis, const OutlineOptions& options) {
@@ -207,41 +260,35 @@ Result<Curve> outline_curve(const Mesh& mesh, const SymmetryAxis& axis, const Ou
     return Status(ErrorCode::kInvalidArgument, "outline: samples must be ≥ 2 and raster within 16…16384");
   }
   const Vec3 d = axis.direction.normalized();
-  std::vector<Eigen::Vector2d> hr(static_cast<std::size_t>(mesh.num_vertices()));
   double hmin = INFINITY, hmax = -INFINITY, rmax = 0;
   for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) {
     const Vec3 q = mesh.positions.row(v).transpose() - axis.point;
     const double h = q.dot(d);
-    const double r = (q - h * d).norm();
-    hr[v] = {h, r};
     hmin = std::min(hmin, h);
     hmax = std::max(hmax, h);
-    rmax = std::max(rmax, r);
+    rmax = std::max(rmax, (q - h * d).norm());
   }
   const double H = hmax - hmin;
   if (!(H > 1e-9 * rmax)) return Status(ErrorCode::kDegenerateInput, "outline: no height along the axis (a flat piece)");
-  const double px = H / options.raster;
-  const int pad = 3;
-  const int W = options.raster + 2 * pad + 1;
+  HalfPlaneRaster raster;
+  raster.point = axis.point;
+  raster.direction = d;
+  raster.hmin = hmin;
+  raster.px = H / options.raster;
+  raster.pad = 3;
+  raster.width = options.raster + 2 * raster.pad + 1;
+  const double px = raster.px;
+  const int pad = raster.pad, W = raster.width;
   // Sized in floating point first: a very flat piece would overflow an int here.
   const double rows = std::ceil(rmax / px) + pad + 1;
   if (!(static_cast<double>(W) * rows <= 64e6)) return Status(ErrorCode::kLimitExceeded, "outline: raster too large (wide, flat piece?)");
-  const int R = static_cast<int>(rows);
-  std::vector<std::uint8_t> occ(static_cast<std::size_t>(W) * R, 0);
-  auto at = [&](int x, int y) -> std::uint8_t& { return occ[static_cast<std::size_t>(y) * W + x]; };
-  auto to_px = [&](const Eigen::Vector2d& p) { return Eigen::Vector2d((p.x() - hmin) / px + pad, p.y() / px); };
+  const int R = raster.rows = static_cast<int>(rows);
+  raster.occupied.assign(static_cast<std::size_t>(W) * R, 0);
+  std::vector<std::uint8_t>& occ = raster.occupied;
+  auto at = [&](int x, int y) -> std::uint8_t& { return raster.at(x, y); };
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    const std::array<Eigen::Vector2d, 3> t = {to_px(hr[mesh.triangles(f, 0)]), to_px(hr[mesh.triangles(f, 1)]),
-                                              to_px(hr[mesh.triangles(f, 2)])};
-    const int x0 = std::max(0, static_cast<int>(std::floor(std::min({t[0].x(), t[1].x(), t[2].x()}))));
-    const int x1 = std::min(W - 1, static_cast<int>(std::floor(std::max({t[0].x(), t[1].x(), t[2].x()}))));
-    const int y0 = std::max(0, static_cast<int>(std::floor(std::min({t[0].y(), t[1].y(), t[2].y()}))));
-    const int y1 = std::min(R - 1, static_cast<int>(std::floor(std::max({t[0].y(), t[1].y(), t[2].y()}))));
-    for (int y = y0; y <= y1; ++y) {
-      for (int x = x0; x <= x1; ++x) {
-        if (!at(x, y) && pixel_overlaps(x, y, t)) at(x, y) = 1;
-      }
-    }
+    raster.fill(mesh.positions.row(mesh.triangles(f, 0)).transpose(), mesh.positions.row(mesh.triangles(f, 1)).transpose(),
+                mesh.positions.row(mesh.triangles(f, 2)).transpose(), kMaxSplitDepth);
   }
   // The axis segment, and the end columns from the axis to the outermost pixel (closing a
   // base or top that the scan missed).

@@ -50,7 +50,10 @@ struct Outline {
 };
 
 /// Outline of `mesh` around `axis`: every triangle is mapped to the (height, radius)
-/// half-plane and rasterized conservatively; the axis segment and the two end columns
+/// half-plane and rasterized conservatively — split until its image is its vertices' images'
+/// triangle within half a pixel, since the radius is not linear across a triangle (a cap fanned
+/// from its rim reaches the axis though no vertex does: low-poly and flat-shaded pieces, and
+/// pieces of separate parts, keep their silhouette); the axis segment and the two end columns
 /// (which close a missing base) are added; the outer boundary of that union is traced (Moore
 /// neighbourhood) from the bottom axis point to the top one, so overhangs such as collars
 /// are kept; smoothed, resampled by arc length and scaled to unit height.
