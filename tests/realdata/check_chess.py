@@ -9,9 +9,9 @@ the levels reached (docs/results.md) plus a margin of 0.4 mismatch per run (eigh
 twenty one mismatch worse) for floating-point ties that break differently on other builds.
 DATA_DIR/manifest.csv: complete sets, every style x function once (fetch_chess.sh).
 """
-import json
-import subprocess
 import sys
+
+from experiment_guard import parse_bounds, run_chess
 
 
 def main(argv):
@@ -19,18 +19,13 @@ def main(argv):
         print(__doc__, file=sys.stderr)
         return 2
     cli, data, descriptors, weights, bounds_text = argv[1:]
-    steps = bounds_text.split("/")
-    if len(steps) != 2:
-        print("BOUNDS needs single/multi", file=sys.stderr)
+    bounds = parse_bounds(bounds_text)
+    if bounds is None:
         return 2
-    bounds = {name: [float(x) for x in text.split(",")] for name, text in zip(("single", "multistep"), steps)}
     flags = [] if weights == "default" else ["--weights", weights]
-    run = subprocess.run([cli, "experiment", "chess", "--data", data, "--descriptors", descriptors, *flags, "--json", "--quiet"],
-                         capture_output=True, text=True, check=False)
-    if run.returncode != 0:
-        print(f"experiment failed ({run.returncode}): {run.stderr.strip()}", file=sys.stderr)
+    result = run_chess(cli, data, descriptors, flags)
+    if result is None:
         return 1
-    result = json.loads(run.stdout)
     expected = "training" if weights == "default" else weights
     if result["weights"] != expected or ("distances" in result) != (expected == "all"):
         print(f"weights '{result['weights']}' (expected {expected}); an all-label D_f "

@@ -7,9 +7,9 @@ Usage: check_folds.py TURNSTYLE DATA_DIR DESCRIPTORS FOLDS BOUNDS
 BOUNDS: "total,function,style/total,function,style", fractions of the unknowns for single- and
 multi-step assignment with the weights learned on the other folds (docs/results.md).
 """
-import json
-import subprocess
 import sys
+
+from experiment_guard import parse_bounds, run_chess
 
 
 def main(argv):
@@ -17,17 +17,12 @@ def main(argv):
         print(__doc__, file=sys.stderr)
         return 2
     cli, data, descriptors, folds, bounds_text = argv[1:]
-    steps = bounds_text.split("/")
-    if len(steps) != 2:
-        print("BOUNDS needs single/multi", file=sys.stderr)
+    bounds = parse_bounds(bounds_text)
+    if bounds is None:
         return 2
-    bounds = {name: [float(x) for x in text.split(",")] for name, text in zip(("single", "multistep"), steps)}
-    run = subprocess.run([cli, "experiment", "chess", "--data", data, "--descriptors", descriptors, "--folds", folds, "--json", "--quiet"],
-                         capture_output=True, text=True, check=False)
-    if run.returncode != 0:
-        print(f"experiment failed ({run.returncode}): {run.stderr.strip()}", file=sys.stderr)
+    result = run_chess(cli, data, descriptors, ["--folds", folds])
+    if result is None:
         return 1
-    result = json.loads(run.stdout)
     failed = False
     measured_in = {}
     for i, fold in enumerate(result["folds"]):
