@@ -144,6 +144,12 @@ if(TARGET turnstyle_cli)
   turnstyle_output_test(cli_outline_samples "wrote 1 outline\\(s\\) to [^\n]*\n13\n$"
     COMMAND sh -c "\"$0\" outline synth:pawn --samples 7 --svg \"$1\" && grep -o ' L' \"$1\" | wc -l"
     $<TARGET_FILE:turnstyle_cli> ${CMAKE_CURRENT_BINARY_DIR}/outline_samples.svg)
+  # outline --manifest: a grid of the manifest's styles (rows) by functions (columns), headed.
+  turnstyle_output_test(cli_outline_manifest_grid "wrote 25 outline\\(s\\) to [^\n]*\nrows 5\ncolumns 5\n$"
+    COMMAND sh -c "\"$0\" outline --manifest \"$1\" --samples 32 --svg \"$2\" && printf 'rows %s\\ncolumns %s\\n' \"$(grep -c '<text font-weight' \"$2\")\" \"$(grep -c 'text-anchor=.middle. font-weight' \"$2\")\""
+    $<TARGET_FILE:turnstyle_cli> ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/real/chess/manifest.csv ${CMAKE_CURRENT_BINARY_DIR}/outline_grid.svg)
+  cli_expect_error(cli_outline_meshes_and_manifest 2 "outline needs MESH... or --manifest MANIFEST \\(see turnstyle --help\\)"
+    outline synth:pawn --manifest ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/real/chess/manifest.csv --svg ${CMAKE_CURRENT_BINARY_DIR}/unused.svg)
   cli_expect_error(cli_outline_samples_refused 2 "--samples needs a count 2..65536 \\(see turnstyle --help\\)"
     outline synth:pawn --samples 1 --svg ${CMAKE_CURRENT_BINARY_DIR}/unused.svg)
   turnstyle_output_test(cli_info_builtin "\"genus\": 2" COMMAND turnstyle_cli info synth:genus2 --json)

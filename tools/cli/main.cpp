@@ -48,8 +48,10 @@ constexpr Usage kUsages[] = {
         scale, total edge length and lifespan (chapter 6)
 )"},
     {"outline", R"(  outline MESH... --svg FILE [--samples N]
-        outline curves side by side as an SVG drawing (each resampled to N points,
-        default 256)
+  outline --manifest MANIFEST --svg FILE [--samples N]
+        outline curves as an SVG drawing (each resampled to N points, default
+        256): rows of ten meshes, or with a manifest a grid of its styles (rows)
+        and functions (columns)
 )"},
     {"train", R"(  train MANIFEST -o MODEL [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--threads N]
         every shape's outline curve and 3D descriptors, all dissimilarities and
