@@ -471,6 +471,35 @@ Mesh transform_mesh(const Mesh& mesh, const Similarity& transform) {
   return out;
 }
 
+Mesh faceted(const Mesh& mesh) {
+  Mesh out;
+  out.positions.resize(3 * mesh.num_faces(), 3);
+  out.triangles.resize(mesh.num_faces(), 3);
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      out.positions.row(3 * f + k) = mesh.positions.row(mesh.triangles(f, k));
+      out.triangles(f, k) = static_cast<std::int32_t>(3 * f + k);
+    }
+  }
+  return out;
+}
+
+Mesh with_inner_wall(const Mesh& mesh, double inner) {
+  const Eigen::Index n = mesh.num_vertices(), m = mesh.num_faces();
+  Mesh out;
+  out.positions.resize(2 * n, 3);
+  out.positions.topRows(n) = mesh.positions;
+  out.positions.bottomRows(n) = mesh.positions;
+  out.positions.bottomRows(n).leftCols(2) *= inner;
+  out.triangles.resize(2 * m, 3);
+  out.triangles.topRows(m) = mesh.triangles;
+  for (Eigen::Index f = 0; f < m; ++f) {
+    const auto shift = static_cast<std::int32_t>(n);
+    out.triangles.row(m + f) << mesh.triangles(f, 0) + shift, mesh.triangles(f, 2) + shift, mesh.triangles(f, 1) + shift;
+  }
+  return out;
+}
+
 const char* chess_piece_name(ChessPiece piece) {
   switch (piece) {
     case ChessPiece::kPawn: return "pawn";

@@ -87,6 +87,15 @@ Similarity random_similarity(std::uint64_t seed, double max_translation = 10.0,
 /// Applies `transform` to every vertex.
 Mesh transform_mesh(const Mesh& mesh, const Similarity& transform);
 
+/// A flat-shaded export of `mesh`: every face with three vertices of its own, at the same
+/// positions (as many components as faces until the vertices are welded).
+Mesh faceted(const Mesh& mesh);
+
+/// A hollow shell, as 3D-printing models come: `mesh` and an inner wall, the same surface with
+/// its distance to the z axis scaled by `inner` (0 < inner < 1) and its faces reversed, a
+/// component of its own.
+Mesh with_inner_wall(const Mesh& mesh, double inner);
+
 /// The five rotationally symmetric chess functions (thesis §7.5.1; the knight is excluded there).
 enum class ChessPiece { kPawn, kRook, kBishop, kQueen, kKing };
 inline constexpr int kChessPieces = 5;
