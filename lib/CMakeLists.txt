@@ -66,6 +66,7 @@ set(turnstyle_store_sources
 )
 set(turnstyle_pipeline_sources
   src/pipeline/processor.cpp
+  src/pipeline/verdict.cpp
 )
 
 add_library(turnstyle STATIC

@@ -83,7 +83,8 @@ std::vector<std::string> group_decision_lines(const SessionGroup& g, const Model
         line += std::string(i ? "," : "") + "{\"scan_id\":" + std::to_string(g.scan_ids[i]) + source_json(g.scan_ids[i], sources) +
                 ",\"style\":" + json_quote(sorted->style_names[static_cast<std::size_t>(l.style)]) +
                 ",\"function\":" + json_quote(model.function_names[static_cast<std::size_t>(l.function)]) + ",\"cost\":" + json_number(sorted->cost[i]) +
-                ",\"style_by\":\"" + style_by + "\",\"function_by\":\"" + label_source(sorted->function_by_neighbour[i]) + "\"}";
+                ",\"style_by\":\"" + style_by + "\",\"function_by\":\"" + label_source(sorted->function_by_neighbour[i]) +
+                "\",\"trusted\":" + (g.members[i].verdict.trusted() ? "true" : "false") + "}";
       }
       line += "]";
     }
@@ -109,7 +110,8 @@ std::vector<std::string> group_decision_lines(const SessionGroup& g, const Model
     for (std::size_t i = 0; i < g.members.size(); ++i) {
       functions.push_back(sorted->labels[i].function);
       functions_json += std::string(i ? "," : "") + "{\"scan_id\":" + std::to_string(g.scan_ids[i]) + source_json(g.scan_ids[i], sources) +
-                        ",\"function\":" + json_quote(model.function_names[static_cast<std::size_t>(sorted->labels[i].function)]) + "}";
+                        ",\"function\":" + json_quote(model.function_names[static_cast<std::size_t>(sorted->labels[i].function)]) +
+                        ",\"trusted\":" + (g.members[i].verdict.trusted() ? "true" : "false") + "}";
     }
   }
   functions_json += "]";

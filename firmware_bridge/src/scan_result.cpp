@@ -58,6 +58,15 @@ std::string evidence_json(const Classification& c, const Model& model) {
   return out + "}";
 }
 
+/// {"outline":"trusted"|"doubtful"|"not computed","descriptors":…,"notes":[…]}.
+std::string verdict_json(const FeatureVerdict& v, const ShapeFeatures& f) {
+  auto state = [](bool computed, bool trusted) { return !computed ? "\"not computed\"" : trusted ? "\"trusted\"" : "\"doubtful\""; };
+  std::string out = std::string("{\"outline\":") + state(f.outline.has_value(), v.outline_trusted) +
+                    ",\"descriptors\":" + state(f.descriptors.has_value(), v.descriptors_trusted) + ",\"notes\":[";
+  for (std::size_t i = 0; i < v.notes.size(); ++i) out += (i ? "," : "") + json_quote(v.notes[i]);
+  return out + "]}";
+}
+
 std::string head_json(std::uint64_t scan_id) {
   return "{\"version\":" + std::to_string(kScanResultVersion) + ",\"type\":\"scan\",\"scan_id\":" + std::to_string(scan_id);
 }
@@ -113,7 +122,8 @@ ProcessedScan process_scan(const JournalRecord& scan, const Processor& processor
   std::string out = head + ",\"vertices\":" + std::to_string(result->vertices) + ",\"faces\":" + std::to_string(result->faces) +
                     ",\"symmetry_score\":" + json_number(result->features.symmetry_score) + ",\"timings_ms\":{\"prepare\":" +
                     json_number(t.prepare) + ",\"spectral\":" + json_number(t.spectral) + ",\"outline\":" + json_number(t.outline) +
-                    ",\"describe\":" + json_number(t.describe) + ",\"decide\":" + json_number(t.decide) + "}";
+                    ",\"describe\":" + json_number(t.describe) + ",\"decide\":" + json_number(t.decide) + "}" +
+                    ",\"verdict\":" + verdict_json(result->verdict, result->features);
   const Model* model = processor.model().get();
   ProcessedScan processed;
   if (model && result->classification) {
@@ -124,7 +134,7 @@ ProcessedScan process_scan(const JournalRecord& scan, const Processor& processor
     out += ",\"style\":" + json_quote(name(model->style_names, c.style)) + ",\"function\":" +
            json_quote(name(model->function_names, c.function)) + ",\"style_by\":\"" + label_source(c.likelihoods.style_by_neighbour) +
            "\",\"function_by\":\"" + label_source(c.likelihoods.function_by_neighbour) + "\",\"evidence\":" + evidence_json(c, *model);
-    processed.member = GroupMember{std::move(result->features), c};
+    processed.member = GroupMember{std::move(result->features), c, std::move(result->verdict)};
   }
   processed.json = out + "}";
   return processed;

@@ -216,6 +216,12 @@ TEST_CASE("cli: replay processes a recorded session, with and without a model, a
   CHECK(results[0]["scan_id"] == 100);
   CHECK(results[0]["vertices"].get<int>() > 1000);
   CHECK(results[0]["symmetry_score"].get<double>() > 0.9);
+  // The verdict on each scan's features (docs/json.md): a scanned chess piece's outline and
+  // descriptors are trusted; its notes say what preparing it did, if anything.
+  CHECK(results[0]["verdict"]["outline"] == "trusted");
+  CHECK(results[0]["verdict"]["descriptors"] == "trusted");
+  CHECK(results[0]["verdict"]["notes"].is_array());
+  CHECK_FALSE(results[3].contains("verdict"));
   CHECK(results[3].contains("error"));
   const std::string model = (d / "replay.model").string();
   REQUIRE(run("train " + (d / "manifest.csv").string() + " -o " + model + " --descriptors outline --quiet").code == 0);
@@ -435,6 +441,7 @@ TEST_CASE("cli: serve --sort places every piece of a chess set sent out of order
     CHECK(a["style"] == "set04");
     CHECK(a["style_by"] == "given");
     CHECK(a["function"] == function_in_name(a["source"]));  // each piece placed right
+    CHECK(a["trusted"] == true);  // each scan's verdict, with the decision
     functions.insert(a["function"].get<std::string>());
   }
   CHECK(functions.size() == 5);

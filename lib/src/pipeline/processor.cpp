@@ -5,6 +5,7 @@
 #include "turnstyle/decide/model.h"
 #include "turnstyle/mesh/normalize.h"
 #include "turnstyle/mesh/repair.h"
+#include "turnstyle/pipeline/verdict.h"
 #include "turnstyle/spectral/diffusion.h"
 #include "turnstyle/spectral/laplacian.h"
 
@@ -22,8 +23,9 @@ double elapsed_ms(Clock::time_point since) {
 /// bishop's tip 0.2 %).
 constexpr double kMinPartArea = 1e-3;
 
-/// The stages after prepare, on a prepared mesh; fills `result`.
-Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResult& result) {
+/// The stages after prepare, on a prepared mesh; fills `result`, and `axis` with the outline's
+/// axis when the outline stage ran.
+Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResult& result, std::optional<Outline>* axis = nullptr) {
   auto start = Clock::now();
   if (o.spectral) {
     EigenOptions eo;
@@ -46,6 +48,7 @@ Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResu
     oo.samples = o.outline_samples;
     TS_ASSIGN_OR_RETURN(Outline out, outline(mesh, oo));
     result.features.symmetry_score = out.axis.symmetry_score;
+    if (axis != nullptr) *axis = out;
     result.features.outline = std::move(out.curve);
   }
   result.timings.outline = elapsed_ms(start);
@@ -96,7 +99,10 @@ Result<ProcessResult> Processor::process(const Mesh& mesh) const {
   result.vertices = static_cast<std::int64_t>(prepared.num_vertices());
   result.faces = static_cast<std::int64_t>(prepared.num_faces());
   result.timings.prepare = elapsed_ms(start);
-  TS_RETURN_IF_ERROR(run_feature_stages(prepared, options_, result));
+  std::optional<Outline> outline;
+  TS_RETURN_IF_ERROR(run_feature_stages(prepared, options_, result, &outline));
+  result.verdict = feature_verdict(mesh, prepared, outline ? &*outline : nullptr,
+                                   result.features.descriptors ? &*result.features.descriptors : nullptr);
   if (model_) {
     start = Clock::now();
     TS_ASSIGN_OR_RETURN(Classification c, classify(*model_, result.features));

@@ -47,13 +47,14 @@ std::pair<double, double> descriptor_range(int i) {
 }
 
 LocalDescriptors local_descriptors(const SurfaceNeighborhoods& neighborhoods, const Eigen::Vector3d& base,
-                                   double bounding_radius, std::uint64_t salt) {
+                                   double bounding_radius, std::uint64_t salt, std::array<bool, kDescriptorRadii.size()>* unresolved) {
   LocalDescriptors d = LocalDescriptors::Constant(NAN);
   for (std::size_t ri = 0; ri < kDescriptorRadii.size(); ++ri) {
     // The ball measured: the one asked for, or the smallest 1.25^k larger that the mesh resolves.
     const double nominal = kDescriptorRadii[ri] * bounding_radius;
     double r = nominal;
     bool resolved = neighborhoods.resolves(base, r, kMinPatchVertices);
+    if (unresolved != nullptr) (*unresolved)[ri] = !resolved;
     for (; !resolved && r < kDescriptorRadii.back() * bounding_radius; resolved = neighborhoods.resolves(base, r, kMinPatchVertices)) r *= 1.25;
     if (!resolved) continue;
     const Patch patch = neighborhoods.patch(base, r, salt * 8 + ri);
@@ -116,10 +117,13 @@ Result<DescriptorSet> compute_descriptors(const Mesh& mesh, const DescriptorOpti
     TS_ASSIGN_OR_RETURN(SurfaceSamples base, sample_surface(mesh, options.base_points, options.seed + 101 * sampling));
     Eigen::MatrixXd values(kLocalDescriptors, options.base_points);
     std::atomic<int> next{0};
+    std::array<std::atomic<int>, kDescriptorRadii.size()> unresolved{};
     auto worker = [&] {
       for (int p = next++; p < options.base_points; p = next++) {
+        std::array<bool, kDescriptorRadii.size()> grown{};
         values.col(p) = local_descriptors(neighborhoods, base.positions.row(p).transpose(), R,
-                                          static_cast<std::uint64_t>(sampling) * 1'000'003ULL + static_cast<std::uint64_t>(p));
+                                          static_cast<std::uint64_t>(sampling) * 1'000'003ULL + static_cast<std::uint64_t>(p), &grown);
+        for (std::size_t ri = 0; ri < grown.size(); ++ri) unresolved[ri] += grown[ri];
       }
     };
     unsigned threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
@@ -127,6 +131,7 @@ Result<DescriptorSet> compute_descriptors(const Mesh& mesh, const DescriptorOpti
     for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
     worker();
     for (auto& t : pool) t.join();
+    for (std::size_t ri = 0; ri < unresolved.size(); ++ri) set.unresolved_share[ri] += unresolved[ri] / (2.0 * options.base_points);
     Eigen::MatrixXd& out = sampling == 0 ? set.first : set.second;
     std::vector<double> row(static_cast<std::size_t>(options.base_points));
     for (int k = 0; k < kLocalDescriptors; ++k) {

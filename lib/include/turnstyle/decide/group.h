@@ -14,10 +14,12 @@
 
 namespace turnstyle {
 
-/// One scan of a group: its features and its classification against the model.
+/// One scan of a group: its features, its classification against the model, and whether its
+/// features can be trusted (reported with the decision; the decision uses them all).
 struct GroupMember {
   ShapeFeatures features;
   Classification classification;
+  FeatureVerdict verdict;
 };
 
 struct GroupSortOptions {

@@ -32,6 +32,7 @@ struct ProcessResult {
   std::int64_t vertices = 0, faces = 0;  ///< after preparation
   std::vector<std::string> repairs;      ///< what the prepare stage changed
   ShapeFeatures features;
+  FeatureVerdict verdict;                ///< whether the outline and descriptors can be trusted (verdict.h)
   std::shared_ptr<const Eigenbasis> eigenbasis;  ///< when the spectral stage ran
   std::shared_ptr<const Classification> classification;  ///< when a model is loaded
   StageTimings timings;

@@ -48,9 +48,11 @@ std::string descriptor_name(int i);
 /// (κ still times the r asked for: a curvature is one whatever the ball; covariance and
 /// slippage relative to the ball measured); NaN where a patch was too sparse or no ball up to
 /// 1.25 × the largest radius holds them.
+/// `unresolved`, when given, says per radius whether the ball asked for held too few vertices.
 using LocalDescriptors = Eigen::Matrix<double, kLocalDescriptors, 1>;
 LocalDescriptors local_descriptors(const SurfaceNeighborhoods& neighborhoods, const Eigen::Vector3d& base,
-                                   double bounding_radius, std::uint64_t salt = 0);
+                                   double bounding_radius, std::uint64_t salt = 0,
+                                   std::array<bool, kDescriptorRadii.size()>* unresolved = nullptr);
 
 /// Fixed histogram range of descriptor i.
 std::pair<double, double> descriptor_range(int i);
@@ -76,6 +78,10 @@ struct DescriptorSet {
   int bins = 0;
   /// kDescriptorCount × bins each; first and second sampling.
   Eigen::MatrixXd first, second;
+  /// Per radius, the share of base points (both samplings) whose ball the mesh did not resolve
+  /// (fewer than kMinPatchVertices vertices: measured on a larger ball). Describes the scan the
+  /// set was computed from; not stored with the features.
+  std::array<double, kDescriptorRadii.size()> unresolved_share{};
   /// Mean of the two samplings (what distances compare).
   Eigen::MatrixXd mean() const { return 0.5 * (first + second); }
 };

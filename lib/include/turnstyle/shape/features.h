@@ -5,6 +5,8 @@
 #pragma once
 #include <cstdint>
 #include <optional>
+#include <string>
+#include <vector>
 #include <Eigen/Core>
 #include "turnstyle/shape/curves.h"
 #include "turnstyle/shape/descriptors.h"
@@ -35,6 +37,16 @@ struct ShapeFeatures {
   std::optional<DescriptorSet> descriptors;
   std::optional<Eigen::VectorXd> shape_dna;
   std::optional<Eigen::VectorXd> adf_signature;  ///< kAdfSignatureSize values, with shape_dna
+};
+
+/// Whether one scan's features can be trusted, and why not (issue 37): what preparing the mesh
+/// did to it and what the outline and descriptor stages could not resolve, one note each.
+/// Computed per scan (pipeline/verdict.h); not stored with the features.
+struct FeatureVerdict {
+  bool outline_trusted = true;      ///< false: the outline describes a solid this piece is not
+  bool descriptors_trusted = true;  ///< false: the mesh does not resolve the descriptors' radii
+  std::vector<std::string> notes;   ///< e.g. "welded 552 vertices: 176 components became 4"
+  bool trusted() const { return outline_trusted && descriptors_trusted; }
 };
 
 }  // namespace turnstyle
