@@ -122,7 +122,8 @@ ProcessedScan process_scan(const JournalRecord& scan, const Processor& processor
   std::string out = head + ",\"vertices\":" + std::to_string(result->vertices) + ",\"faces\":" + std::to_string(result->faces) +
                     ",\"symmetry_score\":" + json_number(result->features.symmetry_score) + ",\"timings_ms\":{\"prepare\":" +
                     json_number(t.prepare) + ",\"spectral\":" + json_number(t.spectral) + ",\"outline\":" + json_number(t.outline) +
-                    ",\"describe\":" + json_number(t.describe) + ",\"decide\":" + json_number(t.decide) + "}" +
+                    ",\"describe\":" + json_number(t.describe) + ",\"verdict\":" + json_number(t.verdict) +
+                    ",\"decide\":" + json_number(t.decide) + "}" +
                     ",\"verdict\":" + verdict_json(result->verdict, result->features);
   const Model* model = processor.model().get();
   ProcessedScan processed;

@@ -101,8 +101,10 @@ Result<ProcessResult> Processor::process(const Mesh& mesh) const {
   result.timings.prepare = elapsed_ms(start);
   std::optional<Outline> outline;
   TS_RETURN_IF_ERROR(run_feature_stages(prepared, options_, result, &outline));
+  start = Clock::now();
   result.verdict = feature_verdict(mesh, prepared, outline ? &*outline : nullptr,
                                    result.features.descriptors ? &*result.features.descriptors : nullptr);
+  result.timings.verdict = elapsed_ms(start);
   if (model_) {
     start = Clock::now();
     TS_ASSIGN_OR_RETURN(Classification c, classify(*model_, result.features));

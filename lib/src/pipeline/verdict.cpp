@@ -51,6 +51,14 @@ double area_inside_outline(const Mesh& mesh, const Outline& outline, double tole
   const Curve& c = outline.curve;
   if (mesh.num_faces() == 0 || c.rows() < 2 || !(height > 0)) return 0.0;
   const std::vector<double> env = radius_envelope(c);
+  // The segments within `tolerance` of each height bin: a point can be that close only to them.
+  constexpr int kSegmentBins = 256;
+  std::vector<std::vector<Eigen::Index>> near(kSegmentBins);
+  auto segment_bin = [](double h) { return std::clamp(static_cast<int>(std::floor(h * kSegmentBins)), 0, kSegmentBins - 1); };
+  for (Eigen::Index i = 0; i + 1 < c.rows(); ++i) {
+    const int b0 = segment_bin(std::min(c(i, 1), c(i + 1, 1)) - tolerance), b1 = segment_bin(std::max(c(i, 1), c(i + 1, 1)) + tolerance);
+    for (int b = b0; b <= b1; ++b) near[static_cast<std::size_t>(b)].push_back(i);
+  }
   const Eigen::Vector3d d = outline.axis.direction.normalized();
   const Eigen::VectorXd areas = face_areas(mesh);
   double inside = 0, total = 0;
@@ -63,10 +71,11 @@ double area_inside_outline(const Mesh& mesh, const Outline& outline, double tole
     const int b = std::clamp(static_cast<int>(std::floor(x(1) * kEnvelopeBins)), 0, kEnvelopeBins - 1);
     if (!(x(0) < env[static_cast<std::size_t>(b)] - tolerance)) continue;  // on or outside the outline
     double nearest = INFINITY;
-    for (Eigen::Index i = 0; i + 1 < c.rows() && nearest > tolerance; ++i) {
+    for (const Eigen::Index i : near[static_cast<std::size_t>(segment_bin(x(1)))]) {
       const Eigen::RowVector2d a = c.row(i), e = c.row(i + 1) - c.row(i);
       const double t = e.squaredNorm() > 0 ? std::clamp((x - a).dot(e) / e.squaredNorm(), 0.0, 1.0) : 0.0;
       nearest = std::min(nearest, (x - (a + t * e)).norm());
+      if (nearest <= tolerance) break;
     }
     if (nearest > tolerance) inside += areas(f);
   }

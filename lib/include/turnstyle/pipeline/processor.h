@@ -23,8 +23,8 @@ struct Classification;
 
 /// Wall time of each stage of one process() call, milliseconds.
 struct StageTimings {
-  double prepare = 0, spectral = 0, outline = 0, describe = 0, decide = 0;
-  double total() const { return prepare + spectral + outline + describe + decide; }
+  double prepare = 0, spectral = 0, outline = 0, describe = 0, verdict = 0, decide = 0;
+  double total() const { return prepare + spectral + outline + describe + verdict + decide; }
 };
 
 /// The result of one scan.
