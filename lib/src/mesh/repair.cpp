@@ -13,8 +13,11 @@ namespace turnstyle {
 namespace {
 
 struct CellHash {
+  /// In unsigned arithmetic: cell coordinates of a piece far from the origin (a board square in
+  /// millimetres, welded at 1e-9 of its size) reach 10¹¹, whose signed products would overflow.
   std::size_t operator()(const std::array<std::int64_t, 3>& c) const noexcept {
-    return static_cast<std::size_t>(c[0] * 73856093LL ^ c[1] * 19349663LL ^ c[2] * 83492791LL);
+    const auto u = [](std::int64_t x) { return static_cast<std::uint64_t>(x); };
+    return static_cast<std::size_t>(u(c[0]) * 73856093ULL ^ u(c[1]) * 19349663ULL ^ u(c[2]) * 83492791ULL);
   }
 };
 
@@ -31,7 +34,9 @@ std::vector<std::int32_t> weld_representatives(const Positions& p, double tol) {
     const Eigen::Vector3d x = p.row(i);
     if (!x.allFinite()) continue;
     std::array<std::int64_t, 3> key;
-    for (int d = 0; d < 3; ++d) key[d] = static_cast<std::int64_t>(std::floor(x(d) / cell));
+    // Clamped before the conversion, which is undefined past the int64 range (a coordinate
+    // 10¹⁸ cells from the origin shares its cell with farther ones: still compared exactly).
+    for (int d = 0; d < 3; ++d) key[d] = static_cast<std::int64_t>(std::clamp(std::floor(x(d) / cell), -4e18, 4e18));
     bool found = false;
     const int reach = tol > 0.0 ? 1 : 0;
     for (int dx = -reach; dx <= reach && !found; ++dx) {

@@ -13,14 +13,16 @@ namespace {
 /// Bins of the outline's radius envelope along the height.
 constexpr int kEnvelopeBins = 1024;
 
+/// The bin of x ∈ [0, 1] among `bins`, clamped (in floating point, before the conversion).
+int bin_of(double x, int bins) { return static_cast<int>(std::clamp(std::floor(x * bins), 0.0, bins - 1.0)); }
+
 /// The outline's largest radius at each of kEnvelopeBins heights (unit height), over every
 /// segment whose height range meets the bin: the outer radius, overhangs included.
 std::vector<double> radius_envelope(const Curve& curve) {
   std::vector<double> env(kEnvelopeBins, 0.0);
   for (Eigen::Index i = 0; i + 1 < curve.rows(); ++i) {
     const double h0 = curve(i, 1), h1 = curve(i + 1, 1), r0 = curve(i, 0), r1 = curve(i + 1, 0);
-    const int b0 = std::clamp(static_cast<int>(std::floor(std::min(h0, h1) * kEnvelopeBins)), 0, kEnvelopeBins - 1);
-    const int b1 = std::clamp(static_cast<int>(std::floor(std::max(h0, h1) * kEnvelopeBins)), 0, kEnvelopeBins - 1);
+    const int b0 = bin_of(std::min(h0, h1), kEnvelopeBins), b1 = bin_of(std::max(h0, h1), kEnvelopeBins);
     for (int b = b0; b <= b1; ++b) env[static_cast<std::size_t>(b)] = std::max({env[static_cast<std::size_t>(b)], r0, r1});
   }
   return env;
@@ -54,7 +56,7 @@ double area_inside_outline(const Mesh& mesh, const Outline& outline, double tole
   // The segments within `tolerance` of each height bin: a point can be that close only to them.
   constexpr int kSegmentBins = 256;
   std::vector<std::vector<Eigen::Index>> near(kSegmentBins);
-  auto segment_bin = [](double h) { return std::clamp(static_cast<int>(std::floor(h * kSegmentBins)), 0, kSegmentBins - 1); };
+  auto segment_bin = [](double h) { return bin_of(h, kSegmentBins); };
   for (Eigen::Index i = 0; i + 1 < c.rows(); ++i) {
     const int b0 = segment_bin(std::min(c(i, 1), c(i + 1, 1)) - tolerance), b1 = segment_bin(std::max(c(i, 1), c(i + 1, 1)) + tolerance);
     for (int b = b0; b <= b1; ++b) near[static_cast<std::size_t>(b)].push_back(i);
@@ -68,7 +70,7 @@ double area_inside_outline(const Mesh& mesh, const Outline& outline, double tole
     const Eigen::Vector3d q = p - outline.axis.point;
     const Eigen::RowVector2d x(((q - q.dot(d) * d).norm()) / height, q.dot(d) / height);  // (radius, height)
     total += areas(f);
-    const int b = std::clamp(static_cast<int>(std::floor(x(1) * kEnvelopeBins)), 0, kEnvelopeBins - 1);
+    const int b = bin_of(x(1), kEnvelopeBins);
     if (!(x(0) < env[static_cast<std::size_t>(b)] - tolerance)) continue;  // on or outside the outline
     double nearest = INFINITY;
     for (const Eigen::Index i : near[static_cast<std::size_t>(segment_bin(x(1)))]) {
