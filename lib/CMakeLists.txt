@@ -11,7 +11,7 @@
 #   reeb      Reeb graphs, skeletons, their evolution over scales
 #   decide    style/function likelihoods, assignment, the Model, group decisions
 #   store     the LibraryStore interface and models learned from a library
-#   pipeline  the Processor
+#   pipeline  the Processor and the verdict on each scan's features
 set(TURNSTYLE_CORE_LAYERS "base;mesh;spectral;shape,reeb;decide;store;pipeline" CACHE INTERNAL
   "The core's layers, lowest first; comma-separated names are siblings")
 find_package(Spectra REQUIRED)
