@@ -20,19 +20,8 @@ double signed_volume(const Mesh& m) {
   return v;
 }
 
-/// Splits every vertex into one copy per incident face, as a scanner's triangle soup would.
-Mesh soup(const Mesh& m) {
-  Mesh s;
-  s.positions.resize(3 * m.num_faces(), 3);
-  s.triangles.resize(m.num_faces(), 3);
-  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      s.positions.row(3 * f + k) = m.positions.row(m.triangles(f, k));
-      s.triangles(f, k) = static_cast<int>(3 * f + k);
-    }
-  }
-  return s;
-}
+/// Every vertex split into one copy per incident face, as a scanner's triangle soup would.
+Mesh soup(const Mesh& m) { return synth::faceted(m); }
 }  // namespace
 
 TEST_CASE("welding a triangle soup restores a closed genus-0 sphere") {
