@@ -87,6 +87,15 @@ TEST_CASE("verdict inputs it cannot use give no finding") {
   CHECK(area_inside_outline(Mesh{}, empty, 0.015) == 0.0);
   const Mesh mesh = synth::with_inner_wall(synth::revolution_surface(rook(), 24, 40), 0.7);
   CHECK(area_inside_outline(mesh, empty, 0.015) == 0.0);  // no curve, no height
+  auto o = outline(mesh);
+  REQUIRE(o.ok());
+  CHECK(area_inside_outline(mesh, *o, 0.015) > 0.2);
+  Mesh out_of_range = mesh;
+  out_of_range.triangles(3, 1) = static_cast<std::int32_t>(mesh.num_vertices());
+  CHECK(area_inside_outline(out_of_range, *o, 0.015) == 0.0);  // refused, not read past the end
+  Outline nan_curve = *o;
+  nan_curve.curve(5, 0) = NAN;
+  CHECK(area_inside_outline(mesh, nan_curve, 0.015) == 0.0);
   // A raw mesh with an index out of range: its valid faces' components are counted.
   Mesh broken = synth::faceted(synth::revolution_surface(rook(), 16, 20));
   broken.triangles(0, 0) = static_cast<std::int32_t>(broken.num_vertices() + 5);

@@ -51,7 +51,7 @@ std::int32_t component_count(const Mesh& mesh) {
 double area_inside_outline(const Mesh& mesh, const Outline& outline, double tolerance) {
   const double height = outline.axis.height;
   const Curve& c = outline.curve;
-  if (mesh.num_faces() == 0 || c.rows() < 2 || !(height > 0)) return 0.0;
+  if (mesh.num_faces() == 0 || c.rows() < 2 || !(height > 0) || !check_mesh(mesh).ok() || !c.allFinite()) return 0.0;
   const std::vector<double> env = radius_envelope(c);
   // The segments within `tolerance` of each height bin: a point can be that close only to them.
   constexpr int kSegmentBins = 256;

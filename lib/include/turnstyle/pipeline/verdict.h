@@ -39,7 +39,8 @@ FeatureVerdict feature_verdict(const Mesh& raw, const Mesh& prepared, const Outl
 /// The share of `mesh`'s surface area that lies inside `outline`, farther than `tolerance`
 /// (unit height) from it: an inner wall of a hollow shell, a part hidden inside another, a
 /// cavity such as a rook's well — surface the outline does not see (outline_curve traces the
-/// outer boundary). By face centroids in the (height, radius) half-plane of the outline's axis.
+/// outer boundary). By face centroids in the (height, radius) half-plane of the outline's axis;
+/// 0 for a mesh check_mesh refuses or an outline without a finite curve and a height.
 double area_inside_outline(const Mesh& mesh, const Outline& outline, double tolerance);
 
 }  // namespace turnstyle
