@@ -5,8 +5,10 @@
 #include "turnstyle/mesh/repair.h"
 #include "turnstyle/shape/outline.h"
 #include "turnstyle/synth/synthetic.h"
+#include "support/curve_gap.h"
 
 using namespace turnstyle;
+using turnstyle::test::hausdorff;
 
 namespace {
 
@@ -21,24 +23,6 @@ std::vector<synth::ProfilePoint> collar_profile() {
   }
   p.back().radius = 0.0;
   return p;
-}
-
-/// Distance from point q to the polyline c (2-D).
-double to_polyline(const Eigen::RowVector2d& q, const Curve& c) {
-  double best = INFINITY;
-  for (Eigen::Index i = 0; i + 1 < c.rows(); ++i) {
-    const Eigen::RowVector2d a = c.row(i), d = c.row(i + 1) - c.row(i);
-    const double t = d.squaredNorm() > 0 ? std::clamp((q - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
-    best = std::min(best, (q - (a + t * d)).norm());
-  }
-  return best;
-}
-
-double hausdorff(const Curve& a, const Curve& b) {
-  double h = 0;
-  for (Eigen::Index i = 0; i < a.rows(); ++i) h = std::max(h, to_polyline(a.row(i), b));
-  for (Eigen::Index i = 0; i < b.rows(); ++i) h = std::max(h, to_polyline(b.row(i), a));
-  return h;
 }
 
 Curve truth_unit_height(const std::vector<synth::ProfilePoint>& p) {

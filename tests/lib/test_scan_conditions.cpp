@@ -8,8 +8,10 @@
 #include "turnstyle/pipeline/processor.h"
 #include "turnstyle/shape/curves.h"
 #include "turnstyle/synth/synthetic.h"
+#include "support/curve_gap.h"
 
 using namespace turnstyle;
+using turnstyle::test::hausdorff;
 
 namespace {
 
@@ -25,23 +27,6 @@ Curve outline_of(const Mesh& mesh) {
   REQUIRE(f.ok());
   REQUIRE(f->outline.has_value());
   return *f->outline;
-}
-
-/// The largest distance from a point of one curve to the other polyline, both ways.
-double curve_gap(const Curve& a, const Curve& b) {
-  auto to_polyline = [](const Eigen::RowVector2d& q, const Curve& c) {
-    double best = INFINITY;
-    for (Eigen::Index i = 0; i + 1 < c.rows(); ++i) {
-      const Eigen::RowVector2d p = c.row(i), d = c.row(i + 1) - c.row(i);
-      const double t = d.squaredNorm() > 0 ? std::clamp((q - p).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
-      best = std::min(best, (q - (p + t * d)).norm());
-    }
-    return best;
-  };
-  double gap = 0;
-  for (Eigen::Index i = 0; i < a.rows(); ++i) gap = std::max(gap, to_polyline(a.row(i), b));
-  for (Eigen::Index i = 0; i < b.rows(); ++i) gap = std::max(gap, to_polyline(b.row(i), a));
-  return gap;
 }
 
 synth::Similarity moved(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation, double scale) {
@@ -79,15 +64,15 @@ TEST_CASE("each scan condition gives the clean piece's outline") {
     for (const Condition& c : conditions) {
       CAPTURE(c.name);
       CAPTURE(c.mesh.num_faces());
-      CHECK(curve_gap(outline_of(c.mesh), truth) < c.tolerance);
+      CHECK(hausdorff(outline_of(c.mesh), truth) < c.tolerance);
     }
     // 300 triangles: flat-shaded, the outline of the same coarse piece; and that one within
     // what 16 profile points can draw of the fine one.
     const Mesh coarse = synth::revolution_surface(profile, 10, 16);
     CHECK(coarse.num_faces() < 300);
     const Curve coarse_outline = outline_of(coarse);
-    CHECK(curve_gap(outline_of(synth::faceted(coarse)), coarse_outline) < 0.005);
-    CHECK(curve_gap(coarse_outline, truth) < 0.08);
+    CHECK(hausdorff(outline_of(synth::faceted(coarse)), coarse_outline) < 0.005);
+    CHECK(hausdorff(coarse_outline, truth) < 0.08);
   }
 }
 
