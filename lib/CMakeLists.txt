@@ -56,6 +56,7 @@ set(turnstyle_reeb_sources
 )
 set(turnstyle_decide_sources
   src/decide/group.cpp
+  src/decide/label_metric.cpp
   src/decide/model.cpp
   src/decide/sort.cpp
   src/decide/style.cpp

@@ -66,6 +66,7 @@ turnstyle_test(test_sparse_ldlt lib/test_sparse_ldlt.cpp)
 turnstyle_test(test_spectral lib/test_spectral.cpp)
 turnstyle_test(test_diffusion lib/test_diffusion.cpp)
 turnstyle_test(test_style lib/test_style.cpp)
+turnstyle_test(test_label_metric lib/test_label_metric.cpp)
 turnstyle_test(test_library lib/test_library.cpp)
 turnstyle_test(test_parallel lib/test_parallel.cpp)
 turnstyle_test(test_group lib/test_group.cpp)
@@ -288,8 +289,15 @@ if(TARGET turnstyle_cli)
                 all training "10.15,7.85,4.4/8.0,5.9,4.2")
       add_test(NAME realdata_nine_folds_all
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_folds.py $<TARGET_FILE:turnstyle_cli> ${realnine}
-                all 3 "0.195,0.16,0.08/0.175,0.14,0.08")
+                all 3 "0.195,0.16,0.08/0.175,0.14,0.08" "0.13,0.10,0.07/0.12,0.10,0.065")
       set_tests_properties(realdata_nine_outline realdata_nine_all realdata_nine_folds_all PROPERTIES FIXTURES_REQUIRED realnine TIMEOUT 600)
+      # One patient's 28 real crowns (sjtu-0, MIT, in tests/fixtures/real/teeth): a model of one
+      # side sorts the other side's tooth types and ranks the mirror crown as a replacement
+      # (docs/results.md, "Real crowns"). Unsanitized only (~40 s).
+      add_test(NAME realdata_crowns
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_crowns.py $<TARGET_FILE:turnstyle_cli>
+                ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/real/teeth/sjtu-0 ${CMAKE_CURRENT_BINARY_DIR}/realcrowns 19 19 6)
+      set_tests_properties(realdata_crowns PROPERTIES TIMEOUT 300)
       # Sixteen real bodies (CGAL's data set, fetched from Debian's libcgal-demo) in three other
       # poses each, classified against a model of their rest poses (issue 18's ≥ 95 %):
       # docs/results.md, "Real data: bodies in other poses". Unsanitized only (~60 s).

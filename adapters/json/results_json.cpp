@@ -1,6 +1,7 @@
 #include "results_json.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "turnstyle/shape/feature_blob.h"
 
@@ -104,6 +105,25 @@ nlohmann::json metrics(const Model& m) {
   return out;
 }
 
+nlohmann::json label_metric(const LabelMetric& metric) {
+  auto side = [](const SideMetric& s, const char* name) {
+    return nlohmann::json{{"learned", s.learned}, {"triples", s.triples}, {"rate", s.rate}, {"fallback_rate", s.fallback_rate},
+                          {"reads", s.learned ? name : "D_f"}};
+  };
+  return {{"function", side(metric.function, "function metric")}, {"style", side(metric.style, "style metric")}};
+}
+
+std::string label_metric_line(const LabelMetric& metric) {
+  auto side = [](const SideMetric& s, const char* name) {
+    if (!s.learned) return std::string(name) + ": D_f (nothing learned: " + std::to_string(s.triples) + " labelled triples)";
+    char rates[96];
+    std::snprintf(rates, sizeof rates, " (%zu triples, diagonal property %.1f %% against D_f's %.1f %%)", s.triples, 100 * s.rate,
+                  100 * s.fallback_rate);
+    return std::string(name) + ": learned" + rates;
+  };
+  return side(metric.function, "function metric") + "; " + side(metric.style, "style metric");
+}
+
 nlohmann::json training(const std::string& model_path, const Model& model, std::size_t bytes) {
   return {{"version", 1},
           {"model", model_path},
@@ -113,6 +133,7 @@ nlohmann::json training(const std::string& model_path, const Model& model, std::
           {"descriptors", metric_set_name(model.metric_set)},
           {"outline", outline_metrics_name(model.outline_metrics)},
           {"consistency_defined", model.weights.consistency_defined},
+          {"label_metric", label_metric(model.label_metric)},
           {"metrics", metrics(model)},
           {"bytes", bytes}};
 }
@@ -131,6 +152,7 @@ nlohmann::json learned(const std::string& library_path, const LibraryModel& mode
           {"pairs", l.pairs},
           {"sampled", l.sampled},
           {"consistency_defined", m.weights.consistency_defined},
+          {"label_metric", label_metric(m.label_metric)},
           {"metrics", metrics(m)}};
 }
 

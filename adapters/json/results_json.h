@@ -42,6 +42,12 @@ nlohmann::json metrics(const Model& model);
 
 /// `train --json`: the model written to `model_path` (`bytes` long).
 nlohmann::json training(const std::string& model_path, const Model& model, std::size_t bytes);
+/// Which distance each side of the likelihoods reads: {"function": {"learned", "triples",
+/// "rate", "fallback_rate", "reads"}, "style": {…}} ("reads": "function metric" / "style
+/// metric" when learned, else "D_f").
+nlohmann::json label_metric(const LabelMetric& metric);
+/// One line saying what label_metric says (for text outputs).
+std::string label_metric_line(const LabelMetric& metric);
 
 /// `library learn --json`: what was learned from the library at `library_path`.
 nlohmann::json learned(const std::string& library_path, const LibraryModel& model);

@@ -269,7 +269,13 @@ TEST_CASE("model: the outline metrics — height+width adds the CTIW at unit wid
 
   // A file written before the outline metrics were stored (version 1: no field after the
   // metric set) is read as the thesis's unit height, and decides as that model does.
-  std::vector<std::uint8_t> bytes = serialize(*height);
+  // (A file before version 5 holds no label metric: the model written with none learned, its
+  // four-byte "no side learned" field before the checksum removed.)
+  Model plain = *height;
+  plain.label_metric = fallback_label_metric(plain.weights);
+  plain.function_combined = plain.style_combined = plain.combined;
+  std::vector<std::uint8_t> bytes = serialize(plain);
+  bytes.erase(bytes.end() - 8, bytes.end() - 4);
   ByteWriter options;
   write_feature_options(options, height->features);
   const std::size_t field = 4 + 4 + options.take().size() + 4;  // magic, version, options, metric set
@@ -281,7 +287,7 @@ TEST_CASE("model: the outline metrics — height+width adds the CTIW at unit wid
   CHECK(old->outline_metrics == OutlineMetrics::kUnitHeight);
   CHECK(old->metric_names == height->metric_names);
   CHECK(old->combined == height->combined);
-  auto a = classify(*old, toy_features(true)[4]), b = classify(*height, toy_features(true)[4]);
+  auto a = classify(*old, toy_features(true)[4]), b = classify(plain, toy_features(true)[4]);
   REQUIRE(a.ok());
   REQUIRE(b.ok());
   CHECK(a->likelihoods.function == b->likelihoods.function);

@@ -3,9 +3,11 @@
 a fold learned its weights on one of the sets it is measured on, when a set is measured in no
 fold or in two, or when the fraction of unknowns mismatched rises above its bound.
 
-Usage: check_folds.py TURNSTYLE DATA_DIR DESCRIPTORS FOLDS BOUNDS
+Usage: check_folds.py TURNSTYLE DATA_DIR DESCRIPTORS FOLDS BOUNDS [LABEL_BOUNDS]
 BOUNDS: "total,function,style/total,function,style", fractions of the unknowns for single- and
 multi-step assignment with the weights learned on the other folds (docs/results.md).
+LABEL_BOUNDS: the same for the runs with the function and style metrics learned on the other
+folds (label_metric.h).
 """
 import sys
 
@@ -13,12 +15,13 @@ from experiment_guard import parse_bounds, run_chess
 
 
 def main(argv):
-    if len(argv) != 6:
+    if len(argv) not in (6, 7):
         print(__doc__, file=sys.stderr)
         return 2
-    cli, data, descriptors, folds, bounds_text = argv[1:]
+    cli, data, descriptors, folds, bounds_text = argv[1:6]
     bounds = parse_bounds(bounds_text)
-    if bounds is None:
+    label_bounds = parse_bounds(argv[6]) if len(argv) == 7 else {}
+    if bounds is None or label_bounds is None:
         return 2
     result = run_chess(cli, data, descriptors, ["--folds", folds])
     if result is None:
@@ -38,13 +41,15 @@ def main(argv):
         failed = True
     print(f"real chess, {descriptors}, {folds} folds of {len(every)} sets, weights learned on the other folds: "
           f"fraction of the unknowns mismatched (measured / bound)")
-    for name in ("single", "multistep"):
+    rows = [(name, name, bounds[name]) for name in ("single", "multistep")]
+    rows += [("label_" + name, name, label_bounds[name]) for name in label_bounds]
+    for name, step, bound in rows:
         f = result["fractions"][name]
-        base = result["fractions"]["baseline_" + name]
         measured = [f["total"], f["function_mismatches"], f["style_mismatches"]]
-        over = [m > b + 1e-9 for m, b in zip(measured, bounds[name])]
+        base = result["fractions"]["baseline_" + step]
+        over = [m > b + 1e-9 for m, b in zip(measured, bound)]
         cells = ", ".join(f"{label} {m:.3f} / {b:.3f}{' OVER' if o else ''}"
-                          for label, m, b, o in zip(("total", "function", "style"), measured, bounds[name], over))
+                          for label, m, b, o in zip(("total", "function", "style"), measured, bound, over))
         print(f"  {name}: {cells}  (each run's training labels only: {base['total']:.3f} / {base['function_mismatches']:.3f} / "
               f"{base['style_mismatches']:.3f})")
         failed |= any(over)

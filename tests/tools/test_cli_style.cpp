@@ -94,7 +94,7 @@ TEST_CASE("cli: train, classify, sort and replace on a synthetic chess dataset")
   CHECK(cj["results"][0]["function_likelihoods"].contains("king"));
 }
 
-TEST_CASE("cli: a one-style model — classify says the style is the nearest neighbour's, a new set is sorted into its functions, a batch with no free label and an unanswerable replacement are refused") {
+TEST_CASE("cli: a one-style model — classify says the style is the nearest neighbour's, a new set is sorted into its functions named or not, a batch larger than one style and an unanswerable replacement are refused") {
   const fs::path d = dataset();
   std::string train = "path,style,function\n", new_set = "path,style,function\n", no_style = "path,style,function\n";
   const std::vector<std::string> functions = {"pawn", "rook", "bishop", "queen", "king"};
@@ -106,6 +106,7 @@ TEST_CASE("cli: a one-style model — classify says the style is the nearest nei
   write_text(d / "one_style.csv", train);
   write_text(d / "new_set.csv", new_set);
   write_text(d / "no_style.csv", no_style);
+  write_text(d / "two_sets.csv", no_style + "set02_pawn.glb,,\n");
   const std::string model = (d / "one_style.model").string();
   REQUIRE(run("train " + (d / "one_style.csv").string() + " -o " + model + " --descriptors outline --quiet").code == 0);
 
@@ -133,7 +134,18 @@ TEST_CASE("cli: a one-style model — classify says the style is the nearest nei
   CHECK(given.size() == functions.size());  // one of each function: the uniqueness constraint
   CHECK(right >= 4);
 
-  Run refused = run("sort --model " + model + " " + (d / "no_style.csv").string() + " --quiet --json");
+  // No style named and every label of the model carried: the batch is one new style ("new"),
+  // each piece of a distinct function — the same assignment as when the set is named.
+  Run unnamed = run("sort --model " + model + " " + (d / "no_style.csv").string() + " --quiet --json");
+  REQUIRE(unnamed.code == 0);
+  const auto uj = nlohmann::json::parse(unnamed.out);
+  REQUIRE(uj["assignments"].size() == functions.size());
+  for (std::size_t i = 0; i < functions.size(); ++i) {
+    CHECK(uj["assignments"][i]["style"] == "new");
+    CHECK(uj["assignments"][i]["function"] == sj["assignments"][i]["function"]);
+  }
+  // Six pieces cannot be one style of five functions: refused, nothing printed.
+  Run refused = run("sort --model " + model + " " + (d / "two_sets.csv").string() + " --quiet --json");
   CHECK(refused.code == 2);
   CHECK(refused.out.empty());
 
@@ -228,8 +240,12 @@ TEST_CASE("cli: replay processes a recorded session, with and without a model, a
   Run m = run("replay " + journal_path.string() + " --model " + model + " --json");
   REQUIRE(m.code == 3);
   const auto first = nlohmann::json::parse(m.out.substr(0, m.out.find('\n')));
+  // Replay labels a scan as classify labels its file (§7.2.1 per scan: the style side reads the
+  // model's learned style metric, and a piece of the model itself need not get its own style).
+  const auto classified = nlohmann::json::parse(run("classify --model " + model + " " + (d / "set01_pawn.glb").string() + " --quiet --json").out);
   CHECK(first["function"] == "pawn");
-  CHECK(first["style"] == "set01");
+  CHECK(first["style"] == classified["results"][0]["style"]);
+  CHECK(first["function"] == classified["results"][0]["function"]);
   // A torn last record (the junk scan): the intact scans are still replayed, all of them meshes.
   fs::resize_file(journal_path, fs::file_size(journal_path) - 2);
   Run torn = run("replay " + journal_path.string() + " --json");

@@ -65,7 +65,9 @@ int cmd_classify(const std::vector<std::string>& argv) {
       results.push_back(std::move(r));
     }
   }
-  if (!text) print_json({{"version", 1}, {"results", results}});
+  const LabelMetric& label_metric = model ? model->label_metric : library->model.metric.label_metric;
+  if (!text) print_json({{"version", 1}, {"label_metric", json::label_metric(label_metric)}, {"results", results}});
+  if (text && !args->has("--quiet")) std::cerr << json::label_metric_line(label_metric) << '\n';
   return 0;
 }
 

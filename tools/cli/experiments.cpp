@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cli.h"
+#include "results_json.h"
 #include "turnstyle/base/parallel.h"
 
 namespace turnstyle::cli {
@@ -26,9 +27,10 @@ std::vector<ShapeLabel> run_training(const std::vector<ShapeLabel>& truth, RunMi
   return known;
 }
 
-Status count_mismatches(const Eigen::MatrixXd& distances, const std::vector<ShapeLabel>& known, const std::vector<ShapeLabel>& truth,
+Status count_mismatches(const RunMatrices& distances, const std::vector<ShapeLabel>& known, const std::vector<ShapeLabel>& truth,
                         int styles, int functions, bool multistep, RunMismatch& run) {
-  TS_ASSIGN_OR_RETURN(SortResult sorted, sort_shapes(distances, known, styles, functions, {.multistep = multistep}));
+  const Eigen::MatrixXd& style = distances.style.size() > 0 ? distances.style : distances.function;
+  TS_ASSIGN_OR_RETURN(SortResult sorted, sort_shapes(distances.function, style, known, styles, functions, {.multistep = multistep}));
   for (std::size_t i = 0; i < truth.size(); ++i) {
     const bool f = sorted.labels[i].function != truth[i].function, s = sorted.labels[i].style != truth[i].style;
     run.function_wrong += f;
@@ -45,7 +47,7 @@ Result<std::vector<RunMismatch>> chess_protocol(const RunDistances& distances, c
   std::vector<RunMismatch> runs(static_cast<std::size_t>(styles) * static_cast<std::size_t>(functions));
   TS_RETURN_IF_ERROR(parallel_for(runs.size(), threads, [&](std::size_t r) -> Status {
     const std::vector<ShapeLabel> known = run_training(truth, runs[r], r, functions);
-    TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, distances(known));
+    TS_ASSIGN_OR_RETURN(const RunMatrices d, distances(known));
     return count_mismatches(d, known, truth, styles, functions, multistep, runs[r]);
   }));
   return runs;
@@ -53,16 +55,22 @@ Result<std::vector<RunMismatch>> chess_protocol(const RunDistances& distances, c
 
 Result<std::vector<RunMismatch>> chess_protocol(const Eigen::MatrixXd& distances, const std::vector<ShapeLabel>& truth, int styles,
                                                 int functions, bool multistep, unsigned threads) {
-  return chess_protocol([&](const std::vector<ShapeLabel>&) -> Result<Eigen::MatrixXd> { return distances; }, truth, styles, functions,
+  return chess_protocol(RunMatrices{distances, {}}, truth, styles, functions, multistep, threads);
+}
+
+Result<std::vector<RunMismatch>> chess_protocol(const RunMatrices& distances, const std::vector<ShapeLabel>& truth, int styles,
+                                                int functions, bool multistep, unsigned threads) {
+  return chess_protocol([&](const std::vector<ShapeLabel>&) -> Result<RunMatrices> { return distances; }, truth, styles, functions,
                         multistep, threads);
 }
 
 Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vector<Eigen::MatrixXd>& metrics, std::span<const int> families,
                                                                  const std::vector<ShapeLabel>& truth, int styles, int functions,
                                                                  bool multistep, unsigned threads) {
-  const RunDistances learned = [&](const std::vector<ShapeLabel>& known) -> Result<Eigen::MatrixXd> {
+  const RunDistances learned = [&](const std::vector<ShapeLabel>& known) -> Result<RunMatrices> {
     TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(metrics, known, functions, families));
-    return combine_metrics(metrics, w);
+    TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, combine_metrics(metrics, w));
+    return RunMatrices{std::move(d), {}};
   };
   return chess_protocol(learned, truth, styles, functions, multistep, threads);
 }
@@ -122,6 +130,12 @@ Result<std::vector<SetFold>> chess_leave_sets_out(const Model& model, const std:
                         chess_protocol_training_weights(test_metrics, families, test_labels, test_styles, functions, false, threads));
     TS_ASSIGN_OR_RETURN(fold.baseline_multistep,
                         chess_protocol_training_weights(test_metrics, families, test_labels, test_styles, functions, true, threads));
+    TS_ASSIGN_OR_RETURN(fold.label_metric, learn_label_metric(restrict_metrics(metrics, train_shapes), train_labels, fold.weights));
+    RunMatrices sides;
+    TS_ASSIGN_OR_RETURN(sides.function, side_distances(test_metrics, fold.label_metric.function));
+    TS_ASSIGN_OR_RETURN(sides.style, side_distances(test_metrics, fold.label_metric.style));
+    TS_ASSIGN_OR_RETURN(fold.label_single, chess_protocol(sides, test_labels, test_styles, functions, false, threads));
+    TS_ASSIGN_OR_RETURN(fold.label_multistep, chess_protocol(sides, test_labels, test_styles, functions, true, threads));
   }
   return out;
 }
@@ -267,13 +281,18 @@ int chess_folds(const std::string& manifest, MetricSet set, OutlineMetrics outli
                       {"single", mismatch_json(fold.single, fold.test_sets, model->function_names)},
                       {"multistep", mismatch_json(fold.multistep, fold.test_sets, model->function_names)},
                       {"baseline_single", mismatch_json(fold.baseline_single, fold.test_sets, model->function_names)},
-                      {"baseline_multistep", mismatch_json(fold.baseline_multistep, fold.test_sets, model->function_names)}});
+                      {"baseline_multistep", mismatch_json(fold.baseline_multistep, fold.test_sets, model->function_names)},
+                      {"label_metric", json::label_metric(fold.label_metric)},
+                      {"label_single", mismatch_json(fold.label_single, fold.test_sets, model->function_names)},
+                      {"label_multistep", mismatch_json(fold.label_multistep, fold.test_sets, model->function_names)}});
     }
     print_json({{"version", 1}, {"experiment", "chess"}, {"descriptors", metric_set_name(set)}, {"outline", outline_metrics_name(outline)},
                 {"weights", "learned on the other folds"}, {"folds", list},
                 {"fractions", {{"single", fractions(&SetFold::single)}, {"multistep", fractions(&SetFold::multistep)},
                                {"baseline_single", fractions(&SetFold::baseline_single)},
-                               {"baseline_multistep", fractions(&SetFold::baseline_multistep)}}}});
+                               {"baseline_multistep", fractions(&SetFold::baseline_multistep)},
+                               {"label_single", fractions(&SetFold::label_single)},
+                               {"label_multistep", fractions(&SetFold::label_multistep)}}}});
     return 0;
   }
   std::cout << "chess sorting, descriptors: " << metric_set_name(set) << ", leave sets out: " << folds << " folds of "
@@ -297,7 +316,11 @@ int chess_folds(const std::string& manifest, MetricSet set, OutlineMetrics outli
             << "  weights learned on the other folds, single-step   " << percent(mismatch_fractions(*result, &SetFold::single)) << '\n'
             << "  weights learned on the other folds, multi-step    " << percent(mismatch_fractions(*result, &SetFold::multistep)) << '\n'
             << "  each run's training labels only, single-step      " << percent(mismatch_fractions(*result, &SetFold::baseline_single)) << '\n'
-            << "  each run's training labels only, multi-step       " << percent(mismatch_fractions(*result, &SetFold::baseline_multistep)) << '\n';
+            << "  each run's training labels only, multi-step       " << percent(mismatch_fractions(*result, &SetFold::baseline_multistep)) << '\n'
+            << "  function and style metrics learned on the other folds (label_metric.h), single-step  "
+            << percent(mismatch_fractions(*result, &SetFold::label_single)) << '\n'
+            << "  function and style metrics learned on the other folds (label_metric.h), multi-step   "
+            << percent(mismatch_fractions(*result, &SetFold::label_multistep)) << '\n';
   return 0;
 }
 

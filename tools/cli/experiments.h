@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "turnstyle/decide/label_metric.h"
 #include "turnstyle/decide/model.h"
 #include "turnstyle/decide/style.h"
 
@@ -21,8 +22,13 @@ struct RunMismatch {
   int total = 0, function_wrong = 0, style_wrong = 0;
 };
 
-/// The dissimilarities one run sorts with, given that run's training labels (unknowns empty).
-using RunDistances = std::function<Result<Eigen::MatrixXd>(const std::vector<ShapeLabel>& known)>;
+/// The dissimilarities one run sorts with: the function side's and the style side's of §7.2.1
+/// (`style` empty: the function side's serves both).
+struct RunMatrices {
+  Eigen::MatrixXd function, style;
+};
+/// The dissimilarities of one run, given that run's training labels (unknowns empty).
+using RunDistances = std::function<Result<RunMatrices>(const std::vector<ShapeLabel>& known)>;
 
 /// Every choice of one training style and one training function (styles × functions runs),
 /// each sorted single-step or multi-step with `distances(its training labels)`, on `threads`
@@ -32,6 +38,9 @@ Result<std::vector<RunMismatch>> chess_protocol(const RunDistances& distances, c
 
 /// The protocol with one D_f for every run.
 Result<std::vector<RunMismatch>> chess_protocol(const Eigen::MatrixXd& distances, const std::vector<ShapeLabel>& truth, int styles,
+                                                int functions, bool multistep, unsigned threads);
+/// The protocol with one function distance and one style distance for every run.
+Result<std::vector<RunMismatch>> chess_protocol(const RunMatrices& distances, const std::vector<ShapeLabel>& truth, int styles,
                                                 int functions, bool multistep, unsigned threads);
 
 /// The same protocol with D_f learned in each run from that run's training labels alone (eq. 7.5
@@ -73,12 +82,15 @@ Result<ChessExperiment> run_chess_experiment(const std::string& manifest, Metric
 /// weights of eq. 7.5 are learned with every label of the other folds' sets, and the protocol
 /// runs on the fold's own sets alone with D_f of those weights. `baseline_*` are the same
 /// runs with each run's training labels as the only labels (equal family weights where eq. 7.5
-/// is undefined): what learning from the other sets adds, on the same runs.
+/// is undefined): what learning from the other sets adds, on the same runs. `label_*` are the
+/// runs with the function and style metrics learned on the other folds' sets (label_metric.h)
+/// for the two sides of §7.2.1.
 struct SetFold {
   std::vector<std::string> test_sets, learned_on;
   ConsistencyWeights weights;  ///< learned on `learned_on`
+  LabelMetric label_metric;    ///< learned on `learned_on`, falling back to `weights`
   int unknowns = 0;            ///< unknown shapes per run
-  std::vector<RunMismatch> single, multistep, baseline_single, baseline_multistep;
+  std::vector<RunMismatch> single, multistep, baseline_single, baseline_multistep, label_single, label_multistep;
 };
 Result<std::vector<SetFold>> chess_leave_sets_out(const Model& model, const std::vector<Eigen::MatrixXd>& metrics, int folds,
                                                   unsigned threads);

@@ -36,12 +36,14 @@ int cmd_sort(const std::vector<std::string>& argv) {
   if (!sorted.ok()) return fail(sorted.status());
   std::vector<std::string> paths;
   for (const io::ManifestEntry& e : *entries) paths.push_back(e.path);
-  const nlohmann::json result =
+  nlohmann::json result =
       json::sort_result(paths, (*model)->size(), sorted->sorted, sorted->given, sorted->style_names, (*model)->function_names, args->has("--multistep"));
+  result["label_metric"] = json::label_metric((*model)->label_metric);
   if (args->has("--json")) {
     print_json(result);
     return 0;
   }
+  std::cerr << json::label_metric_line((*model)->label_metric) << '\n';
   auto by = [](const nlohmann::json& how) { return how == "nearest_neighbour" ? " (nearest neighbour)" : ""; };
   for (const nlohmann::json& a : result["assignments"]) {
     std::cout << a["path"].get<std::string>() << ": style " << a["style"].get<std::string>() << by(a["style_by"]) << ", function "

@@ -55,7 +55,8 @@ int cmd_train(const std::vector<std::string>& argv) {
   }
   std::cout << "trained " << *args->value("-o") << ": " << model->size() << " shapes, " << model->style_names.size() << " styles, "
             << model->function_names.size() << " functions, " << model->metric_names.size() << " metrics ("
-            << metric_set_name(model->metric_set) << "), " << bytes.size() << " bytes\n";
+            << metric_set_name(model->metric_set) << "), " << bytes.size() << " bytes\n"
+            << json::label_metric_line(model->label_metric) << '\n';
   if (!model->weights.consistency_defined) {
     std::cout << "consistency weights: not defined (needs two functions sharing two style pairs); metrics weighted equally\n";
     return 0;

@@ -285,8 +285,10 @@ void bind_decisions(py::module_& m) {
         one_of_model_or_library(model, library, "classify");
         if (!functions.empty() && !library) raise_status(Status(ErrorCode::kInvalidArgument, "classify: functions= is a prefilter of library="));
         nlohmann::json results = nlohmann::json::array();
+        nlohmann::json label_metric;
         if (model) {
           const Model m = value_of(without_gil([&] { return io::read_model_file(*model); }));
+          label_metric = json::label_metric(m.label_metric);
           const std::vector<ShapeFeatures> features = file_features(meshes, m.features, threads);
           for (std::size_t i = 0; i < meshes.size(); ++i) {
             const Classification c = value_of(without_gil([&] { return classify(m, features[i]); }));
@@ -294,6 +296,7 @@ void bind_decisions(py::module_& m) {
           }
         } else {
           const LearnedLibrary l = open_learned(*library, metric_choice(descriptors, spectral));
+          label_metric = json::label_metric(l.model.metric.label_metric);
           const std::vector<ShapeFeatures> features = file_features(meshes, l.model.metric.features, threads);
           for (std::size_t i = 0; i < meshes.size(); ++i) {
             const LibraryClassification c =
@@ -303,7 +306,7 @@ void bind_decisions(py::module_& m) {
             results.push_back(std::move(r));
           }
         }
-        return to_python({{"version", 1}, {"results", results}});
+        return to_python({{"version", 1}, {"label_metric", label_metric}, {"results", results}});
       },
       py::arg("meshes"), py::kw_only(), py::arg("model") = py::none(), py::arg("library") = py::none(), py::arg("descriptors") = "all",
       py::arg("spectral") = false, py::arg("functions") = std::vector<std::string>(), py::arg("threads") = 0,
@@ -332,7 +335,9 @@ void bind_assignments(py::module_& m) {
         }
         const std::vector<ShapeFeatures> features = file_features(paths_of(entries), m.features, threads);
         const ModelSort sorted = value_of(without_gil([&] { return sort_with_model(m, features, styles, functions, multistep, threads); }));
-        return to_python(json::sort_result(paths, m.size(), sorted.sorted, sorted.given, sorted.style_names, m.function_names, multistep));
+        nlohmann::json result = json::sort_result(paths, m.size(), sorted.sorted, sorted.given, sorted.style_names, m.function_names, multistep);
+        result["label_metric"] = json::label_metric(m.label_metric);
+        return to_python(result);
       },
       py::arg("manifest"), py::kw_only(), py::arg("model") = py::none(), py::arg("library") = py::none(), py::arg("descriptors") = "all",
       py::arg("spectral") = false, py::arg("max_pairs") = 100000, py::arg("multistep") = false, py::arg("threads") = 0,

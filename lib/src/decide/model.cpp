@@ -3,9 +3,11 @@
 #include "turnstyle/shape/feature_blob.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <set>
+#include <unordered_map>
 
 #include "turnstyle/base/bytes.h"
 #include "turnstyle/base/parallel.h"
@@ -107,10 +109,28 @@ Status finish_training(Model& m, const std::vector<Eigen::MatrixXd>& metrics) {
   TS_ASSIGN_OR_RETURN(m.weights, consistency_weights(metrics, m.labels, static_cast<int>(m.function_names.size()), metric_families(m.metric_names)));
   TS_ASSIGN_OR_RETURN(m.combined, combine_metrics(metrics, m.weights));
   m.function_consistency = function_consistency(m.combined, m.labels, static_cast<int>(m.function_names.size()));
+  return learn_model_label_metric(m, metrics);
+}
+
+/// D_function and D_style of a model whose label metric is set, from its training matrices.
+Status label_matrices(Model& m, std::span<const Eigen::MatrixXd> metrics) {
+  m.function_combined = m.combined;
+  m.style_combined = m.combined;
+  if (m.label_metric.function.learned) {
+    TS_ASSIGN_OR_RETURN(m.function_combined, side_distances(metrics, m.label_metric.function));
+  }
+  if (m.label_metric.style.learned) {
+    TS_ASSIGN_OR_RETURN(m.style_combined, side_distances(metrics, m.label_metric.style));
+  }
   return Status();
 }
 
 }  // namespace
+
+Status learn_model_label_metric(Model& m, std::span<const Eigen::MatrixXd> metrics) {
+  TS_ASSIGN_OR_RETURN(m.label_metric, learn_label_metric(metrics, m.labels, m.weights));
+  return label_matrices(m, metrics);
+}
 
 const char* metric_set_name(MetricSet set) {
   switch (set) {
@@ -173,9 +193,17 @@ Result<ModelSort> sort_with_model(const Model& model, std::span<const ShapeFeatu
   ModelSort out;
   out.style_names = model.style_names;
   out.given = model.labels;
+  // Every label of the model's space carried (a library of whole sets or mouths) and no style
+  // named: the queries are one new style, each of a distinct function (a new set, a patient).
+  const bool full = model.size() == model.style_names.size() * model.function_names.size() &&
+                    std::all_of(styles.begin(), styles.end(), [](const std::string& s) { return s.empty(); });
   for (std::size_t i = 0; i < queries.size(); ++i) {
     int s = kUnknownLabel;
-    if (!styles[i].empty()) {
+    if (styles[i].empty() && full) {
+      const auto it = std::find(out.style_names.begin(), out.style_names.end(), kNewStyleName);
+      s = static_cast<int>(it - out.style_names.begin());
+      if (it == out.style_names.end()) out.style_names.push_back(kNewStyleName);
+    } else if (!styles[i].empty()) {
       const auto it = std::find(out.style_names.begin(), out.style_names.end(), styles[i]);
       s = static_cast<int>(it - out.style_names.begin());
       if (it == out.style_names.end()) out.style_names.push_back(styles[i]);
@@ -184,8 +212,8 @@ Result<ModelSort> sort_with_model(const Model& model, std::span<const ShapeFeatu
     if (!f.ok()) return f.status().with_context("query " + std::to_string(i + 1));
     out.given.push_back({s, *f});
   }
-  TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, combined_matrix(model, queries, threads));
-  TS_ASSIGN_OR_RETURN(out.sorted, sort_shapes(d, out.given, static_cast<int>(out.style_names.size()),
+  TS_ASSIGN_OR_RETURN(const BatchDistances d, batch_matrices(model, queries, threads));
+  TS_ASSIGN_OR_RETURN(out.sorted, sort_shapes(d.function_side(), d.style_side(), out.given, static_cast<int>(out.style_names.size()),
                                               static_cast<int>(model.function_names.size()), {.multistep = multistep}));
   return out;
 }
@@ -242,9 +270,11 @@ Result<Model> model_with_metric(std::vector<TrainingShape> shapes, const Model& 
     m.descriptor_error = metric.descriptor_error;
   }
   m.weights = metric.weights;
+  m.label_metric = metric.label_metric;
   TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> metrics, training_metrics(m, threads));
   TS_ASSIGN_OR_RETURN(m.combined, combine_metrics(metrics, m.weights));
   m.function_consistency = function_consistency(m.combined, m.labels, static_cast<int>(m.function_names.size()));
+  TS_RETURN_IF_ERROR(label_matrices(m, metrics));
   return m;
 }
 
@@ -318,6 +348,19 @@ Result<Model> learn_from_sample(std::vector<TrainingShape> sample, const Feature
   }
   TS_ASSIGN_OR_RETURN(m.weights, weights_from_consistency(tcf, sigma, metric_families(m.metric_names)));
   m.function_consistency = consistency_of(m.weights.weight.transpose() * values);
+  // The label metric from the sample's triples: a pair computed above is read from `values`,
+  // another is computed (a sample of pairs draws fewer triples: 5000 per side).
+  std::unordered_map<std::uint64_t, std::size_t> column;
+  for (std::size_t p = 0; p < pairs.size(); ++p) column.emplace(static_cast<std::uint64_t>(pairs[p].first) << 32 | static_cast<std::uint64_t>(pairs[p].second), p);
+  const PairMetrics pair = [&](int a, int b) -> Result<Eigen::VectorXd> {
+    if (a > b) std::swap(a, b);
+    const auto it = column.find(static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint64_t>(b));
+    if (it != column.end()) return Eigen::VectorXd(values.col(static_cast<Eigen::Index>(it->second)));
+    return pair_metrics(m, m.shapes[static_cast<std::size_t>(a)], m.shapes[static_cast<std::size_t>(b)]);
+  };
+  LabelMetricOptions label_options;
+  if (sigma_pairs < all_pairs) label_options.max_triples = 5000;
+  TS_ASSIGN_OR_RETURN(m.label_metric, learn_label_metric(pair, k, m.labels, m.weights, label_options));
   m.paths.clear();
   m.labels.clear();
   m.shapes.clear();
@@ -362,13 +405,21 @@ Result<Eigen::VectorXd> combined_distances(const Model& model, const ShapeFeatur
   return Eigen::VectorXd(per_metric.transpose() * model.weights.weight);
 }
 
-Result<Eigen::MatrixXd> combined_matrix(const Model& model, std::span<const ShapeFeatures> queries, unsigned threads) {
+Result<BatchDistances> batch_matrices(const Model& model, std::span<const ShapeFeatures> queries, unsigned threads) {
   const auto n = static_cast<Eigen::Index>(model.size()), q = static_cast<Eigen::Index>(queries.size());
   for (std::size_t i = 0; i < queries.size(); ++i) {
     TS_RETURN_IF_ERROR(check_features(queries[i], model.metric_set, model.features, "query " + std::to_string(i)));
   }
-  Eigen::MatrixXd d = Eigen::MatrixXd::Zero(n + q, n + q);
-  d.topLeftCorner(n, n) = model.combined;
+  const bool learned_function = model.label_metric.function.learned, learned_style = model.label_metric.style.learned;
+  BatchDistances out;
+  auto block = [&](const Eigen::MatrixXd& training) {
+    Eigen::MatrixXd d = Eigen::MatrixXd::Zero(n + q, n + q);
+    d.topLeftCorner(n, n) = training;
+    return d;
+  };
+  out.combined = block(model.combined);
+  if (learned_function) out.function = block(model.function_combined);
+  if (learned_style) out.style = block(model.style_combined);
   // Every pair with a query in it: (query a, shape b) for b < a in the combined order.
   std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
   for (Eigen::Index a = n; a < n + q; ++a) {
@@ -380,10 +431,17 @@ Result<Eigen::MatrixXd> combined_matrix(const Model& model, std::span<const Shap
   TS_RETURN_IF_ERROR(parallel_for(pairs.size(), threads, [&](std::size_t p) -> Status {
     const auto [a, b] = pairs[p];
     TS_ASSIGN_OR_RETURN(Eigen::VectorXd per_metric, pair_metrics(model, features_of(a), features_of(b)));
-    d(a, b) = d(b, a) = per_metric.dot(model.weights.weight);
+    out.combined(a, b) = out.combined(b, a) = per_metric.dot(model.weights.weight);
+    if (learned_function) out.function(a, b) = out.function(b, a) = per_metric.dot(model.label_metric.function.weight);
+    if (learned_style) out.style(a, b) = out.style(b, a) = per_metric.dot(model.label_metric.style.weight);
     return Status();
   }));
-  return d;
+  return out;
+}
+
+Result<Eigen::MatrixXd> combined_matrix(const Model& model, std::span<const ShapeFeatures> queries, unsigned threads) {
+  TS_ASSIGN_OR_RETURN(BatchDistances d, batch_matrices(model, queries, threads));
+  return std::move(d.combined);
 }
 
 Result<Classification> classify(const Model& model, const ShapeFeatures& query) {
@@ -396,8 +454,11 @@ Result<Classification> classify(const Model& model, const ShapeFeatures& query) 
     c.nearest = static_cast<int>(nearest);
     c.nearest_contributions = per_metric.col(nearest).cwiseProduct(model.weights.weight);
   }
-  TS_ASSIGN_OR_RETURN(c.likelihoods, label_likelihoods(c.distances, model.labels, static_cast<int>(model.style_names.size()),
-                                                       static_cast<int>(model.function_names.size())));
+  c.function_distances = model.label_metric.function.learned ? Eigen::VectorXd(per_metric.transpose() * model.label_metric.function.weight)
+                                                             : c.distances;
+  c.style_distances = model.label_metric.style.learned ? Eigen::VectorXd(per_metric.transpose() * model.label_metric.style.weight) : c.distances;
+  TS_ASSIGN_OR_RETURN(c.likelihoods, label_likelihoods(c.function_distances, c.style_distances, model.labels,
+                                                       static_cast<int>(model.style_names.size()), static_cast<int>(model.function_names.size())));
   c.style = most_likely(c.likelihoods.style, c.likelihoods.style_determined);
   c.function = most_likely(c.likelihoods.function, c.likelihoods.function_determined);
   if (c.style < 0 || c.function < 0) return Status(ErrorCode::kInvalidArgument, "classify: the model has no labelled shapes");
@@ -409,6 +470,45 @@ void write_consistency_weights(ByteWriter& w, const ConsistencyWeights& weights)
   w.vector(weights.tcf.unaryExpr([](double v) { return std::isnan(v) ? -1.0 : v; }).eval());  // −1: undefined (a TCF is ≥ 0)
   w.vector(weights.sigma);
   w.vector(weights.weight);
+}
+
+void write_label_metric(ByteWriter& w, const LabelMetric& metric, std::array<const Eigen::MatrixXd*, 2> training) {
+  const std::array<const SideMetric*, 2> sides = {&metric.function, &metric.style};
+  w.u32((metric.function.learned ? 1u : 0u) | (metric.style.learned ? 2u : 0u));
+  for (std::size_t i = 0; i < sides.size(); ++i) {
+    if (!sides[i]->learned) continue;
+    w.vector(sides[i]->weight);
+    w.f64(sides[i]->rate), w.f64(sides[i]->fallback_rate);
+    w.u64(sides[i]->triples);
+    if (training[i] != nullptr) w.matrix(*training[i]);
+  }
+}
+
+Status read_label_metric(ByteReader& r, std::size_t metrics, std::size_t shapes, LabelMetric& metric, std::array<Eigen::MatrixXd*, 2> training) {
+  TS_ASSIGN_OR_RETURN(const std::uint32_t learned, r.u32("label metric sides"));
+  if (learned > 3) return Status(ErrorCode::kParseError, "label metric: unknown sides");
+  const std::array<SideMetric*, 2> sides = {&metric.function, &metric.style};
+  const char* names[2] = {"function metric", "style metric"};
+  for (std::size_t i = 0; i < sides.size(); ++i) {
+    if ((learned & (1u << i)) == 0) continue;
+    SideMetric& side = *sides[i];
+    TS_ASSIGN_OR_RETURN(side.weight, r.vector(names[i], metrics));
+    if (static_cast<std::size_t>(side.weight.size()) != metrics || !side.weight.allFinite() || (side.weight.array() < 0).any()) {
+      return Status(ErrorCode::kParseError, std::string(names[i]) + ": not one finite, non-negative weight per metric");
+    }
+    TS_ASSIGN_OR_RETURN(side.rate, r.f64("rate"));
+    TS_ASSIGN_OR_RETURN(side.fallback_rate, r.f64("fallback rate"));
+    TS_ASSIGN_OR_RETURN(const std::uint64_t triples, r.u64("triples"));
+    side.triples = static_cast<std::size_t>(triples);
+    side.learned = true;
+    if (training[i] == nullptr) continue;
+    TS_ASSIGN_OR_RETURN(*training[i], r.matrix(names[i], shapes * shapes));
+    if (static_cast<std::size_t>(training[i]->rows()) != shapes || static_cast<std::size_t>(training[i]->cols()) != shapes ||
+        !training[i]->allFinite()) {
+      return Status(ErrorCode::kParseError, std::string(names[i]) + ": its training distances do not match " + std::to_string(shapes) + " shapes");
+    }
+  }
+  return Status();
 }
 
 void write_metric_header(ByteWriter& w, const Model& m) {
@@ -463,6 +563,7 @@ std::vector<std::uint8_t> serialize(const Model& m) {
   w.matrix(m.descriptor_error);
   write_consistency_weights(w, m.weights);
   w.matrix(m.combined);
+  write_label_metric(w, m.label_metric, {&m.function_combined, &m.style_combined});
   w.crc();
   return w.take();
 }
@@ -496,10 +597,13 @@ Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limit
   TS_ASSIGN_OR_RETURN(m.descriptor_error, r.matrix("measurement error", kDescriptorCount * 4096));
   TS_ASSIGN_OR_RETURN(m.weights, read_consistency_weights(r, metrics));
   TS_ASSIGN_OR_RETURN(m.combined, r.matrix("D_f", static_cast<std::size_t>(n) * n));
-  TS_RETURN_IF_ERROR(r.finish());
   if (m.combined.rows() != n || m.combined.cols() != n) {
     return Status(ErrorCode::kParseError, "model: D_f does not match " + std::to_string(n) + " shapes");
   }
+  m.label_metric = fallback_label_metric(m.weights);
+  m.function_combined = m.style_combined = m.combined;
+  if (version >= 5) TS_RETURN_IF_ERROR(read_label_metric(r, metrics, n, m.label_metric, {&m.function_combined, &m.style_combined}));
+  TS_RETURN_IF_ERROR(r.finish());
   if (uses_descriptors(m.metric_set) && (m.descriptor_error.rows() != kDescriptorCount || m.descriptor_error.cols() != f.descriptor_bins)) {
     return Status(ErrorCode::kParseError, "model: measurement error of the wrong shape");
   }

@@ -166,22 +166,36 @@ Result<RowAssignment> assign_rows(std::span<const Likelihoods> lik, std::span<co
 }
 
 /// Shared state of one sorting call: the distances, the input labels (what is known of every
-/// shape) and the options.
+/// shape) and the options. Likelihoods read the function and the style distances each for its
+/// side; the diagonal costs of the multi-step loop read their mean (the one matrix when both
+/// are the same).
 class Sorter {
  public:
-  Sorter(const Eigen::MatrixXd& d, std::span<const ShapeLabel> known, int styles, int functions, const SortOptions& options)
-      : d_(d), known_(known.begin(), known.end()), styles_(styles), functions_(functions), options_(options) {}
+  Sorter(const Eigen::MatrixXd& function_d, const Eigen::MatrixXd& style_d, std::span<const ShapeLabel> known, int styles, int functions,
+         const SortOptions& options)
+      : function_d_(function_d),
+        style_d_(style_d),
+        mean_d_(&function_d == &style_d ? Eigen::MatrixXd() : Eigen::MatrixXd(0.5 * (function_d + style_d))),
+        d_(&function_d == &style_d ? function_d : mean_d_),
+        known_(known.begin(), known.end()),
+        styles_(styles),
+        functions_(functions),
+        options_(options) {}
 
   /// Likelihoods of each query against `training` (shape indices), labelled by `labels`.
   Result<std::vector<Likelihoods>> likelihoods(const std::vector<int>& queries, const std::vector<int>& training,
                                                const std::vector<ShapeLabel>& labels) const {
     std::vector<ShapeLabel> training_labels;
     for (int t : training) training_labels.push_back(labels[static_cast<std::size_t>(t)]);
-    Eigen::MatrixXd rows(static_cast<Eigen::Index>(queries.size()), static_cast<Eigen::Index>(training.size()));
+    const auto rows = static_cast<Eigen::Index>(queries.size()), cols = static_cast<Eigen::Index>(training.size());
+    Eigen::MatrixXd function_rows(rows, cols), style_rows(rows, cols);
     for (std::size_t q = 0; q < queries.size(); ++q) {
-      for (std::size_t t = 0; t < training.size(); ++t) rows(static_cast<Eigen::Index>(q), static_cast<Eigen::Index>(t)) = d_(queries[q], training[t]);
+      for (std::size_t t = 0; t < training.size(); ++t) {
+        function_rows(static_cast<Eigen::Index>(q), static_cast<Eigen::Index>(t)) = function_d_(queries[q], training[t]);
+        style_rows(static_cast<Eigen::Index>(q), static_cast<Eigen::Index>(t)) = style_d_(queries[q], training[t]);
+      }
     }
-    return label_likelihoods_per_row(rows, training_labels, styles_, functions_);
+    return label_likelihoods_per_row(function_rows, style_rows, training_labels, styles_, functions_);
   }
 
   /// Assigns `queries` to distinct labels of `pool` with cost −(wf·l_f + ws·l_s), honouring
@@ -429,7 +443,10 @@ class Sorter {
   }
 
  private:
-  const Eigen::MatrixXd& d_;
+  const Eigen::MatrixXd& function_d_;
+  const Eigen::MatrixXd& style_d_;
+  const Eigen::MatrixXd mean_d_;  ///< (function + style) / 2 when they differ, else empty
+  const Eigen::MatrixXd& d_;      ///< what the diagonal costs read
   std::vector<ShapeLabel> known_;
   int styles_, functions_;
   SortOptions options_;
@@ -468,13 +485,20 @@ double diagonal_cost(const Eigen::MatrixXd& distances, std::span<const ShapeLabe
 
 Result<SortResult> sort_shapes(const Eigen::MatrixXd& distances, std::span<const ShapeLabel> labels, int styles, int functions,
                                const SortOptions& options) {
+  return sort_shapes(distances, distances, labels, styles, functions, options);
+}
+
+Result<SortResult> sort_shapes(const Eigen::MatrixXd& function_distances, const Eigen::MatrixXd& style_distances,
+                               std::span<const ShapeLabel> labels, int styles, int functions, const SortOptions& options) {
   const auto n = static_cast<Eigen::Index>(labels.size());
   if (styles < 1 || functions < 1) return Status(ErrorCode::kInvalidArgument, "sorting needs at least one style and one function");
-  if (distances.rows() != n || distances.cols() != n) {
-    return Status(ErrorCode::kInvalidArgument, "sorting: distances are " + std::to_string(distances.rows()) + " × " +
-                                                   std::to_string(distances.cols()) + " for " + std::to_string(n) + " shapes");
+  for (const Eigen::MatrixXd* d : {&function_distances, &style_distances}) {
+    if (d->rows() != n || d->cols() != n) {
+      return Status(ErrorCode::kInvalidArgument, "sorting: distances are " + std::to_string(d->rows()) + " × " +
+                                                     std::to_string(d->cols()) + " for " + std::to_string(n) + " shapes");
+    }
+    if (!d->allFinite()) return Status(ErrorCode::kInvalidArgument, "sorting: non-finite distance");
   }
-  if (!distances.allFinite()) return Status(ErrorCode::kInvalidArgument, "sorting: non-finite distance");
   if (!(options.style_weight >= 0) || !(options.function_weight >= 0)) return Status(ErrorCode::kInvalidArgument, "sorting: negative weight");
   for (const ShapeLabel& l : labels) {
     if (l.style < kUnknownLabel || l.style >= styles || l.function < kUnknownLabel || l.function >= functions) {
@@ -491,7 +515,7 @@ Result<SortResult> sort_shapes(const Eigen::MatrixXd& distances, std::span<const
     }
     used[slot] = true;
   }
-  return Sorter(distances, labels, styles, functions, options).run();
+  return Sorter(function_distances, style_distances, labels, styles, functions, options).run();
 }
 
 }  // namespace turnstyle

@@ -156,18 +156,21 @@ void nearest_neighbour_scores(const Eigen::Ref<const Eigen::VectorXd>& d, std::s
 
 bool none(const std::vector<bool>& flags) { return std::find(flags.begin(), flags.end(), true) == flags.end(); }
 
-/// Likelihoods of one query (both sides, with the fallback) from its distances.
-Likelihoods query_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& distances, std::span<const ShapeLabel> training,
-                              const SideGrouping& styles, const SideGrouping& functions, SideScratch& scratch) {
+/// Likelihoods of one query (both sides, with the fallback): the style side from its style
+/// distances, the function side from its function distances (the same vector when one
+/// metric serves both).
+Likelihoods query_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& function_distances, const Eigen::Ref<const Eigen::VectorXd>& style_distances,
+                              std::span<const ShapeLabel> training, const SideGrouping& styles, const SideGrouping& functions,
+                              SideScratch& scratch) {
   Likelihoods l;
-  side_likelihoods(distances, styles, scratch, l.style, l.style_determined);
-  side_likelihoods(distances, functions, scratch, l.function, l.function_determined);
+  side_likelihoods(style_distances, styles, scratch, l.style, l.style_determined);
+  side_likelihoods(function_distances, functions, scratch, l.function, l.function_determined);
   if (none(l.style_determined)) {
-    nearest_neighbour_scores(distances, training, styles.targets, true, l.style, l.style_determined);
+    nearest_neighbour_scores(style_distances, training, styles.targets, true, l.style, l.style_determined);
     l.style_by_neighbour = !none(l.style_determined);
   }
   if (none(l.function_determined)) {
-    nearest_neighbour_scores(distances, training, functions.targets, false, l.function, l.function_determined);
+    nearest_neighbour_scores(function_distances, training, functions.targets, false, l.function, l.function_determined);
     l.function_by_neighbour = !none(l.function_determined);
   }
   return l;
@@ -187,24 +190,48 @@ Status check_likelihood_input(Eigen::Index distances, bool finite, std::span<con
 
 Result<Likelihoods> label_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& distances, std::span<const ShapeLabel> training,
                                       int styles, int functions) {
-  TS_RETURN_IF_ERROR(check_likelihood_input(distances.size(), distances.allFinite(), training, styles, functions));
+  return label_likelihoods(distances, distances, training, styles, functions);
+}
+
+Result<Likelihoods> label_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& function_distances,
+                                      const Eigen::Ref<const Eigen::VectorXd>& style_distances, std::span<const ShapeLabel> training,
+                                      int styles, int functions) {
+  if (function_distances.size() != style_distances.size()) {
+    return Status(ErrorCode::kInvalidArgument, "likelihoods: " + std::to_string(function_distances.size()) + " function distances but " +
+                                                   std::to_string(style_distances.size()) + " style distances");
+  }
+  TS_RETURN_IF_ERROR(check_likelihood_input(function_distances.size(), function_distances.allFinite() && style_distances.allFinite(),
+                                            training, styles, functions));
   SideScratch scratch;
-  return query_likelihoods(distances, training, side_grouping(training, styles, functions, true),
+  return query_likelihoods(function_distances, style_distances, training, side_grouping(training, styles, functions, true),
                            side_grouping(training, functions, styles, false), scratch);
 }
 
 Result<std::vector<Likelihoods>> label_likelihoods_per_row(const Eigen::Ref<const Eigen::MatrixXd>& distances,
                                                            std::span<const ShapeLabel> training, int styles, int functions) {
-  TS_RETURN_IF_ERROR(check_likelihood_input(distances.cols(), distances.allFinite(), training, styles, functions));
+  return label_likelihoods_per_row(distances, distances, training, styles, functions);
+}
+
+Result<std::vector<Likelihoods>> label_likelihoods_per_row(const Eigen::Ref<const Eigen::MatrixXd>& function_distances,
+                                                           const Eigen::Ref<const Eigen::MatrixXd>& style_distances,
+                                                           std::span<const ShapeLabel> training, int styles, int functions) {
+  if (function_distances.rows() != style_distances.rows() || function_distances.cols() != style_distances.cols()) {
+    return Status(ErrorCode::kInvalidArgument, "likelihoods: the function and style distances differ in shape");
+  }
+  TS_RETURN_IF_ERROR(check_likelihood_input(function_distances.cols(), function_distances.allFinite() && style_distances.allFinite(),
+                                            training, styles, functions));
   const SideGrouping style_side = side_grouping(training, styles, functions, true);
   const SideGrouping function_side = side_grouping(training, functions, styles, false);
   std::vector<Likelihoods> out;
-  out.reserve(static_cast<std::size_t>(distances.rows()));
-  Eigen::VectorXd row(distances.cols());
+  out.reserve(static_cast<std::size_t>(function_distances.rows()));
+  Eigen::VectorXd function_row(function_distances.cols()), style_row(style_distances.cols());
   SideScratch scratch;
-  for (Eigen::Index r = 0; r < distances.rows(); ++r) {
-    if (distances.cols() > 0) row = distances.row(r).transpose();  // (no row block of an empty matrix's null data)
-    out.push_back(query_likelihoods(row, training, style_side, function_side, scratch));
+  for (Eigen::Index r = 0; r < function_distances.rows(); ++r) {
+    if (function_distances.cols() > 0) {  // (no row block of an empty matrix's null data)
+      function_row = function_distances.row(r).transpose();
+      style_row = style_distances.row(r).transpose();
+    }
+    out.push_back(query_likelihoods(function_row, style_row, training, style_side, function_side, scratch));
   }
   return out;
 }

@@ -54,12 +54,17 @@ Status scan_in_batches(const LibraryStore& store, const LibraryFilter& filter, s
 }
 
 /// D_f between `query` and each shape of a batch, on `threads` threads.
-Result<Eigen::VectorXd> batch_distances(const Model& metric, const ShapeFeatures& query, std::span<const LibraryShape> batch, unsigned threads) {
-  Eigen::VectorXd out(static_cast<Eigen::Index>(batch.size()));
+/// D_f, D_function and D_style from a query to each shape of a batch (batch × 3).
+Result<Eigen::MatrixX3d> batch_distances(const Model& metric, const ShapeFeatures& query, std::span<const LibraryShape> batch, unsigned threads) {
+  Eigen::MatrixX3d out(static_cast<Eigen::Index>(batch.size()), 3);
+  const LabelMetric& label = metric.label_metric;
   TS_RETURN_IF_ERROR(parallel_for(batch.size(), threads, [&](std::size_t i) -> Status {
     auto d = metric_distances(metric, query, batch[i].features);
     if (!d.ok()) return d.status().with_context("library shape " + std::to_string(batch[i].id) + " (" + batch[i].source + ")");
-    out(static_cast<Eigen::Index>(i)) = d->dot(metric.weights.weight);
+    const auto row = static_cast<Eigen::Index>(i);
+    out(row, 0) = d->dot(metric.weights.weight);
+    out(row, 1) = label.function.learned ? d->dot(label.function.weight) : out(row, 0);
+    out(row, 2) = label.style.learned ? d->dot(label.style.weight) : out(row, 0);
     return Status();
   }));
   return out;
@@ -191,6 +196,7 @@ std::vector<std::uint8_t> serialize(const LibraryModel& lm) {
   w.matrix(undefined_as_negative(m.function_consistency));  // −1: undefined (a cs is ≥ 0)
   for (std::size_t v : {lm.learning.library_shapes, lm.learning.sample_shapes, lm.learning.sample_styles, lm.learning.pairs}) w.u64(v);
   w.u32(lm.learning.sampled);
+  write_label_metric(w, m.label_metric, {nullptr, nullptr});
   w.crc();
   return w.take();
 }
@@ -210,6 +216,8 @@ Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> byt
     *v = static_cast<std::size_t>(x);
   }
   TS_ASSIGN_OR_RETURN(lm.learning.sampled, r.flag("sampled flag"));
+  m.label_metric = fallback_label_metric(m.weights);
+  if (version >= 5) TS_RETURN_IF_ERROR(read_label_metric(r, m.metric_names.size(), 0, m.label_metric, {nullptr, nullptr}));
   TS_RETURN_IF_ERROR(r.finish());
   if (m.function_consistency.rows() != static_cast<Eigen::Index>(functions) || m.function_consistency.cols() != static_cast<Eigen::Index>(functions)) {
     return Status(ErrorCode::kParseError, "library model: the function consistency is not " + std::to_string(functions) + " × " +
@@ -225,17 +233,19 @@ Result<LibraryClassification> classify_in_library(const LibraryStore& store, con
   LibraryClassification out;
   std::map<std::string, int> style_index, function_index;
   std::vector<ShapeLabel> labels;
-  std::vector<double> distances;
+  std::vector<double> distances, function_distances, style_distances;
   std::vector<std::int64_t> ids;
   double nearest = std::numeric_limits<double>::infinity();
   const LibraryFilter filter{.options = feature_options_key(metric.features),
                              .functions = std::vector<std::string>(functions.begin(), functions.end()),
                              .labelled = true};
   TS_RETURN_IF_ERROR(scan_in_batches(store, filter, options.batch, [&](std::span<const LibraryShape> batch) -> Status {
-    TS_ASSIGN_OR_RETURN(Eigen::VectorXd d, batch_distances(metric, query, batch, options.threads));
+    TS_ASSIGN_OR_RETURN(Eigen::MatrixX3d d, batch_distances(metric, query, batch, options.threads));
     for (std::size_t i = 0; i < batch.size(); ++i) {
       labels.push_back({intern(out.style_names, style_index, batch[i].style), intern(out.function_names, function_index, batch[i].function)});
-      distances.push_back(d(static_cast<Eigen::Index>(i)));
+      distances.push_back(d(static_cast<Eigen::Index>(i), 0));
+      function_distances.push_back(d(static_cast<Eigen::Index>(i), 1));
+      style_distances.push_back(d(static_cast<Eigen::Index>(i), 2));
       ids.push_back(batch[i].id);
       if (distances.back() < nearest) {
         nearest = distances.back();
@@ -252,8 +262,10 @@ Result<LibraryClassification> classify_in_library(const LibraryStore& store, con
   Classification& c = out.classification;
   c.distances = Eigen::Map<const Eigen::VectorXd>(distances.data(), static_cast<Eigen::Index>(distances.size()));
   c.nearest = static_cast<int>(std::find(ids.begin(), ids.end(), out.nearest_id) - ids.begin());
-  TS_ASSIGN_OR_RETURN(c.likelihoods, label_likelihoods(c.distances, labels, static_cast<int>(out.style_names.size()),
-                                                       static_cast<int>(out.function_names.size())));
+  c.function_distances = Eigen::Map<const Eigen::VectorXd>(function_distances.data(), static_cast<Eigen::Index>(function_distances.size()));
+  c.style_distances = Eigen::Map<const Eigen::VectorXd>(style_distances.data(), static_cast<Eigen::Index>(style_distances.size()));
+  TS_ASSIGN_OR_RETURN(c.likelihoods, label_likelihoods(c.function_distances, c.style_distances, labels,
+                                                       static_cast<int>(out.style_names.size()), static_cast<int>(out.function_names.size())));
   c.style = most_likely(c.likelihoods.style, c.likelihoods.style_determined);
   c.function = most_likely(c.likelihoods.function, c.likelihoods.function_determined);
   return out;

@@ -4,6 +4,7 @@
 // is compared with the model from its features alone. Stored as a versioned, checksummed
 // binary file ("TSMD") that is validated on load.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -12,6 +13,7 @@
 #include "turnstyle/base/bytes.h"
 #include "turnstyle/base/limits.h"
 #include "turnstyle/base/status.h"
+#include "turnstyle/decide/label_metric.h"
 #include "turnstyle/decide/style.h"
 #include "turnstyle/shape/feature_blob.h"
 #include "turnstyle/shape/features.h"
@@ -67,7 +69,8 @@ struct Model {
   /// 2: the outline metrics are stored (version 1 files are read as kUnitHeight). 3: 3D
   /// descriptors of DescriptorSet version 2 (older files are read only without descriptors).
   /// 4: the ADF signature in the spectral block (older files are read only without it).
-  static constexpr std::uint32_t kVersion = 4;
+  /// 5: the label metric (older files are read with none learned: both sides D_f).
+  static constexpr std::uint32_t kVersion = 5;
   static constexpr FormatVersions kFormat{"TSMD", "model", kVersion, 3, 4};  ///< read_format_header's gate
   FeatureOptions features;  ///< what every query's features must be computed with
   MetricSet metric_set = MetricSet::kAll;
@@ -81,6 +84,11 @@ struct Model {
   ConsistencyWeights weights;             ///< per metric
   Eigen::MatrixXd combined;               ///< D_f between the training shapes, n × n
   Eigen::MatrixXd function_consistency;   ///< cs(i1, i2) of D_f, functions × functions
+  /// The function and the style metric (label_metric.h) the likelihoods of each side read; a
+  /// side not learned has D_f's weights.
+  LabelMetric label_metric;
+  /// D_function and D_style between the training shapes, n × n (D_f where not learned).
+  Eigen::MatrixXd function_combined, style_combined;
 
   std::size_t size() const { return labels.size(); }
   /// Id of a name, kUnknownLabel for "" and an error for a name the model does not know.
@@ -107,6 +115,10 @@ Result<Model> model_with_metric(std::vector<TrainingShape> shapes, const Model& 
 Result<Model> learn_from_sample(std::vector<TrainingShape> sample, const FeatureOptions& features, const ModelOptions& options,
                                 std::size_t sigma_pairs, std::uint64_t seed = 1);
 
+/// The label metric of `model` (its weights, σ's and labels) from the per-metric training
+/// matrices, with D_function and D_style between its shapes: what training does after eq. 7.5.
+Status learn_model_label_metric(Model& model, std::span<const Eigen::MatrixXd> metrics);
+
 /// Each metric between every pair of the model's shapes (metric_names order), n × n each:
 /// what D_f was combined from, recomputed (models store D_f only).
 Result<std::vector<Eigen::MatrixXd>> training_metrics(const Model& model, unsigned threads = 0);
@@ -122,6 +134,15 @@ Result<Eigen::VectorXd> combined_distances(const Model& model, const ShapeFeatur
 /// from the model, the rest computed on `threads` threads (what sorting a batch needs).
 Result<Eigen::MatrixXd> combined_matrix(const Model& model, std::span<const ShapeFeatures> queries, unsigned threads = 0);
 
+/// combined_matrix with D_function and D_style over the same shapes, each per metric pair
+/// computed once; a side the model did not learn is left empty (its side is D_f).
+struct BatchDistances {
+  Eigen::MatrixXd combined, function, style;
+  const Eigen::MatrixXd& function_side() const { return function.size() > 0 ? function : combined; }
+  const Eigen::MatrixXd& style_side() const { return style.size() > 0 ? style : combined; }
+};
+Result<BatchDistances> batch_matrices(const Model& model, std::span<const ShapeFeatures> queries, unsigned threads = 0);
+
 /// Independent style/function labels of one query (§7.2.1): the most likely of each, from
 /// D_f to the model's shapes, or the nearest neighbour's where the model cannot determine a
 /// likelihood (`likelihoods.*_by_neighbour`, see label_likelihoods).
@@ -129,12 +150,18 @@ struct Classification {
   int style = kUnknownLabel, function = kUnknownLabel;
   Likelihoods likelihoods;
   Eigen::VectorXd distances;  ///< D_f to each model shape (what a group decision reuses)
+  /// D_function and D_style to each model shape: what the likelihoods' two sides read (equal
+  /// to `distances` for a side the model did not learn).
+  Eigen::VectorXd function_distances, style_distances;
   int nearest = -1;           ///< the model shape nearest on D_f
   /// weight_k · d_k(query, nearest) per metric (metric_names order): what D_f to the nearest
   /// shape is made of, i.e. which descriptors decided.
   Eigen::VectorXd nearest_contributions;
 };
 Result<Classification> classify(const Model& model, const ShapeFeatures& query);
+
+/// The style name sort_with_model gives queries that no free label of the model can take.
+inline constexpr const char* kNewStyleName = "new";
 
 /// Queries sorted among a model's shapes under the uniqueness constraint (§7.2.2).
 struct ModelSort {
@@ -145,7 +172,9 @@ struct ModelSort {
 /// sort_shapes over the model's shapes and `queries`, each query restricted by the labels it
 /// is given (`styles[i]`, `functions[i]`; "" = free). A style the model does not know joins
 /// the label space (a new set or patient sorted into the model's functions); a function it
-/// does not know is an error naming the query.
+/// does not know is an error naming the query. When the model carries every label of its
+/// space and no query is given a style, the queries are one new style, kNewStyleName (a
+/// patient's crowns against a library of mouths: each gets a distinct tooth type).
 Result<ModelSort> sort_with_model(const Model& model, std::span<const ShapeFeatures> queries, std::span<const std::string> styles,
                                   std::span<const std::string> functions, bool multistep, unsigned threads = 0);
 
@@ -161,6 +190,11 @@ Result<OutlineMetrics> read_outline_metrics(ByteReader& r, std::uint32_t version
 /// set, the outline metrics (from version 2), the style and the function names. Reading sets
 /// `model.metric_names` from them; `what` names the file in errors.
 void write_metric_header(ByteWriter& w, const Model& model);
+/// The label metric's part of a model file (from version 5) and of a library model: which
+/// sides were learned, and for each its weights, rates, triple count and, where `training`
+/// holds a matrix, the training distances (shapes × shapes).
+void write_label_metric(ByteWriter& w, const LabelMetric& metric, std::array<const Eigen::MatrixXd*, 2> training);
+Status read_label_metric(ByteReader& r, std::size_t metrics, std::size_t shapes, LabelMetric& metric, std::array<Eigen::MatrixXd*, 2> training);
 Status read_metric_header(ByteReader& r, std::uint32_t version, const std::string& what, Model& model);
 
 std::vector<std::uint8_t> serialize(const Model& model);

@@ -57,6 +57,16 @@ Result<Likelihoods> label_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& d
 Result<std::vector<Likelihoods>> label_likelihoods_per_row(const Eigen::Ref<const Eigen::MatrixXd>& distances,
                                                            std::span<const ShapeLabel> training, int styles, int functions);
 
+/// label_likelihoods with a distance for each side (issue 37): the style side of §7.2.1 and
+/// its fallback read `style_distances`, the function side `function_distances` (a learned
+/// style and function metric, label_metric.h). With the same vector twice it is the above.
+Result<Likelihoods> label_likelihoods(const Eigen::Ref<const Eigen::VectorXd>& function_distances,
+                                      const Eigen::Ref<const Eigen::VectorXd>& style_distances, std::span<const ShapeLabel> training,
+                                      int styles, int functions);
+Result<std::vector<Likelihoods>> label_likelihoods_per_row(const Eigen::Ref<const Eigen::MatrixXd>& function_distances,
+                                                           const Eigen::Ref<const Eigen::MatrixXd>& style_distances,
+                                                           std::span<const ShapeLabel> training, int styles, int functions);
+
 /// Minimum-cost assignment of rows to distinct columns (any rectangular shape; when rows >
 /// columns some rows stay unassigned). Shortest augmenting paths with dual potentials
 /// (Jonker–Volgenant / Hungarian), O(min² · max). Costs must be finite.
@@ -98,6 +108,12 @@ struct SortResult {
 /// free labels fit the queries than there are queries (never a query left without one).
 Result<SortResult> sort_shapes(const Eigen::MatrixXd& distances, std::span<const ShapeLabel> labels, int styles, int functions,
                                const SortOptions& options = {});
+
+/// sort_shapes with a distance for each side (issue 37): the function side of §7.2.1 reads
+/// `function_distances`, the style side `style_distances`, the multi-step diagonal costs their
+/// mean. Passing one matrix twice is the above.
+Result<SortResult> sort_shapes(const Eigen::MatrixXd& function_distances, const Eigen::MatrixXd& style_distances,
+                               std::span<const ShapeLabel> labels, int styles, int functions, const SortOptions& options = {});
 
 /// Single-step assignment (§7.2.2) from likelihoods already computed: query r gets a distinct
 /// label of `pool` compatible with what `known[r]` says of it, minimizing the sum of

@@ -36,7 +36,7 @@ struct LibraryLearning {
 /// A library's learned metric: a Model without shapes (names, measurement error, weights,
 /// function consistency of D_f) and how it was learned.
 struct LibraryModel {
-  static constexpr std::uint32_t kVersion = 4;  ///< as Model's: 2 outline metrics, 3 DescriptorSet 2, 4 ADF signature
+  static constexpr std::uint32_t kVersion = 5;  ///< as Model's: 2 outline metrics, 3 DescriptorSet 2, 4 ADF signature, 5 label metric
   static constexpr FormatVersions kFormat{"TSLM", "library model", kVersion, 3, 4};  ///< read_format_header's gate
   Model metric;
   LibraryLearning learning;

@@ -1,0 +1,71 @@
+// A function metric and a style metric learned from labelled shapes (issue 37, beyond the
+// thesis): where D_f of eq. 7.5 weighs each metric by how consistently it orders the functions
+// (§7.3.1), these weigh each metric by how often it gives the diagonal property (§7.2.1) that
+// the likelihoods of each side rely on, measured on triples of labelled shapes. The function
+// side of the likelihoods then reads the function metric and the style side the style metric
+// (style.h's two-distance label_likelihoods and sort_shapes).
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <Eigen/Core>
+#include "turnstyle/base/status.h"
+#include "turnstyle/decide/style.h"
+
+namespace turnstyle {
+
+/// One side's learned combination D_side = Σ_k weight_k · d_k. `learned` false: the labels
+/// gave too few triples for that side, and `weight` is the fallback's (eq. 7.5).
+struct SideMetric {
+  bool learned = false;
+  Eigen::VectorXd weight;
+  double rate = 0.0;      ///< diagonal-property rate of D_side on its training triples (0.5 = chance)
+  double fallback_rate = 0.0;  ///< the same rate of the fallback D_f
+  std::size_t triples = 0;     ///< training triples of that side
+};
+
+struct LabelMetric {
+  SideMetric function, style;
+  bool learned() const { return function.learned || style.learned; }
+};
+
+struct LabelMetricOptions {
+  /// At most this many triples per side (a seeded uniform sample when the labels give more).
+  std::size_t max_triples = 200000;
+  /// Fewer triples than this for a side: that side is not learned.
+  std::size_t min_triples = 20;
+  /// λ of the pull towards the fallback's weights (in σ units): the larger, the less the
+  /// triples move them.
+  double shrinkage = 0.1;
+  int max_iterations = 500;  ///< projected-gradient iterations
+  std::uint64_t seed = 1;
+};
+
+/// Learns both sides from the labelled shapes (`labels` complete; metrics n × n each, in the
+/// model's metric order). A function triple (a, p, q): p shares a's function and not its
+/// style, q has p's style and not a's function; the diagonal property holds when
+/// D(a, p) < D(a, q) (a tie counts ½). A style triple exchanges style and function. Each side's
+/// weights u_k (in units of 1/σ_k, σ from `fallback`) are non-negative and minimize the mean
+/// logistic loss log(1 + exp(−(D(a, q) − D(a, p)))) over its triples plus
+/// shrinkage · ‖u − u_f‖², u_f the fallback's (eq. 7.5) weights: with few triples D_side stays
+/// near D_f. Each is then scaled so that the median training distance is D_f's, which keeps
+/// costs on one scale whichever side was learned. Error when the inputs disagree in size or a
+/// label is incomplete.
+Result<LabelMetric> learn_label_metric(std::span<const Eigen::MatrixXd> metrics, std::span<const ShapeLabel> labels,
+                                       const ConsistencyWeights& fallback, const LabelMetricOptions& options = {});
+
+/// Every metric's distance between shapes a and b (one value per metric): how the learning
+/// reads distances when they are not all held as matrices (a library's sample).
+using PairMetrics = std::function<Result<Eigen::VectorXd>(int a, int b)>;
+/// learn_label_metric from distances read pair by pair (`metrics` per pair); the one above
+/// reads its matrices this way.
+Result<LabelMetric> learn_label_metric(const PairMetrics& pair, std::size_t metrics, std::span<const ShapeLabel> labels,
+                                       const ConsistencyWeights& fallback, const LabelMetricOptions& options = {});
+
+/// D_side = Σ_k weight_k · d_k of one side for matrices of one shape (as combine_metrics).
+Result<Eigen::MatrixXd> side_distances(std::span<const Eigen::MatrixXd> metrics, const SideMetric& side);
+
+/// The label metric that learned nothing: both sides are `fallback`'s D_f.
+LabelMetric fallback_label_metric(const ConsistencyWeights& fallback);
+
+}  // namespace turnstyle
