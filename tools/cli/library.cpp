@@ -276,7 +276,8 @@ int library_learn(const Args& args) {
   std::cout << args.positional[1] << ": learned " << metric_set_name(m.metric_set) << " from " << l.library_shapes << " shapes ("
             << (l.sampled ? "a sample of " + std::to_string(l.sample_shapes) + " shapes of " + std::to_string(l.sample_styles) + " styles"
                           : std::string("every pair"))
-            << ", " << l.pairs << " pairs), " << m.style_names.size() << " styles, " << m.function_names.size() << " functions\n";
+            << ", " << l.pairs << " pairs), " << m.style_names.size() << " styles, " << m.function_names.size() << " functions\n"
+            << json::label_metric_line(m.label_metric) << '\n';
   return 0;
 }
 
