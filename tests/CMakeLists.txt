@@ -234,6 +234,26 @@ if(TARGET turnstyle_cli)
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_report.py ${CMAKE_CURRENT_BINARY_DIR}/demo-report
               ${CMAKE_CURRENT_BINARY_DIR}/demo-report/screenshot.png)
     set_tests_properties(demo_report_in_chromium PROPERTIES FIXTURES_REQUIRED demo_report)
+    # The report for anyone's data (issue 37): the chess experiment on the five real sets of
+    # tests/fixtures/real/chess, its outline grid, heatmap, confusion and verdicts checked and
+    # opened in headless Chromium.
+    add_test(NAME cli_experiment_report
+      COMMAND turnstyle_cli experiment chess --data ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/real/chess --descriptors outline --quiet
+              --report ${CMAKE_CURRENT_BINARY_DIR}/experiment-report)
+    set_tests_properties(cli_experiment_report PROPERTIES FIXTURES_SETUP experiment_report TIMEOUT 600)
+    add_test(NAME experiment_report_in_chromium
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_experiment_report.py ${CMAKE_CURRENT_BINARY_DIR}/experiment-report
+              ${CMAKE_CURRENT_BINARY_DIR}/experiment-report/screenshot.png)
+    set_tests_properties(experiment_report_in_chromium PROPERTIES FIXTURES_REQUIRED experiment_report)
+    # The same for the teeth experiment, on synthetic teeth (12 styles × 10 tooth types).
+    add_test(NAME cli_experiment_teeth_report
+      COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:turnstyle_cli> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/experiment-teeth
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/experiment_teeth_report.cmake)
+    set_tests_properties(cli_experiment_teeth_report PROPERTIES FIXTURES_SETUP experiment_teeth_report TIMEOUT 900)
+    add_test(NAME experiment_teeth_report_in_chromium
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_experiment_report.py
+              ${CMAKE_CURRENT_BINARY_DIR}/experiment-teeth/report ${CMAKE_CURRENT_BINARY_DIR}/experiment-teeth/screenshot.png)
+    set_tests_properties(experiment_teeth_report_in_chromium PROPERTIES FIXTURES_REQUIRED experiment_teeth_report)
   endif()
   # Real data (issue 18): chess pieces made by others (DreamChess, BrutalChess, POV-Ray's glass
   # chess and Ville Saari's set), fetched from Debian's archive by tests/realdata/fetch_chess.sh

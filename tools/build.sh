@@ -93,17 +93,17 @@ case "$mode" in
     stage "release build (g++, warnings as errors)" 570
     configure build -DCMAKE_BUILD_TYPE=Release -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build
-    stage "release tests (CTest, demo report in Chromium)" 280
+    stage "release tests (CTest, demo and experiment reports in Chromium)" 350
     (cd build && ctest --output-on-failure --timeout 1200 -j "$jobs")
 
-    stage "address + undefined sanitizers: build (clang)" 630
+    stage "address + undefined sanitizers: build (clang)" 560
     CC=clang CXX=clang++ configure build-asan "${sanitizer_flags[@]}" -DTURNSTYLE_SANITIZE=address,undefined \
       -DTURNSTYLE_BUILD_FUZZERS=ON -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build-asan
     stage "address + undefined sanitizers: tests" 380
     # The demo itself runs in the Release build above; under the sanitizers its stages are
     # covered by the unit and CLI suites (a quick demo takes over 15 minutes there on 2 cores).
-    (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --timeout 1200 -j "$jobs" -E "^(cli_demo|demo_report_in_chromium)$")
+    (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --timeout 1200 -j "$jobs" -E "^(cli_demo|demo_report_in_chromium|cli_experiment_teeth_report|experiment_teeth_report_in_chromium)$")
 
     seconds=${FUZZ_SECONDS:-60}
     if [ "$seconds" -gt 0 ]; then

@@ -10,6 +10,7 @@
 #include "support/resealed.h"
 #include "turnstyle/base/bytes.h"
 #include "turnstyle/base/parallel.h"
+#include "turnstyle/decide/group.h"
 #include "turnstyle/decide/model.h"
 #include "turnstyle/pipeline/processor.h"
 #include "turnstyle/shape/feature_blob.h"
@@ -205,7 +206,43 @@ TEST_CASE("model: queries are labelled by style and function — save → load g
     CHECK(c1->likelihoods.style == c2->likelihoods.style);
     CHECK(c1->likelihoods.function == c2->likelihoods.function);
     CHECK(serialize(*loaded) == bytes);
+    // Three styles × three functions give both sides of the label metric triples to learn from;
+    // the file keeps them, and classify reads them for each side.
+    CHECK(model.label_metric.function.learned);
+    CHECK(model.label_metric.style.learned);
+    CHECK(loaded->label_metric.function.weight == model.label_metric.function.weight);
+    CHECK(loaded->label_metric.style.weight == model.label_metric.style.weight);
+    CHECK(loaded->function_combined == model.function_combined);
+    CHECK(c1->function_distances != c1->distances);
+    CHECK(c1->style_distances != c1->function_distances);
   }
+}
+
+TEST_CASE("model: a group's multi-step sort reads the learned function and style metrics as sort_with_model does") {
+  const Model model = toy_model(MetricSet::kAll);
+  REQUIRE(model.label_metric.learned());
+  // The rescans of the "wide" set as a new, unnamed group: one member per function.
+  std::vector<ShapeFeatures> queries;
+  std::vector<GroupMember> members;
+  for (int f = 0; f < 3; ++f) {
+    queries.push_back(toy_features(true)[static_cast<std::size_t>(6 + f)]);
+    auto c = classify(model, queries.back());
+    REQUIRE(c.ok());
+    members.push_back({queries.back(), *c, {}});
+  }
+  GroupSortOptions options;
+  options.style = "rescans";
+  options.sort.multistep = true;
+  auto group = sort_group(model, members, options);
+  REQUIRE_MESSAGE(group.ok(), group.status().message());
+  const std::vector<std::string> styles(3, "rescans"), functions(3, "");
+  auto batch = sort_with_model(model, queries, styles, functions, true, 2);
+  REQUIRE(batch.ok());
+  for (std::size_t i = 0; i < members.size(); ++i) {
+    CHECK(group->labels[i] == batch->sorted.labels[model.size() + i]);
+    CHECK(group->cost[i] == doctest::Approx(batch->sorted.cost[model.size() + i]));
+  }
+  CHECK(group->steps == batch->sorted.steps);
 }
 
 TEST_CASE("model file: corrupted, truncated, wrong-version and wrong-magic files are refused with a message") {

@@ -158,18 +158,20 @@ def check_live(html):
         fail("live session: the mirror crown a_6M.glb is not the first donor for patient A's 6M")
 
 
-def main():
-    report_dir, screenshot = sys.argv[1], sys.argv[2]
-    html = open(report_dir + "/index.html", encoding="utf-8").read()
-    check_live(html)
-    for figure in EXPECTED_FIGURES:
+def check_figures(html, figures):
+    """Fails unless every figure id is an inline <svg class="figure"> with at least five drawing elements."""
+    for figure in figures:
         m = re.search(r'<svg class="figure" id="%s"[^>]*>(.*?)</svg>' % re.escape(figure), html, re.S)
         if not m:
             fail("figure '%s' is missing" % figure)
         shapes = len(re.findall(r"<(polygon|rect|polyline|path|circle)\b", m.group(1)))
         if shapes < 5:
             fail("figure '%s' has %d drawing elements" % (figure, shapes))
-    check_tables(html)
+
+
+def screenshot_check(report_dir, screenshot):
+    """Renders REPORT_DIR/index.html in headless Chromium to SCREENSHOT and fails when it looks
+    blank; returns (width, height, colours, inked %)."""
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     if not browser:
         fail("chromium is not installed (tools/bootstrap.sh installs it)")
@@ -189,8 +191,18 @@ def main():
     samples = (height // 4) * (width // 4)
     if len(colours) < 50 or inked < 0.03 * samples:
         fail("screenshot looks blank: %d colours, %.1f %% inked" % (len(colours), 100.0 * inked / samples))
-    print("report ok: %d figures, screenshot %dx%d, %d colours, %.1f %% inked" % (len(EXPECTED_FIGURES), width, height, len(colours),
-                                                                                  100.0 * inked / samples))
+    return width, height, len(colours), 100.0 * inked / samples
 
 
-main()
+def main():
+    report_dir, screenshot = sys.argv[1], sys.argv[2]
+    html = open(report_dir + "/index.html", encoding="utf-8").read()
+    check_live(html)
+    check_figures(html, EXPECTED_FIGURES)
+    check_tables(html)
+    width, height, colours, inked = screenshot_check(report_dir, screenshot)
+    print("report ok: %d figures, screenshot %dx%d, %d colours, %.1f %% inked" % (len(EXPECTED_FIGURES), width, height, colours, inked))
+
+
+if __name__ == "__main__":
+    main()

@@ -146,9 +146,9 @@ namespace {
 /// Features of `count` shapes whose mesh `load(i)` returns, in parallel, with a progress bar.
 Result<std::vector<ShapeFeatures>> features_of(std::size_t count, const std::function<Result<io::ImportedMesh>(std::size_t)>& load,
                                                const std::function<std::string(std::size_t)>& name, const FeatureOptions& options,
-                                               unsigned threads, bool quiet) {
+                                               unsigned threads, bool quiet, std::vector<FeatureVerdict>* verdicts = nullptr) {
   Progress progress("features", count, quiet);
-  auto out = io::features_of_meshes(count, load, name, options, threads, [&] { progress.tick(); });
+  auto out = io::features_of_meshes(count, load, name, options, threads, [&] { progress.tick(); }, verdicts);
   progress.done();
   return out;
 }
@@ -156,10 +156,11 @@ Result<std::vector<ShapeFeatures>> features_of(std::size_t count, const std::fun
 }  // namespace
 
 Result<std::vector<ShapeFeatures>> manifest_features(const std::vector<io::ManifestEntry>& entries, const FeatureOptions& options,
-                                                     unsigned threads, bool quiet) {
+                                                     unsigned threads, bool quiet, std::vector<FeatureVerdict>* verdicts) {
   return features_of(
       entries.size(), [&](std::size_t i) { return io::read_mesh(entries[i].file); },
-      [&](std::size_t i) { return entries[i].path + " (manifest line " + std::to_string(entries[i].line) + ")"; }, options, threads, quiet);
+      [&](std::size_t i) { return entries[i].path + " (manifest line " + std::to_string(entries[i].line) + ")"; }, options, threads, quiet,
+      verdicts);
 }
 
 Result<std::vector<ShapeFeatures>> payload_features(const std::vector<std::string>& names, const std::vector<std::vector<std::uint8_t>>& payloads,

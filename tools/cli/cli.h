@@ -62,9 +62,10 @@ class Progress {
 };
 
 /// Features of every manifest entry: files read and decoded, then the Processor's stages, on
-/// `threads` shapes at a time. The first failing entry's error names its path and line.
+/// `threads` shapes at a time. The first failing entry's error names its path and line. With
+/// `verdicts`, each entry's verdict (verdict.h) too.
 Result<std::vector<ShapeFeatures>> manifest_features(const std::vector<io::ManifestEntry>& entries, const FeatureOptions& options,
-                                                     unsigned threads, bool quiet);
+                                                     unsigned threads, bool quiet, std::vector<FeatureVerdict>* verdicts = nullptr);
 /// Features of scans given as payload bytes (what arrived over the link), as above.
 Result<std::vector<ShapeFeatures>> payload_features(const std::vector<std::string>& names, const std::vector<std::vector<std::uint8_t>>& payloads,
                                                     const FeatureOptions& options, unsigned threads, bool quiet);

@@ -4,10 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <set>
 
 #include "cli.h"
 #include "experiments.h"
+#include "report.h"
 
 namespace turnstyle::cli {
 namespace {
@@ -89,6 +91,36 @@ Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, cons
     e.subset_tcf.emplace_back(name, total_consistency(function_consistency(d, m.labels, functions)));
   }
 
+  // A new patient: each style in turn sorted as one new style, its labels unknown but its
+  // style, against the others, with D_f's weights learned on the others alone.
+  for (std::size_t q = 0; q < m.style_names.size(); ++q) {
+    std::set<std::string> others;
+    for (const std::string& s : m.style_names) {
+      if (s != m.style_names[q]) others.insert(s);
+    }
+    const std::vector<int> library = shapes_of(m, others);
+    std::vector<ShapeLabel> library_labels;
+    for (int i : library) library_labels.push_back(m.labels[static_cast<std::size_t>(i)]);
+    TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(submatrices(metrics, library, library), library_labels, functions, families));
+    TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, combine_metrics(metrics, w));
+    std::vector<ShapeLabel> known = m.labels;
+    for (ShapeLabel& l : known) {
+      if (l.style == static_cast<int>(q)) l.function = kUnknownLabel;
+    }
+    TS_ASSIGN_OR_RETURN(SortResult sorted, sort_shapes(d, known, static_cast<int>(m.style_names.size()), functions));
+    RunMismatch run;
+    run.style = static_cast<int>(q);
+    run.confusion.assign(static_cast<std::size_t>(functions) * static_cast<std::size_t>(functions), 0);
+    for (std::size_t i = 0; i < m.size(); ++i) {
+      if (known[i].complete()) continue;
+      const int truth = m.labels[i].function, got = sorted.labels[i].function;
+      ++run.confusion[static_cast<std::size_t>(truth) * static_cast<std::size_t>(functions) + static_cast<std::size_t>(got)];
+      run.function_wrong += got != truth;
+      run.total += got != truth;
+    }
+    e.new_patient.push_back(std::move(run));
+  }
+
   // Replacement: each style in turn is the patient, the other styles the library (the queried
   // style is excluded from training, §7.3.2); every function in turn is missing.
   const std::vector<ReplacementStrategy> strategies = {ReplacementStrategy::kAverage, ReplacementStrategy::kWeighted, ReplacementStrategy::kBest};
@@ -140,13 +172,24 @@ Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, cons
   return e;
 }
 
-int cmd_experiment_teeth(const std::string& manifest, unsigned threads, bool quiet, bool json) {
-  auto shapes = labelled_features(manifest, teeth_features(), threads, quiet);
+int cmd_experiment_teeth(const std::string& manifest, unsigned threads, bool quiet, bool json, const std::optional<TeethReportPlace>& report) {
+  std::vector<FeatureVerdict> verdicts;
+  auto shapes = labelled_features(manifest, teeth_features(), threads, quiet, &verdicts);
   if (!shapes.ok()) return fail(shapes.status());
   auto e = teeth_experiment(std::move(*shapes), teeth_features(), threads);
   if (!e.ok()) return fail(e.status());
+  e->verdicts = std::move(verdicts);
+  if (report) {
+    if (Status st = write_teeth_report(report->dir, {.experiment = &*e, .data = report->data, .command = report->command}); !st.ok()) return fail(st);
+  }
   const Model& m = e->model;
   const double tcf = total_consistency(m.function_consistency);
+  int new_patient_right = 0, new_patient_crowns = 0;
+  for (const RunMismatch& r : e->new_patient) {
+    for (int c : r.confusion) new_patient_crowns += c;
+    new_patient_right += -r.function_wrong;
+  }
+  new_patient_right += new_patient_crowns;
   if (json) {
     nlohmann::json subsets = nlohmann::json::array(), replacement = nlohmann::json::array(), weights = nlohmann::json::array();
     for (const auto& [name, value] : e->subset_tcf) subsets.push_back({{"training", name}, {"tcf", value}});
@@ -159,12 +202,15 @@ int cmd_experiment_teeth(const std::string& manifest, unsigned threads, bool qui
                          {"weight", m.weights.weight(static_cast<Eigen::Index>(k)) * m.weights.sigma(static_cast<Eigen::Index>(k))}});
     }
     print_json({{"version", 1}, {"experiment", "teeth"}, {"teeth", m.size()}, {"tcf_consistency_weighted", tcf},
-                {"tcf_equal_weights", e->tcf_equal_weights}, {"metrics", weights}, {"subsets", subsets}, {"replacement", replacement}});
+                {"tcf_equal_weights", e->tcf_equal_weights}, {"metrics", weights}, {"subsets", subsets}, {"replacement", replacement},
+                {"new_patient", {{"crowns", new_patient_crowns}, {"tooth_type_right", new_patient_right}}}});
     return 0;
   }
   std::printf("teeth: %zu crowns, %zu styles × %zu functions, %zu metrics\n", m.size(), m.style_names.size(), m.function_names.size(),
               m.metric_names.size());
   std::printf("TCF of D_f: consistency-weighted %.2f, equal weights %.2f\n\n", tcf, e->tcf_equal_weights);
+  std::printf("each style in turn a new patient, sorted against the others (weights learned on them): %d of %d tooth types right\n\n",
+              new_patient_right, new_patient_crowns);
   std::printf("TCF on all teeth when the weights are learned on a subset (Table 7.10 form)\n");
   for (const auto& [name, value] : e->subset_tcf) std::printf("  %-14s %8.2f\n", name.c_str(), value);
   std::printf("\nreplacement queries (each style as the patient, each function missing): top candidate is the\n"

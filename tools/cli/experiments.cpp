@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cli.h"
+#include "report.h"
 #include "results_json.h"
 #include "turnstyle/base/parallel.h"
 
@@ -31,7 +32,11 @@ Status count_mismatches(const RunMatrices& distances, const std::vector<ShapeLab
                         int styles, int functions, bool multistep, RunMismatch& run) {
   const Eigen::MatrixXd& style = distances.style.size() > 0 ? distances.style : distances.function;
   TS_ASSIGN_OR_RETURN(SortResult sorted, sort_shapes(distances.function, style, known, styles, functions, {.multistep = multistep}));
+  run.confusion.assign(static_cast<std::size_t>(functions) * static_cast<std::size_t>(functions), 0);
   for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (!known[i].complete() && sorted.labels[i].function >= 0) {
+      ++run.confusion[static_cast<std::size_t>(truth[i].function) * static_cast<std::size_t>(functions) + static_cast<std::size_t>(sorted.labels[i].function)];
+    }
     const bool f = sorted.labels[i].function != truth[i].function, s = sorted.labels[i].style != truth[i].style;
     run.function_wrong += f;
     run.style_wrong += s;
@@ -217,9 +222,9 @@ nlohmann::json mismatch_json(const std::vector<RunMismatch>& runs, const std::ve
 }
 
 Result<std::vector<TrainingShape>> labelled_features(const std::string& manifest, const FeatureOptions& options, unsigned threads,
-                                                     bool quiet) {
+                                                     bool quiet, std::vector<FeatureVerdict>* verdicts) {
   TS_ASSIGN_OR_RETURN(std::vector<io::ManifestEntry> entries, io::read_manifest(manifest));
-  TS_ASSIGN_OR_RETURN(std::vector<ShapeFeatures> features, manifest_features(entries, options, threads, quiet));
+  TS_ASSIGN_OR_RETURN(std::vector<ShapeFeatures> features, manifest_features(entries, options, threads, quiet, verdicts));
   std::vector<TrainingShape> shapes;
   for (std::size_t i = 0; i < entries.size(); ++i) shapes.push_back({entries[i].path, entries[i].style, entries[i].function, std::move(features[i])});
   return shapes;
@@ -228,6 +233,7 @@ Result<std::vector<TrainingShape>> labelled_features(const std::string& manifest
 Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, MetricSet metrics,
                                          unsigned threads, ChessWeights weights, OutlineMetrics outline) {
   ChessExperiment e;
+  e.weights = weights;
   TS_ASSIGN_OR_RETURN(e.model, train_model(std::move(shapes), features, {.metrics = metrics, .threads = threads, .outline = outline}));
   const int styles = static_cast<int>(e.model.style_names.size()), functions = static_cast<int>(e.model.function_names.size());
   if (static_cast<std::size_t>(styles) * static_cast<std::size_t>(functions) != e.model.size()) {
@@ -249,8 +255,19 @@ Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, cons
 Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet,
                                              ChessWeights weights, OutlineMetrics outline) {
   const FeatureOptions options = metric_feature_options(metrics, false);
-  TS_ASSIGN_OR_RETURN(std::vector<TrainingShape> shapes, labelled_features(manifest, options, threads, quiet));
-  return chess_experiment(std::move(shapes), options, metrics, threads, weights, outline);
+  std::vector<FeatureVerdict> verdicts;
+  TS_ASSIGN_OR_RETURN(std::vector<TrainingShape> shapes, labelled_features(manifest, options, threads, quiet, &verdicts));
+  TS_ASSIGN_OR_RETURN(ChessExperiment e, chess_experiment(std::move(shapes), options, metrics, threads, weights, outline));
+  e.verdicts = std::move(verdicts);
+  return e;
+}
+
+Result<Eigen::MatrixXd> label_free_distances(const Model& model, unsigned threads) {
+  TS_ASSIGN_OR_RETURN(const std::vector<Eigen::MatrixXd> metrics, training_metrics(model, threads));
+  const std::vector<ShapeLabel> unlabelled(model.size());
+  TS_ASSIGN_OR_RETURN(const ConsistencyWeights w,
+                      consistency_weights(metrics, unlabelled, static_cast<int>(model.function_names.size()), metric_families(model.metric_names)));
+  return combine_metrics(metrics, w);
 }
 
 namespace {
@@ -327,7 +344,7 @@ int chess_folds(const std::string& manifest, MetricSet set, OutlineMetrics outli
 }  // namespace
 
 int cmd_experiment(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--data", "--descriptors", "--outline", "--threads", "--weights", "--folds"}, {"--quiet", "--json"});
+  auto args = parse_args(argv, {"--data", "--descriptors", "--outline", "--threads", "--weights", "--folds", "--report"}, {"--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1 || !args->value("--data")) return usage_error("experiment needs chess|teeth and --data DIR");
   auto threads = threads_flag(*args);
@@ -338,7 +355,12 @@ int cmd_experiment(const std::vector<std::string>& argv) {
     for (const char* flag : {"--descriptors", "--outline", "--weights", "--folds"}) {
       if (args->value(flag)) return usage_error(std::string("experiment teeth takes no ") + flag + " (its metrics are the 3D descriptors)");
     }
-    return cmd_experiment_teeth(manifest, *threads, args->has("--quiet"), args->has("--json"));
+    std::optional<TeethReportPlace> report;
+    if (auto dir = args->value("--report")) {
+      report = TeethReportPlace{*dir, *args->value("--data"), "turnstyle experiment"};
+      for (const std::string& a : argv) report->command += " " + a;
+    }
+    return cmd_experiment_teeth(manifest, *threads, args->has("--quiet"), args->has("--json"), report);
   }
   if (args->positional[0] != "chess") return usage_error("unknown experiment '" + args->positional[0] + "' (chess, teeth)");
   auto set = parse_metric_set(args->value("--descriptors").value_or("outline"));
@@ -352,12 +374,23 @@ int cmd_experiment(const std::vector<std::string>& argv) {
   if (!outline.ok()) return fail(outline.status());
   if (args->value("--folds")) {
     if (args->value("--weights")) return usage_error("--folds learns the weights on the other folds' sets, so it takes no --weights");
+    if (args->value("--report")) return usage_error("--report draws the protocol's runs on the whole data, so it takes no --folds");
     const auto folds = count_flag(*args, "--folds", 2, 64, 3);
     if (!folds.ok()) return usage_error(folds.status().message());
     return chess_folds(manifest, *set, *outline, static_cast<int>(*folds), *threads, args->has("--quiet"), args->has("--json"));
   }
   auto e = run_chess_experiment(manifest, *set, *threads, args->has("--quiet"), weights, *outline);
   if (!e.ok()) return fail(e.status());
+  if (auto dir = args->value("--report")) {
+    ChessReport report{.experiment = &*e, .distances = e->model.combined, .data = *args->value("--data"), .command = "turnstyle experiment"};
+    for (const std::string& a : argv) report.command += " " + a;
+    if (weights == ChessWeights::kTrainingLabels) {
+      auto d = label_free_distances(e->model, *threads);
+      if (!d.ok()) return fail(d.status());
+      report.distances = std::move(*d);
+    }
+    if (Status st = write_chess_report(*dir, report); !st.ok()) return fail(st);
+  }
   const auto& styles = e->model.style_names;
   const auto& functions = e->model.function_names;
   if (args->has("--json")) {

@@ -2,6 +2,7 @@
 // `turnstyle experiment` and `turnstyle demo`.
 #pragma once
 #include <functional>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -20,6 +21,8 @@ namespace turnstyle::cli {
 struct RunMismatch {
   int style = 0, function = 0;
   int total = 0, function_wrong = 0, style_wrong = 0;
+  /// Over the run's unknowns: confusion[true function · functions + assigned function].
+  std::vector<int> confusion;
 };
 
 /// The dissimilarities one run sorts with: the function side's and the style side's of §7.2.1
@@ -68,8 +71,10 @@ nlohmann::json mismatch_json(const std::vector<RunMismatch>& runs, const std::ve
 /// (consistency weights learned with all labels known, as §7.5.6 does, or per run from its
 /// training labels), then the protocol.
 struct ChessExperiment {
-  Model model;  ///< its `combined` is the D_f every run sorts with
+  Model model;  ///< its `combined` is the D_f every run sorts with (with every label known)
   std::vector<RunMismatch> single, multistep;
+  ChessWeights weights = ChessWeights::kAllLabels;
+  std::vector<FeatureVerdict> verdicts;  ///< per model shape (run_chess_experiment)
 };
 Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, MetricSet metrics,
                                          unsigned threads, ChessWeights weights = ChessWeights::kAllLabels,
@@ -77,6 +82,10 @@ Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, cons
 Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet,
                                              ChessWeights weights = ChessWeights::kAllLabels,
                                              OutlineMetrics outline = OutlineMetrics::kHeightAndWidth);
+/// What the report of a chess experiment shows as its distance heatmap: D_f of every label in
+/// the §7.5.6 setting; in the training setting, which learns nothing from labels beyond each
+/// run's, the equal-family-weight sum of the metrics with σ's from every pair (no label read).
+Result<Eigen::MatrixXd> label_free_distances(const Model& model, unsigned threads);
 /// Leave-sets-out evaluation of the chess protocol: the sets (styles) dealt into `folds`
 /// groups (style s into fold s mod folds, in the model's style order); for each fold, the
 /// weights of eq. 7.5 are learned with every label of the other folds' sets, and the protocol
@@ -97,9 +106,10 @@ Result<std::vector<SetFold>> chess_leave_sets_out(const Model& model, const std:
 /// The fraction of the unknowns mismatched (total, function, style) over every run of the folds.
 Eigen::Vector3d mismatch_fractions(const std::vector<SetFold>& folds, std::vector<RunMismatch> SetFold::*runs);
 
-/// Labelled shapes with features of every manifest row (features as `options`).
+/// Labelled shapes with features of every manifest row (features as `options`); with
+/// `verdicts`, each row's verdict too.
 Result<std::vector<TrainingShape>> labelled_features(const std::string& manifest, const FeatureOptions& options, unsigned threads,
-                                                     bool quiet);
+                                                     bool quiet, std::vector<FeatureVerdict>* verdicts = nullptr);
 
 /// The teeth experiment (§7.5.2–7.5.3) on a dataset written by `synth teeth`.
 struct ReplacementScore {
@@ -114,11 +124,20 @@ struct TeethExperiment {
   /// One example query's rankings for the report: query style, missing function, strategy → styles.
   std::string example_style, example_function;
   std::vector<std::pair<std::string, std::vector<std::pair<std::string, double>>>> example_rankings;
+  /// Each style in turn a new patient: its crowns sorted as one new style against the others
+  /// (§7.2.2, D_f's weights learned on the others alone), one run per style; `confusion` holds
+  /// its tooth types (true × sorted), `function_wrong` the wrong ones.
+  std::vector<RunMismatch> new_patient;
+  std::vector<FeatureVerdict> verdicts;  ///< per model shape (cmd_experiment_teeth)
 };
 /// Features for the teeth experiment: 3D descriptors only (crowns are not rotationally symmetric).
 FeatureOptions teeth_features();
 Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, unsigned threads);
-int cmd_experiment_teeth(const std::string& manifest, unsigned threads, bool quiet, bool json);
+/// Where `experiment teeth --report` writes, and what it names.
+struct TeethReportPlace {
+  std::string dir, data, command;
+};
+int cmd_experiment_teeth(const std::string& manifest, unsigned threads, bool quiet, bool json, const std::optional<TeethReportPlace>& report);
 
 int cmd_experiment(const std::vector<std::string>& args);
 

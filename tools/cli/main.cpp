@@ -119,18 +119,24 @@ constexpr Usage kUsages[] = {
         mirror copy (--mirror-copies: exact mirror images); mouth F repeats D
         with another tessellation
 )"},
-    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all|spectral] [--outline height|height+width] [--weights training|all] [--folds K] [--json]
+    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all|spectral] [--outline height|height+width] [--weights training|all] [--folds K | --report OUT] [--json]
         the sorting protocol of §7.5.1: every choice of one training style and
         one training function, single and multi-step assignment (Tables 7.3/7.4);
         consistency weights from each run's training labels (the default) or
         from every label, the unknowns' included (all: the thesis's §7.5.6);
         --folds K: leave sets out, the weights learned with every label of the
-        other folds' sets and the protocol run on each fold's sets;
-        --outline as for train (height: the thesis's tables)
+        other folds' sets and the protocol run on each fold's sets, and the
+        function and style metrics learned there; --report OUT: OUT/index.html
+        with the outlines (sets × functions), the distance heatmap, the function
+        confusion and mismatch tables and every scan's verdict; --outline as for
+        train (height: the thesis's tables)
 )"},
-    {"experiment", R"(  experiment teeth --data DIR [--json]
-        consistency weights and TCF, TCF per training subset (Table 7.10), and
-        replacement queries for held-out mouths (§7.5.3)
+    {"experiment", R"(  experiment teeth --data DIR [--report OUT] [--json]
+        consistency weights and TCF, TCF per training subset (Table 7.10), each
+        style as a new patient sorted against the others (tooth types under the
+        uniqueness constraint), and replacement queries for held-out mouths
+        (§7.5.3); --report OUT: OUT/index.html with the heatmap, the weights, the
+        new-patient confusion, the replacements and every scan's verdict
 )"},
     {"replay", R"(  replay JOURNAL [--model MODEL | --library DB ...] [--json] [GROUP DECISIONS]
         processes a recorded session (the bridge's journal) offline: one result

@@ -47,8 +47,10 @@ std::string ramp(double t) {
 
 /// Table 7.2: each piece's outline, mirrored about the axis, sets as rows, functions as columns.
 std::string outline_figure(const Model& m) {
-  const int cell = 70, label = 60;
   const auto styles = m.style_names.size(), functions = m.function_names.size();
+  std::size_t longest = 0;
+  for (const std::string& name : m.style_names) longest = std::max(longest, name.size());
+  const int cell = 70, label = std::max(60, 8 + 6 * static_cast<int>(longest));  // room for the style names at font size 11
   std::ostringstream s;
   s << "<svg class=\"figure\" id=\"outlines\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" << label + cell * functions << "\" height=\""
     << 20 + cell * styles << "\">";
@@ -72,21 +74,22 @@ std::string outline_figure(const Model& m) {
   return s.str();
 }
 
-/// Figure 7.14: D_f between all shapes ordered by function, then style; darker = closer.
-std::string heatmap_figure(const Model& m, const std::string& id) {
+/// Figure 7.14: `d` (D_f unless said otherwise) between all shapes ordered by function, then
+/// style; darker = closer.
+std::string heatmap_figure(const Model& m, const Eigen::MatrixXd& d, const std::string& id) {
   std::vector<std::size_t> order(m.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return std::pair(m.labels[a].function, m.labels[a].style) < std::pair(m.labels[b].function, m.labels[b].style);
   });
   const double px = std::max(4.0, 450.0 / static_cast<double>(m.size()));
-  const double top = m.combined.maxCoeff() > 0 ? m.combined.maxCoeff() : 1.0;
+  const double top = d.maxCoeff() > 0 ? d.maxCoeff() : 1.0;
   std::ostringstream s;
   const double side = px * static_cast<double>(m.size());
   s << "<svg class=\"figure\" id=\"" << id << "\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" << side + 60 << "\" height=\"" << side + 20 << "\">";
   for (std::size_t r = 0; r < order.size(); ++r) {
     for (std::size_t c = 0; c < order.size(); ++c) {
-      const int g = static_cast<int>(255 * std::sqrt(m.combined(static_cast<Eigen::Index>(order[r]), static_cast<Eigen::Index>(order[c])) / top));
+      const int g = static_cast<int>(255 * std::sqrt(std::max(0.0, d(static_cast<Eigen::Index>(order[r]), static_cast<Eigen::Index>(order[c]))) / top));
       s << "<rect x=\"" << fmt(px * static_cast<double>(c), 1) << "\" y=\"" << fmt(px * static_cast<double>(r), 1) << "\" width=\"" << fmt(px + 0.3, 1)
         << "\" height=\"" << fmt(px + 0.3, 1) << "\" fill=\"rgb(" << g << ',' << g << ',' << g << ")\"/>";
     }
@@ -224,6 +227,64 @@ std::string table_html(const std::vector<RunMismatch>& runs, const Model& m) {
   return s.str();
 }
 
+/// The function confusion matrix summed over `runs` (rows: true function, columns: the
+/// function the sort gave), with each row's share right.
+std::string confusion_html(const std::vector<RunMismatch>& runs, const Model& m) {
+  const std::size_t f = m.function_names.size();
+  std::vector<int> sum(f * f, 0);
+  for (const RunMismatch& r : runs) {
+    for (std::size_t i = 0; i < r.confusion.size() && i < sum.size(); ++i) sum[i] += r.confusion[i];
+  }
+  std::ostringstream s;
+  s << "<table class=\"confusion\"><tr><th>true \\ sorted as</th>";
+  for (const auto& name : m.function_names) s << "<th>" << escape(name) << "</th>";
+  s << "<th>right</th></tr>";
+  for (std::size_t t = 0; t < f; ++t) {
+    int row = 0;
+    for (std::size_t a = 0; a < f; ++a) row += sum[t * f + a];
+    s << "<tr><th>" << escape(m.function_names[t]) << "</th>";
+    for (std::size_t a = 0; a < f; ++a) {
+      const double share = row > 0 ? static_cast<double>(sum[t * f + a]) / row : 0.0;
+      s << "<td style=\"background:" << (a == t ? ramp(0.5 - share / 2) : ramp(0.5 + share / 2)) << "\">" << sum[t * f + a] << "</td>";
+    }
+    s << "<td>" << (row > 0 ? fmt(100.0 * sum[t * f + t] / row, 0) + " %" : std::string("–")) << "</td></tr>";
+  }
+  s << "</table>";
+  return s.str();
+}
+
+/// Each scan's verdict (verdict.h): whether its outline and descriptors can be trusted, and why.
+std::string verdicts_html(const Model& m, const std::vector<FeatureVerdict>& verdicts) {
+  std::ostringstream s;
+  int doubtful = 0;
+  for (const FeatureVerdict& v : verdicts) doubtful += !v.trusted();
+  s << "<p>" << verdicts.size() - static_cast<std::size_t>(doubtful) << " of " << verdicts.size()
+    << " scans trusted throughout.</p><table class=\"verdicts\"><tr><th>scan</th><th>style</th><th>function</th><th>outline</th>"
+       "<th>descriptors</th><th>notes</th></tr>";
+  for (std::size_t i = 0; i < verdicts.size() && i < m.size(); ++i) {
+    const FeatureVerdict& v = verdicts[i];
+    std::string notes;
+    for (const std::string& n : v.notes) notes += (notes.empty() ? "" : "; ") + n;
+    auto cell = [](bool trusted) { return std::string("<td style=\"background:") + (trusted ? "#d5f0d5\">trusted" : "#f6d5cc\">doubtful") + "</td>"; };
+    s << "<tr><td>" << escape(m.paths[i]) << "</td><td>" << escape(m.style_names[static_cast<std::size_t>(m.labels[i].style)]) << "</td><td>"
+      << escape(m.function_names[static_cast<std::size_t>(m.labels[i].function)]) << "</td>" << cell(v.outline_trusted)
+      << cell(v.descriptors_trusted) << "<td style=\"text-align:left\">" << escape(notes) << "</td></tr>";
+  }
+  s << "</table>";
+  return s.str();
+}
+
+const char* kReportStyle =
+    "body{font-family:sans-serif;margin:24px;max-width:1100px}table{border-collapse:collapse;font-size:12px}"
+    "td,th{border:1px solid #bbb;padding:2px 6px;text-align:center}h2{margin-top:32px}.pair{display:flex;gap:32px;flex-wrap:wrap}";
+
+Status write_html(const std::filesystem::path& dir, const std::string& html) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Status(ErrorCode::kIoError, "cannot create the report folder '" + dir.string() + "'");
+  return io::write_file_bytes(dir / "index.html", std::span(reinterpret_cast<const std::uint8_t*>(html.data()), html.size()));
+}
+
 }  // namespace
 
 Result<ReebFigure> tentacles_reeb_figure(double t) {
@@ -278,15 +339,28 @@ std::string live_session_html(const std::vector<LiveGroup>& live) {
   return h.str();
 }
 
-Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return Status(ErrorCode::kIoError, "cannot create the report folder '" + dir.string() + "'");
+/// The demo's teeth sections (Table 7.10, §7.5.3, Figure 7.17) of `t`.
+std::string teeth_sections_html(const TeethExperiment& t) {
   std::ostringstream h;
-  h << "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>turnstyle demo report</title><style>"
-       "body{font-family:sans-serif;margin:24px;max-width:1100px}table{border-collapse:collapse;font-size:12px}"
-       "td,th{border:1px solid #bbb;padding:2px 6px;text-align:center}h2{margin-top:32px}.pair{display:flex;gap:32px;flex-wrap:wrap}"
-       "</style></head><body><h1>turnstyle demo</h1>";
+  h << "<h2>Teeth: TCF when the weights are learned on a subset of mouths (Table 7.10)</h2><p>TCF of D<sub>f</sub> on all teeth: consistency-weighted "
+    << fmt(total_consistency(t.model.function_consistency)) << ", equal weights " << fmt(t.tcf_equal_weights)
+    << ".</p><table><tr><th>training mouths</th><th>TCF on all</th></tr>";
+  for (const auto& [name, value] : t.subset_tcf) h << "<tr><td>" << name << "</td><td>" << fmt(value) << "</td></tr>";
+  h << "</table><h2>Replacing a missing tooth (§7.5.3, Figure 7.17)</h2><p>Every style in turn is the patient and every tooth type in "
+       "turn is missing; the other styles are the library. Top candidate is the mirror side (or, for D and F, the duplicate mouth):</p><table>"
+       "<tr><th>strategy</th><th>hits</th></tr>";
+  for (const ReplacementScore& s : t.replacement) {
+    h << "<tr><td>" << s.strategy << "</td><td>" << s.top_is_counterpart << " / " << s.queries << "</td></tr>";
+  }
+  h << "</table><p>Ranking of the library's styles for patient " << escape(t.example_style) << ", missing " << escape(t.example_function)
+    << " (shorter bar = closer; red = chosen):</p>" << ranking_figure(t);
+  return h.str();
+}
+
+Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
+  std::ostringstream h;
+  h << "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>turnstyle demo report</title><style>" << kReportStyle
+    << "</style></head><body><h1>turnstyle demo</h1>";
   h << "<p>Synthetic chess sets and teeth, every scan a Draco-compressed GLB decoded and processed by the Processor "
        "(prepare → outline → descriptors), then trained, sorted and queried as in chapter 7 of the thesis.</p><table><tr><th>step</th><th>seconds</th></tr>";
   for (const auto& [step, seconds] : r.timings) h << "<tr><td>" << escape(step) << "</td><td>" << fmt(seconds, 1) << "</td></tr>";
@@ -295,7 +369,7 @@ Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
   const Model& co = r.chess_outline.model;
   h << "<h2>Outline curves per set (Table 7.2)</h2>" << outline_figure(co);
   h << "<h2>Outline distance D<sub>f</sub> between the pieces (Figure 7.14)</h2><p>Ordered by function, then set; darker is closer.</p>"
-    << heatmap_figure(co, "heatmap");
+    << heatmap_figure(co, co.combined, "heatmap");
   struct Block {
     const char* title;
     const std::vector<RunMismatch>* runs;
@@ -314,18 +388,7 @@ Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
   }
   h << "<h2>Consistency weights per descriptor (Figure 7.25)</h2><div class=\"pair\"><div><p>chess, 3D descriptors</p>"
     << weights_figure(r.chess_3d.model, "weights-chess") << "</div><div><p>teeth</p>" << weights_figure(r.teeth.model, "weights-teeth") << "</div></div>";
-  h << "<h2>Teeth: TCF when the weights are learned on a subset of mouths (Table 7.10)</h2><p>TCF of D<sub>f</sub> on all teeth: consistency-weighted "
-    << fmt(total_consistency(r.teeth.model.function_consistency)) << ", equal weights " << fmt(r.teeth.tcf_equal_weights)
-    << ".</p><table><tr><th>training mouths</th><th>TCF on all</th></tr>";
-  for (const auto& [name, value] : r.teeth.subset_tcf) h << "<tr><td>" << name << "</td><td>" << fmt(value) << "</td></tr>";
-  h << "</table><h2>Replacing a missing tooth (§7.5.3, Figure 7.17)</h2><p>Every style in turn is the patient and every tooth type in "
-       "turn is missing; the other styles are the library. Top candidate is the mirror side (or, for D and F, the duplicate mouth):</p><table>"
-       "<tr><th>strategy</th><th>hits</th></tr>";
-  for (const ReplacementScore& s : r.teeth.replacement) {
-    h << "<tr><td>" << s.strategy << "</td><td>" << s.top_is_counterpart << " / " << s.queries << "</td></tr>";
-  }
-  h << "</table><p>Ranking of the library's styles for patient " << escape(r.teeth.example_style) << ", missing " << escape(r.teeth.example_function)
-    << " (shorter bar = closer; red = chosen):</p>" << ranking_figure(r.teeth);
+  h << teeth_sections_html(r.teeth);
   h << "<h2>Reeb graph of the ADF: segmentation and skeleton (§2.2, §5.5)</h2><p>The tentacles shape, ADF at t = " << fmt(r.reeb.t, 2)
     << ": " << r.reeb.graph.nodes.size() << " nodes, " << r.reeb.graph.edges.size() << " edges, " << r.reeb.graph.loops()
     << " loops; its joint/bone skeleton (§5.5.3, κ = 0.05, refined once at t/2): " << r.reeb.skeleton.joints.size() << " joint(s), "
@@ -333,8 +396,61 @@ Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
        "centroids), circles the joint centres (red: improvement joints, blue: regular).</p>"
     << reeb_figure(r.reeb);
   h << "<p><small>" << escape(r.command) << "</small></p></body></html>\n";
-  const std::string html = h.str();
-  return io::write_file_bytes(dir / "index.html", std::span(reinterpret_cast<const std::uint8_t*>(html.data()), html.size()));
+  return write_html(dir, h.str());
+}
+
+Status write_teeth_report(const std::filesystem::path& dir, const TeethReport& r) {
+  const TeethExperiment& t = *r.experiment;
+  const Model& m = t.model;
+  std::ostringstream h;
+  h << "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>turnstyle teeth experiment: " << escape(r.data) << "</title><style>"
+    << kReportStyle << "</style></head><body><h1>Teeth on " << escape(r.data) << "</h1>";
+  h << "<p>" << m.size() << " crowns, " << m.style_names.size() << " styles × " << m.function_names.size()
+    << " tooth types; 3D descriptors; D<sub>f</sub> weighted by eq. 7.5 with every label (the thesis's §7.5.2 setting) unless a "
+       "section says otherwise.</p>";
+  h << "<h2>Distances between the crowns (Figure 7.14)</h2><p>D<sub>f</sub>, ordered by tooth type, then style; darker is closer.</p>"
+    << heatmap_figure(m, m.combined, "heatmap");
+  h << "<h2>Consistency weights per descriptor (Figure 7.25)</h2>" << weights_figure(m, "weights-teeth");
+  h << "<h2>Tooth-type confusion, each style a new patient</h2><p>Each style in turn: its crowns sorted as one new style under the "
+       "uniqueness constraint (§7.2.2) against the other styles, with D<sub>f</sub>'s weights learned on those alone; true type "
+       "(row) against the type the sort gave (column).</p>"
+    << confusion_html(t.new_patient, m);
+  h << teeth_sections_html(t);
+  h << "<h2>Verdicts per scan</h2>" << verdicts_html(m, t.verdicts);
+  h << "<p><small>" << escape(r.command) << "</small></p></body></html>\n";
+  return write_html(dir, h.str());
+}
+
+Status write_chess_report(const std::filesystem::path& dir, const ChessReport& r) {
+  const ChessExperiment& e = *r.experiment;
+  const Model& m = e.model;
+  const bool all_labels = e.weights == ChessWeights::kAllLabels;
+  std::ostringstream h;
+  h << "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>turnstyle chess experiment: " << escape(r.data)
+    << "</title><style>" << kReportStyle << "</style></head><body><h1>Chess sorting on " << escape(r.data) << "</h1>";
+  h << "<p>" << m.size() << " pieces, " << m.style_names.size() << " sets × " << m.function_names.size() << " functions; descriptors <b>"
+    << metric_set_name(m.metric_set) << "</b>; " << e.single.size() << " runs, each with one set and one function known (§7.5.1). Weights: <b>"
+    << (all_labels ? "learned with every label, the unknowns' included (the thesis's §7.5.6 setting)"
+                   : "from each run's training labels only (equal weight per family of metrics where eq. 7.5 is undefined)")
+    << "</b>.</p>";
+  if (m.shapes.empty() || m.shapes.front().outline) {
+    h << "<h2>Outline curves (sets × functions)</h2>" << outline_figure(m);
+  }
+  h << "<h2>Distances between the pieces</h2><p>"
+    << (all_labels ? "D<sub>f</sub> of every label (eq. 7.5), what every run sorts with."
+                   : "The metrics summed with equal weight per family, each over its median distance: no label is read (each run's "
+                     "D<sub>f</sub> is this with its own σ's).")
+    << " Ordered by function, then set; darker is closer.</p>" << heatmap_figure(m, r.distances, "heatmap");
+  const std::pair<const char*, const std::vector<RunMismatch>*> steps[] = {{"single-step", &e.single}, {"multi-step", &e.multistep}};
+  for (const auto& [name, runs] : steps) {
+    h << "<h2>Function confusion, " << name << " assignment</h2><p>Every unknown piece of every run: its true function (row) and "
+         "the function the sort gave it (column).</p>" << confusion_html(*runs, m);
+    h << "<h2>Mismatches per run, " << name << " assignment</h2><p>Training set: one set (row) and one function (column); cells are "
+         "mismatched total/function/style of the remaining pieces.</p>" << table_html(*runs, m);
+  }
+  h << "<h2>Verdicts per scan</h2>" << verdicts_html(m, e.verdicts);
+  h << "<p><small>" << escape(r.command) << "</small></p></body></html>\n";
+  return write_html(dir, h.str());
 }
 
 }  // namespace turnstyle::cli

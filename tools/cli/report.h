@@ -53,4 +53,25 @@ struct DemoReport {
 /// class "figure".
 Status write_report(const std::filesystem::path& dir, const DemoReport& report);
 
+/// The report of `experiment chess --report DIR` for anyone's data.
+struct ChessReport {
+  const ChessExperiment* experiment = nullptr;
+  Eigen::MatrixXd distances;  ///< the heatmap's (label_free_distances, or D_f of every label)
+  std::string data, command;
+};
+/// Writes `dir`/index.html: the outline curves in a grid of sets × functions (with outline
+/// metrics), the distance heatmap, the function confusion matrix and the mismatch table of
+/// each assignment, and every scan's verdict. Figures are <svg class="figure">.
+Status write_chess_report(const std::filesystem::path& dir, const ChessReport& report);
+
+/// The report of `experiment teeth --report DIR`.
+struct TeethReport {
+  const TeethExperiment* experiment = nullptr;
+  std::string data, command;
+};
+/// Writes `dir`/index.html: D_f's heatmap, its consistency weights, the TCF per training
+/// subset, the tooth-type confusion of each style sorted as a new patient, the replacement
+/// hits and an example ranking, and every scan's verdict.
+Status write_teeth_report(const std::filesystem::path& dir, const TeethReport& report);
+
 }  // namespace turnstyle::cli

@@ -22,50 +22,58 @@ Status check_members(const Model& model, std::span<const GroupMember> members) {
   return Status();
 }
 
-/// Which distance a group matrix holds: D_f, or one side of the label metric.
-enum class GroupSide { kCombined, kFunction, kStyle };
+/// D_f over the model's shapes followed by the members (multi-step sorting needs every pair),
+/// and the model's learned function and style metrics over the same shapes (empty for a side
+/// not learned). Each members' pair's metrics are computed once; for D_f alone the finite
+/// entries of `known` (members × members) are taken as they are.
+struct GroupMatrices {
+  Eigen::MatrixXd combined, function, style;
+};
 
-/// A distance over the model's shapes followed by the members (multi-step sorting needs every
-/// pair): D_f, or the model's learned function or style metric. For D_f the finite entries of
-/// `known` (members × members) are taken as they are.
-Result<Eigen::MatrixXd> group_matrix(const Model& model, std::span<const GroupMember> members, const Eigen::MatrixXd& known, GroupSide side,
-                                     unsigned threads) {
+Result<GroupMatrices> group_matrices(const Model& model, std::span<const GroupMember> members, const Eigen::MatrixXd& known, unsigned threads) {
   const auto n = static_cast<Eigen::Index>(model.size()), q = static_cast<Eigen::Index>(members.size());
-  const Eigen::MatrixXd& training =
-      side == GroupSide::kFunction ? model.function_combined : side == GroupSide::kStyle ? model.style_combined : model.combined;
-  const Eigen::VectorXd& weight =
-      side == GroupSide::kFunction ? model.label_metric.function.weight : side == GroupSide::kStyle ? model.label_metric.style.weight : model.weights.weight;
-  auto row_of = [&](const Classification& c) -> const Eigen::VectorXd& {
-    return side == GroupSide::kFunction ? c.function_distances : side == GroupSide::kStyle ? c.style_distances : c.distances;
+  const LabelMetric& label = model.label_metric;
+  auto block = [&](const Eigen::MatrixXd& training, const Eigen::VectorXd Classification::*row) -> Result<Eigen::MatrixXd> {
+    Eigen::MatrixXd d(n + q, n + q);
+    d.topLeftCorner(n, n) = training;
+    d.bottomRightCorner(q, q).setZero();
+    for (Eigen::Index a = 0; a < q; ++a) {
+      const Eigen::VectorXd& r = members[static_cast<std::size_t>(a)].classification.*row;
+      if (r.size() != n) return Status(ErrorCode::kInvalidArgument, "group decision: member " + std::to_string(a) + " lacks the model's label distances");
+      d.block(n + a, 0, 1, n) = r.transpose();
+      d.block(0, n + a, n, 1) = r;
+    }
+    return d;
   };
-  Eigen::MatrixXd d(n + q, n + q);
-  d.topLeftCorner(n, n) = training;
-  d.bottomRightCorner(q, q).setZero();
-  for (Eigen::Index a = 0; a < q; ++a) {
-    const Eigen::VectorXd& row = row_of(members[static_cast<std::size_t>(a)].classification);
-    if (row.size() != n) return Status(ErrorCode::kInvalidArgument, "group decision: member " + std::to_string(a) + " lacks the model's label distances");
-    d.block(n + a, 0, 1, n) = row.transpose();
-    d.block(0, n + a, n, 1) = row;
+  GroupMatrices out;
+  TS_ASSIGN_OR_RETURN(out.combined, block(model.combined, &Classification::distances));
+  if (label.function.learned) {
+    TS_ASSIGN_OR_RETURN(out.function, block(model.function_combined, &Classification::function_distances));
+  }
+  if (label.style.learned) {
+    TS_ASSIGN_OR_RETURN(out.style, block(model.style_combined, &Classification::style_distances));
   }
   std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
-  const bool have = side == GroupSide::kCombined && known.rows() == q && known.cols() == q;
+  const bool have = !label.learned() && known.rows() == q && known.cols() == q;
   for (Eigen::Index a = 0; a < q; ++a) {
     for (Eigen::Index b = 0; b < a; ++b) {
       if (have && std::isfinite(known(a, b))) {
-        d(n + a, n + b) = d(n + b, n + a) = known(a, b);
+        out.combined(n + a, n + b) = out.combined(n + b, n + a) = known(a, b);
       } else {
         pairs.emplace_back(a, b);
       }
     }
   }
   TS_RETURN_IF_ERROR(parallel_for(pairs.size(), threads, [&](std::size_t p) -> Status {
-    const Eigen::Index a = pairs[p].first, b = pairs[p].second;
-    TS_ASSIGN_OR_RETURN(Eigen::VectorXd per_metric,
-                        metric_distances(model, members[static_cast<std::size_t>(a)].features, members[static_cast<std::size_t>(b)].features));
-    d(n + a, n + b) = d(n + b, n + a) = per_metric.dot(weight);
+    const Eigen::Index a = n + pairs[p].first, b = n + pairs[p].second;
+    TS_ASSIGN_OR_RETURN(const Eigen::VectorXd per_metric, metric_distances(model, members[static_cast<std::size_t>(pairs[p].first)].features,
+                                                                           members[static_cast<std::size_t>(pairs[p].second)].features));
+    out.combined(a, b) = out.combined(b, a) = per_metric.dot(model.weights.weight);
+    if (label.function.learned) out.function(a, b) = out.function(b, a) = per_metric.dot(label.function.weight);
+    if (label.style.learned) out.style(a, b) = out.style(b, a) = per_metric.dot(label.style.weight);
     return Status();
   }));
-  return d;
+  return out;
 }
 
 }  // namespace
@@ -122,18 +130,11 @@ Result<GroupSort> sort_group(const Model& model, std::span<const GroupMember> me
     }
     return out;
   }
-  TS_ASSIGN_OR_RETURN(const Eigen::MatrixXd d, group_matrix(model, members, options.member_distances, GroupSide::kCombined, options.threads));
-  Eigen::MatrixXd function_d, style_d;
-  if (model.label_metric.function.learned) {
-    TS_ASSIGN_OR_RETURN(function_d, group_matrix(model, members, {}, GroupSide::kFunction, options.threads));
-  }
-  if (model.label_metric.style.learned) {
-    TS_ASSIGN_OR_RETURN(style_d, group_matrix(model, members, {}, GroupSide::kStyle, options.threads));
-  }
+  TS_ASSIGN_OR_RETURN(const GroupMatrices d, group_matrices(model, members, options.member_distances, options.threads));
   std::vector<ShapeLabel> labels = model.labels;
   labels.insert(labels.end(), known.begin(), known.end());
-  TS_ASSIGN_OR_RETURN(SortResult sorted, sort_shapes(function_d.size() > 0 ? function_d : d, style_d.size() > 0 ? style_d : d, labels,
-                                                     styles, functions, sort));
+  TS_ASSIGN_OR_RETURN(SortResult sorted, sort_shapes(d.function.size() > 0 ? d.function : d.combined, d.style.size() > 0 ? d.style : d.combined,
+                                                     labels, styles, functions, sort));
   const std::size_t n = model.size();
   out.labels.assign(sorted.labels.begin() + static_cast<std::ptrdiff_t>(n), sorted.labels.end());
   out.cost.assign(sorted.cost.begin() + static_cast<std::ptrdiff_t>(n), sorted.cost.end());

@@ -33,6 +33,7 @@ struct GroupSortOptions {
   unsigned threads = 1;                    ///< multi-step: the distances between the members and the loop (sets sort.threads)
   /// Multi-step: D_f between the members already known (members × members, NaN where not;
   /// empty: none) — a session computes them as the scans come in; the rest are computed here.
+  /// A model with a learned label metric needs each pair's metrics, so it computes them all.
   Eigen::MatrixXd member_distances = {};
 };
 
@@ -49,7 +50,8 @@ Result<double> member_distance(const Model& model, const GroupMember& a, const G
 
 /// Labels every member under the uniqueness constraint, the model's shapes as the training
 /// set. Single-step assigns from the members' own likelihoods; multi-step (§7.2.2.1) runs
-/// sort_shapes on D_f over the model and the members. Error when the members cannot all get
+/// sort_shapes over the model and the members on the model's function and style metrics (D_f
+/// for a side not learned). Error when the members cannot all get
 /// distinct free labels (say, more members than free functions), naming the counts.
 Result<GroupSort> sort_group(const Model& model, std::span<const GroupMember> members, const GroupSortOptions& options);
 
