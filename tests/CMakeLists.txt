@@ -190,6 +190,8 @@ if(TARGET turnstyle_cli)
                    experiment teeth --data /nonexistent --weights all)
   cli_expect_error(cli_experiment_folds_without_weights 2 "--folds learns the weights on the other folds' sets, so it takes no --weights \\(see turnstyle --help\\)"
                    experiment chess --data /nonexistent --folds 3 --weights all)
+  cli_expect_error(cli_experiment_report_without_folds 2 "--report draws the protocol's runs on the whole data, so it takes no --folds \\(see turnstyle --help\\)"
+                   experiment chess --data /nonexistent --folds 3 --report /nonexistent/report)
   cli_expect_error(cli_experiment_one_fold 2 "--folds needs a count 2..64 \\(see turnstyle --help\\)"
                    experiment chess --data /nonexistent --folds 1)
   cli_expect_error(cli_experiment_bad_weights 2 "--weights is all or training, not 'bogus' \\(see turnstyle --help\\)"
@@ -316,7 +318,7 @@ if(TARGET turnstyle_cli)
       # (docs/results.md, "Real crowns"). Unsanitized only (~40 s).
       add_test(NAME realdata_crowns
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_crowns.py $<TARGET_FILE:turnstyle_cli>
-                ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/real/teeth/sjtu-0 ${CMAKE_CURRENT_BINARY_DIR}/realcrowns 19 19 6)
+                ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/real/teeth/sjtu-0 ${CMAKE_CURRENT_BINARY_DIR}/realcrowns 19 19 6 15 22)
       set_tests_properties(realdata_crowns PROPERTIES TIMEOUT 300)
       # Sixteen real bodies (CGAL's data set, fetched from Debian's libcgal-demo) in three other
       # poses each, classified against a model of their rest poses (issue 18's ≥ 95 %):

@@ -6,8 +6,11 @@ tooth type). For each side in turn, a model of that side's 14 crowns (`train --d
 - the other side's canines and first molars missing in turn, the other six of its quadrant the
   patient: `replace --strategy average` ranks the mirror quadrant's crown first.
 
-Usage: check_crowns.py TURNSTYLE CROWN_DIR WORK_DIR MIN_NAMED MIN_UNNAMED MIN_MIRROR
-(minimum counts of 28, 28 and 8, both sides together; docs/results.md).
+And `experiment teeth` on the 28: each quadrant a new patient against the other three (tooth
+types right), and every crown missing in turn (the mirror quadrant's first, weighted strategy).
+
+Usage: check_crowns.py TURNSTYLE CROWN_DIR WORK_DIR MIN_NAMED MIN_UNNAMED MIN_MIRROR MIN_NEW_PATIENT MIN_WEIGHTED
+(minimum counts of 28, 28, 8, 28 and 28; docs/results.md).
 """
 import csv
 import json
@@ -35,11 +38,11 @@ def write(path, rows):
 
 
 def main(argv):
-    if len(argv) != 7:
+    if len(argv) != 9:
         print(__doc__, file=sys.stderr)
         return 2
     cli, crowns, work = argv[1], os.path.abspath(argv[2]), argv[3]
-    minimum = [int(x) for x in argv[4:7]]
+    minimum = [int(x) for x in argv[4:9]]
     os.makedirs(work, exist_ok=True)
     with open(os.path.join(crowns, "manifest.csv"), newline="") as f:
         rows = [(os.path.join(crowns, r["path"]), r["style"], r["function"]) for r in csv.DictReader(f)]
@@ -63,10 +66,15 @@ def main(argv):
                 patient = write(os.path.join(work, "patient.csv"), [(r[0], "", r[2]) for r in crowns_q if r != missing])
                 ranked = run(cli, "replace", "--model", model, "--patient", patient, "--missing", missing[2], "--strategy", "average")
                 mirror += ranked["candidates"][0]["style"] == MIRROR[quadrant]
+    teeth = run(cli, "experiment", "teeth", "--data", crowns)
+    new_patient = teeth["new_patient"]["tooth_type_right"]
+    weighted = next(r["top_is_counterpart"] for r in teeth["replacement"] if r["strategy"] == "weighted")
     failed = False
-    print("real crowns (sjtu-0), a model of one side, the other side's 28 crowns (measured / minimum):")
+    print("real crowns (sjtu-0): a model of one side, the other side's crowns; experiment teeth on all 28 (measured / minimum):")
     for name, value, bound in (("tooth types, quadrant named", named, minimum[0]), ("tooth types, one new style", unnamed, minimum[1]),
-                               ("mirror crown first as replacement", mirror, minimum[2])):
+                               ("mirror crown first as replacement", mirror, minimum[2]),
+                               ("experiment teeth: tooth types, each quadrant a new patient", new_patient, minimum[3]),
+                               ("experiment teeth: mirror crown first, weighted", weighted, minimum[4])):
         of = 8 if name.startswith("mirror") else 28
         over = value < bound
         failed |= over

@@ -17,7 +17,7 @@ EXPECTED_FIGURES = ["outlines", "heatmap", "weights-chess", "weights-teeth", "re
 # sorting table, and lower bounds of the replacement hit rates: what the main job reaches today
 # (docs/results.md) with a margin for its random scans. Tighten them when the method improves.
 MISMATCH_BOUNDS = {"Table 7.3": (1.5, 0.5, 1.5), "Table 7.4": (1.5, 0.5, 1.5),
-                   "Table 7.11": (13.0, 10.0, 6.0), "Table 7.12": (13.0, 10.0, 6.0)}
+                   "Table 7.11": (13.0, 10.0, 7.5), "Table 7.12": (13.0, 10.0, 7.5)}  # weights from each run's training labels
 HIT_RATE_BOUNDS = {"average": 0.65, "weighted": 0.65, "best": 0.40}
 # The live session's groups (`demo --quick`: 16 of 16 chess pieces sorted right against 5 by
 # their own labels; 8 of 8 of patient A's tooth types, the mirror crown first for 6M): lower

@@ -275,11 +275,16 @@ int cmd_demo(const std::vector<std::string>& argv) {
                               seconds_since(t));
   t = std::chrono::steady_clock::now();
   Progress progress("experiments", 3, quiet);
-  auto outline = chess_experiment(*chess, chess_options, MetricSet::kOutline, *threads);
+  // Weights from each run's training labels (the unknowns' labels never reach D_f), as
+  // `experiment chess` does by default; the thesis's §7.5.6 setting is `--weights all` there.
+  auto outline = chess_experiment(*chess, chess_options, MetricSet::kOutline, *threads, ChessWeights::kTrainingLabels);
   if (!outline.ok()) return fail(outline.status());
   progress.tick();
-  auto three_d = chess_experiment(std::move(*chess), chess_options, MetricSet::kDescriptors, *threads);
+  auto three_d = chess_experiment(std::move(*chess), chess_options, MetricSet::kDescriptors, *threads, ChessWeights::kTrainingLabels);
   if (!three_d.ok()) return fail(three_d.status());
+  auto outline_distances = label_free_distances(outline->model, *threads);
+  if (!outline_distances.ok()) return fail(outline_distances.status());
+  report.outline_distances = std::move(*outline_distances);
   progress.tick();
   auto teeth_result = teeth_experiment(std::move(*teeth), teeth_options, *threads);
   if (!teeth_result.ok()) return fail(teeth_result.status());
@@ -309,8 +314,8 @@ int cmd_demo(const std::vector<std::string>& argv) {
               static_cast<unsigned long long>(packets), static_cast<unsigned long long>(faults));
   const std::size_t pieces = report.chess_outline.model.size(), functions = report.chess_outline.model.function_names.size();
   const std::size_t unknowns = pieces - (pieces / functions + functions - 1);  // all but one set and one function
-  std::printf("chess sorting, mean mismatches over %zu runs of %zu unknown pieces each (thesis, 32 unknowns: outline 17.6/10.4/11.2, "
-              "multi-step 14.8/8.7/9.6)\n",
+  std::printf("chess sorting, weights from each run's training labels, mean mismatches over %zu runs of %zu unknown pieces each "
+              "(thesis, 32 unknowns: outline 17.6/10.4/11.2, multi-step 14.8/8.7/9.6)\n",
               report.chess_outline.single.size(), unknowns);
   line("outline curves, single-step", report.chess_outline.single);
   line("outline curves, multi-step", report.chess_outline.multistep);

@@ -1,5 +1,6 @@
 // `turnstyle experiment teeth --data DIR [--threads N] [--quiet] [--json]`: consistency
 // learning on the teeth (§7.5.2, Table 7.10) and missing-tooth replacement (§7.5.3).
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -36,9 +37,17 @@ std::vector<int> shapes_of(const Model& m, const std::set<std::string>& styles) 
 }
 
 /// The styles a replacement for `style` should come from: its mirror side, and for the
-/// duplicated mouth (D and F) the duplicate's sides too.
+/// duplicated mouth (D and F) the duplicate's sides too (`synth teeth`'s names: one letter per
+/// side, the case its side); for other names, the name with "left" and "right" exchanged.
 std::set<std::string> counterparts(const std::string& style) {
-  const char c = style.empty() ? '?' : style[0];
+  if (style.size() != 1) {
+    for (const auto& [from, to] : {std::pair<std::string, std::string>{"left", "right"}, {"right", "left"}}) {
+      const auto at = style.find(from);
+      if (at != std::string::npos) return {style.substr(0, at) + to + style.substr(at + from.size())};
+    }
+    return {};
+  }
+  const char c = style[0];
   const char mirror = std::isupper(static_cast<unsigned char>(c)) ? static_cast<char>(std::tolower(c)) : static_cast<char>(std::toupper(c));
   std::set<std::string> out = {std::string(1, mirror)};
   const std::set<char> family = {'D', 'd', 'F', 'f'};
@@ -78,9 +87,12 @@ Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, cons
 
   // Table 7.10: weights learned on a subset of mouths, TCF of the resulting D_f on all teeth.
   const std::vector<std::string> subsets = {"ABCDEF", "BCDEF", "ACDEF", "ABDEF", "ABCEF", "ABCDF", "ABCDE", "ABC", "DEF", "ACE", "BDF", "DF"};
+  // (Those of `synth teeth`'s mouths A–F: a subset whose sides are not all in the data is skipped.)
+  auto has_style = [&](const std::string& name) { return std::find(m.style_names.begin(), m.style_names.end(), name) != m.style_names.end(); };
   for (const std::string& mouths : subsets) {
     std::set<std::string> styles;
     for (char c : mouths) styles.insert(std::string(1, c)), styles.insert(std::string(1, static_cast<char>(std::tolower(c))));
+    if (!std::all_of(styles.begin(), styles.end(), has_style)) continue;
     const std::vector<int> idx = shapes_of(m, styles);
     std::vector<ShapeLabel> labels;
     for (int i : idx) labels.push_back(m.labels[static_cast<std::size_t>(i)]);
@@ -92,7 +104,8 @@ Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, cons
   }
 
   // A new patient: each style in turn sorted as one new style, its labels unknown but its
-  // style, against the others, with D_f's weights learned on the others alone.
+  // style, against the others, with the metrics `train` would learn on the others alone (the
+  // label metric, over eq. 7.5's D_f).
   for (std::size_t q = 0; q < m.style_names.size(); ++q) {
     std::set<std::string> others;
     for (const std::string& s : m.style_names) {
@@ -102,12 +115,14 @@ Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, cons
     std::vector<ShapeLabel> library_labels;
     for (int i : library) library_labels.push_back(m.labels[static_cast<std::size_t>(i)]);
     TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(submatrices(metrics, library, library), library_labels, functions, families));
-    TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, combine_metrics(metrics, w));
+    TS_ASSIGN_OR_RETURN(LabelMetric label, learn_label_metric(submatrices(metrics, library, library), library_labels, w));
+    TS_ASSIGN_OR_RETURN(Eigen::MatrixXd function_d, side_distances(metrics, label.function));
+    TS_ASSIGN_OR_RETURN(Eigen::MatrixXd style_d, side_distances(metrics, label.style));
     std::vector<ShapeLabel> known = m.labels;
     for (ShapeLabel& l : known) {
       if (l.style == static_cast<int>(q)) l.function = kUnknownLabel;
     }
-    TS_ASSIGN_OR_RETURN(SortResult sorted, sort_shapes(d, known, static_cast<int>(m.style_names.size()), functions));
+    TS_ASSIGN_OR_RETURN(SortResult sorted, sort_shapes(function_d, style_d, known, static_cast<int>(m.style_names.size()), functions));
     RunMismatch run;
     run.style = static_cast<int>(q);
     run.confusion.assign(static_cast<std::size_t>(functions) * static_cast<std::size_t>(functions), 0);
@@ -139,7 +154,11 @@ Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, cons
     TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d_library, combine_metrics(submatrices(metrics, library, library), w));
     TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d_patient, combine_metrics(submatrices(metrics, patient, library), w));
     const Eigen::MatrixXd cs = function_consistency(d_library, library_labels, functions);
-    const std::set<std::string> expected = counterparts(patient_style);
+    std::set<std::string> expected;
+    for (const std::string& c : counterparts(patient_style)) {
+      if (has_style(c)) expected.insert(c);
+    }
+    if (expected.empty()) continue;  // no counterpart in the data to expect as the donor
     for (std::size_t missing_row = 0; missing_row < patient.size(); ++missing_row) {
       const int missing = m.labels[static_cast<std::size_t>(patient[missing_row])].function;
       std::vector<int> rows, patient_functions;
@@ -150,7 +169,8 @@ Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, cons
       }
       Eigen::MatrixXd to_library(static_cast<Eigen::Index>(rows.size()), d_patient.cols());
       for (std::size_t r = 0; r < rows.size(); ++r) to_library.row(static_cast<Eigen::Index>(r)) = d_patient.row(rows[r]);
-      const bool example = q == 2 && missing == 1;  // style B missing 6M: the report's example
+      // The report's example: style B missing 6M for `synth teeth`, else the first query.
+      const bool example = e.example_rankings.empty() && (patient_style.size() == 1 ? q == 2 && missing == 1 : missing_row == 0);
       for (std::size_t k = 0; k <= strategies.size(); ++k) {
         Result<std::vector<ReplacementCandidate>> ranked =
             k < strategies.size() ? rank_replacements(to_library, patient_functions, library_labels, cs, missing, strategies[k])

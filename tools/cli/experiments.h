@@ -125,7 +125,8 @@ struct TeethExperiment {
   std::string example_style, example_function;
   std::vector<std::pair<std::string, std::vector<std::pair<std::string, double>>>> example_rankings;
   /// Each style in turn a new patient: its crowns sorted as one new style against the others
-  /// (§7.2.2, D_f's weights learned on the others alone), one run per style; `confusion` holds
+  /// (§7.2.2, with the function and style metrics learned on the others alone, as `train` on
+  /// them would), one run per style; `confusion` holds
   /// its tooth types (true × sorted), `function_wrong` the wrong ones.
   std::vector<RunMismatch> new_patient;
   std::vector<FeatureVerdict> verdicts;  ///< per model shape (cmd_experiment_teeth)

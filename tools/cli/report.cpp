@@ -368,8 +368,10 @@ Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
   h << live_session_html(r.live);
   const Model& co = r.chess_outline.model;
   h << "<h2>Outline curves per set (Table 7.2)</h2>" << outline_figure(co);
-  h << "<h2>Outline distance D<sub>f</sub> between the pieces (Figure 7.14)</h2><p>Ordered by function, then set; darker is closer.</p>"
-    << heatmap_figure(co, co.combined, "heatmap");
+  h << "<h2>Outline distance between the pieces (Figure 7.14)</h2><p>The outline metrics summed with equal weight, each over its "
+       "median distance: no label is read (each run's D<sub>f</sub> is this with its own σ's). Ordered by function, then set; darker "
+       "is closer.</p>"
+    << heatmap_figure(co, r.outline_distances.size() > 0 ? r.outline_distances : co.combined, "heatmap");
   struct Block {
     const char* title;
     const std::vector<RunMismatch>* runs;
@@ -382,8 +384,8 @@ Status write_report(const std::filesystem::path& dir, const DemoReport& r) {
       {"Multi-step assignment, 3D descriptors (Table 7.12)", &r.chess_3d.multistep, &r.chess_3d.model, "12.1 / 6.4 / 11.6"},
   };
   for (const Block& b : blocks) {
-    h << "<h2>" << b.title << "</h2><p>Training set: one set (row) and one function (column); cells are mismatched "
-         "total/function/style of the remaining pieces. The thesis's means on its scanned sets: "
+    h << "<h2>" << b.title << "</h2><p>Training set: one set (row) and one function (column); weights from those labels alone; "
+         "cells are mismatched total/function/style of the remaining pieces. The thesis's means on its scanned sets: "
       << b.thesis << ".</p>" << table_html(*b.runs, *b.model);
   }
   h << "<h2>Consistency weights per descriptor (Figure 7.25)</h2><div class=\"pair\"><div><p>chess, 3D descriptors</p>"
@@ -412,7 +414,8 @@ Status write_teeth_report(const std::filesystem::path& dir, const TeethReport& r
     << heatmap_figure(m, m.combined, "heatmap");
   h << "<h2>Consistency weights per descriptor (Figure 7.25)</h2>" << weights_figure(m, "weights-teeth");
   h << "<h2>Tooth-type confusion, each style a new patient</h2><p>Each style in turn: its crowns sorted as one new style under the "
-       "uniqueness constraint (§7.2.2) against the other styles, with D<sub>f</sub>'s weights learned on those alone; true type "
+       "uniqueness constraint (§7.2.2) against the other styles, with the function and style metrics learned on those alone (as "
+       "<code>train</code> on them would); true type "
        "(row) against the type the sort gave (column).</p>"
     << confusion_html(t.new_patient, m);
   h << teeth_sections_html(t);

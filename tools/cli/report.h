@@ -40,6 +40,7 @@ struct DemoReport {
   std::vector<LiveGroup> live;
   ReebFigure reeb;
   ChessExperiment chess_outline, chess_3d;
+  Eigen::MatrixXd outline_distances;  ///< the heatmap's: label_free_distances of chess_outline's model
   TeethExperiment teeth;
   std::vector<std::pair<std::string, double>> timings;  ///< step → seconds
   std::string command;
