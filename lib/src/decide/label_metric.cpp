@@ -1,5 +1,5 @@
-// The function and style metrics of label_metric.h: triples of labelled shapes, greedy
-// selection of σ-normalized metrics by diagonal-property rate, and the scale of D_f.
+// The function and style metrics of label_metric.h: triples of labelled shapes, a logistic
+// ranking fit of non-negative σ-normalized weights shrunk towards D_f's, and D_f's scale.
 #include "turnstyle/decide/label_metric.h"
 
 #include <algorithm>
@@ -135,7 +135,7 @@ Result<double> median_distance(const PairMetrics& pair, const Eigen::VectorXd& w
 /// Mean logistic loss log(1 + exp(−m_t)) of the margins m = X u over the triples, plus
 /// λ‖u − u0‖², and its gradient (X: triples × metrics, σ-normalized margins).
 double ranking_objective(const Eigen::MatrixXf& x, const Eigen::VectorXd& u, const Eigen::VectorXd& u0, double lambda, Eigen::VectorXd* gradient) {
-  const Eigen::VectorXd m = x.cast<double>() * u;
+  const Eigen::VectorXd m = (x * u.cast<float>()).cast<double>();  // in float, as X is held: no double copy of X
   double loss = 0;
   Eigen::VectorXd dm(m.size());
   for (Eigen::Index t = 0; t < m.size(); ++t) {
@@ -144,7 +144,7 @@ double ranking_objective(const Eigen::MatrixXf& x, const Eigen::VectorXd& u, con
     dm(t) = m(t) > 0 ? -std::exp(-m(t)) / (1 + std::exp(-m(t))) : -1 / (1 + std::exp(m(t)));
   }
   const double count = static_cast<double>(std::max<Eigen::Index>(1, m.size()));
-  if (gradient != nullptr) *gradient = x.cast<double>().transpose() * dm / count + 2 * lambda * (u - u0);
+  if (gradient != nullptr) *gradient = (x.transpose() * dm.cast<float>()).cast<double>() / count + 2 * lambda * (u - u0);
   return loss / count + lambda * (u - u0).squaredNorm();
 }
 

@@ -439,11 +439,6 @@ Result<BatchDistances> batch_matrices(const Model& model, std::span<const ShapeF
   return out;
 }
 
-Result<Eigen::MatrixXd> combined_matrix(const Model& model, std::span<const ShapeFeatures> queries, unsigned threads) {
-  TS_ASSIGN_OR_RETURN(BatchDistances d, batch_matrices(model, queries, threads));
-  return std::move(d.combined);
-}
-
 Result<Classification> classify(const Model& model, const ShapeFeatures& query) {
   TS_ASSIGN_OR_RETURN(Eigen::MatrixXd per_metric, metric_distances(model, query));
   Classification c;

@@ -187,15 +187,16 @@ class Sorter {
                                                const std::vector<ShapeLabel>& labels) const {
     std::vector<ShapeLabel> training_labels;
     for (int t : training) training_labels.push_back(labels[static_cast<std::size_t>(t)]);
-    const auto rows = static_cast<Eigen::Index>(queries.size()), cols = static_cast<Eigen::Index>(training.size());
-    Eigen::MatrixXd function_rows(rows, cols), style_rows(rows, cols);
-    for (std::size_t q = 0; q < queries.size(); ++q) {
-      for (std::size_t t = 0; t < training.size(); ++t) {
-        function_rows(static_cast<Eigen::Index>(q), static_cast<Eigen::Index>(t)) = function_d_(queries[q], training[t]);
-        style_rows(static_cast<Eigen::Index>(q), static_cast<Eigen::Index>(t)) = style_d_(queries[q], training[t]);
+    auto rows_of = [&](const Eigen::MatrixXd& d) {
+      Eigen::MatrixXd rows(static_cast<Eigen::Index>(queries.size()), static_cast<Eigen::Index>(training.size()));
+      for (std::size_t q = 0; q < queries.size(); ++q) {
+        for (std::size_t t = 0; t < training.size(); ++t) rows(static_cast<Eigen::Index>(q), static_cast<Eigen::Index>(t)) = d(queries[q], training[t]);
       }
-    }
-    return label_likelihoods_per_row(function_rows, style_rows, training_labels, styles_, functions_);
+      return rows;
+    };
+    const Eigen::MatrixXd function_rows = rows_of(function_d_);
+    if (&function_d_ == &style_d_) return label_likelihoods_per_row(function_rows, training_labels, styles_, functions_);
+    return label_likelihoods_per_row(function_rows, rows_of(style_d_), training_labels, styles_, functions_);
   }
 
   /// Assigns `queries` to distinct labels of `pool` with cost −(wf·l_f + ws·l_s), honouring

@@ -30,8 +30,9 @@ struct LabelMetric {
 };
 
 struct LabelMetricOptions {
-  /// At most this many triples per side (a seeded uniform sample when the labels give more).
-  std::size_t max_triples = 200000;
+  /// At most this many triples per side (a seeded sample when the labels give more): the fit
+  /// holds one float per triple and metric (50000 × 57 metrics: 11 MB).
+  std::size_t max_triples = 50000;
   /// Fewer triples than this for a side: that side is not learned.
   std::size_t min_triples = 20;
   /// λ of the pull towards the fallback's weights (in σ units): the larger, the less the

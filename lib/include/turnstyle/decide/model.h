@@ -130,12 +130,10 @@ Result<Eigen::VectorXd> metric_distances(const Model& model, const ShapeFeatures
 /// D_f from a query to every model shape (n).
 Result<Eigen::VectorXd> combined_distances(const Model& model, const ShapeFeatures& query);
 
-/// D_f over the model's shapes followed by `queries`: (n + q) × (n + q), the model block taken
-/// from the model, the rest computed on `threads` threads (what sorting a batch needs).
-Result<Eigen::MatrixXd> combined_matrix(const Model& model, std::span<const ShapeFeatures> queries, unsigned threads = 0);
-
-/// combined_matrix with D_function and D_style over the same shapes, each per metric pair
-/// computed once; a side the model did not learn is left empty (its side is D_f).
+/// D_f over the model's shapes followed by `queries`, (n + q) × (n + q), with D_function and
+/// D_style over the same shapes (what sorting a batch needs): the model blocks taken from the
+/// model, the rest computed on `threads` threads, each pair's metrics once; a side the model
+/// did not learn is left empty (its side is D_f).
 struct BatchDistances {
   Eigen::MatrixXd combined, function, style;
   const Eigen::MatrixXd& function_side() const { return function.size() > 0 ? function : combined; }
