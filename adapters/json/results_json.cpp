@@ -107,15 +107,18 @@ nlohmann::json metrics(const Model& m) {
 
 nlohmann::json label_metric(const LabelMetric& metric) {
   auto side = [](const SideMetric& s, const char* name) {
-    return nlohmann::json{{"learned", s.learned}, {"triples", s.triples}, {"rate", s.rate}, {"fallback_rate", s.fallback_rate},
-                          {"reads", s.learned ? name : "D_f"}};
+    return nlohmann::json{{"learned", s.learned}, {"triples", s.triples}, {"references", s.references}, {"rate", s.rate},
+                          {"fallback_rate", s.fallback_rate}, {"reads", s.learned ? name : "D_f"}};
   };
   return {{"function", side(metric.function, "function metric")}, {"style", side(metric.style, "style metric")}};
 }
 
 std::string label_metric_line(const LabelMetric& metric) {
   auto side = [](const SideMetric& s, const char* name) {
-    if (!s.learned) return std::string(name) + ": D_f (nothing learned: " + std::to_string(s.triples) + " labelled triples)";
+    if (!s.learned) {
+      return std::string(name) + ": D_f (nothing learned: " + std::to_string(s.triples) + " labelled triples against " +
+             std::to_string(s.references) + " reference group" + (s.references == 1 ? "" : "s") + ")";
+    }
     char rates[96];
     std::snprintf(rates, sizeof rates, " (%zu triples, diagonal property %.1f %% against D_f's %.1f %%)", s.triples, 100 * s.rate,
                   100 * s.fallback_rate);

@@ -61,6 +61,8 @@ TEST_CASE("label metric: the function side weighs the metric that orders the fun
   // 20 shapes: each anchor has 3 same-function shapes of other styles, each with 4 negatives.
   CHECK(f.triples == 20 * 3 * 4);
   CHECK(s.triples == 20 * 4 * 3);
+  CHECK(f.references == kStyles);
+  CHECK(s.references == kFunctions);
   // Against D_f, each side moves weight to its informative metric and orders more triples.
   CHECK(share(f, *fallback, 0) / share(f, *fallback, 1) > fallback->weight(0) / fallback->weight(1));
   CHECK(share(f, *fallback, 0) / share(f, *fallback, 2) > fallback->weight(0) / fallback->weight(2));
@@ -124,6 +126,32 @@ TEST_CASE("label metric: nothing is learned from one style or from too few tripl
   std::vector<Eigen::MatrixXd> bad = grid_metrics;
   bad[1](2, 3) = std::nan("");
   CHECK(learn_label_metric(bad, labels, *grid_fallback).status().code() == ErrorCode::kInvalidArgument);
+}
+
+TEST_CASE("label metric: one set plus one function known compare against one reference set, and nothing is learned from them") {
+  // The chess protocol's training set on 8 sets × 5 functions: set 0 whole and function 0 of
+  // every set. Function triples (a pawn, set 0's pawn, another piece of set 0) exist, but all
+  // against set 0; style triples all against the pawns.
+  std::vector<ShapeLabel> known;
+  for (int f = 0; f < kFunctions; ++f) known.push_back({0, f});
+  for (int st = 1; st < 8; ++st) known.push_back({st, 0});
+  std::vector<double> by_function, by_style;
+  for (const ShapeLabel& l : known) by_function.push_back(l.function), by_style.push_back(l.style);
+  const std::vector<Eigen::MatrixXd> metrics = {metric_of(by_function, 1.0, 4), metric_of(by_style, 1.0, 5)};
+  auto fallback = consistency_weights(metrics, known, kFunctions);
+  REQUIRE(fallback.ok());
+  auto learned = learn_label_metric(metrics, known, *fallback);
+  REQUIRE(learned.ok());
+  CHECK(learned->function.triples == 7 * 4);
+  CHECK(learned->function.references == 1);
+  CHECK(learned->style.triples == 4 * 7);
+  CHECK(learned->style.references == 1);
+  CHECK_FALSE(learned->learned());
+  CHECK(learned->function.weight == fallback->weight);
+  auto allowed = learn_label_metric(metrics, known, *fallback, {.min_references = 1});
+  REQUIRE(allowed.ok());
+  CHECK(allowed->function.learned);
+  CHECK(allowed->style.learned);
 }
 
 TEST_CASE("likelihoods and sorting with a distance per side: one matrix twice is the one-distance call, and each side reads only its own") {

@@ -75,7 +75,20 @@ Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vect
   const RunDistances learned = [&](const std::vector<ShapeLabel>& known) -> Result<RunMatrices> {
     TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(metrics, known, functions, families));
     TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, combine_metrics(metrics, w));
-    return RunMatrices{std::move(d), {}};
+    // The function and style metrics `train` on the run's known shapes would learn.
+    std::vector<Eigen::Index> keep;
+    std::vector<ShapeLabel> labels;
+    for (std::size_t i = 0; i < known.size(); ++i) {
+      if (known[i].complete()) keep.push_back(static_cast<Eigen::Index>(i)), labels.push_back(known[i]);
+    }
+    std::vector<Eigen::MatrixXd> sub;
+    for (const Eigen::MatrixXd& m : metrics) sub.push_back(m(keep, keep));
+    TS_ASSIGN_OR_RETURN(LabelMetric label, learn_label_metric(sub, labels, w));
+    if (!label.learned()) return RunMatrices{std::move(d), {}};
+    RunMatrices out;
+    TS_ASSIGN_OR_RETURN(out.function, side_distances(metrics, label.function));
+    TS_ASSIGN_OR_RETURN(out.style, side_distances(metrics, label.style));
+    return out;
   };
   return chess_protocol(learned, truth, styles, functions, multistep, threads);
 }

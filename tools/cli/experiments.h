@@ -48,7 +48,9 @@ Result<std::vector<RunMismatch>> chess_protocol(const RunMatrices& distances, co
 
 /// The same protocol with D_f learned in each run from that run's training labels alone (eq. 7.5
 /// on the known shapes; `metrics` are the per-metric matrices, `families` their metric_families),
-/// so that no label of an unknown shape reaches the weights.
+/// so that no label of an unknown shape reaches the weights, and the function and style metrics
+/// `train` on the known shapes would learn (none: one set and one function known give each side
+/// a single reference group, label_metric.h).
 Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vector<Eigen::MatrixXd>& metrics, std::span<const int> families,
                                                                  const std::vector<ShapeLabel>& truth, int styles, int functions,
                                                                  bool multistep, unsigned threads);

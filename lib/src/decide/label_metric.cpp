@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -151,15 +152,16 @@ double ranking_objective(const Eigen::MatrixXf& x, const Eigen::VectorXd& u, con
 /// One side (see learn_label_metric): non-negative weights u in σ units minimizing the
 /// logistic ranking loss of the triples' margins, shrunk towards the fallback's, by projected
 /// gradient descent with a backtracking step.
-Result<SideMetric> learn_side(const PairMetrics& pair, const std::vector<Triple>& triples, const ConsistencyWeights& fallback,
-                              const LabelMetricOptions& options) {
+Result<SideMetric> learn_side(const PairMetrics& pair, const std::vector<Triple>& triples, std::size_t references,
+                              const ConsistencyWeights& fallback, const LabelMetricOptions& options) {
   SideMetric side;
   side.weight = fallback.weight;
   side.triples = triples.size();
+  side.references = references;
   TS_ASSIGN_OR_RETURN(const std::vector<double> fallback_margins, margins(pair, fallback.weight, triples));
   side.fallback_rate = rate_of(fallback_margins);
   side.rate = side.fallback_rate;
-  if (triples.size() < options.min_triples) return side;
+  if (triples.size() < options.min_triples || side.references < options.min_references) return side;
   const auto k_count = fallback.weight.size();
   const auto t_count = static_cast<Eigen::Index>(triples.size());
   Eigen::MatrixXf x = Eigen::MatrixXf::Zero(t_count, k_count);
@@ -260,9 +262,21 @@ Result<LabelMetric> learn_label_metric(const PairMetrics& pair, std::size_t metr
     if (v.size() != k || !v.allFinite()) return Status(ErrorCode::kInvalidArgument, "label metric: a pair's distances are not one finite value per metric");
     return v;
   };
+  // The reference groups of a side's triples: the styles (function side) or functions (style
+  // side) their positives and negatives come from.
+  auto references = [&](const std::vector<Triple>& triples, bool style_side) {
+    std::set<int> groups;
+    for (const Triple& t : triples) {
+      const ShapeLabel& p = labels[static_cast<std::size_t>(t[1])];
+      groups.insert(style_side ? p.function : p.style);
+    }
+    return groups.size();
+  };
   LabelMetric out;
-  TS_ASSIGN_OR_RETURN(out.function, learn_side(checked, side_triples(labels, false, options.max_triples, options.seed), fallback, options));
-  TS_ASSIGN_OR_RETURN(out.style, learn_side(checked, side_triples(labels, true, options.max_triples, options.seed + 1), fallback, options));
+  const std::vector<Triple> function_triples = side_triples(labels, false, options.max_triples, options.seed);
+  const std::vector<Triple> style_triples = side_triples(labels, true, options.max_triples, options.seed + 1);
+  TS_ASSIGN_OR_RETURN(out.function, learn_side(checked, function_triples, references(function_triples, false), fallback, options));
+  TS_ASSIGN_OR_RETURN(out.style, learn_side(checked, style_triples, references(style_triples, true), fallback, options));
   // One scale for every side: the median training distance of D_f.
   if (out.learned()) {
     TS_ASSIGN_OR_RETURN(const double target, median_distance(checked, fallback.weight, n, options.seed + 2));

@@ -475,6 +475,7 @@ void write_label_metric(ByteWriter& w, const LabelMetric& metric, std::array<con
     w.vector(sides[i]->weight);
     w.f64(sides[i]->rate), w.f64(sides[i]->fallback_rate);
     w.u64(sides[i]->triples);
+    w.u64(sides[i]->references);
     if (training[i] != nullptr) w.matrix(*training[i]);
   }
 }
@@ -495,6 +496,8 @@ Status read_label_metric(ByteReader& r, std::size_t metrics, std::size_t shapes,
     TS_ASSIGN_OR_RETURN(side.fallback_rate, r.f64("fallback rate"));
     TS_ASSIGN_OR_RETURN(const std::uint64_t triples, r.u64("triples"));
     side.triples = static_cast<std::size_t>(triples);
+    TS_ASSIGN_OR_RETURN(const std::uint64_t references, r.u64("reference groups"));
+    side.references = static_cast<std::size_t>(references);
     side.learned = true;
     if (training[i] == nullptr) continue;
     TS_ASSIGN_OR_RETURN(*training[i], r.matrix(names[i], shapes * shapes));

@@ -22,6 +22,9 @@ struct SideMetric {
   double rate = 0.0;      ///< diagonal-property rate of D_side on its training triples (0.5 = chance)
   double fallback_rate = 0.0;  ///< the same rate of the fallback D_f
   std::size_t triples = 0;     ///< training triples of that side
+  /// The styles (function side) or functions (style side) the triples' positives and negatives
+  /// come from: with one, every triple compares against the same set, and nothing is learned.
+  std::size_t references = 0;
 };
 
 struct LabelMetric {
@@ -35,6 +38,11 @@ struct LabelMetricOptions {
   std::size_t max_triples = 50000;
   /// Fewer triples than this for a side: that side is not learned.
   std::size_t min_triples = 20;
+  /// Fewer reference groups than this (SideMetric::references): that side is not learned.
+  /// One set plus one function known (the chess protocol's runs) gives each side one: its
+  /// weights would learn that set's quirks (on the nine real sets they raised the per-run
+  /// mismatches from 9.7 to 11.7, docs/results.md).
+  std::size_t min_references = 2;
   /// λ of the pull towards the fallback's weights (in σ units): the larger, the less the
   /// triples move them.
   double shrinkage = 0.1;
