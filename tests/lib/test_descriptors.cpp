@@ -44,6 +44,9 @@ Mesh test_flat_triangle() {
   return m;
 }
 
+/// `mesh` with a zero-area triangle appended (its last face).
+Mesh test_flat_triangle_and(const Mesh& mesh) { return concatenate(mesh, test_flat_triangle()); }
+
 /// Mean absolute curvature error over base points of the mesh's own vertices.
 std::pair<double, double> curvature_error(const Mesh& m, double r, double kmin, double kmax, int points,
                                           const std::function<bool(const Eigen::Vector3d&)>& use) {
@@ -303,6 +306,43 @@ TEST_CASE("ShapeDNA is scale-invariant, follows Weyl's law, and tells shapes apa
   Eigenbasis tiny;
   tiny.values = Eigen::VectorXd::Zero(2);
   CHECK_FALSE(shape_dna(tiny, 1.0, 5).ok());
+}
+
+TEST_CASE("surface samples lie on the face std::upper_bound picks from the cumulative areas, never on a zero-area face") {
+  // A fan whose face areas fall by halves down to 2⁻⁶⁰ (most picks in a few faces), every
+  // third face of zero area (repeated cumulative values), and an icosphere's even faces.
+  Mesh fan;
+  const int blades = 90;
+  fan.positions.resize(blades + 2, 3);
+  fan.positions.row(0) << 0, 0, 0;
+  for (int i = 0; i <= blades; ++i) fan.positions.row(i + 1) << std::cos(0.03 * i), std::sin(0.03 * i), 0;
+  fan.triangles.resize(blades, 3);
+  for (int i = 0; i < blades; ++i) {
+    fan.triangles.row(i) << 0, i + 1, i % 3 == 2 ? i + 1 : i + 2;  // a repeated index: zero area
+    fan.positions.row(i + 2) *= std::ldexp(1.0, -i / 3);  // areas by halves, three blades at a time
+  }
+  for (const Mesh& mesh : {fan, synth::icosphere(4), test_flat_triangle_and(synth::icosphere(1))}) {
+    const Eigen::VectorXd areas = face_areas(mesh);
+    std::vector<double> cumulative;
+    double total = 0;
+    for (Eigen::Index f = 0; f < areas.size(); ++f) cumulative.push_back(total += areas(f));
+    const std::uint64_t seed = 29;
+    auto samples = sample_surface(mesh, 20000, seed);
+    REQUIRE(samples.ok());
+    Rng rng(seed);  // the draws sample_surface makes: a face, then two barycentric numbers
+    int mismatched = 0, on_zero_area = 0;
+    for (std::size_t s = 0; s < samples->faces.size(); ++s) {
+      const double pick = rng.uniform() * total;
+      const auto expected = std::min<std::ptrdiff_t>(std::upper_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin(),
+                                                     areas.size() - 1);
+      rng.uniform();
+      rng.uniform();
+      mismatched += samples->faces[s] != expected;
+      on_zero_area += !(areas(samples->faces[s]) > 0);
+    }
+    CHECK(mismatched == 0);
+    CHECK(on_zero_area == 0);
+  }
 }
 
 TEST_CASE("sampling and neighbourhoods refuse bad input") {

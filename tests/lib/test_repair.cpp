@@ -57,6 +57,42 @@ TEST_CASE("weld tolerance joins near-coincident vertices only when asked") {
   CHECK(validate_mesh(r1->mesh).components[0].genus == 0);
 }
 
+TEST_CASE("welding clusters of near copies, across grid cells: each cluster becomes its first copy") {
+  // 2000 clusters 1 apart, each of 1–4 copies within 2e-4 of its centre (the grid's cells are
+  // the tolerance, 1e-3, so copies straddle cell borders), the copies in random order.
+  const double tol = 1e-3;
+  const int clusters = 2000;
+  Rng rng(12);
+  std::vector<int> cluster_of;
+  for (int c = 0; c < clusters; ++c) {
+    for (std::uint64_t k = 0, copies = 1 + rng.below(4); k < copies; ++k) cluster_of.push_back(c);
+  }
+  for (std::size_t i = cluster_of.size() - 1; i > 0; --i) std::swap(cluster_of[i], cluster_of[rng.below(i + 1)]);
+  Mesh m;
+  m.positions.resize(static_cast<Eigen::Index>(cluster_of.size()), 3);
+  std::vector<std::vector<std::int32_t>> copies(clusters);
+  for (std::size_t i = 0; i < cluster_of.size(); ++i) {
+    const int c = cluster_of[i];
+    const Eigen::Vector3d centre(c % 50 + 0.5e-3, (c / 50) % 40, 0.02 * (c % 7));
+    m.positions.row(static_cast<Eigen::Index>(i)) = (centre + 2e-4 / std::sqrt(3.0) * Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1))).transpose();
+    copies[static_cast<std::size_t>(c)].push_back(static_cast<std::int32_t>(i));
+  }
+  m.triangles.resize(clusters - 2, 3);
+  for (int c = 0; c + 2 < clusters; ++c) m.triangles.row(c) << copies[c][0], copies[c + 1].back(), copies[c + 2][0];
+  RepairOptions o;
+  o.weld_tolerance = tol;
+  o.orient_consistently = false;
+  o.drop_unreferenced_vertices = false;
+  auto r = repair_mesh(m, o);
+  REQUIRE(r.ok());
+  CHECK(r->report.vertices_welded == static_cast<std::int64_t>(cluster_of.size()) - clusters);
+  int wrong = 0;
+  for (const auto& members : copies) {
+    for (std::int32_t i : members) wrong += r->vertex_map[static_cast<std::size_t>(i)] != members.front();
+  }
+  CHECK(wrong == 0);
+}
+
 TEST_CASE("orientation repair makes faces consistent and closed surfaces face outward") {
   Mesh m = synth::icosphere(3);
   Rng rng(5);

@@ -3,6 +3,8 @@
 #include <cmath>
 
 #include "support/meshes.h"
+#include "turnstyle/base/random.h"
+#include "turnstyle/mesh/topology.h"
 #include "turnstyle/mesh/validate.h"
 #include "turnstyle/synth/synthetic.h"
 
@@ -103,4 +105,47 @@ TEST_CASE("boundaries, non-orientable strips and several components") {
   CHECK(two.components[0].faces == 192);  // largest first: the torus
   CHECK(two.components[0].genus == 1);
   CHECK(two.components[1].genus == 0);
+}
+
+TEST_CASE("edge incidence: edges in (lo, hi) order, each edge's faces in face order, around a vertex of any valence") {
+  // An icosphere's faces, shuffled, plus a fan of 40 faces around one new vertex (over 32
+  // half-edges start there) and a face with a negative index, which is left out.
+  Mesh m = synth::icosphere(2);
+  const auto n = static_cast<std::int32_t>(m.num_vertices());
+  std::vector<std::array<std::int32_t, 3>> faces;
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) faces.push_back({m.triangles(f, 0), m.triangles(f, 1), m.triangles(f, 2)});
+  for (std::int32_t i = 0; i < 40; ++i) faces.push_back({n, i, i + 1});
+  Rng rng(4);
+  for (std::size_t i = faces.size() - 1; i > 0; --i) std::swap(faces[i], faces[rng.below(i + 1)]);
+  faces.push_back({-1, 0, 1});
+  Triangles t(static_cast<Eigen::Index>(faces.size()), 3);
+  for (std::size_t f = 0; f < faces.size(); ++f) t.row(static_cast<Eigen::Index>(f)) << faces[f][0], faces[f][1], faces[f][2];
+  const EdgeIncidence inc = edge_incidence(t);
+  // Brute force: every selected face's three edges, as (lo, hi, face, forward).
+  std::vector<std::array<std::int32_t, 4>> expected;
+  for (std::size_t f = 0; f + 1 < faces.size(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const std::int32_t a = faces[f][(k + 1) % 3], b = faces[f][(k + 2) % 3];
+      expected.push_back({std::min(a, b), std::max(a, b), static_cast<std::int32_t>(f), a < b});
+    }
+  }
+  std::sort(expected.begin(), expected.end());
+  std::vector<std::array<std::int32_t, 4>> got;
+  for (std::int64_t e = 0; e < inc.num_edges(); ++e) {
+    if (e > 0) CHECK(inc.edges[static_cast<std::size_t>(e - 1)] < inc.edges[static_cast<std::size_t>(e)]);
+    for (std::int64_t i = inc.offsets[static_cast<std::size_t>(e)]; i < inc.offsets[static_cast<std::size_t>(e + 1)]; ++i) {
+      got.push_back({inc.edges[static_cast<std::size_t>(e)][0], inc.edges[static_cast<std::size_t>(e)][1], inc.faces[static_cast<std::size_t>(i)],
+                     inc.forward[static_cast<std::size_t>(i)]});
+    }
+  }
+  CHECK(got == expected);  // same half-edges, and already in (lo, hi, face) order
+  for (std::size_t f = 0; f + 1 < faces.size(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const std::int32_t e = inc.face_edges[3 * f + static_cast<std::size_t>(k)];
+      REQUIRE(e >= 0);
+      const std::int32_t a = faces[f][(k + 1) % 3], b = faces[f][(k + 2) % 3];
+      CHECK(inc.edges[static_cast<std::size_t>(e)] == std::array<std::int32_t, 2>{std::min(a, b), std::max(a, b)});
+    }
+  }
+  for (int k = 0; k < 3; ++k) CHECK(inc.face_edges[3 * (faces.size() - 1) + static_cast<std::size_t>(k)] == -1);
 }

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <thread>
 #include <vector>
 
 #include "turnstyle/bridge/scan_result.h"
@@ -34,11 +35,26 @@ int main(int argc, char** argv) {
   if (!decoded.ok()) return 1;
   const Processor processor{FeatureOptions{}};
   // Reference: the Processor alone.
+  StageTimings stages;
   auto t0 = Clock::now();
   for (int i = 0; i < scans; ++i) {
-    if (!processor.process(decoded->mesh).ok()) return 1;
+    auto r = processor.process(decoded->mesh);
+    if (!r.ok()) return 1;
+    stages.prepare += r->timings.prepare / scans;
+    stages.spectral += r->timings.spectral / scans;
+    stages.outline += r->timings.outline / scans;
+    stages.describe += r->timings.describe / scans;
+    stages.verdict += r->timings.verdict / scans;
   }
   const double reference_ms = 1000 * std::chrono::duration<double>(Clock::now() - t0).count() / scans;
+  // The stages outside the Processor, each alone: the decode (in its worker) and the result document.
+  t0 = Clock::now();
+  for (int i = 0; i < scans; ++i) {
+    if (!io::decode_mesh(*drc).ok()) return 1;
+  }
+  const double decode_ms = 1000 * std::chrono::duration<double>(Clock::now() - t0).count() / scans;
+  std::printf("stages (ms, mean of %d): decode %.0f | prepare %.0f, spectral %.0f, outline %.0f, describe %.0f, verdict %.0f\n", scans,
+              decode_ms, stages.prepare, stages.spectral, stages.outline, stages.describe, stages.verdict);
 
   const auto journal_path = dir / "bench_scan_latency.journal";
   std::filesystem::remove(journal_path);
@@ -67,6 +83,9 @@ int main(int argc, char** argv) {
       if (results < static_cast<std::size_t>(scans)) scanner.enqueue(results + 1, PayloadFormat::kDraco, *drc);
     }
     if (now - t0 > std::chrono::minutes(10)) return std::fprintf(stderr, "timed out\n"), 1;
+    // The pause SessionLoop::run makes between polls: the host's loop does not spin a core
+    // that the Processor's stages need.
+    std::this_thread::sleep_for(std::chrono::microseconds(lo.idle_sleep_us));
   }
   const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
   double sum_ms = 0, worst_ms = 0;

@@ -5,38 +5,58 @@
 #include <cmath>
 #include <numeric>
 
+#include "turnstyle/base/parallel.h"
 #include "turnstyle/base/random.h"
 
 namespace turnstyle {
 
-PointIndex::PointIndex(Eigen::Matrix<double, Eigen::Dynamic, 3> points) : points_(std::move(points)) {
-  order_.resize(static_cast<std::size_t>(points_.rows()));
-  std::iota(order_.begin(), order_.end(), 0);
-  nodes_.reserve(static_cast<std::size_t>(2 * points_.rows() / 8 + 2));
-  if (points_.rows() > 0) build(0, static_cast<std::int32_t>(points_.rows()), 0);
-  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> ordered(points_.rows(), 3);
-  for (std::size_t i = 0; i < order_.size(); ++i) ordered.row(static_cast<Eigen::Index>(i)) = points_.row(order_[i]);
-  points_ = std::move(ordered);
+struct PointIndex::Entry {
+  double x[3];
+  std::int32_t index;
+};
+
+PointIndex::PointIndex(Eigen::Matrix<double, Eigen::Dynamic, 3> points) {
+  // The points themselves are partitioned, not indices into them: each split reads one
+  // contiguous block instead of a cache miss per coordinate.
+  const auto n = static_cast<std::size_t>(points.rows());
+  std::vector<Entry> entries(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto r = static_cast<Eigen::Index>(i);
+    entries[i] = Entry{{points(r, 0), points(r, 1), points(r, 2)}, static_cast<std::int32_t>(i)};
+  }
+  points.resize(0, 3);
+  nodes_.reserve(2 * n / 8 + 2);
+  if (n > 0) build(entries, 0, static_cast<std::int32_t>(n), 0);
+  points_.resize(static_cast<Eigen::Index>(n), 3);
+  order_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int d = 0; d < 3; ++d) points_(static_cast<Eigen::Index>(i), d) = entries[i].x[d];
+    order_[i] = entries[i].index;
+  }
 }
 
-std::int32_t PointIndex::build(std::int32_t begin, std::int32_t end, int depth) {
+std::int32_t PointIndex::build(std::vector<Entry>& entries, std::int32_t begin, std::int32_t end, int depth) {
   const auto id = static_cast<std::int32_t>(nodes_.size());
   nodes_.push_back({begin, end});
   if (end - begin <= 16 || depth > 48) return id;
   // Split the widest dimension of the box at the median.
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = Eigen::Vector3d::Constant(-INFINITY);
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (std::int32_t i = begin; i < end; ++i) {
-    lo = lo.cwiseMin(points_.row(order_[i]).transpose());
-    hi = hi.cwiseMax(points_.row(order_[i]).transpose());
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = std::min(lo[d], entries[static_cast<std::size_t>(i)].x[d]);
+      hi[d] = std::max(hi[d], entries[static_cast<std::size_t>(i)].x[d]);
+    }
   }
   int axis = 0;
-  (hi - lo).maxCoeff(&axis);
+  for (int d = 1; d < 3; ++d) {
+    if (hi[d] - lo[d] > hi[axis] - lo[axis]) axis = d;
+  }
   const std::int32_t mid = begin + (end - begin) / 2;
-  std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
-                   [&](std::int32_t a, std::int32_t b) { return points_(a, axis) < points_(b, axis); });
-  const double split = points_(order_[mid], axis);
-  const std::int32_t left = build(begin, mid, depth + 1);
-  const std::int32_t right = build(mid, end, depth + 1);
+  std::nth_element(entries.begin() + begin, entries.begin() + mid, entries.begin() + end,
+                   [axis](const Entry& a, const Entry& b) { return a.x[axis] < b.x[axis]; });
+  const double split = entries[static_cast<std::size_t>(mid)].x[axis];
+  const std::int32_t left = build(entries, begin, mid, depth + 1);
+  const std::int32_t right = build(entries, mid, end, depth + 1);
   nodes_[id].axis = static_cast<std::int8_t>(axis);
   nodes_[id].split = split;
   nodes_[id].left = left;
@@ -64,27 +84,36 @@ Result<SurfaceNeighborhoods> SurfaceNeighborhoods::build(const Mesh& mesh, const
   SurfaceNeighborhoods n;
   n.mesh_copy_ = mesh;
   n.options_ = options;
-  TS_ASSIGN_OR_RETURN(n.dense_, sample_surface(mesh, options.dense_samples, options.seed));
-  n.face_area_ = face_areas(mesh);
-  n.face_normal_ = face_normals(mesh);
-  n.area_ = n.face_area_.sum();
-  // Prefix lengths: the full set, then halving down to 4 × target (the full set always, also
-  // when it is smaller than that).
-  for (std::int64_t size = options.dense_samples; size == options.dense_samples || size >= 4 * options.target_points; size /= 2) {
-    n.level_sizes_.push_back(size);
-    n.levels_.emplace_back(n.dense_.positions.topRows(size));
-  }
-  Eigen::Matrix<double, Eigen::Dynamic, 3> centroids(mesh.num_faces(), 3);
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    const Eigen::Vector3d c = (mesh.positions.row(mesh.triangles(f, 0)) + mesh.positions.row(mesh.triangles(f, 1)) +
-                               mesh.positions.row(mesh.triangles(f, 2))).transpose() / 3.0;
-    centroids.row(f) = c.transpose();
-    for (int k = 0; k < 3; ++k) {
-      n.max_centroid_reach_ = std::max(n.max_centroid_reach_, (mesh.positions.row(mesh.triangles(f, k)).transpose() - c).norm());
+  // Two independent halves, concurrently when threads allow: the dense sampling with its
+  // prefix trees, and the face data with the centroid and vertex trees.
+  auto sampled = [&]() -> Status {
+    TS_ASSIGN_OR_RETURN(n.dense_, sample_surface(mesh, options.dense_samples, options.seed));
+    // Prefix lengths: the full set, then halving down to 4 × target (the full set always, also
+    // when it is smaller than that).
+    for (std::int64_t size = options.dense_samples; size == options.dense_samples || size >= 4 * options.target_points; size /= 2) {
+      n.level_sizes_.push_back(size);
+      n.levels_.emplace_back(n.dense_.positions.topRows(size));
     }
-  }
-  n.centroids_ = PointIndex(std::move(centroids));
-  n.vertices_ = PointIndex(mesh.positions);
+    return Status();
+  };
+  auto faces = [&] {
+    n.face_area_ = face_areas(mesh);
+    n.face_normal_ = face_normals(mesh);
+    n.area_ = n.face_area_.sum();
+    Eigen::Matrix<double, Eigen::Dynamic, 3> centroids(mesh.num_faces(), 3);
+    for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+      const Eigen::Vector3d c = (mesh.positions.row(mesh.triangles(f, 0)) + mesh.positions.row(mesh.triangles(f, 1)) +
+                                 mesh.positions.row(mesh.triangles(f, 2))).transpose() / 3.0;
+      centroids.row(f) = c.transpose();
+      for (int k = 0; k < 3; ++k) {
+        n.max_centroid_reach_ = std::max(n.max_centroid_reach_, (mesh.positions.row(mesh.triangles(f, k)).transpose() - c).norm());
+      }
+    }
+    n.centroids_ = PointIndex(std::move(centroids));
+    n.vertices_ = PointIndex(mesh.positions);
+    return Status();
+  };
+  TS_RETURN_IF_ERROR(parallel_for(2, options.threads, [&](std::size_t half) { return half == 0 ? sampled() : faces(); }));
   return n;
 }
 

@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
+#include <array>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -12,23 +13,36 @@
 namespace turnstyle {
 namespace {
 
-struct CellHash {
-  /// In unsigned arithmetic: cell coordinates of a piece far from the origin (a board square in
-  /// millimetres, welded at 1e-9 of its size) reach 10¹¹, whose signed products would overflow.
-  std::size_t operator()(const std::array<std::int64_t, 3>& c) const noexcept {
-    const auto u = [](std::int64_t x) { return static_cast<std::uint64_t>(x); };
-    return static_cast<std::size_t>(u(c[0]) * 73856093ULL ^ u(c[1]) * 19349663ULL ^ u(c[2]) * 83492791ULL);
-  }
-};
+/// Cell hash, in unsigned arithmetic: cell coordinates of a piece far from the origin (a board
+/// square in millimetres, welded at 1e-9 of its size) reach 10¹¹, whose signed products would
+/// overflow.
+std::uint64_t cell_hash(const std::array<std::int64_t, 3>& c) {
+  const auto u = [](std::int64_t x) { return static_cast<std::uint64_t>(x); };
+  return (u(c[0]) * 73856093ULL ^ u(c[1]) * 19349663ULL ^ u(c[2]) * 83492791ULL) * 0x9e3779b97f4a7c15ULL;
+}
 
 /// Representative vertex for every vertex: the first earlier vertex within `tol` (exact
-/// coordinate equality when tol == 0). Grid hashing with cell = tol, 27 neighbouring cells.
+/// coordinate equality when tol == 0). Grid hashing with cell = tol, 27 neighbouring cells; the
+/// grid is one open-addressing table of cells, each a chain of its vertices in index order.
 std::vector<std::int32_t> weld_representatives(const Positions& p, double tol) {
   const std::int64_t n = p.rows();
   std::vector<std::int32_t> rep(static_cast<std::size_t>(n));
   const double cell = tol > 0.0 ? tol : 1.0;
-  std::unordered_map<std::array<std::int64_t, 3>, std::vector<std::int32_t>, CellHash> grid;
-  grid.reserve(static_cast<std::size_t>(n));
+  struct Cell {
+    std::array<std::int64_t, 3> key;
+    std::int32_t head = -1, tail = -1;  // first and last vertex of the chain; −1: empty slot
+  };
+  std::size_t slots = 16;
+  while (slots < 2 * static_cast<std::size_t>(n)) slots *= 2;
+  std::vector<Cell> table(slots);
+  std::vector<std::int32_t> next(static_cast<std::size_t>(n), -1);  // the chain's next vertex
+  // The slot of `key`: its cell, or the empty slot where it would go.
+  auto slot_of = [&](const std::array<std::int64_t, 3>& key) -> Cell& {
+    for (std::size_t s = cell_hash(key) & (slots - 1);; s = (s + 1) & (slots - 1)) {
+      if (table[s].head < 0 || table[s].key == key) return table[s];
+    }
+  };
+  const int reach = tol > 0.0 ? 1 : 0;
   for (std::int64_t i = 0; i < n; ++i) {
     rep[i] = static_cast<std::int32_t>(i);
     const Eigen::Vector3d x = p.row(i);
@@ -38,13 +52,11 @@ std::vector<std::int32_t> weld_representatives(const Positions& p, double tol) {
     // 10¹⁸ cells from the origin shares its cell with farther ones: still compared exactly).
     for (int d = 0; d < 3; ++d) key[d] = static_cast<std::int64_t>(std::clamp(std::floor(x(d) / cell), -4e18, 4e18));
     bool found = false;
-    const int reach = tol > 0.0 ? 1 : 0;
     for (int dx = -reach; dx <= reach && !found; ++dx) {
       for (int dy = -reach; dy <= reach && !found; ++dy) {
         for (int dz = -reach; dz <= reach && !found; ++dz) {
-          auto it = grid.find({key[0] + dx, key[1] + dy, key[2] + dz});
-          if (it == grid.end()) continue;
-          for (std::int32_t j : it->second) {
+          const Cell& c = slot_of({key[0] + dx, key[1] + dy, key[2] + dz});
+          for (std::int32_t j = c.head; j >= 0; j = next[static_cast<std::size_t>(j)]) {
             const bool close = tol > 0.0 ? (p.row(j) - p.row(i)).norm() <= tol
                                          : (p.row(j).array() == p.row(i).array()).all();
             if (close) {
@@ -56,7 +68,15 @@ std::vector<std::int32_t> weld_representatives(const Positions& p, double tol) {
         }
       }
     }
-    if (!found) grid[key].push_back(static_cast<std::int32_t>(i));
+    if (found) continue;
+    Cell& c = slot_of(key);
+    if (c.head < 0) {
+      c.key = key;
+      c.head = static_cast<std::int32_t>(i);
+    } else {
+      next[static_cast<std::size_t>(c.tail)] = static_cast<std::int32_t>(i);
+    }
+    c.tail = static_cast<std::int32_t>(i);
   }
   return rep;
 }

@@ -34,22 +34,51 @@ EdgeIncidence edge_incidence(const Triangles& triangles, const std::vector<std::
     std::int32_t lo, hi, face;
     std::uint8_t corner, forward;
   };
-  std::vector<HalfEdge> half;
-  half.reserve(static_cast<std::size_t>(3 * m));
+  // Ordered by (lo, hi, face, corner): a counting sort by lo, then each vertex's few
+  // half-edges by insertion.
+  // A face with a negative index (out of range: the caller's error) is left out, as if masked.
+  const auto selected = [&](std::int64_t f) {
+    return (face_mask.empty() || face_mask[f]) && triangles(f, 0) >= 0 && triangles(f, 1) >= 0 && triangles(f, 2) >= 0;
+  };
+  std::int32_t vertices = 0;
   for (std::int64_t f = 0; f < m; ++f) {
-    if (!face_mask.empty() && !face_mask[f]) continue;
-    for (int k = 0; k < 3; ++k) {
-      const std::int32_t a = triangles(f, (k + 1) % 3);
-      const std::int32_t b = triangles(f, (k + 2) % 3);
-      half.push_back({std::min(a, b), std::max(a, b), static_cast<std::int32_t>(f),
-                      static_cast<std::uint8_t>(k), static_cast<std::uint8_t>(a < b)});
+    if (!selected(f)) continue;
+    for (int k = 0; k < 3; ++k) vertices = std::max(vertices, triangles(f, k) + 1);
+  }
+  std::vector<std::int64_t> start(static_cast<std::size_t>(vertices) + 1, 0);
+  for (std::int64_t f = 0; f < m; ++f) {
+    if (!selected(f)) continue;
+    for (int k = 0; k < 3; ++k) ++start[static_cast<std::size_t>(std::min(triangles(f, (k + 1) % 3), triangles(f, (k + 2) % 3))) + 1];
+  }
+  for (std::size_t v = 0; v + 1 < start.size(); ++v) start[v + 1] += start[v];
+  std::vector<HalfEdge> half(static_cast<std::size_t>(start.back()));
+  {
+    std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
+    for (std::int64_t f = 0; f < m; ++f) {
+      if (!selected(f)) continue;
+      for (int k = 0; k < 3; ++k) {
+        const std::int32_t a = triangles(f, (k + 1) % 3);
+        const std::int32_t b = triangles(f, (k + 2) % 3);
+        half[static_cast<std::size_t>(fill[static_cast<std::size_t>(std::min(a, b))]++)] =
+            {std::min(a, b), std::max(a, b), static_cast<std::int32_t>(f), static_cast<std::uint8_t>(k), static_cast<std::uint8_t>(a < b)};
+      }
     }
   }
-  std::sort(half.begin(), half.end(), [](const HalfEdge& x, const HalfEdge& y) {
-    if (x.lo != y.lo) return x.lo < y.lo;
+  const auto before = [](const HalfEdge& x, const HalfEdge& y) {
     if (x.hi != y.hi) return x.hi < y.hi;
-    return x.face < y.face;
-  });
+    if (x.face != y.face) return x.face < y.face;
+    return x.corner < y.corner;
+  };
+  for (std::size_t v = 0; v + 1 < start.size(); ++v) {
+    const auto first = half.begin() + start[v], last = half.begin() + start[v + 1];
+    if (last - first > 32) {
+      std::sort(first, last, before);
+      continue;
+    }
+    for (auto i = first; i != last; ++i) {
+      for (auto j = i; j != first && before(*j, *(j - 1)); --j) std::iter_swap(j, j - 1);
+    }
+  }
 
   EdgeIncidence out;
   out.face_edges.assign(static_cast<std::size_t>(3 * m), -1);

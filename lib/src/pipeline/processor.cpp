@@ -1,7 +1,9 @@
 #include "turnstyle/pipeline/processor.h"
 
+#include <array>
 #include <chrono>
 
+#include "turnstyle/base/parallel.h"
 #include "turnstyle/decide/model.h"
 #include "turnstyle/mesh/normalize.h"
 #include "turnstyle/mesh/repair.h"
@@ -24,45 +26,64 @@ double elapsed_ms(Clock::time_point since) {
 constexpr double kMinPartArea = 1e-3;
 
 /// The stages after prepare, on a prepared mesh; fills `result`, and `axis` with the outline's
-/// axis when the outline stage ran.
+/// axis when the outline stage ran. The three stages are independent: they run concurrently
+/// on up to `o.threads` workers (each stage's timing is its own wall time), and the answer does
+/// not depend on the schedule; an error is the first stage's in the order spectral, outline,
+/// descriptors.
 Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResult& result, std::optional<Outline>* axis = nullptr) {
-  auto start = Clock::now();
-  if (o.spectral) {
-    EigenOptions eo;
-    eo.k = std::min<int>(o.shape_dna_count + 1, static_cast<int>(mesh.num_vertices()) - 1);
-    eo.threads = o.threads;
-    // L and M once: the eigenpairs and the ADF signature's vertex areas both need M.
-    TS_ASSIGN_OR_RETURN(const CotanLaplacian L, cotan_laplacian(mesh));
-    TS_ASSIGN_OR_RETURN(const SparseMatrix M, mass_matrix(mesh));
-    TS_ASSIGN_OR_RETURN(Eigenbasis basis, laplace_eigenpairs(L.L, M, eo));
-    TS_ASSIGN_OR_RETURN(Eigen::VectorXd dna, shape_dna(basis, surface_area(mesh), o.shape_dna_count));
-    result.features.shape_dna = std::move(dna);
-    TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, adf_signature(basis, M.diagonal()));
-    result.features.adf_signature = std::move(adf);
-    result.eigenbasis = std::make_shared<const Eigenbasis>(std::move(basis));
-  }
-  result.timings.spectral = elapsed_ms(start);
-  start = Clock::now();
-  if (o.outline) {
-    OutlineOptions oo;
-    oo.samples = o.outline_samples;
-    TS_ASSIGN_OR_RETURN(Outline out, outline(mesh, oo));
-    result.features.symmetry_score = out.axis.symmetry_score;
-    if (axis != nullptr) *axis = out;
-    result.features.outline = std::move(out.curve);
-  }
-  result.timings.outline = elapsed_ms(start);
-  start = Clock::now();
-  if (o.descriptors) {
-    DescriptorOptions d;
-    d.base_points = o.descriptor_base_points;
-    d.bins = o.descriptor_bins;
-    d.seed = o.seed;
-    d.threads = o.threads;
-    TS_ASSIGN_OR_RETURN(DescriptorSet set, compute_descriptors(mesh, d));
-    result.features.descriptors = std::move(set);
-  }
-  result.timings.describe = elapsed_ms(start);
+  auto spectral = [&]() -> Status {
+    const auto start = Clock::now();
+    if (o.spectral) {
+      EigenOptions eo;
+      eo.k = std::min<int>(o.shape_dna_count + 1, static_cast<int>(mesh.num_vertices()) - 1);
+      eo.threads = o.threads;
+      // L and M once: the eigenpairs and the ADF signature's vertex areas both need M.
+      TS_ASSIGN_OR_RETURN(const CotanLaplacian L, cotan_laplacian(mesh));
+      TS_ASSIGN_OR_RETURN(const SparseMatrix M, mass_matrix(mesh));
+      TS_ASSIGN_OR_RETURN(Eigenbasis basis, laplace_eigenpairs(L.L, M, eo));
+      TS_ASSIGN_OR_RETURN(Eigen::VectorXd dna, shape_dna(basis, surface_area(mesh), o.shape_dna_count));
+      result.features.shape_dna = std::move(dna);
+      TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, adf_signature(basis, M.diagonal()));
+      result.features.adf_signature = std::move(adf);
+      result.eigenbasis = std::make_shared<const Eigenbasis>(std::move(basis));
+    }
+    result.timings.spectral = elapsed_ms(start);
+    return Status();
+  };
+  auto outline_stage = [&]() -> Status {
+    const auto start = Clock::now();
+    if (o.outline) {
+      OutlineOptions oo;
+      oo.samples = o.outline_samples;
+      TS_ASSIGN_OR_RETURN(Outline out, outline(mesh, oo));
+      result.features.symmetry_score = out.axis.symmetry_score;
+      if (axis != nullptr) *axis = out;
+      result.features.outline = std::move(out.curve);
+    }
+    result.timings.outline = elapsed_ms(start);
+    return Status();
+  };
+  auto describe = [&]() -> Status {
+    const auto start = Clock::now();
+    if (o.descriptors) {
+      DescriptorOptions d;
+      d.base_points = o.descriptor_base_points;
+      d.bins = o.descriptor_bins;
+      d.seed = o.seed;
+      d.threads = o.threads;
+      TS_ASSIGN_OR_RETURN(DescriptorSet set, compute_descriptors(mesh, d));
+      result.features.descriptors = std::move(set);
+    }
+    result.timings.describe = elapsed_ms(start);
+    return Status();
+  };
+  // Each stage's status kept apart: the error is the stage's own, without a task index.
+  std::array<Status, 3> status;
+  TS_RETURN_IF_ERROR(parallel_for(status.size(), o.threads, [&](std::size_t stage) {
+    status[stage] = stage == 0 ? spectral() : stage == 1 ? outline_stage() : describe();
+    return Status();
+  }));
+  for (const Status& s : status) TS_RETURN_IF_ERROR(s);
   return Status();
 }
 

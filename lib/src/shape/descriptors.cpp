@@ -89,11 +89,13 @@ Eigen::VectorXd soft_histogram(std::span<const double> values, double lo, double
     v = std::clamp(v, lo, hi);
     const int centre = std::clamp(static_cast<int>((v - lo) / width), 0, bins - 1);
     auto cdf = [&](double x) { return 0.5 * std::erfc(-(x - v) / (sigma * std::sqrt(2.0))); };
-    for (int b = std::max(0, centre - reach); b <= std::min(bins - 1, centre + reach); ++b) {
-      // End bins also take the tails beyond the range.
-      const double a = b == 0 ? 0.0 : cdf(lo + b * width);
+    // End bins also take the tails beyond the range; a bin's upper edge is the next one's lower.
+    const int first = std::max(0, centre - reach);
+    double a = first == 0 ? 0.0 : cdf(lo + first * width);
+    for (int b = first; b <= std::min(bins - 1, centre + reach); ++b) {
       const double c = b == bins - 1 ? 1.0 : cdf(lo + (b + 1) * width);
       h(b) += c - a;
+      a = c;
     }
     total += 1;
   }
@@ -108,7 +110,9 @@ Result<DescriptorSet> compute_descriptors(const Mesh& mesh, const DescriptorOpti
   }
   const double R = bounding_sphere(mesh).radius;
   if (!(R > 0)) return Status(ErrorCode::kDegenerateInput, "descriptors: zero bounding-sphere radius");
-  TS_ASSIGN_OR_RETURN(SurfaceNeighborhoods neighborhoods, SurfaceNeighborhoods::build(mesh, options.neighborhoods));
+  NeighborhoodOptions no = options.neighborhoods;
+  no.threads = options.threads;
+  TS_ASSIGN_OR_RETURN(SurfaceNeighborhoods neighborhoods, SurfaceNeighborhoods::build(mesh, no));
   DescriptorSet set;
   set.bins = options.bins;
   set.first.resize(kDescriptorCount, options.bins);

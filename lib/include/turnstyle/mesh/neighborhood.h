@@ -34,7 +34,8 @@ class PointIndex {
     std::int8_t axis = -1;    // −1: leaf
     double split = 0.0;
   };
-  std::int32_t build(std::int32_t begin, std::int32_t end, int depth);
+  struct Entry;  // a point with its caller's index, permuted in place while the tree is built
+  std::int32_t build(std::vector<Entry>& entries, std::int32_t begin, std::int32_t end, int depth);
 
   // Row-major and, once built, in the tree's order (a leaf's points are one contiguous block;
   // column-major rows picked by index were a cache miss per coordinate).
@@ -75,6 +76,7 @@ struct NeighborhoodOptions {
   int target_points = 64;                ///< points wanted in a patch
   int max_points = 96;                   ///< bound on a patch, whatever the radius
   std::uint64_t seed = 7;
+  unsigned threads = 1;                  ///< build(): workers for its trees (0 = hardware concurrency)
 };
 
 /// Patches of one surface at any radius. The dense sampling is in random order, so every

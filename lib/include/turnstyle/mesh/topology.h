@@ -28,7 +28,8 @@ class UnionFind {
 /// vertices edges[e][0] < edges[e][1]; its incident faces are
 /// faces[offsets[e] … offsets[e+1]), with forward[j] = 1 when that face traverses the edge
 /// from edges[e][0] to edges[e][1]. face_edges[3f + k] is the edge opposite corner k of f
-/// (−1 for a face not selected). Faces must have indices in range.
+/// (−1 for a face not selected). Faces must have indices in range (a face with a negative
+/// index is left out, as if not selected).
 struct EdgeIncidence {
   std::vector<std::array<std::int32_t, 2>> edges;
   std::vector<std::int64_t> offsets;
