@@ -124,6 +124,35 @@ TEST_CASE("processor: every stage runs, timings are reported, and concurrent sca
   CHECK(*a->features.outline == *r->features.outline);
   CHECK(a->features.descriptors->first == b->features.descriptors->first);
   CHECK(*a->features.shape_dna == *b->features.shape_dna);
+  // The stages one after another on one thread give the concurrent stages' answer, bit for bit.
+  FeatureOptions serial = o;
+  serial.threads = 1;
+  auto one = Processor(serial).process(scan);
+  REQUIRE(one.ok());
+  CHECK(*one->features.outline == *r->features.outline);
+  CHECK(one->features.symmetry_score == r->features.symmetry_score);
+  CHECK(one->features.descriptors->first == r->features.descriptors->first);
+  CHECK(one->features.descriptors->second == r->features.descriptors->second);
+  CHECK(*one->features.shape_dna == *r->features.shape_dna);
+  CHECK(*one->features.adf_signature == *r->features.adf_signature);
+}
+
+TEST_CASE("model: train_model hands back the per-metric matrices training_metrics computes") {
+  std::vector<TrainingShape> shapes;
+  for (int s = 0; s < 3; ++s) {
+    for (int f = 0; f < 3; ++f) {
+      shapes.push_back({std::string(kStyles[s]) + "/" + kFunctions[f] + ".glb", kStyles[s], kFunctions[f],
+                        toy_features(false)[static_cast<std::size_t>(3 * s + f)]});
+    }
+  }
+  std::vector<Eigen::MatrixXd> metrics;
+  auto model = train_model(std::move(shapes), quick_features(), {.metrics = MetricSet::kAll, .threads = 2}, &metrics);
+  REQUIRE(model.ok());
+  auto again = training_metrics(*model, 1);
+  REQUIRE(again.ok());
+  REQUIRE(metrics.size() == model->metric_names.size());
+  for (std::size_t k = 0; k < metrics.size(); ++k) CHECK(metrics[k] == (*again)[k]);
+  CHECK(combine_metrics(metrics, model->weights).value() == model->combined);
 }
 
 TEST_CASE("processor: the prepare stage drops detached debris and refuses an empty mesh") {

@@ -282,7 +282,7 @@ int cmd_demo(const std::vector<std::string>& argv) {
   progress.tick();
   auto three_d = chess_experiment(std::move(*chess), chess_options, MetricSet::kDescriptors, *threads, ChessWeights::kTrainingLabels);
   if (!three_d.ok()) return fail(three_d.status());
-  auto outline_distances = label_free_distances(outline->model, *threads);
+  auto outline_distances = label_free_distances(outline->model, outline->metrics);
   if (!outline_distances.ok()) return fail(outline_distances.status());
   report.outline_distances = std::move(*outline_distances);
   progress.tick();

@@ -69,10 +69,10 @@ FeatureOptions teeth_features() {
 
 Result<TeethExperiment> teeth_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, unsigned threads) {
   TeethExperiment e;
-  TS_ASSIGN_OR_RETURN(e.model, train_model(std::move(shapes), features, {.metrics = MetricSet::kDescriptors, .threads = threads}));
+  std::vector<Eigen::MatrixXd> metrics;
+  TS_ASSIGN_OR_RETURN(e.model, train_model(std::move(shapes), features, {.metrics = MetricSet::kDescriptors, .threads = threads}, &metrics));
   const Model& m = e.model;
   const int functions = static_cast<int>(m.function_names.size());
-  TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> metrics, training_metrics(m, threads));
   const std::vector<int> families = metric_families(m.metric_names);
   std::vector<int> all(m.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);

@@ -247,7 +247,7 @@ Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, cons
                                          unsigned threads, ChessWeights weights, OutlineMetrics outline) {
   ChessExperiment e;
   e.weights = weights;
-  TS_ASSIGN_OR_RETURN(e.model, train_model(std::move(shapes), features, {.metrics = metrics, .threads = threads, .outline = outline}));
+  TS_ASSIGN_OR_RETURN(e.model, train_model(std::move(shapes), features, {.metrics = metrics, .threads = threads, .outline = outline}, &e.metrics));
   const int styles = static_cast<int>(e.model.style_names.size()), functions = static_cast<int>(e.model.function_names.size());
   if (static_cast<std::size_t>(styles) * static_cast<std::size_t>(functions) != e.model.size()) {
     return Status(ErrorCode::kInvalidArgument, "the chess protocol needs every style × function exactly once (" + std::to_string(styles) + " × " +
@@ -258,10 +258,9 @@ Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, cons
     TS_ASSIGN_OR_RETURN(e.multistep, chess_protocol(e.model.combined, e.model.labels, styles, functions, true, threads));
     return e;
   }
-  TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> per_metric, training_metrics(e.model, threads));
   const std::vector<int> families = metric_families(e.model.metric_names);
-  TS_ASSIGN_OR_RETURN(e.single, chess_protocol_training_weights(per_metric, families, e.model.labels, styles, functions, false, threads));
-  TS_ASSIGN_OR_RETURN(e.multistep, chess_protocol_training_weights(per_metric, families, e.model.labels, styles, functions, true, threads));
+  TS_ASSIGN_OR_RETURN(e.single, chess_protocol_training_weights(e.metrics, families, e.model.labels, styles, functions, false, threads));
+  TS_ASSIGN_OR_RETURN(e.multistep, chess_protocol_training_weights(e.metrics, families, e.model.labels, styles, functions, true, threads));
   return e;
 }
 
@@ -275,8 +274,7 @@ Result<ChessExperiment> run_chess_experiment(const std::string& manifest, Metric
   return e;
 }
 
-Result<Eigen::MatrixXd> label_free_distances(const Model& model, unsigned threads) {
-  TS_ASSIGN_OR_RETURN(const std::vector<Eigen::MatrixXd> metrics, training_metrics(model, threads));
+Result<Eigen::MatrixXd> label_free_distances(const Model& model, const std::vector<Eigen::MatrixXd>& metrics) {
   const std::vector<ShapeLabel> unlabelled(model.size());
   TS_ASSIGN_OR_RETURN(const ConsistencyWeights w,
                       consistency_weights(metrics, unlabelled, static_cast<int>(model.function_names.size()), metric_families(model.metric_names)));
@@ -290,14 +288,13 @@ int chess_folds(const std::string& manifest, MetricSet set, OutlineMetrics outli
   const FeatureOptions options = metric_feature_options(set, false);
   auto shapes = labelled_features(manifest, options, threads, quiet);
   if (!shapes.ok()) return fail(shapes.status());
-  auto model = train_model(std::move(*shapes), options, {.metrics = set, .threads = threads, .outline = outline});
+  std::vector<Eigen::MatrixXd> metrics;
+  auto model = train_model(std::move(*shapes), options, {.metrics = set, .threads = threads, .outline = outline}, &metrics);
   if (!model.ok()) return fail(model.status());
   if (model->style_names.size() * model->function_names.size() != model->size()) {
     return fail(Status(ErrorCode::kInvalidArgument, "the chess protocol needs every style × function exactly once"));
   }
-  auto metrics = training_metrics(*model, threads);
-  if (!metrics.ok()) return fail(metrics.status());
-  auto result = chess_leave_sets_out(*model, *metrics, folds, threads);
+  auto result = chess_leave_sets_out(*model, metrics, folds, threads);
   if (!result.ok()) return fail(result.status());
   const auto fractions = [&](std::vector<RunMismatch> SetFold::*runs) {
     const Eigen::Vector3d f = mismatch_fractions(*result, runs);
@@ -398,7 +395,7 @@ int cmd_experiment(const std::vector<std::string>& argv) {
     ChessReport report{.experiment = &*e, .distances = e->model.combined, .data = *args->value("--data"), .command = "turnstyle experiment"};
     for (const std::string& a : argv) report.command += " " + a;
     if (weights == ChessWeights::kTrainingLabels) {
-      auto d = label_free_distances(e->model, *threads);
+      auto d = label_free_distances(e->model, e->metrics);
       if (!d.ok()) return fail(d.status());
       report.distances = std::move(*d);
     }

@@ -74,6 +74,7 @@ nlohmann::json mismatch_json(const std::vector<RunMismatch>& runs, const std::ve
 /// training labels), then the protocol.
 struct ChessExperiment {
   Model model;  ///< its `combined` is the D_f every run sorts with (with every label known)
+  std::vector<Eigen::MatrixXd> metrics;  ///< each metric between every pair of the model's shapes
   std::vector<RunMismatch> single, multistep;
   ChessWeights weights = ChessWeights::kAllLabels;
   std::vector<FeatureVerdict> verdicts;  ///< per model shape (run_chess_experiment)
@@ -86,8 +87,9 @@ Result<ChessExperiment> run_chess_experiment(const std::string& manifest, Metric
                                              OutlineMetrics outline = OutlineMetrics::kHeightAndWidth);
 /// What the report of a chess experiment shows as its distance heatmap: D_f of every label in
 /// the §7.5.6 setting; in the training setting, which learns nothing from labels beyond each
-/// run's, the equal-family-weight sum of the metrics with σ's from every pair (no label read).
-Result<Eigen::MatrixXd> label_free_distances(const Model& model, unsigned threads);
+/// run's, the equal-family-weight sum of the metrics with σ's from every pair (no label read);
+/// `metrics` are the model's per-metric matrices (ChessExperiment::metrics).
+Result<Eigen::MatrixXd> label_free_distances(const Model& model, const std::vector<Eigen::MatrixXd>& metrics);
 /// Leave-sets-out evaluation of the chess protocol: the sets (styles) dealt into `folds`
 /// groups (style s into fold s mod folds, in the model's style order); for each fold, the
 /// weights of eq. 7.5 are learned with every label of the other folds' sets, and the protocol

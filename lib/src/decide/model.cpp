@@ -252,10 +252,12 @@ Result<Model> prepare_model(std::vector<TrainingShape> shapes, const FeatureOpti
 
 }  // namespace
 
-Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options) {
+Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options,
+                          std::vector<Eigen::MatrixXd>* metrics_out) {
   TS_ASSIGN_OR_RETURN(Model m, prepare_model(std::move(shapes), features, options));
   TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> metrics, training_metrics(m, options.threads));
   TS_RETURN_IF_ERROR(finish_training(m, metrics));
+  if (metrics_out != nullptr) *metrics_out = std::move(metrics);
   return m;
 }
 

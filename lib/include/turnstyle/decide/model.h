@@ -98,7 +98,10 @@ struct Model {
 
 /// Trains a model: validates the shapes (labels present, every feature the metric set needs),
 /// computes the measurement error, every metric between every pair, TCF weights and D_f.
-Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options = {});
+/// `metrics`, when given, receives those per-metric matrices (what training_metrics would
+/// compute again: a CTIW pair costs milliseconds).
+Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options = {},
+                          std::vector<Eigen::MatrixXd>* metrics = nullptr);
 
 /// A model of `shapes` with the metric (feature options, metric set, measurement error and
 /// consistency weights) of `metric` instead of one learned from them: the metrics and D_f
