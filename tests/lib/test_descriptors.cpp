@@ -11,26 +11,32 @@
 
 using namespace turnstyle;
 
-TEST_CASE("PointIndex radius search equals brute force") {
+TEST_CASE("PointIndex radius search equals brute force, with either split, also on points with many equal coordinates") {
   Rng rng(3);
-  Eigen::Matrix<double, Eigen::Dynamic, 3> p(5000, 3);
-  for (Eigen::Index i = 0; i < p.rows(); ++i) p.row(i) << rng.normal(), rng.normal(), rng.normal();
-  const PointIndex index(p);
-  for (int q = 0; q < 50; ++q) {
-    const Eigen::Vector3d c(rng.normal(), rng.normal(), rng.normal());
-    const double r = rng.uniform(0.1, 1.5);
-    std::vector<std::int32_t> got;
-    index.radius_search(c, r, got);
-    std::sort(got.begin(), got.end());
-    std::vector<std::int32_t> want;
-    for (Eigen::Index i = 0; i < p.rows(); ++i) {
-      if ((p.row(i).transpose() - c).norm() <= r) want.push_back(static_cast<std::int32_t>(i));
+  Eigen::Matrix<double, Eigen::Dynamic, 3> normal(5000, 3), lattice(5000, 3);
+  for (Eigen::Index i = 0; i < normal.rows(); ++i) normal.row(i) << rng.normal(), rng.normal(), rng.normal();
+  // A lattice of a few values per axis, one axis constant: sampled medians with no point below.
+  for (Eigen::Index i = 0; i < lattice.rows(); ++i) lattice.row(i) << static_cast<double>(rng.below(3)), 0.5, 0.25 * static_cast<double>(rng.below(9));
+  for (const auto* p : {&normal, &lattice}) {
+    for (const PointIndex::Split split : {PointIndex::Split::kMedian, PointIndex::Split::kSampledMedian}) {
+      const PointIndex index(*p, split);
+      for (int q = 0; q < 50; ++q) {
+        const Eigen::Vector3d c(rng.normal(), rng.normal(), rng.normal());
+        const double r = rng.uniform(0.1, 1.5);
+        std::vector<std::int32_t> got;
+        index.radius_search(c, r, got);
+        std::sort(got.begin(), got.end());
+        std::vector<std::int32_t> want;
+        for (Eigen::Index i = 0; i < p->rows(); ++i) {
+          if ((p->row(i).transpose() - c).norm() <= r) want.push_back(static_cast<std::int32_t>(i));
+        }
+        REQUIRE(got == want);
+        // count_within: the same count, stopped at the limit.
+        for (const int limit : {1, 6, 100000}) CHECK(index.count_within(c, r, limit) == std::min<int>(limit, static_cast<int>(want.size())));
+      }
+      CHECK(index.count_within(Eigen::Vector3d::Zero(), 1.0, 0) == 0);
     }
-    REQUIRE(got == want);
-    // count_within: the same count, stopped at the limit.
-    for (const int limit : {1, 6, 100000}) CHECK(index.count_within(c, r, limit) == std::min<int>(limit, static_cast<int>(want.size())));
   }
-  CHECK(index.count_within(Eigen::Vector3d::Zero(), 1.0, 0) == 0);
 }
 
 namespace {

@@ -15,7 +15,7 @@ struct PointIndex::Entry {
   std::int32_t index;
 };
 
-PointIndex::PointIndex(Eigen::Matrix<double, Eigen::Dynamic, 3> points) {
+PointIndex::PointIndex(Eigen::Matrix<double, Eigen::Dynamic, 3> points, Split split) {
   // The points themselves are partitioned, not indices into them: each split reads one
   // contiguous block instead of a cache miss per coordinate.
   const auto n = static_cast<std::size_t>(points.rows());
@@ -26,7 +26,7 @@ PointIndex::PointIndex(Eigen::Matrix<double, Eigen::Dynamic, 3> points) {
   }
   points.resize(0, 3);
   nodes_.reserve(2 * n / 8 + 2);
-  if (n > 0) build(entries, 0, static_cast<std::int32_t>(n), 0);
+  if (n > 0) build(entries, 0, static_cast<std::int32_t>(n), 0, split);
   points_.resize(static_cast<Eigen::Index>(n), 3);
   order_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -35,7 +35,7 @@ PointIndex::PointIndex(Eigen::Matrix<double, Eigen::Dynamic, 3> points) {
   }
 }
 
-std::int32_t PointIndex::build(std::vector<Entry>& entries, std::int32_t begin, std::int32_t end, int depth) {
+std::int32_t PointIndex::build(std::vector<Entry>& entries, std::int32_t begin, std::int32_t end, int depth, Split how) {
   const auto id = static_cast<std::int32_t>(nodes_.size());
   nodes_.push_back({begin, end});
   if (end - begin <= 16 || depth > 48) return id;
@@ -51,12 +51,32 @@ std::int32_t PointIndex::build(std::vector<Entry>& entries, std::int32_t begin, 
   for (int d = 1; d < 3; ++d) {
     if (hi[d] - lo[d] > hi[axis] - lo[axis]) axis = d;
   }
-  const std::int32_t mid = begin + (end - begin) / 2;
-  std::nth_element(entries.begin() + begin, entries.begin() + mid, entries.begin() + end,
-                   [axis](const Entry& a, const Entry& b) { return a.x[axis] < b.x[axis]; });
-  const double split = entries[static_cast<std::size_t>(mid)].x[axis];
-  const std::int32_t left = build(entries, begin, mid, depth + 1);
-  const std::int32_t right = build(entries, mid, end, depth + 1);
+  std::int32_t mid = begin;
+  double split = 0.0;
+  if (how == Split::kSampledMedian) {
+    // The median of 31 evenly spaced points; then the points below it are moved to the front
+    // (the left child: coordinates < split, the right one ≥ split, as the search assumes).
+    double sample[31];
+    const std::int64_t n = end - begin;
+    for (std::int64_t k = 0; k < 31; ++k) sample[k] = entries[static_cast<std::size_t>(begin + n * (2 * k + 1) / 62)].x[axis];
+    std::nth_element(sample, sample + 15, sample + 31);
+    split = sample[15];
+    for (std::int32_t i = begin; i < end; ++i) {
+      const Entry e = entries[static_cast<std::size_t>(i)];
+      const bool below = e.x[axis] < split;
+      entries[static_cast<std::size_t>(i)] = entries[static_cast<std::size_t>(mid)];
+      entries[static_cast<std::size_t>(mid)] = e;
+      mid += below;
+    }
+  }
+  if (mid == begin || mid == end) {  // kMedian, or a sampled median no point lies below (ties)
+    mid = begin + (end - begin) / 2;
+    std::nth_element(entries.begin() + begin, entries.begin() + mid, entries.begin() + end,
+                     [axis](const Entry& a, const Entry& b) { return a.x[axis] < b.x[axis]; });
+    split = entries[static_cast<std::size_t>(mid)].x[axis];
+  }
+  const std::int32_t left = build(entries, begin, mid, depth + 1, how);
+  const std::int32_t right = build(entries, mid, end, depth + 1, how);
   nodes_[id].axis = static_cast<std::int8_t>(axis);
   nodes_[id].split = split;
   nodes_[id].left = left;
@@ -92,7 +112,7 @@ Result<SurfaceNeighborhoods> SurfaceNeighborhoods::build(const Mesh& mesh, const
     // when it is smaller than that).
     for (std::int64_t size = options.dense_samples; size == options.dense_samples || size >= 4 * options.target_points; size /= 2) {
       n.level_sizes_.push_back(size);
-      n.levels_.emplace_back(n.dense_.positions.topRows(size));
+      n.levels_.emplace_back(n.dense_.positions.topRows(size), PointIndex::Split::kSampledMedian);
     }
     return Status();
   };
@@ -109,8 +129,11 @@ Result<SurfaceNeighborhoods> SurfaceNeighborhoods::build(const Mesh& mesh, const
         n.max_centroid_reach_ = std::max(n.max_centroid_reach_, (mesh.positions.row(mesh.triangles(f, k)).transpose() - c).norm());
       }
     }
-    n.centroids_ = PointIndex(std::move(centroids));
-    n.vertices_ = PointIndex(mesh.positions);
+    // The sparse path draws from the triangles in the order the centroid tree finds them: that
+    // tree's layout is part of what the descriptors are (DescriptorSet::kVersion). The others
+    // are only counted or sorted, so any layout gives the same patches.
+    n.centroids_ = PointIndex(std::move(centroids), PointIndex::Split::kMedian);
+    n.vertices_ = PointIndex(mesh.positions, PointIndex::Split::kSampledMedian);
     return Status();
   };
   TS_RETURN_IF_ERROR(parallel_for(2, options.threads, [&](std::size_t half) { return half == 0 ? sampled() : faces(); }));

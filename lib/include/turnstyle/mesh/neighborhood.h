@@ -15,8 +15,14 @@ namespace turnstyle {
 /// A static k-d tree over #P by 3 points (median splits, leaves of ≤ 16 points).
 class PointIndex {
  public:
+  /// How a node's points are split along its widest axis. Searches find the same points either
+  /// way; what differs is the order they come in and the build time.
+  enum class Split {
+    kMedian,         ///< at the exact median (std::nth_element): the order descriptors were defined with
+    kSampledMedian,  ///< at the median of 31 of its points, in one branch-free pass: twice as fast to build
+  };
   PointIndex() = default;
-  explicit PointIndex(Eigen::Matrix<double, Eigen::Dynamic, 3> points);
+  explicit PointIndex(Eigen::Matrix<double, Eigen::Dynamic, 3> points, Split split = Split::kMedian);
 
   /// Indices of the points within distance r of q (any order), appended to `out`.
   void radius_search(const Eigen::Vector3d& q, double r, std::vector<std::int32_t>& out) const;
@@ -35,7 +41,7 @@ class PointIndex {
     double split = 0.0;
   };
   struct Entry;  // a point with its caller's index, permuted in place while the tree is built
-  std::int32_t build(std::vector<Entry>& entries, std::int32_t begin, std::int32_t end, int depth);
+  std::int32_t build(std::vector<Entry>& entries, std::int32_t begin, std::int32_t end, int depth, Split split);
 
   // Row-major and, once built, in the tree's order (a leaf's points are one contiguous block;
   // column-major rows picked by index were a cache miss per coordinate).
