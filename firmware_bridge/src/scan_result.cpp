@@ -30,11 +30,15 @@ std::string top_likelihoods(const Eigen::VectorXd& values, const std::vector<boo
   return out + "]";
 }
 
-/// The evidence of a classification: top likelihoods, the nearest model shape and the metrics
-/// whose weighted distances to it are largest (the share of each in D_f).
+/// The evidence of a classification: top likelihoods, which distance each side read (the
+/// learned function or style metric, or D_f where nothing was learned), the nearest model shape
+/// and the metrics whose weighted distances to it are largest (the share of each in D_f).
 std::string evidence_json(const Classification& c, const Model& model) {
+  const LabelMetric& lm = model.label_metric;
   std::string out = "{\"style\":" + top_likelihoods(c.likelihoods.style, c.likelihoods.style_determined, model.style_names) +
-                    ",\"function\":" + top_likelihoods(c.likelihoods.function, c.likelihoods.function_determined, model.function_names);
+                    ",\"function\":" + top_likelihoods(c.likelihoods.function, c.likelihoods.function_determined, model.function_names) +
+                    ",\"reads\":{\"function\":\"" + (lm.function.learned ? "function metric" : "D_f") + "\",\"style\":\"" +
+                    (lm.style.learned ? "style metric" : "D_f") + "\"}";
   if (c.nearest >= 0 && static_cast<std::size_t>(c.nearest) < model.size()) {
     const auto t = static_cast<std::size_t>(c.nearest);
     const ShapeLabel& l = model.labels[t];

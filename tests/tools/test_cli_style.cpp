@@ -445,6 +445,9 @@ TEST_CASE("cli: serve --sort places every piece of a chess set sent out of order
     CHECK(s["group"] == 1);
     CHECK(s["evidence"]["function"].size() == 3);
     CHECK(s["evidence"]["nearest"]["path"].get<std::string>().find(".glb") != std::string::npos);
+    // Three sets × five functions: both sides' metrics are learned, and each scan says so.
+    CHECK(s["evidence"]["reads"]["function"] == "function metric");
+    CHECK(s["evidence"]["reads"]["style"] == "style metric");
   }
   const auto sorted = lines_of_type(live.out, "group_sort");
   REQUIRE(sorted.size() == 1);

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "cli.h"
+#include "results_json.h"
 #include "turnstyle/base/version.h"
 #include "turnstyle/bridge/scan_result.h"
 #include "turnstyle/bridge/session_loop.h"
@@ -294,6 +295,7 @@ int cmd_serve(const std::vector<std::string>& argv) {
   auto decisions = group_decisions_flags(*args, model.get());
   if (!decisions.ok()) return usage_error(decisions.status().message());
   decisions->threads = o->workers;
+  if (model) std::cerr << "turnstyle serve: " << json::label_metric_line(model->label_metric) << '\n';
   auto processor = std::make_shared<const Processor>(model ? Processor(model) : Processor(FeatureOptions{}));
   return run_live(*o, args->positional, [processor](const bridge::JournalRecord& scan) { return bridge::process_scan(scan, *processor); }, true,
                   "serve", model.get(), *decisions);

@@ -21,9 +21,11 @@ namespace turnstyle {
 struct Model;
 struct Classification;
 
-/// Wall time of each stage of one process() call, milliseconds.
+/// Wall time of each stage of one process() call, milliseconds. Spectral, outline and describe
+/// run concurrently when the options allow threads, so their sum exceeds the call's wall time.
 struct StageTimings {
   double prepare = 0, spectral = 0, outline = 0, describe = 0, verdict = 0, decide = 0;
+  /// The stages' times added up (the call's wall time when they ran one after another).
   double total() const { return prepare + spectral + outline + describe + verdict + decide; }
 };
 
