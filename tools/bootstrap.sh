@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian package turnstyle needs to build, test and fuzz. Idempotent: packages
 # already present are left alone, and apt is not touched when nothing is missing.
-# --bench adds the benchmarks' peers (SciPy, threadpoolctl); CI does not need them.
+# --bench adds the benchmarks' peers (SciPy, threadpoolctl) and the profiler (perf); CI does not need them.
 # --help: this header.
 case "${1:-}" in -h|--help) sed -n '2,/^# --help: this header/{/^# --help: this header/d;s/^# \{0,1\}//;p}' "$0"; exit 0 ;; esac
 set -euo pipefail
@@ -19,6 +19,7 @@ packages=(
 )
 if [ "${1:-}" = "--bench" ]; then
   packages+=(python3-scipy python3-threadpoolctl time)  # tools/bench/eigs.sh, assignment.sh
+  packages+=(linux-perf)  # where the scan path's time goes (docs/benchmarks.md, perf record / report)
 fi
 missing=()
 for p in "${packages[@]}"; do

@@ -82,7 +82,7 @@ case "$mode" in
     tools/bootstrap.sh
     stage "release build" 1200
     configure build -DCMAKE_BUILD_TYPE=Release
-    build build
+    build build turnstyle_cli  # what the demo runs; `test` builds the rest in the same tree
     stage "turnstyle demo" 600
     ./build/tools/turnstyle demo
     ;;
