@@ -128,6 +128,23 @@ TEST_CASE("label metric: nothing is learned from one style or from too few tripl
   CHECK(learn_label_metric(bad, labels, *grid_fallback).status().code() == ErrorCode::kInvalidArgument);
 }
 
+TEST_CASE("side distances: the side's weighted sum of the metrics, and a side whose weights do not fit the metrics is refused") {
+  const std::vector<ShapeLabel> labels = grid();
+  const std::vector<Eigen::MatrixXd> metrics = three_metrics(labels);
+  SideMetric side;
+  side.weight = Eigen::Vector3d(0.5, 0.0, 2.0);
+  auto d = side_distances(metrics, side);
+  REQUIRE(d.ok());
+  CHECK((*d - (0.5 * metrics[0] + 2.0 * metrics[2])).cwiseAbs().maxCoeff() < 1e-12);
+  SideMetric two = side;
+  two.weight.conservativeResize(2);
+  CHECK(side_distances(metrics, two).status().code() == ErrorCode::kInvalidArgument);
+  std::vector<Eigen::MatrixXd> ragged = metrics;
+  ragged[2].conservativeResize(ragged[2].rows() - 1, ragged[2].cols());
+  CHECK(side_distances(ragged, side).status().code() == ErrorCode::kInvalidArgument);
+  CHECK(side_distances({}, SideMetric{}).status().code() == ErrorCode::kInvalidArgument);
+}
+
 TEST_CASE("label metric: one set plus one function known compare against one reference set, and nothing is learned from them") {
   // The chess protocol's training set on 8 sets × 5 functions: set 0 whole and function 0 of
   // every set. Function triples (a pawn, set 0's pawn, another piece of set 0) exist, but all

@@ -137,6 +137,37 @@ TEST_CASE("processor: every stage runs, timings are reported, and concurrent sca
   CHECK(*one->features.adf_signature == *r->features.adf_signature);
 }
 
+TEST_CASE("model: batch_matrices holds the model's D_f, each query's row on every side, and refuses a query without the model's features") {
+  const Model model = toy_model(MetricSet::kAll);
+  const std::vector<ShapeFeatures> queries = {toy_features(true)[0], toy_features(true)[4]};
+  auto batch = batch_matrices(model, queries, 2);
+  REQUIRE(batch.ok());
+  const auto n = static_cast<Eigen::Index>(model.size());
+  REQUIRE(batch->combined.rows() == n + 2);
+  CHECK(batch->combined.topLeftCorner(n, n) == model.combined);
+  CHECK(batch->combined == batch->combined.transpose());
+  // A query's row is classify's distances to the model's shapes.
+  for (std::size_t q = 0; q < queries.size(); ++q) {
+    auto c = classify(model, queries[q]);
+    REQUIRE(c.ok());
+    const Eigen::VectorXd row = batch->combined.row(n + static_cast<Eigen::Index>(q)).head(n).transpose();
+    CHECK((row - c->distances).cwiseAbs().maxCoeff() < 1e-12);
+  }
+  // A side learned has its own matrix; one not learned reads D_f.
+  CHECK((batch->function.size() > 0) == model.label_metric.function.learned);
+  CHECK((batch->style.size() > 0) == model.label_metric.style.learned);
+  if (!model.label_metric.function.learned) CHECK(&batch->function_side() == &batch->combined);
+
+  std::vector<ShapeFeatures> missing = queries;
+  missing[1].descriptors.reset();
+  const Status refused = batch_matrices(model, missing, 2).status();
+  CHECK(refused.code() == ErrorCode::kInvalidArgument);
+  CHECK(refused.message().find("query 1") != std::string::npos);
+  auto empty = batch_matrices(model, {}, 2);
+  REQUIRE(empty.ok());
+  CHECK(empty->combined == model.combined);
+}
+
 TEST_CASE("model: train_model hands back the per-metric matrices training_metrics computes") {
   std::vector<TrainingShape> shapes;
   for (int s = 0; s < 3; ++s) {

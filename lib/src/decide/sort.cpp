@@ -175,8 +175,9 @@ class Sorter {
          const SortOptions& options)
       : function_d_(function_d),
         style_d_(style_d),
-        mean_d_(&function_d == &style_d ? Eigen::MatrixXd() : Eigen::MatrixXd(0.5 * (function_d + style_d))),
-        d_(&function_d == &style_d ? function_d : mean_d_),
+        // Only the multi-step loop reads the mean: a single-step sort does not allocate it.
+        mean_d_(&function_d == &style_d || !options.multistep ? Eigen::MatrixXd() : Eigen::MatrixXd(0.5 * (function_d + style_d))),
+        d_(&function_d == &style_d || !options.multistep ? function_d : mean_d_),
         known_(known.begin(), known.end()),
         styles_(styles),
         functions_(functions),
@@ -446,8 +447,8 @@ class Sorter {
  private:
   const Eigen::MatrixXd& function_d_;
   const Eigen::MatrixXd& style_d_;
-  const Eigen::MatrixXd mean_d_;  ///< (function + style) / 2 when they differ, else empty
-  const Eigen::MatrixXd& d_;      ///< what the diagonal costs read
+  const Eigen::MatrixXd mean_d_;  ///< multi-step: (function + style) / 2 when they differ, else empty
+  const Eigen::MatrixXd& d_;      ///< what the multi-step diagonal costs read
   std::vector<ShapeLabel> known_;
   int styles_, functions_;
   SortOptions options_;
