@@ -17,6 +17,7 @@
 #include <limits>
 #include <mutex>
 #include <optional>
+#include <thread>
 #include <vector>
 
 #include "turnstyle/base/random.h"
@@ -117,6 +118,7 @@ int chess_session(const std::filesystem::path& dir) {
     if (!loop.poll().ok()) return 1;
     link.step();
     if (ms_since(start) > 20 * 60 * 1000.0) return std::fprintf(stderr, "timed out\n"), 1;
+    std::this_thread::sleep_for(std::chrono::microseconds(lo.idle_sleep_us));  // as SessionLoop::run
   }
   int right = 0, function_right = 0;
   for (std::size_t id = 1; id <= queries.size(); ++id) {

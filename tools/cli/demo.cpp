@@ -12,6 +12,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <thread>
 
 #include "cli.h"
 #include "experiments.h"
@@ -140,6 +141,8 @@ Result<LiveGroup> live_group(const std::filesystem::path& journal_path, std::sha
     TS_RETURN_IF_ERROR(loop.poll());
     link.step();
     if (seconds_since(start) > 1800) return Status(ErrorCode::kTimeout, "demo: the live group session did not finish");
+    // SessionLoop::run's pause between polls: spinning here took a core from the two workers.
+    std::this_thread::sleep_for(std::chrono::microseconds(lo.idle_sleep_us));
   }
   for (const auto& [id, line] : lines) {
     g.scan_lines.push_back(line);
