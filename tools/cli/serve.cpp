@@ -242,7 +242,8 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     if (sim && sim->sender.idle()) break;
     if (playback && playback->finished()) break;
     if (socket && socket->peer_closed()) break;
-    if (usb || socket) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    // A pause between polls (SessionLoop::run's): spinning took a core from the workers.
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
   const int finish_ms = usb ? 5'000 : 600'000;
   const bool finished = loop.finish(finish_ms);
