@@ -122,13 +122,18 @@ std::size_t resident_bytes(pid_t pid) {
   return got == 2 ? resident * static_cast<std::size_t>(::sysconf(_SC_PAGESIZE)) : 0;
 }
 
-/// Watches the worker: false once its resident memory has grown past the bound.
+/// Watches the worker: false once its resident memory has grown past the bound. Reads it at
+/// most every 5 ms (a read per pipe chunk cost a /proc read per 64 KB of answer).
 struct Watchdog {
   pid_t pid;
   std::size_t base;   // resident bytes shared with the parent at fork time
   std::size_t bound;
   bool exceeded = false;
+  std::chrono::steady_clock::time_point next_look{};
   bool ok() {
+    const auto now = std::chrono::steady_clock::now();
+    if (exceeded || now < next_look) return !exceeded;
+    next_look = now + std::chrono::milliseconds(5);
     const std::size_t rss = resident_bytes(pid);
     if (rss > base && rss - base > bound) exceeded = true;
     return !exceeded;
@@ -237,12 +242,13 @@ bool fork_is_safe() {
 /// (it has answered or timed out already, so nothing is lost). Never blocks without bound:
 /// a child forked from a multi-threaded parent can hang on a lock it inherited held.
 void wait_bounded(pid_t pid, std::chrono::steady_clock::time_point deadline, int& wstatus, rusage& usage) {
-  for (;;) {
+  // Pauses from 20 µs doubling to 1 ms: a worker that has answered is gone within tens of µs.
+  for (useconds_t pause = 20;; pause = std::min<useconds_t>(2 * pause, 1000)) {
     const pid_t got = ::wait4(pid, &wstatus, WNOHANG, &usage);
     if (got == pid) return;
     if (got < 0 && errno != EINTR) return;
     if (std::chrono::steady_clock::now() >= deadline) break;
-    ::usleep(1000);
+    ::usleep(pause);
   }
   ::kill(pid, SIGKILL);
   while (::wait4(pid, &wstatus, 0, &usage) < 0 && errno == EINTR) {
