@@ -1,6 +1,8 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "support/meshes.h"
 #include "turnstyle/base/random.h"
@@ -148,4 +150,12 @@ TEST_CASE("edge incidence: edges in (lo, hi) order, each edge's faces in face or
     }
   }
   for (int k = 0; k < 3; ++k) CHECK(inc.face_edges[3 * (faces.size() - 1) + static_cast<std::size_t>(k)] == -1);
+  // An index far past the faces (the largest int32) takes the comparison sort: the same
+  // order, and no table of 2³¹ vertices.
+  Triangles far = t.topRows(t.rows() - 1);
+  far.row(0) << std::numeric_limits<std::int32_t>::max(), far(0, 1), far(0, 2);
+  const EdgeIncidence sparse = edge_incidence(far);
+  CHECK(std::count_if(sparse.edges.begin(), sparse.edges.end(), [](const auto& e) { return e[1] == std::numeric_limits<std::int32_t>::max(); }) == 2);
+  for (std::int64_t e = 1; e < sparse.num_edges(); ++e) CHECK(sparse.edges[static_cast<std::size_t>(e - 1)] < sparse.edges[static_cast<std::size_t>(e)]);
+  CHECK(sparse.offsets.back() == 3 * far.rows());
 }

@@ -40,43 +40,54 @@ EdgeIncidence edge_incidence(const Triangles& triangles, const std::vector<std::
   const auto selected = [&](std::int64_t f) {
     return (face_mask.empty() || face_mask[f]) && triangles(f, 0) >= 0 && triangles(f, 1) >= 0 && triangles(f, 2) >= 0;
   };
-  std::int32_t vertices = 0;
-  for (std::int64_t f = 0; f < m; ++f) {
-    if (!selected(f)) continue;
-    for (int k = 0; k < 3; ++k) vertices = std::max(vertices, triangles(f, k) + 1);
-  }
-  std::vector<std::int64_t> start(static_cast<std::size_t>(vertices) + 1, 0);
-  for (std::int64_t f = 0; f < m; ++f) {
-    if (!selected(f)) continue;
-    for (int k = 0; k < 3; ++k) ++start[static_cast<std::size_t>(std::min(triangles(f, (k + 1) % 3), triangles(f, (k + 2) % 3))) + 1];
-  }
-  for (std::size_t v = 0; v + 1 < start.size(); ++v) start[v + 1] += start[v];
-  std::vector<HalfEdge> half(static_cast<std::size_t>(start.back()));
-  {
-    std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
-    for (std::int64_t f = 0; f < m; ++f) {
-      if (!selected(f)) continue;
-      for (int k = 0; k < 3; ++k) {
-        const std::int32_t a = triangles(f, (k + 1) % 3);
-        const std::int32_t b = triangles(f, (k + 2) % 3);
-        half[static_cast<std::size_t>(fill[static_cast<std::size_t>(std::min(a, b))]++)] =
-            {std::min(a, b), std::max(a, b), static_cast<std::int32_t>(f), static_cast<std::uint8_t>(k), static_cast<std::uint8_t>(a < b)};
-      }
-    }
-  }
+  const auto half_edge = [&](std::int64_t f, int k) {
+    const std::int32_t a = triangles(f, (k + 1) % 3), b = triangles(f, (k + 2) % 3);
+    return HalfEdge{std::min(a, b), std::max(a, b), static_cast<std::int32_t>(f), static_cast<std::uint8_t>(k), static_cast<std::uint8_t>(a < b)};
+  };
   const auto before = [](const HalfEdge& x, const HalfEdge& y) {
     if (x.hi != y.hi) return x.hi < y.hi;
     if (x.face != y.face) return x.face < y.face;
     return x.corner < y.corner;
   };
-  for (std::size_t v = 0; v + 1 < start.size(); ++v) {
-    const auto first = half.begin() + start[v], last = half.begin() + start[v + 1];
-    if (last - first > 32) {
-      std::sort(first, last, before);
-      continue;
+  std::int64_t vertices = 0;
+  for (std::int64_t f = 0; f < m; ++f) {
+    if (!selected(f)) continue;
+    for (int k = 0; k < 3; ++k) vertices = std::max<std::int64_t>(vertices, std::int64_t{triangles(f, k)} + 1);
+  }
+  std::vector<HalfEdge> half;
+  if (vertices > 12 * m + 64) {
+    // Indices far beyond what the faces can use (the caller's error): a comparison sort, so
+    // that memory stays in proportion to the faces.
+    for (std::int64_t f = 0; f < m; ++f) {
+      if (!selected(f)) continue;
+      for (int k = 0; k < 3; ++k) half.push_back(half_edge(f, k));
     }
-    for (auto i = first; i != last; ++i) {
-      for (auto j = i; j != first && before(*j, *(j - 1)); --j) std::iter_swap(j, j - 1);
+    std::sort(half.begin(), half.end(), [&](const HalfEdge& x, const HalfEdge& y) { return x.lo != y.lo ? x.lo < y.lo : before(x, y); });
+  } else {
+    std::vector<std::int64_t> start(static_cast<std::size_t>(vertices) + 1, 0);
+    for (std::int64_t f = 0; f < m; ++f) {
+      if (!selected(f)) continue;
+      for (int k = 0; k < 3; ++k) ++start[static_cast<std::size_t>(half_edge(f, k).lo) + 1];
+    }
+    for (std::size_t v = 0; v + 1 < start.size(); ++v) start[v + 1] += start[v];
+    half.resize(static_cast<std::size_t>(start.back()));
+    std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
+    for (std::int64_t f = 0; f < m; ++f) {
+      if (!selected(f)) continue;
+      for (int k = 0; k < 3; ++k) {
+        const HalfEdge h = half_edge(f, k);
+        half[static_cast<std::size_t>(fill[static_cast<std::size_t>(h.lo)]++)] = h;
+      }
+    }
+    for (std::size_t v = 0; v + 1 < start.size(); ++v) {
+      const auto first = half.begin() + start[v], last = half.begin() + start[v + 1];
+      if (last - first > 32) {
+        std::sort(first, last, before);
+        continue;
+      }
+      for (auto i = first; i != last; ++i) {
+        for (auto j = i; j != first && before(*j, *(j - 1)); --j) std::iter_swap(j, j - 1);
+      }
     }
   }
 
