@@ -186,6 +186,28 @@ TEST_CASE("model: train_model hands back the per-metric matrices training_metric
   CHECK(combine_metrics(metrics, model->weights).value() == model->combined);
 }
 
+TEST_CASE("processor: the spectral stage of a two-part piece skips a zero eigenvalue per part — two equal spheres have each sphere eigenvalue twice") {
+  // Two unit spheres that overlap in space but share no vertex (a CAD piece's parts): the
+  // spectrum is the sphere's, every eigenvalue twice, on twice the area. ShapeDNA λ·A/4π:
+  // l = 1 (λ = 2, multiplicity 3) gives 4 six times, then l = 2 (λ = 6) 12.
+  Mesh second = synth::icosphere(4);
+  second.positions.col(0).array() += 0.9;
+  const Mesh two = concatenate(synth::icosphere(4), second);
+  FeatureOptions o = quick_features();
+  o.outline = o.descriptors = false;
+  o.spectral = true;
+  o.shape_dna_count = 8;
+  auto r = Processor(o).process(two);
+  REQUIRE(r.ok());
+  REQUIRE(r->eigenbasis);
+  CHECK(r->eigenbasis->zero_modes == 2);
+  REQUIRE(r->features.shape_dna);
+  const Eigen::VectorXd& dna = *r->features.shape_dna;
+  REQUIRE(dna.size() == 8);
+  for (Eigen::Index i = 0; i < 6; ++i) CHECK(dna(i) == doctest::Approx(4.0).epsilon(0.03));
+  for (Eigen::Index i = 6; i < 8; ++i) CHECK(dna(i) == doctest::Approx(12.0).epsilon(0.03));
+}
+
 TEST_CASE("processor: the prepare stage drops detached debris and refuses an empty mesh") {
   Mesh two = toy_piece(0, 0);
   const Mesh debris = synth::transform_mesh(synth::icosphere(1), {Eigen::Matrix3d::Identity(), Eigen::Vector3d(30, 0, 0), 0.05});

@@ -7,6 +7,7 @@
 #include "turnstyle/decide/model.h"
 #include "turnstyle/mesh/normalize.h"
 #include "turnstyle/mesh/repair.h"
+#include "turnstyle/mesh/topology.h"
 #include "turnstyle/pipeline/verdict.h"
 #include "turnstyle/spectral/diffusion.h"
 #include "turnstyle/spectral/laplacian.h"
@@ -34,8 +35,11 @@ Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResu
   auto spectral = [&]() -> Status {
     const auto start = Clock::now();
     if (o.spectral) {
+      // One zero eigenvalue per connected part (a CAD piece's separate head or cross): the
+      // ShapeDNA's non-zero eigenvalues come after all of them.
+      const int parts = std::max(1, vertex_components(mesh.num_vertices(), mesh.triangles).count);
       EigenOptions eo;
-      eo.k = std::min<int>(o.shape_dna_count + 1, static_cast<int>(mesh.num_vertices()) - 1);
+      eo.k = std::min<int>(o.shape_dna_count + parts, static_cast<int>(mesh.num_vertices()) - 1);
       eo.threads = o.threads;
       // L and M once: the eigenpairs and the ADF signature's vertex areas both need M.
       TS_ASSIGN_OR_RETURN(const CotanLaplacian L, cotan_laplacian(mesh));
