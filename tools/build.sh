@@ -93,10 +93,10 @@ case "$mode" in
     stage "release build (g++, warnings as errors)" 570
     configure build -DCMAKE_BUILD_TYPE=Release -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build
-    stage "release tests (CTest, demo and experiment reports in Chromium)" 350
+    stage "release tests (CTest, demo and experiment reports in Chromium)" 320
     (cd build && ctest --output-on-failure --timeout 1200 -j "$jobs")
 
-    stage "address + undefined sanitizers: build (clang)" 560
+    stage "address + undefined sanitizers: build (clang)" 590
     CC=clang CXX=clang++ configure build-asan "${sanitizer_flags[@]}" -DTURNSTYLE_SANITIZE=address,undefined \
       -DTURNSTYLE_BUILD_FUZZERS=ON -DTURNSTYLE_WARNINGS_AS_ERRORS=ON
     build build-asan
