@@ -33,58 +33,58 @@ constexpr double kMinPartArea = 1e-3;
 /// descriptors.
 Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResult& result, std::optional<Outline>* axis = nullptr) {
   auto spectral = [&]() -> Status {
-    const auto start = Clock::now();
-    if (o.spectral) {
-      // One zero eigenvalue per connected part (a CAD piece's separate head or cross): the
-      // ShapeDNA's non-zero eigenvalues come after all of them.
-      const int parts = std::max(1, vertex_components(mesh.num_vertices(), mesh.triangles).count);
-      EigenOptions eo;
-      eo.k = std::min<int>(o.shape_dna_count + parts, static_cast<int>(mesh.num_vertices()) - 1);
-      eo.threads = o.threads;
-      // L and M once: the eigenpairs and the ADF signature's vertex areas both need M.
-      TS_ASSIGN_OR_RETURN(const CotanLaplacian L, cotan_laplacian(mesh));
-      TS_ASSIGN_OR_RETURN(const SparseMatrix M, mass_matrix(mesh));
-      TS_ASSIGN_OR_RETURN(Eigenbasis basis, laplace_eigenpairs(L.L, M, eo));
-      TS_ASSIGN_OR_RETURN(Eigen::VectorXd dna, shape_dna(basis, surface_area(mesh), o.shape_dna_count));
-      result.features.shape_dna = std::move(dna);
-      TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, adf_signature(basis, M.diagonal()));
-      result.features.adf_signature = std::move(adf);
-      result.eigenbasis = std::make_shared<const Eigenbasis>(std::move(basis));
-    }
-    result.timings.spectral = elapsed_ms(start);
+    if (!o.spectral) return Status();
+    // One zero eigenvalue per connected part (a CAD piece's separate head or cross): the
+    // ShapeDNA's non-zero eigenvalues come after all of them.
+    const int parts = std::max(1, vertex_components(mesh.num_vertices(), mesh.triangles).count);
+    EigenOptions eo;
+    eo.k = std::min<int>(o.shape_dna_count + parts, static_cast<int>(mesh.num_vertices()) - 1);
+    eo.threads = o.threads;
+    // L and M once: the eigenpairs and the ADF signature's vertex areas both need M.
+    TS_ASSIGN_OR_RETURN(const CotanLaplacian L, cotan_laplacian(mesh));
+    TS_ASSIGN_OR_RETURN(const SparseMatrix M, mass_matrix(mesh));
+    TS_ASSIGN_OR_RETURN(Eigenbasis basis, laplace_eigenpairs(L.L, M, eo));
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd dna, shape_dna(basis, surface_area(mesh), o.shape_dna_count));
+    result.features.shape_dna = std::move(dna);
+    TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, adf_signature(basis, M.diagonal()));
+    result.features.adf_signature = std::move(adf);
+    result.eigenbasis = std::make_shared<const Eigenbasis>(std::move(basis));
     return Status();
   };
   auto outline_stage = [&]() -> Status {
-    const auto start = Clock::now();
-    if (o.outline) {
-      OutlineOptions oo;
-      oo.samples = o.outline_samples;
-      TS_ASSIGN_OR_RETURN(Outline out, outline(mesh, oo));
-      result.features.symmetry_score = out.axis.symmetry_score;
-      if (axis != nullptr) *axis = out;
-      result.features.outline = std::move(out.curve);
-    }
-    result.timings.outline = elapsed_ms(start);
+    if (!o.outline) return Status();
+    OutlineOptions oo;
+    oo.samples = o.outline_samples;
+    TS_ASSIGN_OR_RETURN(Outline out, outline(mesh, oo));
+    result.features.symmetry_score = out.axis.symmetry_score;
+    if (axis != nullptr) *axis = out;
+    result.features.outline = std::move(out.curve);
     return Status();
   };
   auto describe = [&]() -> Status {
-    const auto start = Clock::now();
-    if (o.descriptors) {
-      DescriptorOptions d;
-      d.base_points = o.descriptor_base_points;
-      d.bins = o.descriptor_bins;
-      d.seed = o.seed;
-      d.threads = o.threads;
-      TS_ASSIGN_OR_RETURN(DescriptorSet set, compute_descriptors(mesh, d));
-      result.features.descriptors = std::move(set);
-    }
-    result.timings.describe = elapsed_ms(start);
+    if (!o.descriptors) return Status();
+    DescriptorOptions d;
+    d.base_points = o.descriptor_base_points;
+    d.bins = o.descriptor_bins;
+    d.seed = o.seed;
+    d.threads = o.threads;
+    TS_ASSIGN_OR_RETURN(DescriptorSet set, compute_descriptors(mesh, d));
+    result.features.descriptors = std::move(set);
     return Status();
+  };
+  // A stage's wall time, kept also when it fails.
+  auto timed = [](double& ms, const auto& stage) {
+    const auto start = Clock::now();
+    Status s = stage();
+    ms = elapsed_ms(start);
+    return s;
   };
   // Each stage's status kept apart: the error is the stage's own, without a task index.
   std::array<Status, 3> status;
   TS_RETURN_IF_ERROR(parallel_for(status.size(), o.threads, [&](std::size_t stage) {
-    status[stage] = stage == 0 ? spectral() : stage == 1 ? outline_stage() : describe();
+    status[stage] = stage == 0   ? timed(result.timings.spectral, spectral)
+                    : stage == 1 ? timed(result.timings.outline, outline_stage)
+                                 : timed(result.timings.describe, describe);
     return Status();
   }));
   for (const Status& s : status) TS_RETURN_IF_ERROR(s);
