@@ -63,7 +63,9 @@ set(turnstyle_decide_sources
 )
 set(turnstyle_store_sources
   src/store/library.cpp
+  src/store/library_index.cpp
   src/store/library_model.cpp
+  src/store/signature.cpp
 )
 set(turnstyle_pipeline_sources
   src/pipeline/processor.cpp

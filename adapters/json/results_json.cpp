@@ -170,6 +170,29 @@ nlohmann::json library_summary(const std::string& library_path, int schema_versi
           {"options", summary.by_options}};
 }
 
+nlohmann::json library_search(const LibrarySearch& search) {
+  return {{"indexed", search.indexed}, {"lists", search.lists}, {"entries", search.entries}, {"candidates", search.candidates}, {"note", search.note}};
+}
+
+std::string library_search_line(const LibrarySearch& search) {
+  if (!search.indexed) return "library search: every shape compared (" + std::to_string(search.candidates) + "): " + search.note;
+  return "library search: signature index, " + std::to_string(search.lists) + " lists and " + std::to_string(search.entries) + " entries read, " +
+         std::to_string(search.candidates) + " shapes compared exactly";
+}
+
+nlohmann::json index_summary(const std::optional<LibraryIndexSummary>& index) {
+  if (!index) return nullptr;
+  return {{"entries", index->entries}, {"lists", index->lists}, {"dimensions", index->dimensions}, {"sample", index->sample}};
+}
+
+nlohmann::json library_indexes(const std::vector<LibraryIndexReport>& indexes) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const LibraryIndexReport& r : indexes) {
+    out.push_back({{"name", r.name}, {"entries", r.entries}, {"lists", r.lists}, {"dimensions", r.dimensions}, {"stale", r.stale}});
+  }
+  return out;
+}
+
 nlohmann::json classification(const std::string& path, const Classification& c, const std::vector<std::string>& style_names,
                               const std::vector<std::string>& function_names) {
   nlohmann::json styles = nlohmann::json::object(), functions = nlohmann::json::object();

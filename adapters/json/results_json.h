@@ -15,6 +15,7 @@
 #include "turnstyle/reeb/reeb.h"
 #include "turnstyle/reeb/skeleton.h"
 #include "turnstyle/shape/outline.h"
+#include "turnstyle/store/library_index.h"
 #include "turnstyle/store/library_model.h"
 
 namespace turnstyle::json {
@@ -54,6 +55,15 @@ nlohmann::json learned(const std::string& library_path, const LibraryModel& mode
 
 /// `library info --json`: counts of the library at `library_path` (`bytes` on disk).
 nlohmann::json library_summary(const std::string& library_path, int schema_version, std::uintmax_t bytes, const LibrarySummary& summary);
+/// How a library query chose the shapes it compared (`classify --library`'s results[i].search,
+/// `replace --library`'s search): {"indexed", "lists", "entries", "candidates", "note"}.
+nlohmann::json library_search(const LibrarySearch& search);
+/// The same as one line of text, for stderr.
+std::string library_search_line(const LibrarySearch& search);
+/// What `library learn` built: {"entries", "lists", "dimensions", "sample"}, null for no index.
+nlohmann::json index_summary(const std::optional<LibraryIndexSummary>& index);
+/// `library info`'s "indexes": [{"name", "entries", "lists", "dimensions", "stale"}].
+nlohmann::json library_indexes(const std::vector<LibraryIndexReport>& indexes);
 
 /// One classified shape (`classify --json`'s results[i]): labels, how each was reached, and the
 /// determined likelihoods by name.

@@ -91,6 +91,22 @@ constexpr const char* kMigrationV2 =
     "CREATE INDEX shapes_function ON shapes(options, function);"
     "CREATE TABLE blobs(name TEXT PRIMARY KEY, value BLOB NOT NULL);";
 
+/// Version 2 → 3: signature indexes (issue 39), and an index for scans by style. An index's entries are keyed by (index, list,
+/// id) in a table without rowids, so that the entries of one list lie together in the file and a
+/// query reads a few lists' pages, not the library's.
+constexpr const char* kMigrationV3 =
+    "CREATE TABLE indexes(number INTEGER PRIMARY KEY, name TEXT NOT NULL UNIQUE);"
+    "CREATE TABLE index_entries("
+    "  number INTEGER NOT NULL,"
+    "  list INTEGER NOT NULL,"
+    "  id INTEGER NOT NULL,"  // shapes.id
+    "  style TEXT NOT NULL,"
+    "  function TEXT NOT NULL,"
+    "  code BLOB NOT NULL,"
+    "  PRIMARY KEY(number, list, id)) WITHOUT ROWID;"
+    "CREATE UNIQUE INDEX index_entries_id ON index_entries(id, number);"  // one entry per shape and index
+    "CREATE INDEX shapes_style ON shapes(options, style, function);";  // a replacement's candidate styles
+
 /// True when the file holds something that is not an SQLite database (its first 16 bytes are
 /// not the SQLite header); an empty or missing file is not foreign.
 Result<bool> foreign_file(const std::filesystem::path& path) {
@@ -170,6 +186,7 @@ Result<std::unique_ptr<SqliteLibrary>> SqliteLibrary::open(const std::filesystem
                             1, "creating the library schema in"));
   }
   if (lib->schema_ < 2) TS_RETURN_IF_ERROR(step(kMigrationV2, 2, "migrating to schema version 2:"));
+  if (lib->schema_ < 3) TS_RETURN_IF_ERROR(step(kMigrationV3, 3, "migrating to schema version 3:"));
   return lib;
 }
 
@@ -187,7 +204,47 @@ Result<std::int64_t> SqliteLibrary::find(const std::string& sha256, const Featur
 }
 
 Result<std::int64_t> SqliteLibrary::add(const LibraryShape& shape) {
-  return insert(shape);  // one statement: its own transaction, synced (synchronous=FULL)
+  if (shape.index_entries.empty()) return insert(shape);  // one statement: its own transaction, synced (synchronous=FULL)
+  TS_ASSIGN_OR_RETURN(std::vector<std::int64_t> ids, add_all(std::span<const LibraryShape>(&shape, 1)));
+  return ids.front();
+}
+
+Status SqliteLibrary::in_transaction(const std::string& what, const std::function<Status()>& body) {
+  TS_RETURN_IF_ERROR(exec(db_, "BEGIN IMMEDIATE", what));
+  Status s = body();
+  if (s.ok()) s = exec(db_, "COMMIT", what);
+  if (!s.ok()) (void)exec(db_, "ROLLBACK", "rolling back");
+  return s;
+}
+
+Result<std::int64_t> SqliteLibrary::index_number(const std::string& index, bool create) {
+  Statement find(db_, "SELECT number FROM indexes WHERE name = ?1");
+  TS_RETURN_IF_ERROR(find.prepared("looking up index " + index));
+  find.text(1, index);
+  const int rc = find.step();
+  if (rc == SQLITE_ROW) return find.integer(0);
+  if (rc != SQLITE_DONE) return db_error(db_, rc, "looking up index " + index);
+  if (!create) return std::int64_t{0};
+  Statement add(db_, "INSERT INTO indexes(name) VALUES(?1)");
+  TS_RETURN_IF_ERROR(add.prepared("creating index " + index));
+  add.text(1, index);
+  if (const int a = add.step(); a != SQLITE_DONE) return db_error(db_, a, "creating index " + index);
+  return static_cast<std::int64_t>(sqlite3_last_insert_rowid(db_));
+}
+
+Status SqliteLibrary::insert_entry(std::int64_t number, const IndexEntry& e, const std::string& style, const std::string& function) {
+  Statement st(db_, "INSERT INTO index_entries(number, list, id, style, function, code) VALUES(?1, ?2, ?3, ?4, ?5, ?6)");
+  TS_RETURN_IF_ERROR(st.prepared("adding an index entry"));
+  st.integer_parameter(1, number);
+  st.integer_parameter(2, e.list);
+  st.integer_parameter(3, e.id);
+  st.text(4, style);
+  st.text(5, function);
+  st.blob(6, {reinterpret_cast<const std::uint8_t*>(e.code.data()), e.code.size()});
+  const int rc = st.step();
+  if ((rc & 0xff) == SQLITE_CONSTRAINT) return Status(ErrorCode::kInvalidArgument, "library: shape " + std::to_string(e.id) + " is in the index twice");
+  if (rc != SQLITE_DONE) return db_error(db_, rc, "adding an index entry");
+  return Status();
 }
 
 Result<std::vector<std::int64_t>> SqliteLibrary::add_all(std::span<const LibraryShape> shapes) {
@@ -225,16 +282,31 @@ Result<std::int64_t> SqliteLibrary::insert(const LibraryShape& shape) {
     return Status(ErrorCode::kInvalidArgument, "library: " + shape.source + " is stored already (same input and feature options)");
   }
   if (rc != SQLITE_DONE) return db_error(db_, rc, "adding " + shape.source);
-  return static_cast<std::int64_t>(sqlite3_last_insert_rowid(db_));
+  const auto id = static_cast<std::int64_t>(sqlite3_last_insert_rowid(db_));
+  for (const auto& [index, entry] : shape.index_entries) {
+    TS_ASSIGN_OR_RETURN(std::int64_t number, index_number(index, true));
+    IndexEntry e = entry;
+    e.id = id;
+    TS_RETURN_IF_ERROR(insert_entry(number, e, shape.style, shape.function));
+  }
+  return id;
 }
 
 Result<std::size_t> SqliteLibrary::remove_source(const std::string& source) {
-  Statement st(db_, "DELETE FROM shapes WHERE source = ?1");
-  TS_RETURN_IF_ERROR(st.prepared("removing " + source));
-  st.text(1, source);
-  const int rc = st.step();
-  if (rc != SQLITE_DONE) return db_error(db_, rc, "removing " + source);
-  return static_cast<std::size_t>(sqlite3_changes(db_));
+  std::size_t removed = 0;
+  TS_RETURN_IF_ERROR(in_transaction("removing " + source, [&]() -> Status {
+    Statement entries(db_, "DELETE FROM index_entries WHERE id IN (SELECT id FROM shapes WHERE source = ?1)");
+    TS_RETURN_IF_ERROR(entries.prepared("removing " + source));
+    entries.text(1, source);
+    if (const int rc = entries.step(); rc != SQLITE_DONE) return db_error(db_, rc, "removing " + source);
+    Statement st(db_, "DELETE FROM shapes WHERE source = ?1");
+    TS_RETURN_IF_ERROR(st.prepared("removing " + source));
+    st.text(1, source);
+    if (const int rc = st.step(); rc != SQLITE_DONE) return db_error(db_, rc, "removing " + source);
+    removed = static_cast<std::size_t>(sqlite3_changes(db_));
+    return Status();
+  }));
+  return removed;
 }
 
 namespace {
@@ -243,20 +315,25 @@ namespace {
 /// ids one at a time through `id = ?` (sorted, so the visit stays in id order).
 std::string scan_sql(const LibraryFilter& filter) {
   std::string where = "1";
+  int parameter = 2;
+  auto in_list = [&](const char* column, std::size_t count) {
+    where += std::string(" AND ") + column + " IN (";
+    for (std::size_t i = 0; i < count; ++i) where += (i ? ", ?" : "?") + std::to_string(parameter++);
+    where += ")";
+  };
   if (!filter.options.empty()) where += " AND options = ?1";
   if (filter.labelled) where += " AND style <> '' AND function <> ''";
-  if (!filter.functions.empty()) {
-    where += " AND function IN (";
-    for (std::size_t i = 0; i < filter.functions.size(); ++i) where += (i ? ", ?" : "?") + std::to_string(i + 2);
-    where += ")";
-  }
-  if (filter.ids) where += " AND id = ?" + std::to_string(filter.functions.size() + 2);
+  if (!filter.functions.empty()) in_list("function", filter.functions.size());
+  if (!filter.styles.empty()) in_list("style", filter.styles.size());
+  if (filter.ids) where += " AND id = ?" + std::to_string(parameter);
   const std::string columns = std::string("id, source, sha256, style, function, options") + (filter.features ? ", features" : "");
-  // By function through the index: the matching ids first (sorted), then each row by id, so
-  // that the rows come in id order without SQLite sorting their blobs in a temporary file.
-  // Otherwise the table in id order (NOT INDEXED: through the options index SQLite would sort
-  // every row, blobs and all).
-  if (!filter.functions.empty()) return "SELECT " + columns + " FROM shapes WHERE id IN (SELECT id FROM shapes WHERE " + where + ") ORDER BY id";
+  // By function or style through an index: the matching ids first (sorted), then each row by
+  // id, so that the rows come in id order without SQLite sorting their blobs in a temporary
+  // file. Otherwise the table in id order (NOT INDEXED: through the options index SQLite would
+  // sort every row, blobs and all).
+  if (!filter.functions.empty() || !filter.styles.empty()) {
+    return "SELECT " + columns + " FROM shapes WHERE id IN (SELECT id FROM shapes WHERE " + where + ") ORDER BY id";
+  }
   return "SELECT " + columns + " FROM shapes NOT INDEXED WHERE " + where + " ORDER BY id";
 }
 
@@ -269,7 +346,7 @@ Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Stat
     std::sort(ids.begin(), ids.end());
     ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
   }
-  const int id_parameter = static_cast<int>(filter.functions.size()) + 2;
+  const int id_parameter = static_cast<int>(filter.functions.size() + filter.styles.size()) + 2;
   // One read transaction, so that the visit sees one state of the library.
   TS_RETURN_IF_ERROR(exec(db_, "BEGIN", "reading the library"));
   Status result;
@@ -278,6 +355,7 @@ Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Stat
     result = st.prepared("reading the library");
     if (!filter.options.empty()) st.text(1, filter.options);
     for (std::size_t i = 0; i < filter.functions.size(); ++i) st.text(static_cast<int>(i) + 2, filter.functions[i]);
+    for (std::size_t i = 0; i < filter.styles.size(); ++i) st.text(static_cast<int>(filter.functions.size() + i) + 2, filter.styles[i]);
     // Rows of one execution of the statement (all of them, or the one of an id).
     auto run = [&]() {
       while (result.ok()) {
@@ -345,6 +423,71 @@ Result<std::optional<std::vector<std::uint8_t>>> SqliteLibrary::get_blob(const s
   if (rc != SQLITE_ROW) return db_error(db_, rc, "reading " + name);
   const auto b = st.column_blob(0);
   return std::optional<std::vector<std::uint8_t>>(std::vector<std::uint8_t>(b.begin(), b.end()));
+}
+
+Status SqliteLibrary::put_index(const std::string& index, std::span<const std::uint8_t> space, std::span<const IndexEntry> entries) {
+  return in_transaction("storing index " + index, [&]() -> Status {
+    TS_ASSIGN_OR_RETURN(std::int64_t number, index_number(index, true));
+    Statement clear(db_, "DELETE FROM index_entries WHERE number = ?1");
+    TS_RETURN_IF_ERROR(clear.prepared("storing index " + index));
+    clear.integer_parameter(1, number);
+    if (const int rc = clear.step(); rc != SQLITE_DONE) return db_error(db_, rc, "storing index " + index);
+    // Each entry takes its labels from its shape, which must be stored.
+    Statement labels(db_, "SELECT style, function FROM shapes WHERE id = ?1");
+    TS_RETURN_IF_ERROR(labels.prepared("storing index " + index));
+    for (const IndexEntry& e : entries) {
+      labels.reset();
+      labels.integer_parameter(1, e.id);
+      const int rc = labels.step();
+      if (rc == SQLITE_DONE) return Status(ErrorCode::kInvalidArgument, "library index " + index + ": shape " + std::to_string(e.id) + " is not stored");
+      if (rc != SQLITE_ROW) return db_error(db_, rc, "storing index " + index);
+      TS_RETURN_IF_ERROR(insert_entry(number, e, labels.column_text(0), labels.column_text(1)));
+    }
+    return put_blob(index, space);
+  });
+}
+
+Status SqliteLibrary::scan_index(const std::string& index, std::span<const std::int32_t> lists,
+                                 const std::function<Status(IndexEntry&&)>& visit) const {
+  if (schema_ < 3) return Status();  // a file older than indexes has none
+  TS_RETURN_IF_ERROR(exec(db_, "BEGIN", "reading index " + index));
+  Status result = [&]() -> Status {
+    Statement find(db_, "SELECT number FROM indexes WHERE name = ?1");
+    TS_RETURN_IF_ERROR(find.prepared("reading index " + index));
+    find.text(1, index);
+    const int found = find.step();
+    if (found == SQLITE_DONE) return Status();
+    if (found != SQLITE_ROW) return db_error(db_, found, "reading index " + index);
+    const std::int64_t number = find.integer(0);
+    Statement st(db_, lists.empty() ? "SELECT list, id, style, function, code FROM index_entries WHERE number = ?1 ORDER BY list, id"
+                                    : "SELECT list, id, style, function, code FROM index_entries WHERE number = ?1 AND list = ?2 ORDER BY id");
+    TS_RETURN_IF_ERROR(st.prepared("reading index " + index));
+    auto run = [&]() -> Status {
+      for (;;) {
+        const int rc = st.step();
+        if (rc == SQLITE_DONE) return Status();
+        if (rc != SQLITE_ROW) return db_error(db_, rc, "reading index " + index);
+        IndexEntry e;
+        e.list = static_cast<std::int32_t>(st.integer(0));
+        e.id = st.integer(1);
+        e.style = st.column_text(2);
+        e.function = st.column_text(3);
+        const auto code = st.column_blob(4);
+        e.code.assign(reinterpret_cast<const std::int8_t*>(code.data()), reinterpret_cast<const std::int8_t*>(code.data()) + code.size());
+        TS_RETURN_IF_ERROR(visit(std::move(e)));
+      }
+    };
+    st.integer_parameter(1, number);
+    if (lists.empty()) return run();
+    for (std::int32_t list : lists) {
+      st.reset();
+      st.integer_parameter(2, list);
+      TS_RETURN_IF_ERROR(run());
+    }
+    return Status();
+  }();
+  (void)exec(db_, "COMMIT", "ending the read");
+  return result;
 }
 
 }  // namespace turnstyle::io

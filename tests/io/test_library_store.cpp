@@ -56,8 +56,11 @@ TEST_CASE("sqlite library: the store contract, and everything there after reopen
   REQUIRE_MESSAGE(reopened.ok(), reopened.status().to_string());
   auto summary = summarize(**reopened);
   REQUIRE(summary.ok());
-  CHECK(summary->shapes == 6);
+  CHECK(summary->shapes == 4);
   CHECK((**(*reopened)->get_blob("model x")).size() == 1);
+  int entries = 0;  // the signature index the contract left
+  REQUIRE((*reopened)->scan_index("index a", {}, [&](IndexEntry&&) { return ++entries, Status(); }).ok());
+  CHECK(entries == 1);
   LibraryShape s{0, "x.glb", test::fake_sha256(77), "s", "f", {}, test::synthetic_features(77, {})};
   CHECK_FALSE((*reopened)->add(s).ok());  // read-only
   auto writable = SqliteLibrary::open(path, LibraryAccess::kReadWrite);
@@ -107,26 +110,30 @@ TEST_CASE("sqlite library: foreign, other, newer, empty and missing files are re
   remove_library(path);
 }
 
-TEST_CASE("sqlite library: a version-1 file is read as it is and migrated to version 2 when opened for writing") {
+TEST_CASE("sqlite library: a version-1 file is read as it is and migrated to the current version when opened for writing") {
   const auto path = test::temp_path("library_migration", ".db");
   remove_library(path);
   {
     auto store = SqliteLibrary::open(path, LibraryAccess::kCreate);
     REQUIRE(store.ok());
-    CHECK((*store)->schema_version() == 2);
+    CHECK((*store)->schema_version() == io::kLibrarySchemaVersion);
     for (int i = 0; i < 3; ++i) {
       REQUIRE((*store)->add({0, "s" + std::to_string(i), test::fake_sha256(i), "a" + std::to_string(i), i == 1 ? "rook" : "pawn", {},
                              test::synthetic_features(static_cast<std::uint64_t>(i), {})})
                   .ok());
     }
   }
-  // What version 1 wrote: no function index, no blobs table.
-  raw_sql(path, "DROP INDEX shapes_function; DROP TABLE blobs; PRAGMA user_version=1; PRAGMA wal_checkpoint(TRUNCATE);");
+  // What version 1 wrote: no function or style index, no blobs table, no signature indexes.
+  raw_sql(path, "DROP INDEX shapes_function; DROP INDEX shapes_style; DROP TABLE blobs; DROP TABLE index_entries; DROP TABLE indexes; "
+                "PRAGMA user_version=1; PRAGMA wal_checkpoint(TRUNCATE);");
   {
     auto old = SqliteLibrary::open(path, LibraryAccess::kReadOnly);
     REQUIRE_MESSAGE(old.ok(), old.status().to_string());
     CHECK((*old)->schema_version() == 1);
     CHECK_FALSE((*old)->get_blob("anything")->has_value());
+    int entries = 0;
+    REQUIRE((*old)->scan_index("index 3d x", {}, [&](IndexEntry&&) { return ++entries, Status(); }).ok());
+    CHECK(entries == 0);
     int pawns = 0;
     REQUIRE((*old)->scan({.functions = {"pawn"}}, [&](const LibraryShape&) { return ++pawns, Status(); }).ok());
     CHECK(pawns == 2);
@@ -134,14 +141,22 @@ TEST_CASE("sqlite library: a version-1 file is read as it is and migrated to ver
   {
     auto migrated = SqliteLibrary::open(path, LibraryAccess::kReadWrite);
     REQUIRE_MESSAGE(migrated.ok(), migrated.status().to_string());
-    CHECK((*migrated)->schema_version() == 2);
+    CHECK((*migrated)->schema_version() == io::kLibrarySchemaVersion);
     REQUIRE((*migrated)->put_blob("model x", std::vector<std::uint8_t>{9}).ok());
+    const std::vector<IndexEntry> one = {{1, 0, "", "", {1, 2}}};
+    REQUIRE((*migrated)->put_index("index x", std::vector<std::uint8_t>{7}, one).ok());
     CHECK(summarize(**migrated)->shapes == 3);
   }
   auto again = SqliteLibrary::open(path, LibraryAccess::kReadOnly);
   REQUIRE(again.ok());
-  CHECK((*again)->schema_version() == 2);
+  CHECK((*again)->schema_version() == io::kLibrarySchemaVersion);
   CHECK(**(*again)->get_blob("model x") == std::vector<std::uint8_t>{9});
+  std::vector<IndexEntry> read;
+  REQUIRE((*again)->scan_index("index x", {}, [&](IndexEntry&& e) { return read.push_back(std::move(e)), Status(); }).ok());
+  REQUIRE(read.size() == 1);
+  CHECK(read[0].style == "a0");  // shape 1's labels, not the entry's
+  CHECK(read[0].function == "pawn");
+  CHECK(read[0].code == std::vector<std::int8_t>{1, 2});
   remove_library(path);
 }
 

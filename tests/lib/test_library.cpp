@@ -342,6 +342,12 @@ class FailingAfter final : public LibraryStore {
   Status scan(const LibraryFilter& f, const std::function<Status(LibraryShape&&)>& visit) const override { return inner.scan(f, visit); }
   Status put_blob(const std::string& name, std::span<const std::uint8_t> bytes) override { return inner.put_blob(name, bytes); }
   Result<std::optional<std::vector<std::uint8_t>>> get_blob(const std::string& name) const override { return inner.get_blob(name); }
+  Status put_index(const std::string& index, std::span<const std::uint8_t> space, std::span<const IndexEntry> entries) override {
+    return inner.put_index(index, space, entries);
+  }
+  Status scan_index(const std::string& index, std::span<const std::int32_t> lists, const std::function<Status(IndexEntry&&)>& visit) const override {
+    return inner.scan_index(index, lists, visit);
+  }
 };
 
 /// (source, sha256, style, function, options key, feature blob) of every shape, in id order.

@@ -160,6 +160,64 @@ inline void check_library_contract(LibraryStore& store) {
   REQUIRE(store.put_blob("model x", second).ok());
   CHECK(**store.get_blob("model x") == second);
   CHECK_FALSE(store.get_blob("model y")->has_value());
+  // Scans by style (a replacement's candidate styles).
+  CHECK(ids_of({.styles = {"setC"}}) == *added);
+  CHECK(ids_of({.functions = {"pawn"}, .styles = {"setA", "setC"}}) == std::vector<std::int64_t>{ids[0], ids[2]});
+  // Signature indexes: put_index replaces every entry, labels come from the shapes, scans go
+  // list by list in the order asked and by id within a list.
+  auto entries_of = [&](const std::string& index, std::vector<std::int32_t> lists) {
+    std::vector<IndexEntry> out;
+    REQUIRE(store.scan_index(index, lists, [&](IndexEntry&& e) { return out.push_back(std::move(e)), Status(); }).ok());
+    return out;
+  };
+  CHECK(entries_of("index a", {}).empty());
+  const std::vector<IndexEntry> put = {{ids[3], 1, "ignored", "ignored", {3}}, {ids[0], 1, "", "", {0, 1}}, {ids[2], 0, "", "", {-2}}};
+  REQUIRE(store.put_index("index a", std::vector<std::uint8_t>{5, 6}, put).ok());
+  CHECK(**store.get_blob("index a") == std::vector<std::uint8_t>{5, 6});
+  std::vector<IndexEntry> got = entries_of("index a", {1, 0});
+  REQUIRE(got.size() == 3);
+  CHECK(got[0].id == ids[0]);
+  CHECK(got[0].code == std::vector<std::int8_t>{0, 1});
+  CHECK(got[1].id == ids[3]);
+  CHECK(got[1].style == "setB");
+  CHECK(got[1].function == "pawn");
+  CHECK(got[2].id == ids[2]);
+  CHECK(got[2].list == 0);
+  CHECK(entries_of("index a", {7}).empty());
+  CHECK(entries_of("index b", {}).empty());
+  // A shape not stored, or one twice: refused, the index as it was.
+  const std::vector<IndexEntry> bad = {{ids[0], 0, "", "", {1}}, {999999, 0, "", "", {1}}};
+  CHECK(store.put_index("index a", std::vector<std::uint8_t>{9}, bad).code() == ErrorCode::kInvalidArgument);
+  const std::vector<IndexEntry> twice = {{ids[0], 0, "", "", {1}}, {ids[0], 1, "", "", {1}}};
+  CHECK_FALSE(store.put_index("index a", std::vector<std::uint8_t>{9}, twice).ok());
+  CHECK(entries_of("index a", {}).size() == 3);
+  CHECK(**store.get_blob("index a") == std::vector<std::uint8_t>{5, 6});
+  // A shape added with entries gets them in its transaction, with its id and labels; an add
+  // that is refused leaves none.
+  LibraryShape indexed{0, "batch/c.glb", fake_sha256(30), "setD", "queen", o, synthetic_features(30, o)};
+  indexed.index_entries = {{"index a", {0, 2, "", "", {4, 4}}}};
+  auto indexed_id = store.add(indexed);
+  REQUIRE_MESSAGE(indexed_id.ok(), indexed_id.status().to_string());
+  got = entries_of("index a", {2});
+  REQUIRE(got.size() == 1);
+  CHECK(got[0].id == *indexed_id);
+  CHECK(got[0].style == "setD");
+  CHECK(got[0].function == "queen");
+  indexed.source = "batch/d.glb";  // same input and options: refused
+  CHECK_FALSE(store.add(indexed).ok());
+  CHECK(entries_of("index a", {2}).size() == 1);
+  REQUIRE(store.scan({.ids = std::vector<std::int64_t>{*indexed_id}}, [&](LibraryShape&& s) {
+                 CHECK(s.index_entries.empty());
+                 return Status();
+               })
+              .ok());
+  // Removing a shape removes its entries.
+  CHECK(*store.remove_source("batch/c.glb") == 1);
+  CHECK(entries_of("index a", {2}).empty());
+  CHECK(*store.remove_source("shapes/0.glb") == 2);  // ids[0] and ids[3]
+  got = entries_of("index a", {});
+  REQUIRE(got.size() == 1);
+  CHECK(got[0].id == ids[2]);
 }
 
 }  // namespace turnstyle::test

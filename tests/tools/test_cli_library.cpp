@@ -110,7 +110,13 @@ TEST_CASE("library: add skips what is stored, and train --library gives train MA
   for (nlohmann::json& r : by_library["results"]) {
     CHECK(r["nearest"]["id"] > 0);
     r.erase("nearest");
+    // Through the signature index `library learn` built: 15 shapes in 4 lists, every list read,
+    // so every shape compared, as --model does.
+    CHECK(r["search"]["indexed"] == true);
+    CHECK(r["search"]["candidates"] == 15);
+    r.erase("search");
   }
+  CHECK(learned["index"]["entries"] == 15);
   CHECK(by_model == by_library);
   std::ofstream(d / "patient.csv") << "path,style,function\nset03_pawn.glb,,pawn\nset03_rook.glb,,rook\nset03_bishop.glb,,bishop\n";
   const std::string patient = " --patient " + (d / "patient.csv").string() + " --missing king --quiet --json";
@@ -118,6 +124,8 @@ TEST_CASE("library: add skips what is stored, and train --library gives train MA
   nlohmann::json donors_library = json_of(run("replace --library " + db + " --descriptors outline" + patient));
   REQUIRE(donors_model["candidates"].size() == 3);
   REQUIRE(donors_library["candidates"].size() == 3);
+  CHECK(donors_library["search"]["indexed"] == true);
+  CHECK(json_of(run("replace --library " + db + " --descriptors outline --exact" + patient))["candidates"] == donors_library["candidates"]);
   for (std::size_t i = 0; i < 3; ++i) {
     CHECK(donors_library["candidates"][i]["style"] == donors_model["candidates"][i]["style"]);
     CHECK(donors_library["candidates"][i]["score"] == donors_model["candidates"][i]["score"]);

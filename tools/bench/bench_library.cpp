@@ -8,8 +8,11 @@
 // labelled shape). At the smallest size also the error of the sampled learning against every
 // pair: the weights, and the top-10 candidates under both (when it is at most 2000: every pair
 // of 10⁴ shapes is 5·10⁷).
+// With each library's model its signature index is built (library_index.h), and classification
+// through it is compared with the exact scan (recall of the exact top 10, labels, times; one
+// cold query when run as root).
 // Usage: bench_library DIR [--sizes 1000,10000,100000] [--functions 32] [--patient 7]
-//                          [--descriptors outline|3d|all|spectral] [--threads 2] [--reuse 1]
+//                          [--descriptors outline|3d|all|spectral] [--threads 2] [--reuse 1] [--queries 20]
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -28,6 +31,7 @@
 
 #include "turnstyle/io/sqlite_library.h"
 #include "turnstyle/shape/feature_blob.h"
+#include "turnstyle/store/library_index.h"
 #include "turnstyle/store/library_model.h"
 #include "turnstyle/synth/synthetic.h"
 
@@ -45,6 +49,7 @@ struct Setup {
   MetricSet metrics = MetricSet::kDescriptors;
   unsigned threads = 2;
   bool reuse = false;  ///< --reuse: a library left by an earlier run is queried again, not rebuilt
+  int queries = 20;    ///< --queries: indexed classifications compared with the exact scan
   FeatureOptions options() const { return metric_feature_options(metrics, false); }
 };
 
@@ -145,7 +150,7 @@ bool query(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
   std::string top;
   for (int run = 0; run < 3; ++run) {
     const auto start = Clock::now();
-    auto c = replace_from_library(*store, model, patient, functions, "f0", ReplacementStrategy::kWeighted, 10, {.threads = setup.threads});
+    auto c = replace_from_library(*store, model, patient, functions, "f0", ReplacementStrategy::kWeighted, 10, {.threads = setup.threads, .exact = true});
     const double t = seconds_since(start);
     if (!report(c.status(), "replace")) return false;
     if (run == 0) first = t, top = c->empty() ? "" : c->front().style;
@@ -174,18 +179,139 @@ bool classify_one(const Setup& setup, std::size_t n, const std::filesystem::path
   auto& [store, model] = *opened;
   const int style = static_cast<int>(n / static_cast<std::size_t>(setup.functions)) + 1;
   const auto start = Clock::now();
-  auto c = classify_in_library(*store, model, synth::synthetic_shape_features(style, 3, setup.options(), 7), {.threads = setup.threads});
+  auto c = classify_in_library(*store, model, synth::synthetic_shape_features(style, 3, setup.options(), 7), {.threads = setup.threads, .exact = true});
   const double t = seconds_since(start);
   if (!report(c.status(), "classify")) return false;
   std::printf("    classify  %.3f s, function %s (truth f3)\n", t, c->function_names[static_cast<std::size_t>(c->classification.function)].c_str());
   // The prefilter: a second scan of a stored shape (s5, f3), its function known.
   const std::vector<std::string> known = {"f3"};
   const auto again = Clock::now();
-  auto p = classify_in_library(*store, model, synth::synthetic_shape_features(5, 3, setup.options(), 7, 1), {.threads = setup.threads}, known);
+  auto p = classify_in_library(*store, model, synth::synthetic_shape_features(5, 3, setup.options(), 7, 1), {.threads = setup.threads, .exact = true}, known);
   const double tp = seconds_since(again);
   if (!report(p.status(), "classify --function")) return false;
   std::printf("    classify, function known (f3): %.3f s, style %s (truth s5), nearest %s\n", tp,
               p->style_names[static_cast<std::size_t>(p->classification.style)].c_str(), p->nearest_source.c_str());
+  return true;
+}
+
+/// Drops the page cache (root only); false when it cannot.
+bool drop_caches() {
+  sync();
+  std::FILE* f = std::fopen("/proc/sys/vm/drop_caches", "w");
+  if (f == nullptr) return false;
+  const bool ok = std::fputs("3\n", f) >= 0;
+  return std::fclose(f) == 0 && ok;
+}
+
+/// Classification through the signature index against the exact scan: for `queries` queries
+/// (second scans of stored shapes and shapes of new styles, functions in turn), the share of the
+/// exact D_f top 10 that the indexed query compared (recall), label agreement and times; then
+/// one cold indexed query (the page cache dropped first, when run as root).
+bool classify_indexed(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
+  auto opened = open_learned(setup, db);
+  if (!opened) return false;
+  auto& [store, model] = *opened;
+  const int styles = static_cast<int>(n / static_cast<std::size_t>(setup.functions));
+  double recall = 0, exact_time = 0, indexed_time = 0, worst = 1;
+  int same_style = 0, same_function = 0, first_same = 0, stored_queries = 0;
+  int right_exact[2] = {0, 0}, right_indexed[2] = {0, 0};  // style, function of the stored shapes' second scans
+  std::size_t entries = 0, lists = 0;
+  const int queries = setup.queries;
+  for (int q = 0; q < queries; ++q) {
+    const int function = q % setup.functions;
+    const bool stored = q % 2 == 0;  // a second scan of a stored shape, or a new style
+    const int style = stored ? (q * 7919) % std::max(styles, 1) : styles + 1 + q;
+    const ShapeFeatures query = synth::synthetic_shape_features(style, function, setup.options(), 7, stored ? 1 : 0);
+    auto start = Clock::now();
+    auto exact = classify_in_library(*store, model, query, {.threads = setup.threads, .exact = true});
+    exact_time += seconds_since(start);
+    if (!report(exact.status(), "classify (exact)")) return false;
+    start = Clock::now();
+    auto indexed = classify_in_library(*store, model, query, {.threads = setup.threads});
+    indexed_time += seconds_since(start);
+    if (!report(indexed.status(), "classify (indexed)")) return false;
+    if (!indexed->search.indexed) {
+      std::fprintf(stderr, "bench_library: the query did not use the index: %s\n", indexed->search.note.c_str());
+      return false;
+    }
+    entries += indexed->search.entries;
+    lists += indexed->search.lists;
+    // The exact top 10 by D_f, and how many of them the indexed query compared.
+    std::vector<std::pair<double, std::int64_t>> ranked;
+    for (std::size_t i = 0; i < exact->ids.size(); ++i) ranked.emplace_back(exact->classification.distances(static_cast<Eigen::Index>(i)), exact->ids[i]);
+    const std::size_t top = std::min<std::size_t>(10, ranked.size());
+    std::partial_sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(top), ranked.end());
+    std::size_t found = 0;
+    for (std::size_t i = 0; i < top; ++i) found += std::find(indexed->ids.begin(), indexed->ids.end(), ranked[i].second) != indexed->ids.end();
+    const double r = static_cast<double>(found) / static_cast<double>(top);
+    recall += r;
+    worst = std::min(worst, r);
+    first_same += indexed->nearest_id == exact->nearest_id;
+    auto name = [](const LibraryClassification& c, bool style_side) {
+      const int label = style_side ? c.classification.style : c.classification.function;
+      const auto& names = style_side ? c.style_names : c.function_names;
+      return label < 0 ? std::string("?") : names[static_cast<std::size_t>(label)];
+    };
+    same_style += name(*exact, true) == name(*indexed, true);
+    same_function += name(*exact, false) == name(*indexed, false);
+    if (stored) {
+      ++stored_queries;
+      const std::string truth[2] = {"s" + std::to_string(style), "f" + std::to_string(function)};
+      for (int side = 0; side < 2; ++side) {
+        right_exact[side] += name(*exact, side == 0) == truth[side];
+        right_indexed[side] += name(*indexed, side == 0) == truth[side];
+      }
+    }
+  }
+  std::printf("    indexed classify over %d queries: recall of the exact top 10 %.3f (worst %.1f), nearest the same %d, style the same %d, "
+              "function the same %d; %.1f lists and %.0f entries read, %zu candidates\n",
+              queries, recall / queries, worst, first_same, same_style, same_function, static_cast<double>(lists) / queries,
+              static_cast<double>(entries) / queries, LibraryQueryOptions{}.candidates);
+  std::printf("    second scans of %d stored shapes, right: style %d exact / %d indexed, function %d exact / %d indexed\n", stored_queries,
+              right_exact[0], right_indexed[0], right_exact[1], right_indexed[1]);
+  std::printf("    classify  exact %.3f s, indexed %.4f s (warm, mean of %d)\n", exact_time / queries, indexed_time / queries, queries);
+  // A replacement: the patient of `query`, exact and through the index.
+  const std::vector<ShapeFeatures> patient = patient_features(setup, styles + 1);
+  const std::vector<std::string> functions = patient_functions(setup);
+  auto start = Clock::now();
+  auto exact = replace_from_library(*store, model, patient, functions, "f0", ReplacementStrategy::kWeighted, 10, {.threads = setup.threads, .exact = true});
+  const double exact_replace = seconds_since(start);
+  if (!report(exact.status(), "replace (exact)")) return false;
+  double indexed_replace = 1e300;
+  LibrarySearch search;
+  Result<std::vector<LibraryCandidate>> indexed = std::vector<LibraryCandidate>();
+  for (int run = 0; run < 3; ++run) {
+    start = Clock::now();
+    indexed = replace_from_library(*store, model, patient, functions, "f0", ReplacementStrategy::kWeighted, 10, {.threads = setup.threads}, &search);
+    indexed_replace = std::min(indexed_replace, seconds_since(start));
+    if (!report(indexed.status(), "replace (indexed)")) return false;
+  }
+  int common = 0;
+  for (const LibraryCandidate& x : *indexed) {
+    for (const LibraryCandidate& y : *exact) common += x.style == y.style;
+  }
+  std::printf("    replace   exact %.3f s, indexed %.4f s (best of 3; %zu lists, %zu entries read, %zu shapes ranked): top 10 in common %d, "
+              "same first %s\n",
+              exact_replace, indexed_replace, search.lists, search.entries, search.candidates, common,
+              !indexed->empty() && !exact->empty() && indexed->front().style == exact->front().style ? "yes" : "no");
+  if (drop_caches()) {
+    auto cold = open_learned(setup, db);
+    if (!cold) return false;
+    const auto start = Clock::now();
+    auto c = classify_in_library(*cold->store, cold->model, synth::synthetic_shape_features(styles + 1, 3, setup.options(), 7), {.threads = setup.threads});
+    const double t = seconds_since(start);
+    if (!report(c.status(), "classify (cold)")) return false;
+    std::printf("    classify  indexed, cold (page cache dropped, the library opened again): %.3f s\n", t);
+    if (!drop_caches()) return false;
+    auto again = open_learned(setup, db);
+    if (!again) return false;
+    const auto replacing = Clock::now();
+    auto r = replace_from_library(*again->store, again->model, patient, functions, "f0", ReplacementStrategy::kWeighted, 10, {.threads = setup.threads});
+    if (!report(r.status(), "replace (cold)")) return false;
+    std::printf("    replace   indexed, cold: %.3f s\n", seconds_since(replacing));
+  } else {
+    std::printf("    classify  cold: not measured (dropping the page cache needs root)\n");
+  }
   return true;
 }
 
@@ -230,7 +356,7 @@ bool sampling_error(const Setup& setup, std::size_t n, const std::filesystem::pa
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* usage = "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T]";
+  const char* usage = "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T] [--queries Q]";
   bench::answer_help(argc, argv, usage);
   const char* dir = bench::positional(argc, argv, 1, nullptr, usage);
   if (dir == nullptr) bench::refuse(usage);
@@ -248,6 +374,8 @@ int main(int argc, char** argv) {
       setup.patient = std::stoi(value);
     } else if (flag == "--reuse") {
       setup.reuse = value == "1";
+    } else if (flag == "--queries") {
+      setup.queries = std::max(1, std::stoi(value));
     } else if (flag == "--threads") {
       setup.threads = static_cast<unsigned>(std::stoul(value));
     } else if (flag == "--descriptors") {
@@ -276,11 +404,18 @@ int main(int argc, char** argv) {
       std::printf("    learn     %.1f s, %s: %zu shapes of %zu styles, %zu pairs\n", seconds_since(start),
                   model->learning.sampled ? "sampled" : "every pair", model->learning.sample_shapes, model->learning.sample_styles,
                   model->learning.pairs);
+      const auto indexing = Clock::now();
+      auto index = build_library_index(**store, *model);
+      if (!report(index.status(), "index")) return false;
+      std::printf("    index     %.1f s: %zu entries in %zu lists, %d dimensions (sample %zu); file now %.0f MB\n", seconds_since(indexing),
+                  index->entries, index->lists, index->dimensions, index->sample,
+                  static_cast<double>(std::filesystem::file_size(db)) / 1e6);
       return true;
     });
     if (!learned) return 1;
     if (!in_child("replace", [&] { return query(setup, n, db); })) return 1;
     if (!in_child("classify", [&] { return classify_one(setup, n, db); })) return 1;
+    if (!in_child("indexed", [&] { return classify_indexed(setup, n, db); })) return 1;
     if (n == setup.sizes.front() && n <= 2000 && !in_child("sampling", [&] { return sampling_error(setup, n, db); })) return 1;
   }
   return 0;

@@ -2,7 +2,9 @@
 // style/function labels with their likelihoods (§7.2.1). `--library DB [--descriptors D]
 // [--spectral]` instead of --model: against a library's shapes, streamed, with the weights
 // `library learn` kept (library_model.h); `--function F[,F…]` reads only those functions'
-// shapes (the query is known to be one of them).
+// shapes (the query is known to be one of them). With the library's signature index (built by
+// `library learn`) a query compares the `--candidates N` (128) shapes nearest in signature
+// space among `--probes N` lists; `--exact` compares every shape.
 #include <iostream>
 #include <sstream>
 
@@ -28,7 +30,8 @@ nlohmann::json result_json(const std::string& path, const Classification& c, con
 }  // namespace
 
 int cmd_classify(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--model", "--library", "--descriptors", "--function", "--threads"}, {"--spectral", "--quiet", "--json"});
+  auto args = parse_args(argv, {"--model", "--library", "--descriptors", "--function", "--threads", "--candidates", "--probes"},
+                         {"--spectral", "--quiet", "--json", "--exact"});
   if (!args.ok()) return usage_error(args.status().message());
   if (!args->value("--model") == !args->value("--library") || args->positional.empty()) {
     return usage_error("classify needs --model MODEL or --library DB, and at least one MESH");
@@ -41,6 +44,11 @@ int cmd_classify(const std::vector<std::string>& argv) {
   }
   auto threads = threads_flag(*args);
   if (!threads.ok()) return fail(threads.status());
+  auto query_options = library_query_flags(*args, *threads);
+  if (!query_options.ok()) return usage_error(query_options.status().message());
+  if (!args->value("--library") && (args->has("--exact") || args->value("--candidates") || args->value("--probes"))) {
+    return usage_error("classify --exact, --candidates and --probes are for --library");
+  }
   auto target = load_query_target(*args);
   if (!target.ok()) return fail(target.status());
   const std::optional<Model>& model = target->model;
@@ -58,10 +66,12 @@ int cmd_classify(const std::vector<std::string>& argv) {
       if (!c.ok()) return fail(c.status().with_context(entries[i].path));
       results.push_back(result_json(entries[i].path, *c, model->style_names, model->function_names, text));
     } else {
-      auto c = classify_in_library(*library->store, library->model, (*features)[i], {.threads = *threads}, prefilter);
+      auto c = classify_in_library(*library->store, library->model, (*features)[i], *query_options, prefilter);
       if (!c.ok()) return fail(c.status().with_context(entries[i].path));
       nlohmann::json r = result_json(entries[i].path, c->classification, c->style_names, c->function_names, text);
       r["nearest"] = {{"id", c->nearest_id}, {"source", c->nearest_source}};
+      r["search"] = json::library_search(c->search);
+      if (text && !args->has("--quiet")) std::cerr << json::library_search_line(c->search) << '\n';
       results.push_back(std::move(r));
     }
   }

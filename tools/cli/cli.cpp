@@ -254,6 +254,18 @@ Result<unsigned> threads_flag(const Args& args) {
   return static_cast<unsigned>(n);
 }
 
+Result<LibraryQueryOptions> library_query_flags(const Args& args, unsigned threads) {
+  LibraryQueryOptions o;
+  o.threads = threads;
+  o.exact = args.has("--exact");
+  TS_ASSIGN_OR_RETURN(const long candidates, count_flag(args, "--candidates", 1, 1 << 20, static_cast<long>(o.candidates)));
+  TS_ASSIGN_OR_RETURN(const long probes, count_flag(args, "--probes", 1, 1 << 16, 0));
+  o.candidates = static_cast<std::size_t>(candidates);
+  o.neighbours = args.value("--candidates") ? o.candidates : o.neighbours;
+  o.probes = static_cast<std::size_t>(probes);
+  return o;
+}
+
 int fail(const Status& status) {
   std::cerr << "turnstyle: " << status.to_string() << '\n';
   return status.code() == ErrorCode::kInvalidArgument ? 2 : 1;

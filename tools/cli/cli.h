@@ -114,6 +114,10 @@ struct QueryTarget {
 Result<QueryTarget> load_query_target(const Args& args);
 /// Worker count from --threads (0 / absent = hardware concurrency).
 Result<unsigned> threads_flag(const Args& args);
+/// The flags of a streamed library query (classify / replace --library): --exact (every shape,
+/// not the signature index), --candidates N, --probes N, with `threads` workers.
+inline const std::vector<std::string> kLibrarySearchFlags = {"--candidates", "--probes"};
+Result<LibraryQueryOptions> library_query_flags(const Args& args, unsigned threads);
 
 /// Writes `sets` synthetic chess sets × 5 pieces as Draco GLB scans with a manifest.csv into
 /// `dir` (`multipart`: every pawn's ball a separate part, ChessStyle::separate_head); returns

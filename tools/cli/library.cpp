@@ -2,7 +2,7 @@
 // `train --library DB` (train.cpp) from it.
 //   library add DB INPUT... [--descriptors outline|3d|all|spectral] [--spectral] [--threads N] [--shard I/N] [--quiet] [--json]
 //   library merge DB SHARD_DB... [--json]
-//   library learn DB [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--max-pairs N] [--threads N] [--json]
+//   library learn DB [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--max-pairs N] [--threads N] [--no-index] [--json]
 //   library info DB [--json]
 //   library remove DB SOURCE...
 //   library export DB MANIFEST
@@ -17,6 +17,7 @@
 #include "cli.h"
 #include "results_json.h"
 #include "turnstyle/base/checksum.h"
+#include "turnstyle/store/library_index.h"
 #include "turnstyle/base/limits.h"
 #include "turnstyle/base/parallel.h"
 #include "turnstyle/bridge/journal.h"
@@ -107,6 +108,7 @@ int library_add(const Args& args) {
   per_shape.threads = 1;  // parallel over inputs instead
   const Processor processor(per_shape);
   const bool quiet = args.has("--quiet");
+  LibraryIndexer indexer(**store);  // a learned library's signature indexes take each new shape
 
   // Each input on a worker: hash, skip when stored, features. Results are stored in input
   // order (ids follow the inputs, as a manifest's order does in a model), each in its own
@@ -124,7 +126,7 @@ int library_add(const Args& args) {
   const Limits limits;
   auto store_ready = [&] {  // under store_mutex
     for (auto it = waiting.find(next_to_store); it != waiting.end(); it = waiting.find(++next_to_store)) {
-      const Result<std::optional<LibraryShape>>& r = it->second.shape;
+      Result<std::optional<LibraryShape>>& r = it->second.shape;
       Status s = r.status();
       bool stored = false;
       if (s.ok() && r->has_value()) {
@@ -132,7 +134,8 @@ int library_add(const Args& args) {
         if (!id.ok()) {
           s = id.status();
         } else if (*id == 0) {
-          s = (*store)->add(**r).status();
+          s = indexer.annotate(**r);
+          if (s.ok()) s = (*store)->add(**r).status();
           stored = s.ok();
         }
       }
@@ -210,7 +213,8 @@ int library_merge(const Args& args) {
     const std::string& name = args.positional[i];
     auto from = io::SqliteLibrary::open(name, io::LibraryAccess::kReadOnly, io::IntegrityCheck::kOnRead);
     if (!from.ok()) return fail(from.status());
-    auto counts = merge_library(**from, **into);
+    LibraryIndexer indexer(**into);
+    auto counts = merge_library(**from, **into, 256, [&](LibraryShape& shape) { return indexer.annotate(shape); });
     if (!counts.ok()) return fail(counts.status().with_context(name));
     total.added += counts->added;
     total.skipped += counts->skipped;
@@ -220,7 +224,8 @@ int library_merge(const Args& args) {
   if (args.has("--json")) {
     print_json({{"version", 1}, {"library", target}, {"shards", shards}, {"added", total.added}, {"skipped", total.skipped}});
   } else {
-    std::cout << target << ": " << total.added << " added from " << shards.size() << " libraries (run library learn again)\n";
+    std::cout << target << ": " << total.added << " added from " << shards.size()
+              << " libraries (run library learn again: the merged shapes are in its signature indexes, but the model was learned without them)\n";
   }
   return 0;
 }
@@ -233,8 +238,14 @@ int library_info(const Args& args) {
   if (!summary.ok()) return fail(summary.status());
   std::error_code ec;
   const auto bytes = std::filesystem::file_size(args.positional[1], ec);
+  std::vector<std::string> keys;
+  for (const auto& [key, n] : summary->by_options) keys.push_back(key);
+  auto indexes = describe_library_indexes(**store, keys);
+  if (!indexes.ok()) return fail(indexes.status());
   if (args.has("--json")) {
-    print_json(json::library_summary(args.positional[1], (*store)->schema_version(), ec ? 0 : bytes, *summary));
+    nlohmann::json out = json::library_summary(args.positional[1], (*store)->schema_version(), ec ? 0 : bytes, *summary);
+    out["indexes"] = json::library_indexes(*indexes);
+    print_json(out);
     return 0;
   }
   std::cout << args.positional[1] << ": " << summary->shapes << " shapes, schema " << (*store)->schema_version() << ", "
@@ -247,6 +258,10 @@ int library_info(const Args& args) {
   line("styles", summary->by_style);
   line("functions", summary->by_function);
   for (const auto& [key, n] : summary->by_options) std::cout << "  feature options " << key << ": " << n << " shapes\n";
+  for (const LibraryIndexReport& r : *indexes) {
+    std::cout << "  " << r.name << ": " << r.entries << " shapes in " << r.lists << " lists, " << r.dimensions << " dimensions"
+              << (r.stale ? " (stale: the model was learned again since; run library learn)" : "") << '\n';
+  }
   return 0;
 }
 
@@ -267,10 +282,18 @@ int library_learn(const Args& args) {
   auto model = learn_library_model(**store, choice->options, options);
   if (!model.ok()) return fail(model.status().with_context(args.positional[1]));
   if (Status s = save_library_model(**store, *model); !s.ok()) return fail(s);
+  std::optional<LibraryIndexSummary> index;
+  if (!args.has("--no-index")) {
+    auto built = build_library_index(**store, *model);
+    if (!built.ok()) return fail(built.status().with_context(args.positional[1] + ": the signature index"));
+    index = *built;
+  }
   const Model& m = model->metric;
   const LibraryLearning& l = model->learning;
   if (args.has("--json")) {
-    print_json(json::learned(args.positional[1], *model));
+    nlohmann::json out = json::learned(args.positional[1], *model);
+    out["index"] = json::index_summary(index);
+    print_json(out);
     return 0;
   }
   std::cout << args.positional[1] << ": learned " << metric_set_name(m.metric_set) << " from " << l.library_shapes << " shapes ("
@@ -278,6 +301,9 @@ int library_learn(const Args& args) {
                           : std::string("every pair"))
             << ", " << l.pairs << " pairs), " << m.style_names.size() << " styles, " << m.function_names.size() << " functions\n"
             << json::label_metric_line(m.label_metric) << '\n';
+  if (index) {
+    std::cout << "signature index: " << index->entries << " shapes in " << index->lists << " lists, " << index->dimensions << " dimensions\n";
+  }
   return 0;
 }
 
@@ -327,7 +353,7 @@ int library_export(const Args& args) {
 }  // namespace
 
 int cmd_library(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--descriptors", "--outline", "--threads", "--max-pairs", "--shard"}, {"--spectral", "--quiet", "--json"});
+  auto args = parse_args(argv, {"--descriptors", "--outline", "--threads", "--max-pairs", "--shard"}, {"--spectral", "--quiet", "--json", "--no-index"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.empty()) return usage_error("library needs add, merge, learn, info, remove or export");
   const std::string& what = args->positional[0];

@@ -76,12 +76,14 @@ constexpr Usage kUsages[] = {
         adds the shapes of each SHARD_DB that DB does not hold, in order, in
         transactions (a cut-short merge resumes); shards of one add merged in
         order give the library one add over all inputs gives
-  library learn DB [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--max-pairs N] [--threads N] [--json]
+  library learn DB [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--max-pairs N] [--threads N] [--no-index] [--json]
         consistency weights (TCF) and σ's from the labelled shapes, kept in DB:
         every pair when at most N (default 100000), else a label-stratified
-        sample of styles (what classify and replace --library use)
+        sample of styles (what classify and replace --library use); then the
+        signature index of the labelled shapes (64 bytes a shape, coarse lists),
+        which add and merge keep current and the queries read (--no-index: none)
   library info DB [--json]
-        shapes by style, function and feature options
+        shapes by style, function and feature options; the signature indexes
   library remove DB SOURCE...
         removes the shapes of a source (a file, or JOURNAL#SCAN_ID)
   library export DB MANIFEST
@@ -89,9 +91,12 @@ constexpr Usage kUsages[] = {
 )"},
     {"classify", R"(  classify --model MODEL MESH... [--json]
         independent style and function labels with their likelihoods
-  classify --library DB [--descriptors outline|3d|all|spectral] [--spectral] [--function F[,F...]] MESH... [--json]
-        the same against a library's shapes, streamed (after library learn);
-        --function: only those functions' shapes are read (the query is one of them)
+  classify --library DB [--descriptors outline|3d|all|spectral] [--spectral] [--function F[,F...]]
+          [--candidates N] [--probes N] [--exact] MESH... [--json]
+        the same against a library's shapes (after library learn): the N
+        (default 128) shapes nearest in its signature index, among the lists
+        probed, compared exactly; --exact: every shape, streamed; --function:
+        only those functions' shapes are read (the query is one of them)
 )"},
     {"sort", R"(  sort --model MODEL MANIFEST [--multistep] [--json]
         labels under the uniqueness constraint (assignment), optionally multi-step
@@ -102,9 +107,11 @@ constexpr Usage kUsages[] = {
     {"replace", R"(  replace --model MODEL --patient MANIFEST --missing FUNCTION
           [--strategy average|weighted|best] [--top N] [--json]
         the model's shapes of FUNCTION ranked as replacements for the patient
-  replace --library DB [--descriptors outline|3d|all|spectral] [--spectral] --patient MANIFEST --missing FUNCTION ...
-        the same from a library, reading only the shapes of the patient's
-        functions and FUNCTION (after library learn)
+  replace --library DB [--descriptors outline|3d|all|spectral] [--spectral] --patient MANIFEST --missing FUNCTION
+          [--candidates N] [--probes N] [--exact] ...
+        the same from a library (after library learn): the styles of each
+        patient shape's N (default 32) nearest shapes in the signature index,
+        ranked exactly; --exact: every style with the patient's functions
 )"},
     {"synth", R"(  synth shapes -o DIR [--seed N] [--draco]
         writes the built-in synthetic shapes as GLB files with a manifest.csv

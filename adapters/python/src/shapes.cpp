@@ -18,6 +18,7 @@
 #include "turnstyle/io/sqlite_library.h"
 #include "turnstyle/shape/feature_blob.h"
 #include "turnstyle/store/library.h"
+#include "turnstyle/store/library_index.h"
 #include "turnstyle/store/library_model.h"
 
 namespace turnstyle::python {
@@ -58,6 +59,17 @@ struct LearnedLibrary {
   std::unique_ptr<io::SqliteLibrary> store;
   LibraryModel model;
 };
+/// A library query's options from the keyword arguments (0 = the default candidates / probes;
+/// `replacement`: candidates are per patient shape, as `replace --candidates`).
+LibraryQueryOptions search_options(unsigned threads, bool exact, std::size_t candidates, std::size_t probes, bool replacement) {
+  LibraryQueryOptions o;
+  o.threads = threads;
+  o.exact = exact;
+  o.probes = probes;
+  if (candidates > 0) (replacement ? o.neighbours : o.candidates) = candidates;
+  return o;
+}
+
 LearnedLibrary open_learned(const fs::path& path, const MetricChoice& choice) {
   return value_of(without_gil([&]() -> Result<LearnedLibrary> {
     LearnedLibrary out;
@@ -94,7 +106,12 @@ class Library {
     const LibrarySummary summary = value_of(without_gil([&] { return summarize(s); }));
     std::error_code ec;
     const auto bytes = fs::file_size(path_, ec);
-    return to_python(json::library_summary(path_, s.schema_version(), ec ? 0 : bytes, summary));
+    std::vector<std::string> keys;
+    for (const auto& [key, n] : summary.by_options) keys.push_back(key);
+    const std::vector<LibraryIndexReport> indexes = value_of(without_gil([&] { return describe_library_indexes(s, keys); }));
+    nlohmann::json out = json::library_summary(path_, s.schema_version(), ec ? 0 : bytes, summary);
+    out["indexes"] = json::library_indexes(indexes);
+    return to_python(out);
   }
 
   bool contains(const std::string& sha256, const std::string& descriptors, bool spectral) {
@@ -111,9 +128,13 @@ class Library {
   }
 
   std::int64_t add(const std::string& source, const std::string& sha256, py::bytes blob, const std::string& style, const std::string& function) {
-    const LibraryShape shape = shape_of(source, sha256, blob, style, function);
+    LibraryShape shape = shape_of(source, sha256, blob, style, function);
     io::SqliteLibrary& s = store();
-    return value_of(without_gil([&] { return s.add(shape); }));
+    return value_of(without_gil([&]() -> Result<std::int64_t> {
+      LibraryIndexer indexer(s);  // a learned library's signature indexes take the new shape
+      TS_RETURN_IF_ERROR(indexer.annotate(shape));
+      return s.add(shape);
+    }));
   }
 
   std::vector<std::int64_t> add_all(const std::vector<py::dict>& rows) {
@@ -126,13 +147,19 @@ class Library {
       shapes.push_back(shape_of(text("source"), text("sha256"), r["features"].cast<std::string>(), text("style"), text("function")));
     }
     io::SqliteLibrary& s = store();
-    return value_of(without_gil([&] { return s.add_all(shapes); }));
+    return value_of(without_gil([&]() -> Result<std::vector<std::int64_t>> {
+      LibraryIndexer indexer(s);
+      for (LibraryShape& shape : shapes) TS_RETURN_IF_ERROR(indexer.annotate(shape));
+      return s.add_all(shapes);
+    }));
   }
 
-  py::object learn(const std::string& descriptors, bool spectral, std::size_t max_pairs, unsigned threads, const std::string& outline_name) {
+  py::object learn(const std::string& descriptors, bool spectral, std::size_t max_pairs, unsigned threads, const std::string& outline_name,
+                   bool index) {
     const MetricChoice choice = metric_choice(descriptors, spectral);
     const OutlineMetrics outline = value_of(parse_outline_metrics(outline_name));
     io::SqliteLibrary& s = store();
+    std::optional<LibraryIndexSummary> built;
     const LibraryModel model = value_of(without_gil([&]() -> Result<LibraryModel> {
       LibraryLearningOptions options;
       options.model = {.metrics = choice.set, .threads = threads, .outline = outline};
@@ -140,16 +167,24 @@ class Library {
       auto learned = learn_library_model(s, choice.options, options);
       if (!learned.ok()) return learned.status().with_context(path_);
       TS_RETURN_IF_ERROR(save_library_model(s, *learned));
+      if (index) {
+        auto summary = build_library_index(s, *learned);
+        if (!summary.ok()) return summary.status().with_context(path_ + ": the signature index");
+        built = *summary;
+      }
       return learned;
     }));
-    return to_python(json::learned(path_, model));
+    nlohmann::json out = json::learned(path_, model);
+    out["index"] = json::index_summary(built);
+    return to_python(out);
   }
 
   py::dict merge(const fs::path& other) {
     io::SqliteLibrary& s = store();
     const LibraryMergeCounts counts = value_of(without_gil([&]() -> Result<LibraryMergeCounts> {
       TS_ASSIGN_OR_RETURN(auto from, io::SqliteLibrary::open(other, io::LibraryAccess::kReadOnly, io::IntegrityCheck::kOnRead));
-      return merge_library(*from, s);
+      LibraryIndexer indexer(s);
+      return merge_library(*from, s, 256, [&](LibraryShape& shape) { return indexer.annotate(shape); });
     }));
     py::dict out;
     out["library"] = other.string();
@@ -279,7 +314,8 @@ void bind_decisions(py::module_& m) {
   m.def(
       "classify",
       [](const std::vector<fs::path>& mesh_paths, std::optional<fs::path> model, std::optional<fs::path> library,
-         const std::string& descriptors, bool spectral, std::vector<std::string> functions, unsigned threads) {
+         const std::string& descriptors, bool spectral, std::vector<std::string> functions, unsigned threads, bool exact,
+         std::size_t candidates, std::size_t probes) {
         std::vector<std::string> meshes;
         for (const fs::path& p : mesh_paths) meshes.push_back(p.string());
         one_of_model_or_library(model, library, "classify");
@@ -300,19 +336,22 @@ void bind_decisions(py::module_& m) {
           const std::vector<ShapeFeatures> features = file_features(meshes, l.model.metric.features, threads);
           for (std::size_t i = 0; i < meshes.size(); ++i) {
             const LibraryClassification c =
-                value_of(without_gil([&] { return classify_in_library(*l.store, l.model, features[i], {.threads = threads}, functions); }));
+                value_of(without_gil([&] { return classify_in_library(*l.store, l.model, features[i], search_options(threads, exact, candidates, probes, false), functions); }));
             nlohmann::json r = json::classification(meshes[i], c.classification, c.style_names, c.function_names);
             r["nearest"] = {{"id", c.nearest_id}, {"source", c.nearest_source}};
+            r["search"] = json::library_search(c.search);
             results.push_back(std::move(r));
           }
         }
         return to_python({{"version", 1}, {"label_metric", label_metric}, {"results", results}});
       },
       py::arg("meshes"), py::kw_only(), py::arg("model") = py::none(), py::arg("library") = py::none(), py::arg("descriptors") = "all",
-      py::arg("spectral") = false, py::arg("functions") = std::vector<std::string>(), py::arg("threads") = 0,
+      py::arg("spectral") = false, py::arg("functions") = std::vector<std::string>(), py::arg("threads") = 0, py::arg("exact") = false,
+      py::arg("candidates") = 0, py::arg("probes") = 0,
       "Independent style and function labels with their likelihoods (thesis §7.2.1) of mesh files, against a model file "
       "or a learned library (descriptors/spectral choose the library's learned model; functions= reads only those "
-      "functions' shapes): what `turnstyle classify --json` prints.");
+      "functions' shapes; through its signature index the `candidates` (0: 128) nearest shapes among `probes` lists are "
+      "compared, every shape with exact=True): what `turnstyle classify --json` prints.");
 }
 
 /// Labels under the uniqueness constraint (§7.2.2) and replacement candidates (§7.3.2).
@@ -347,7 +386,8 @@ void bind_assignments(py::module_& m) {
   m.def(
       "replace",
       [](const fs::path& patient, const std::string& missing, std::optional<fs::path> model, std::optional<fs::path> library,
-         const std::string& descriptors, bool spectral, const std::string& strategy, std::size_t top, unsigned threads) {
+         const std::string& descriptors, bool spectral, const std::string& strategy, std::size_t top, unsigned threads, bool exact,
+         std::size_t candidates, std::size_t probes) {
         one_of_model_or_library(model, library, "replace");
         const ReplacementStrategy how = value_of(parse_strategy(strategy.c_str()));
         if (top == 0) raise_status(Status(ErrorCode::kInvalidArgument, "replace: top must be at least 1"));
@@ -355,6 +395,7 @@ void bind_assignments(py::module_& m) {
         std::vector<std::string> functions;
         for (const io::ManifestEntry& e : entries) functions.push_back(e.function);
         std::vector<LibraryCandidate> ranked;
+        LibrarySearch search;
         if (model) {
           const Model m = value_of(without_gil([&] { return io::read_model_file(*model); }));
           const std::vector<ShapeFeatures> features = file_features(paths_of(entries), m.features, threads);
@@ -363,20 +404,24 @@ void bind_assignments(py::module_& m) {
           const LearnedLibrary l = open_learned(*library, metric_choice(descriptors, spectral));
           const std::vector<ShapeFeatures> features = file_features(paths_of(entries), l.model.metric.features, threads);
           ranked = value_of(without_gil([&] {
-            return replace_from_library(*l.store, l.model, features, functions, missing, how, top, {.threads = threads});
+            return replace_from_library(*l.store, l.model, features, functions, missing, how, top, search_options(threads, exact, candidates, probes, true),
+                                        &search);
           }));
         }
         if (ranked.empty()) {
           raise_status(Status(ErrorCode::kNotFound, "replace: no style has a '" + missing +
                                                         "' together with one of the patient's functions, so no candidate can be ranked"));
         }
-        return to_python(json::replacement(missing, how, ranked, top, library.has_value()));
+        nlohmann::json result = json::replacement(missing, how, ranked, top, library.has_value());
+        if (library) result["search"] = json::library_search(search);
+        return to_python(result);
       },
       py::arg("patient"), py::arg("missing"), py::kw_only(), py::arg("model") = py::none(), py::arg("library") = py::none(),
       py::arg("descriptors") = "all", py::arg("spectral") = false, py::arg("strategy") = "weighted", py::arg("top") = 5,
-      py::arg("threads") = 0,
+      py::arg("threads") = 0, py::arg("exact") = false, py::arg("candidates") = 0, py::arg("probes") = 0,
       "Donor styles ranked for a patient's missing function (thesis §7.3.2, §7.5.3), from a model file or a learned "
-      "library: what `turnstyle replace --json` prints.");
+      "library (through its signature index: the styles of each patient shape's `candidates` (0: 32) nearest shapes; "
+      "every style with exact=True): what `turnstyle replace --json` prints.");
 }
 
 /// turnstyle.Library: the SQLite shape library.
@@ -397,8 +442,9 @@ void bind_library(py::module_& m) {
            "Stores many shapes in one transaction, all or none: rows are dicts with source, sha256, features and optionally "
            "style and function. Returns the ids in order.")
       .def("learn", &Library::learn, py::arg("descriptors") = "all", py::arg("spectral") = false, py::arg("max_pairs") = 100000,
-           py::arg("threads") = 0, py::arg("outline") = "height+width",
-           "Learns and keeps the consistency weights and σ's (outline= as for train): what `turnstyle library learn --json` prints.")
+           py::arg("threads") = 0, py::arg("outline") = "height+width", py::arg("index") = true,
+           "Learns and keeps the consistency weights and σ's (outline= as for train), then (index=True) builds the signature "
+           "index the queries read: what `turnstyle library learn --json` prints.")
       .def("merge", &Library::merge, py::arg("other"),
            "Adds the shapes of the library file `other` that this one does not hold (`turnstyle library merge`).")
       .def("close", &Library::close, "Closes the file (further calls raise turnstyle.Error).")

@@ -27,6 +27,7 @@ bool matches(const LibraryFilter& filter, const LibraryShape& shape) {
   if (!filter.functions.empty() && std::find(filter.functions.begin(), filter.functions.end(), shape.function) == filter.functions.end()) {
     return false;
   }
+  if (!filter.styles.empty() && std::find(filter.styles.begin(), filter.styles.end(), shape.style) == filter.styles.end()) return false;
   return !filter.ids || std::find(filter.ids->begin(), filter.ids->end(), shape.id) != filter.ids->end();
 }
 
@@ -55,7 +56,8 @@ Result<std::vector<TrainingShape>> training_shapes(const LibraryStore& store, co
   return out;
 }
 
-Result<LibraryMergeCounts> merge_library(const LibraryStore& from, LibraryStore& into, std::size_t batch) {
+Result<LibraryMergeCounts> merge_library(const LibraryStore& from, LibraryStore& into, std::size_t batch,
+                                         const std::function<Status(LibraryShape&)>& prepare) {
   if (&from == &into) return Status(ErrorCode::kInvalidArgument, "library merge: a library into itself");
   if (batch == 0) return Status(ErrorCode::kInvalidArgument, "library merge: a batch of 0 shapes");
   LibraryMergeCounts counts;
@@ -74,6 +76,7 @@ Result<LibraryMergeCounts> merge_library(const LibraryStore& from, LibraryStore&
       return Status();
     }
     shape.id = 0;
+    if (prepare) TS_RETURN_IF_ERROR(prepare(shape));
     pending.push_back(std::move(shape));
     return pending.size() < batch ? Status() : flush();
   }));
@@ -106,15 +109,29 @@ Result<std::vector<std::int64_t>> MemoryLibrary::add_all(std::span<const Library
   std::vector<std::int64_t> ids;
   for (const LibraryShape& shape : shapes) {
     shapes_.push_back(shape);
-    shapes_.back().id = next_id_++;
-    ids.push_back(shapes_.back().id);
+    LibraryShape& stored = shapes_.back();
+    stored.id = next_id_++;
+    for (auto& [index, entry] : stored.index_entries) {
+      IndexEntry e = entry;
+      e.id = stored.id;
+      e.style = stored.style;
+      e.function = stored.function;
+      indexes_[index][{e.list, e.id}] = std::move(e);
+    }
+    stored.index_entries.clear();
+    ids.push_back(stored.id);
   }
   return ids;
 }
 
 Result<std::size_t> MemoryLibrary::remove_source(const std::string& source) {
   const auto before = shapes_.size();
+  std::set<std::int64_t> removed;
+  for (const LibraryShape& s : shapes_) {
+    if (s.source == source) removed.insert(s.id);
+  }
   std::erase_if(shapes_, [&](const LibraryShape& s) { return s.source == source; });
+  for (auto& [name, entries] : indexes_) std::erase_if(entries, [&](const auto& e) { return removed.count(e.first.second) > 0; });
   return before - shapes_.size();
 }
 
@@ -142,6 +159,36 @@ Result<std::optional<std::vector<std::uint8_t>>> MemoryLibrary::get_blob(const s
   const auto it = blobs_.find(name);
   if (it == blobs_.end()) return std::optional<std::vector<std::uint8_t>>();
   return std::optional<std::vector<std::uint8_t>>(it->second);
+}
+
+Status MemoryLibrary::put_index(const std::string& index, std::span<const std::uint8_t> space, std::span<const IndexEntry> entries) {
+  std::map<std::pair<std::int32_t, std::int64_t>, IndexEntry> fresh;
+  std::set<std::int64_t> seen;
+  for (const IndexEntry& e : entries) {
+    const auto shape = std::find_if(shapes_.begin(), shapes_.end(), [&](const LibraryShape& s) { return s.id == e.id; });
+    if (shape == shapes_.end() || !seen.insert(e.id).second) {
+      return Status(ErrorCode::kInvalidArgument, "library index " + index + ": shape " + std::to_string(e.id) + " is not stored or is given twice");
+    }
+    IndexEntry& kept = fresh[{e.list, e.id}] = e;
+    kept.style = shape->style;
+    kept.function = shape->function;
+  }
+  indexes_[index] = std::move(fresh);
+  return put_blob(index, space);
+}
+
+Status MemoryLibrary::scan_index(const std::string& index, std::span<const std::int32_t> lists,
+                                 const std::function<Status(IndexEntry&&)>& visit) const {
+  const auto it = indexes_.find(index);
+  if (it == indexes_.end()) return Status();
+  if (lists.empty()) {
+    for (const auto& [key, e] : it->second) TS_RETURN_IF_ERROR(visit(IndexEntry(e)));
+    return Status();
+  }
+  for (std::int32_t list : lists) {
+    for (auto e = it->second.lower_bound({list, 0}); e != it->second.end() && e->first.first == list; ++e) TS_RETURN_IF_ERROR(visit(IndexEntry(e->second)));
+  }
+  return Status();
 }
 
 }  // namespace turnstyle

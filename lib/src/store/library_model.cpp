@@ -11,6 +11,7 @@
 #include "turnstyle/base/parallel.h"
 #include "turnstyle/base/random.h"
 #include "turnstyle/shape/feature_blob.h"
+#include "turnstyle/store/library_index.h"
 
 namespace turnstyle {
 namespace {
@@ -68,6 +69,66 @@ Result<Eigen::MatrixX3d> batch_distances(const Model& metric, const ShapeFeature
     return Status();
   }));
   return out;
+}
+
+/// Which shapes a query compares: with the model's signature index (and not options.exact),
+/// the candidates it finds go into `filter.ids`; otherwise the filter stays and the search
+/// says why.
+Result<LibrarySearch> search_plan(const LibraryStore& store, const LibraryModel& model, const ShapeFeatures& query,
+                                  std::span<const std::string> functions, const LibraryQueryOptions& options, LibraryFilter& filter) {
+  LibrarySearch search;
+  if (options.exact) {
+    search.note = "exact scan asked for";
+    return search;
+  }
+  bool stale = false;
+  TS_ASSIGN_OR_RETURN(std::optional<LibraryIndex> index, load_library_index(store, model, &stale));
+  if (!index) {
+    search.note = stale ? "the index was built under an earlier model (run turnstyle library learn)" : "no index (run turnstyle library learn)";
+    return search;
+  }
+  TS_ASSIGN_OR_RETURN(std::vector<IndexEntry> found,
+                      index_candidates(store, model, *index, query, functions, options.candidates, options.probes, search));
+  if (found.empty()) {
+    search.indexed = false;
+    search.note = "the index found no candidate in the lists it read";
+    return search;
+  }
+  std::vector<std::int64_t> ids;
+  for (const IndexEntry& e : found) ids.push_back(e.id);
+  filter.ids = std::move(ids);
+  return search;
+}
+
+/// The styles a replacement ranks exactly: with the model's index (and not options.exact), the
+/// styles of the options.neighbours shapes nearest to each patient shape among the library's
+/// shapes of its function; empty (every style) otherwise, and the search says why.
+Result<std::vector<std::string>> candidate_styles(const LibraryStore& store, const LibraryModel& model, std::span<const ShapeFeatures> patient,
+                                                  std::span<const std::string> patient_functions, const LibraryQueryOptions& options,
+                                                  LibrarySearch& search) {
+  if (options.exact) {
+    search.note = "exact scan asked for";
+    return std::vector<std::string>();
+  }
+  bool stale = false;
+  TS_ASSIGN_OR_RETURN(std::optional<LibraryIndex> index, load_library_index(store, model, &stale));
+  if (!index) {
+    search.note = stale ? "the index was built under an earlier model (run turnstyle library learn)" : "no index (run turnstyle library learn)";
+    return std::vector<std::string>();
+  }
+  std::vector<std::string> styles;
+  for (std::size_t q = 0; q < patient.size(); ++q) {
+    TS_ASSIGN_OR_RETURN(std::vector<IndexEntry> found, index_candidates(store, model, *index, patient[q], patient_functions.subspan(q, 1),
+                                                                         options.neighbours, options.probes, search));
+    for (const IndexEntry& e : found) styles.push_back(e.style);
+  }
+  std::sort(styles.begin(), styles.end());
+  styles.erase(std::unique(styles.begin(), styles.end()), styles.end());
+  if (styles.empty()) {
+    search.indexed = false;
+    search.note = "the index found no candidate in the lists it read";
+  }
+  return styles;
 }
 
 }  // namespace
@@ -234,11 +295,12 @@ Result<LibraryClassification> classify_in_library(const LibraryStore& store, con
   std::map<std::string, int> style_index, function_index;
   std::vector<ShapeLabel> labels;
   std::vector<double> distances, function_distances, style_distances;
-  std::vector<std::int64_t> ids;
+  std::vector<std::int64_t>& ids = out.ids;
   double nearest = std::numeric_limits<double>::infinity();
-  const LibraryFilter filter{.options = feature_options_key(metric.features),
-                             .functions = std::vector<std::string>(functions.begin(), functions.end()),
-                             .labelled = true};
+  LibraryFilter filter{.options = feature_options_key(metric.features),
+                       .functions = std::vector<std::string>(functions.begin(), functions.end()),
+                       .labelled = true};
+  TS_ASSIGN_OR_RETURN(out.search, search_plan(store, model, query, functions, options, filter));
   TS_RETURN_IF_ERROR(scan_in_batches(store, filter, options.batch, [&](std::span<const LibraryShape> batch) -> Status {
     TS_ASSIGN_OR_RETURN(Eigen::MatrixX3d d, batch_distances(metric, query, batch, options.threads));
     for (std::size_t i = 0; i < batch.size(); ++i) {
@@ -259,6 +321,7 @@ Result<LibraryClassification> classify_in_library(const LibraryStore& store, con
     return Status(ErrorCode::kInvalidArgument, "library: no labelled shape computed with " + filter.options +
                                                    (functions.empty() ? std::string() : " among the functions asked for"));
   }
+  out.search.candidates = labels.size();
   Classification& c = out.classification;
   c.distances = Eigen::Map<const Eigen::VectorXd>(distances.data(), static_cast<Eigen::Index>(distances.size()));
   c.nearest = static_cast<int>(std::find(ids.begin(), ids.end(), out.nearest_id) - ids.begin());
@@ -335,7 +398,8 @@ Result<std::vector<LibraryCandidate>> replace_from_model(const Model& model, std
 Result<std::vector<LibraryCandidate>> replace_from_library(const LibraryStore& store, const LibraryModel& model,
                                                            std::span<const ShapeFeatures> patient,
                                                            std::span<const std::string> patient_functions, const std::string& missing,
-                                                           ReplacementStrategy strategy, std::size_t top, const LibraryQueryOptions& options) {
+                                                           ReplacementStrategy strategy, std::size_t top, const LibraryQueryOptions& options,
+                                                           LibrarySearch* search) {
   const Model& metric = model.metric;
   TS_ASSIGN_OR_RETURN(PatientFunctions function_ids, patient_function_ids(metric, patient.size(), patient_functions, missing));
   const int missing_id = function_ids.missing;
@@ -343,6 +407,8 @@ Result<std::vector<LibraryCandidate>> replace_from_library(const LibraryStore& s
   const std::string key = feature_options_key(metric.features);
   LibraryFilter filter{.options = key, .labelled = true};
   filter.functions.assign(patient_functions.begin(), patient_functions.end());
+  LibrarySearch searched;
+  TS_ASSIGN_OR_RETURN(filter.styles, candidate_styles(store, model, patient, patient_functions, options, searched));
   // Patient shapes by function id, so that a library shape meets only the patient shapes of
   // its own function.
   std::map<int, std::vector<std::size_t>> patient_of;
@@ -354,7 +420,8 @@ Result<std::vector<LibraryCandidate>> replace_from_library(const LibraryStore& s
   std::vector<std::string> sources;  // of the donors, "" for the others
   std::vector<std::vector<double>> columns;  // per library shape: D_f to each patient shape (0 where unused)
   // The donors first: their labels and sources only (no distance to them is needed).
-  TS_RETURN_IF_ERROR(store.scan({.options = key, .functions = {missing}, .labelled = true, .features = false}, [&](const LibraryShape& s) {
+  TS_RETURN_IF_ERROR(store.scan({.options = key, .functions = {missing}, .styles = filter.styles, .labelled = true, .features = false},
+                                [&](const LibraryShape& s) {
     labels.push_back({intern(style_names, style_index, s.style), missing_id});
     ids.push_back(s.id);
     sources.push_back(s.source);
@@ -401,6 +468,8 @@ Result<std::vector<LibraryCandidate>> replace_from_library(const LibraryStore& s
     const auto t = static_cast<std::size_t>(ranked[i].library_index);
     out.push_back({style_names[static_cast<std::size_t>(ranked[i].style)], ids[t], sources[t], ranked[i].score});
   }
+  searched.candidates = labels.size();
+  if (search != nullptr) *search = std::move(searched);
   return out;
 }
 

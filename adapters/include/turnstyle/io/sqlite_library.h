@@ -4,6 +4,7 @@
 // library — which is then left untouched.
 #pragma once
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -15,7 +16,7 @@ struct sqlite3;
 namespace turnstyle::io {
 
 /// Schema version this build writes (PRAGMA user_version).
-inline constexpr int kLibrarySchemaVersion = 2;
+inline constexpr int kLibrarySchemaVersion = 3;
 /// PRAGMA application_id of a turnstyle library: "TSLB".
 inline constexpr int kLibraryApplicationId = 0x54534C42;
 
@@ -51,6 +52,8 @@ class SqliteLibrary final : public LibraryStore {
   Status scan(const LibraryFilter& filter, const std::function<Status(LibraryShape&&)>& visit) const override;
   Status put_blob(const std::string& name, std::span<const std::uint8_t> bytes) override;
   Result<std::optional<std::vector<std::uint8_t>>> get_blob(const std::string& name) const override;
+  Status put_index(const std::string& index, std::span<const std::uint8_t> space, std::span<const IndexEntry> entries) override;
+  Status scan_index(const std::string& index, std::span<const std::int32_t> lists, const std::function<Status(IndexEntry&&)>& visit) const override;
 
   const std::filesystem::path& path() const { return path_; }
   /// The file's schema version (a version-1 file opened read-only stays at 1).
@@ -60,6 +63,12 @@ class SqliteLibrary final : public LibraryStore {
   SqliteLibrary(sqlite3* db, std::filesystem::path path) : db_(db), path_(std::move(path)) {}
   /// Inserts one shape inside the caller's transaction.
   Result<std::int64_t> insert(const LibraryShape& shape);
+  /// Runs `body` in one write transaction: committed when it succeeds, rolled back otherwise.
+  Status in_transaction(const std::string& what, const std::function<Status()>& body);
+  /// The number of index `index` in the indexes table; 0 when it has none and !create.
+  Result<std::int64_t> index_number(const std::string& index, bool create);
+  /// Inserts one index entry (inside the caller's transaction).
+  Status insert_entry(std::int64_t number, const IndexEntry& e, const std::string& style, const std::string& function);
   sqlite3* db_;
   std::filesystem::path path_;
   int schema_ = kLibrarySchemaVersion;

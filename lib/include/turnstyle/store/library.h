@@ -17,6 +17,16 @@
 
 namespace turnstyle {
 
+/// One shape's entry in a signature index (library_index.h): the coarse list it falls in and
+/// its signature (signature.h), with the shape's labels, so that a query filters on them without
+/// reading the shape.
+struct IndexEntry {
+  std::int64_t id = 0;  ///< the shape's
+  std::int32_t list = 0;
+  std::string style, function;
+  std::vector<std::int8_t> code;
+};
+
 /// One shape of a library.
 struct LibraryShape {
   std::int64_t id = 0;         ///< the store's, > 0 once stored
@@ -28,6 +38,10 @@ struct LibraryShape {
   /// feature_options_key(options), filled by every scan — also one without features, which
   /// leaves `options` default; add() ignores it.
   std::string options_key = {};
+  /// Entries for signature indexes, by index name (library_index.h): add() stores them in the
+  /// shape's transaction, with the shape's id and labels (their `id`, `style` and `function`
+  /// are ignored). Scans leave this empty.
+  std::vector<std::pair<std::string, IndexEntry>> index_entries = {};
 };
 
 /// Counts of a library.
@@ -42,6 +56,7 @@ struct LibrarySummary {
 struct LibraryFilter {
   std::string options = {};                         ///< feature_options_key; "" = any options
   std::vector<std::string> functions = {};          ///< only shapes of these functions; empty = any
+  std::vector<std::string> styles = {};             ///< only shapes of these styles; empty = any
   std::optional<std::vector<std::int64_t>> ids = {};  ///< only these shapes (any order)
   bool labelled = false;                            ///< only shapes with both labels
   /// false: labels and provenance only — `options` and `features` are left default, and no
@@ -73,6 +88,14 @@ class LibraryStore {
   virtual Status put_blob(const std::string& name, std::span<const std::uint8_t> bytes) = 0;
   /// The named blob, std::nullopt when there is none.
   virtual Result<std::optional<std::vector<std::uint8_t>>> get_blob(const std::string& name) const = 0;
+  /// Replaces every entry of signature index `index` by `entries` (their ids must be stored
+  /// shapes', each once), together with the index's named blob `space` (put_blob), in one
+  /// transaction. Removing a shape removes its entries.
+  virtual Status put_index(const std::string& index, std::span<const std::uint8_t> space, std::span<const IndexEntry> entries) = 0;
+  /// Visits the entries of index `index` in `lists` (every list when empty), list by list in
+  /// the order given, by id within a list, as one consistent state of the store.
+  virtual Status scan_index(const std::string& index, std::span<const std::int32_t> lists,
+                            const std::function<Status(IndexEntry&&)>& visit) const = 0;
 
   /// Every shape, with its features.
   Status for_each(const std::function<Status(const LibraryShape&)>& visit) const { return scan({}, visit); }
@@ -100,7 +123,10 @@ struct LibraryMergeCounts {
 /// cut short keeps whole batches, and running it again adds the rest. Named blobs (learned
 /// models) are not merged: they describe the shapes they were learned from. Memory is bounded
 /// by one batch; kInvalidArgument when `from` and `into` are one store or `batch` is 0.
-Result<LibraryMergeCounts> merge_library(const LibraryStore& from, LibraryStore& into, std::size_t batch = 256);
+/// `prepare`, when given, sees each shape before it is added (what fills its index entries for
+/// `into`'s signature indexes, library_index.h).
+Result<LibraryMergeCounts> merge_library(const LibraryStore& from, LibraryStore& into, std::size_t batch = 256,
+                                         const std::function<Status(LibraryShape&)>& prepare = {});
 
 /// A store in memory (no I/O): what a test or a small embedded library uses.
 class MemoryLibrary final : public LibraryStore {
@@ -112,10 +138,13 @@ class MemoryLibrary final : public LibraryStore {
   Status scan(const LibraryFilter& filter, const std::function<Status(LibraryShape&&)>& visit) const override;
   Status put_blob(const std::string& name, std::span<const std::uint8_t> bytes) override;
   Result<std::optional<std::vector<std::uint8_t>>> get_blob(const std::string& name) const override;
+  Status put_index(const std::string& index, std::span<const std::uint8_t> space, std::span<const IndexEntry> entries) override;
+  Status scan_index(const std::string& index, std::span<const std::int32_t> lists, const std::function<Status(IndexEntry&&)>& visit) const override;
 
  private:
   std::vector<LibraryShape> shapes_;
   std::map<std::string, std::vector<std::uint8_t>> blobs_;
+  std::map<std::string, std::map<std::pair<std::int32_t, std::int64_t>, IndexEntry>> indexes_;  ///< by (list, id)
   std::int64_t next_id_ = 1;
 };
 

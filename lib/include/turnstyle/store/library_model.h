@@ -75,10 +75,26 @@ Result<LibraryModel> deserialize_library_model(std::span<const std::uint8_t> byt
 struct LibraryQueryOptions {
   std::size_t batch = 32;  ///< small enough that a batch stays in cache between reading and computing
   unsigned threads = 0;  ///< 0 = hardware concurrency
+  /// true: compare every shape even when the library has a signature index (library_index.h).
+  bool exact = false;
+  std::size_t candidates = 128;  ///< with an index: shapes re-ranked with the exact D_f
+  std::size_t probes = 0;        ///< with an index: lists read; 0 = the index's default
+  std::size_t neighbours = 32;   ///< with an index, a replacement: per patient shape, the nearest shapes whose styles are ranked
+};
+
+/// How a query used the signature index (or why not), as the JSON outputs report it.
+struct LibrarySearch {
+  bool indexed = false;        ///< false: every shape of the options (and functions) compared
+  std::size_t lists = 0;       ///< lists read
+  std::size_t entries = 0;     ///< index entries read
+  std::size_t candidates = 0;  ///< shapes whose exact D_f was computed
+  std::string note;            ///< why not indexed ("exact scan asked for", "no index …"), or ""
 };
 
 /// classify (model.h) against the library's labelled shapes of the model's options: D_f to
-/// each from the learned weights, then §7.2.1. Label names are the library's, in id order of
+/// each from the learned weights, then §7.2.1. With a signature index (and not
+/// `options.exact`) against the `options.candidates` shapes nearest in signature space instead:
+/// their exact D_f, then §7.2.1 over them (`search` says which). Label names are the library's, in id order of
 /// first appearance. `functions` (the prefilter): when the query's function is known to be
 /// one of these, only their shapes are read (through the store's function index) — the style
 /// then comes from those function groups alone, and the function is one of them.
@@ -87,6 +103,8 @@ struct LibraryClassification {
   std::vector<std::string> style_names, function_names;
   std::int64_t nearest_id = 0;
   std::string nearest_source;
+  std::vector<std::int64_t> ids;  ///< the compared shapes, in the order of `classification.distances`
+  LibrarySearch search;
 };
 Result<LibraryClassification> classify_in_library(const LibraryStore& store, const LibraryModel& model, const ShapeFeatures& query,
                                                   const LibraryQueryOptions& options = {}, std::span<const std::string> functions = {});
@@ -94,7 +112,10 @@ Result<LibraryClassification> classify_in_library(const LibraryStore& store, con
 /// rank_replacements (style.h) against the library: only the shapes of the patient's functions
 /// and of the missing one are read (the store's function index), and D_f is computed only
 /// between a patient shape and the library shapes of its own function — the only entries the
-/// ranking reads. Candidates ascending by score, at most `top`.
+/// ranking reads. With a signature index (and not `options.exact`) only the candidate styles'
+/// shapes: the styles of each patient shape's `options.neighbours` nearest shapes of its
+/// function in signature space. Candidates ascending by score, at most `top`; `search`, when
+/// given, says how the shapes were chosen.
 struct LibraryCandidate {
   std::string style;
   std::int64_t id = 0;  ///< the donor: the style's shape of the missing function
@@ -111,6 +132,6 @@ Result<std::vector<LibraryCandidate>> replace_from_library(const LibraryStore& s
                                                            std::span<const ShapeFeatures> patient,
                                                            std::span<const std::string> patient_functions, const std::string& missing,
                                                            ReplacementStrategy strategy, std::size_t top,
-                                                           const LibraryQueryOptions& options = {});
+                                                           const LibraryQueryOptions& options = {}, LibrarySearch* search = nullptr);
 
 }  // namespace turnstyle
