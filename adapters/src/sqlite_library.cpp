@@ -63,6 +63,25 @@ Status exec(sqlite3* db, const char* sql, const std::string& what) {
   return s;
 }
 
+constexpr const char* kInsertEntry = "INSERT INTO index_entries(number, list, id, style, function, code) VALUES(?1, ?2, ?3, ?4, ?5, ?6)";
+
+/// Inserts one index entry through `st` (prepared from kInsertEntry, reset here), inside the
+/// caller's transaction.
+Status insert_entry(sqlite3* db, Statement& st, std::int64_t number, const IndexEntry& e, const std::string& style, const std::string& function) {
+  TS_RETURN_IF_ERROR(st.prepared("adding an index entry"));
+  st.reset();
+  st.integer_parameter(1, number);
+  st.integer_parameter(2, e.list);
+  st.integer_parameter(3, e.id);
+  st.text(4, style);
+  st.text(5, function);
+  st.blob(6, {reinterpret_cast<const std::uint8_t*>(e.code.data()), e.code.size()});
+  const int rc = st.step();
+  if ((rc & 0xff) == SQLITE_CONSTRAINT) return Status(ErrorCode::kInvalidArgument, "library: shape " + std::to_string(e.id) + " is in the index twice");
+  if (rc != SQLITE_DONE) return db_error(db, rc, "adding an index entry");
+  return Status();
+}
+
 Result<std::int64_t> pragma_integer(sqlite3* db, const char* sql, const std::string& what) {
   Statement st(db, sql);
   TS_RETURN_IF_ERROR(st.prepared(what));
@@ -232,20 +251,6 @@ Result<std::int64_t> SqliteLibrary::index_number(const std::string& index, bool 
   return static_cast<std::int64_t>(sqlite3_last_insert_rowid(db_));
 }
 
-Status SqliteLibrary::insert_entry(std::int64_t number, const IndexEntry& e, const std::string& style, const std::string& function) {
-  Statement st(db_, "INSERT INTO index_entries(number, list, id, style, function, code) VALUES(?1, ?2, ?3, ?4, ?5, ?6)");
-  TS_RETURN_IF_ERROR(st.prepared("adding an index entry"));
-  st.integer_parameter(1, number);
-  st.integer_parameter(2, e.list);
-  st.integer_parameter(3, e.id);
-  st.text(4, style);
-  st.text(5, function);
-  st.blob(6, {reinterpret_cast<const std::uint8_t*>(e.code.data()), e.code.size()});
-  const int rc = st.step();
-  if ((rc & 0xff) == SQLITE_CONSTRAINT) return Status(ErrorCode::kInvalidArgument, "library: shape " + std::to_string(e.id) + " is in the index twice");
-  if (rc != SQLITE_DONE) return db_error(db_, rc, "adding an index entry");
-  return Status();
-}
 
 Result<std::vector<std::int64_t>> SqliteLibrary::add_all(std::span<const LibraryShape> shapes) {
   TS_RETURN_IF_ERROR(exec(db_, "BEGIN IMMEDIATE", "adding shapes"));
@@ -283,11 +288,12 @@ Result<std::int64_t> SqliteLibrary::insert(const LibraryShape& shape) {
   }
   if (rc != SQLITE_DONE) return db_error(db_, rc, "adding " + shape.source);
   const auto id = static_cast<std::int64_t>(sqlite3_last_insert_rowid(db_));
+  Statement entry_statement(db_, kInsertEntry);
   for (const auto& [index, entry] : shape.index_entries) {
     TS_ASSIGN_OR_RETURN(std::int64_t number, index_number(index, true));
     IndexEntry e = entry;
     e.id = id;
-    TS_RETURN_IF_ERROR(insert_entry(number, e, shape.style, shape.function));
+    TS_RETURN_IF_ERROR(insert_entry(db_, entry_statement, number, e, shape.style, shape.function));
   }
   return id;
 }
@@ -435,13 +441,14 @@ Status SqliteLibrary::put_index(const std::string& index, std::span<const std::u
     // Each entry takes its labels from its shape, which must be stored.
     Statement labels(db_, "SELECT style, function FROM shapes WHERE id = ?1");
     TS_RETURN_IF_ERROR(labels.prepared("storing index " + index));
+    Statement insert(db_, kInsertEntry);
     for (const IndexEntry& e : entries) {
       labels.reset();
       labels.integer_parameter(1, e.id);
       const int rc = labels.step();
       if (rc == SQLITE_DONE) return Status(ErrorCode::kInvalidArgument, "library index " + index + ": shape " + std::to_string(e.id) + " is not stored");
       if (rc != SQLITE_ROW) return db_error(db_, rc, "storing index " + index);
-      TS_RETURN_IF_ERROR(insert_entry(number, e, labels.column_text(0), labels.column_text(1)));
+      TS_RETURN_IF_ERROR(insert_entry(db_, insert, number, e, labels.column_text(0), labels.column_text(1)));
     }
     return put_blob(index, space);
   });

@@ -12,7 +12,7 @@
 // through it is compared with the exact scan (recall of the exact top 10, labels, times; one
 // cold query when run as root).
 // Usage: bench_library DIR [--sizes 1000,10000,100000] [--functions 32] [--patient 7]
-//                          [--descriptors outline|3d|all|spectral] [--threads 2] [--reuse 1] [--queries 20]
+//                          [--descriptors outline|3d|all|spectral] [--threads 2] [--reuse 1] [--queries 20] [--probes 0]
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -50,6 +50,7 @@ struct Setup {
   unsigned threads = 2;
   bool reuse = false;  ///< --reuse: a library left by an earlier run is queried again, not rebuilt
   int queries = 20;    ///< --queries: indexed classifications compared with the exact scan
+  std::size_t probes = 0;  ///< --probes: lists an indexed query reads (0: the index's default)
   FeatureOptions options() const { return metric_feature_options(metrics, false); }
 };
 
@@ -227,7 +228,7 @@ bool classify_indexed(const Setup& setup, std::size_t n, const std::filesystem::
     exact_time += seconds_since(start);
     if (!report(exact.status(), "classify (exact)")) return false;
     start = Clock::now();
-    auto indexed = classify_in_library(*store, model, query, {.threads = setup.threads});
+    auto indexed = classify_in_library(*store, model, query, {.threads = setup.threads, .probes = setup.probes});
     indexed_time += seconds_since(start);
     if (!report(indexed.status(), "classify (indexed)")) return false;
     if (!indexed->search.indexed) {
@@ -282,7 +283,8 @@ bool classify_indexed(const Setup& setup, std::size_t n, const std::filesystem::
   Result<std::vector<LibraryCandidate>> indexed = std::vector<LibraryCandidate>();
   for (int run = 0; run < 3; ++run) {
     start = Clock::now();
-    indexed = replace_from_library(*store, model, patient, functions, "f0", ReplacementStrategy::kWeighted, 10, {.threads = setup.threads}, &search);
+    indexed = replace_from_library(*store, model, patient, functions, "f0", ReplacementStrategy::kWeighted, 10,
+                                   {.threads = setup.threads, .probes = setup.probes}, &search);
     indexed_replace = std::min(indexed_replace, seconds_since(start));
     if (!report(indexed.status(), "replace (indexed)")) return false;
   }
@@ -356,7 +358,7 @@ bool sampling_error(const Setup& setup, std::size_t n, const std::filesystem::pa
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* usage = "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T] [--queries Q]";
+  const char* usage = "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T] [--queries Q] [--probes P]";
   bench::answer_help(argc, argv, usage);
   const char* dir = bench::positional(argc, argv, 1, nullptr, usage);
   if (dir == nullptr) bench::refuse(usage);
@@ -374,6 +376,8 @@ int main(int argc, char** argv) {
       setup.patient = std::stoi(value);
     } else if (flag == "--reuse") {
       setup.reuse = value == "1";
+    } else if (flag == "--probes") {
+      setup.probes = std::stoul(value);
     } else if (flag == "--queries") {
       setup.queries = std::max(1, std::stoi(value));
     } else if (flag == "--threads") {

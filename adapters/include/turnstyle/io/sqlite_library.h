@@ -67,8 +67,6 @@ class SqliteLibrary final : public LibraryStore {
   Status in_transaction(const std::string& what, const std::function<Status()>& body);
   /// The number of index `index` in the indexes table; 0 when it has none and !create.
   Result<std::int64_t> index_number(const std::string& index, bool create);
-  /// Inserts one index entry (inside the caller's transaction).
-  Status insert_entry(std::int64_t number, const IndexEntry& e, const std::string& style, const std::string& function);
   sqlite3* db_;
   std::filesystem::path path_;
   int schema_ = kLibrarySchemaVersion;
