@@ -1,5 +1,5 @@
 // libFuzzer target: the binary codecs of the core — a model file (TSMD), a feature blob (TSFB)
-// and a library's learned model (TSLM). Each ends in a CRC-32C, which random bytes would
+// a library's learned model (TSLM) and its signature index's space (TSSX). Each ends in a CRC-32C, which random bytes would
 // almost never match, so the input is taken as the body and its CRC appended: the fuzzer
 // reaches the decoders' size and layout checks instead of stopping at the checksum.
 #include <cstddef>
@@ -10,6 +10,7 @@
 #include "turnstyle/decide/model.h"
 #include "turnstyle/shape/feature_blob.h"
 #include "turnstyle/store/library_model.h"
+#include "turnstyle/store/signature.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::vector<std::uint8_t> bytes(data, data + size);
@@ -18,5 +19,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)turnstyle::deserialize_model(bytes);
   (void)turnstyle::deserialize_features(bytes);
   (void)turnstyle::deserialize_library_model(bytes);
+  (void)turnstyle::deserialize_signature_space(bytes);
   return 0;
 }

@@ -88,17 +88,18 @@ TEST_CASE("signature space: the principal directions of points on a plane keep t
     REQUIRE_MESSAGE(space.ok(), space.status().to_string());
     CHECK(space->dimensions() == 8);
     // Rows orthonormal; the first two span the plane, so projected distances are the distances.
-    CHECK((space->projection * space->projection.transpose() - Eigen::MatrixXd::Identity(8, 8)).cwiseAbs().maxCoeff() < 1e-8);
+    const Eigen::MatrixXd projection = space->projection.cast<double>();
+    CHECK((projection * projection.transpose() - Eigen::MatrixXd::Identity(8, 8)).cwiseAbs().maxCoeff() < 1e-6);
     for (int k = 0; k < 20; ++k) {
       const Eigen::VectorXd a = points.row(rng.below(300)).transpose(), b = points.row(rng.below(300)).transpose();
-      const double projected = (space->projection * (a - b)).norm();
-      CHECK(projected == doctest::Approx((a - b).norm()).epsilon(1e-8));
+      const double projected = (projection * (a - b)).norm();
+      CHECK(projected == doctest::Approx((a - b).norm()).epsilon(1e-6));
     }
     // Quantized: each coordinate within half a step.
     const Eigen::VectorXd p = points.row(17).transpose();
-    const Eigen::VectorXd exact = space->projection * (p - space->mean);
+    const Eigen::VectorXd exact = projection * (p - space->mean);
     const Eigen::VectorXf decoded = decode_signature(*space, encode_signature(*space, p));
-    for (int d = 0; d < 8; ++d) CHECK(std::abs(decoded(d) - exact(d)) <= 0.5 * space->step(d) + 1e-6);
+    for (int d = 0; d < 8; ++d) CHECK(std::abs(decoded(d) - exact(d)) <= 0.5 * space->step(d) + 1e-4);
   }
   CHECK(principal_space(Eigen::MatrixXd::Zero(1, 5), {}).status().code() == ErrorCode::kInvalidArgument);
 }
@@ -185,12 +186,12 @@ TEST_CASE("library index: queries through it against the exact scan, and its upk
   CHECK(all->classification.distances == exact->classification.distances);
   CHECK(all->classification.style == exact->classification.style);
   CHECK(all->classification.function == exact->classification.function);
-  // The defaults (128 candidates, 16 lists): the exact top 10 among the candidates.
+  // 128 candidates among 16 lists: the exact top 10 among the candidates.
   int found = 0, asked = 0;
   for (int q = 0; q < 8; ++q) {
     const ShapeFeatures f = synth::synthetic_shape_features(q * 5, q, kOptions, 7, 1);
     auto x = classify_in_library(lib.store, lib.model, f, {.exact = true});
-    auto i = classify_in_library(lib.store, lib.model, f);
+    auto i = classify_in_library(lib.store, lib.model, f, {.candidates = 128});
     REQUIRE(x.ok());
     REQUIRE(i.ok());
     CHECK(i->search.indexed);

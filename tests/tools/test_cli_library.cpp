@@ -118,6 +118,14 @@ TEST_CASE("library: add skips what is stored, and train --library gives train MA
   }
   CHECK(learned["index"]["entries"] == 15);
   CHECK(by_model == by_library);
+  const nlohmann::json indexes = json_of(run("library info " + db + " --json"))["indexes"];
+  REQUIRE(indexes.size() == 1);
+  CHECK(indexes[0]["entries"] == 15);
+  CHECK(indexes[0]["stale"] == false);
+  const nlohmann::json exact = json_of(run("classify --library " + db + " --descriptors outline --exact " + queries + " --quiet --json"));
+  CHECK(exact["results"][0]["search"]["indexed"] == false);
+  CHECK(exact["results"][0]["search"]["note"] == "exact scan asked for");
+  CHECK(exact["results"][0]["style"] == by_model["results"][0]["style"]);
   std::ofstream(d / "patient.csv") << "path,style,function\nset03_pawn.glb,,pawn\nset03_rook.glb,,rook\nset03_bishop.glb,,bishop\n";
   const std::string patient = " --patient " + (d / "patient.csv").string() + " --missing king --quiet --json";
   nlohmann::json donors_model = json_of(run("replace --model " + from_manifest + patient));

@@ -13,6 +13,7 @@
 // cold query when run as root).
 // Usage: bench_library DIR [--sizes 1000,10000,100000] [--functions 32] [--patient 7]
 //                          [--descriptors outline|3d|all|spectral] [--threads 2] [--reuse 1] [--queries 20] [--probes 0]
+//                          [--phases replace,classify,indexed]
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -51,6 +52,8 @@ struct Setup {
   bool reuse = false;  ///< --reuse: a library left by an earlier run is queried again, not rebuilt
   int queries = 20;    ///< --queries: indexed classifications compared with the exact scan
   std::size_t probes = 0;  ///< --probes: lists an indexed query reads (0: the index's default)
+  std::string phases = "replace,classify,indexed";  ///< --phases: the query phases run (each reads the library)
+  bool runs(const char* phase) const { return ("," + phases + ",").find("," + std::string(phase) + ",") != std::string::npos; }
   FeatureOptions options() const { return metric_feature_options(metrics, false); }
 };
 
@@ -358,7 +361,7 @@ bool sampling_error(const Setup& setup, std::size_t n, const std::filesystem::pa
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* usage = "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T] [--queries Q] [--probes P]";
+  const char* usage = "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T] [--queries Q] [--probes P] [--phases replace,classify,indexed]";
   bench::answer_help(argc, argv, usage);
   const char* dir = bench::positional(argc, argv, 1, nullptr, usage);
   if (dir == nullptr) bench::refuse(usage);
@@ -376,6 +379,8 @@ int main(int argc, char** argv) {
       setup.patient = std::stoi(value);
     } else if (flag == "--reuse") {
       setup.reuse = value == "1";
+    } else if (flag == "--phases") {
+      setup.phases = value;
     } else if (flag == "--probes") {
       setup.probes = std::stoul(value);
     } else if (flag == "--queries") {
@@ -417,9 +422,9 @@ int main(int argc, char** argv) {
       return true;
     });
     if (!learned) return 1;
-    if (!in_child("replace", [&] { return query(setup, n, db); })) return 1;
-    if (!in_child("classify", [&] { return classify_one(setup, n, db); })) return 1;
-    if (!in_child("indexed", [&] { return classify_indexed(setup, n, db); })) return 1;
+    if (setup.runs("replace") && !in_child("replace", [&] { return query(setup, n, db); })) return 1;
+    if (setup.runs("classify") && !in_child("classify", [&] { return classify_one(setup, n, db); })) return 1;
+    if (setup.runs("indexed") && !in_child("indexed", [&] { return classify_indexed(setup, n, db); })) return 1;
     if (n == setup.sizes.front() && n <= 2000 && !in_child("sampling", [&] { return sampling_error(setup, n, db); })) return 1;
   }
   return 0;

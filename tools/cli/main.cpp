@@ -80,7 +80,7 @@ constexpr Usage kUsages[] = {
         consistency weights (TCF) and σ's from the labelled shapes, kept in DB:
         every pair when at most N (default 100000), else a label-stratified
         sample of styles (what classify and replace --library use); then the
-        signature index of the labelled shapes (64 bytes a shape, coarse lists),
+        signature index of the labelled shapes (256 bytes a shape, coarse lists),
         which add and merge keep current and the queries read (--no-index: none)
   library info DB [--json]
         shapes by style, function and feature options; the signature indexes
@@ -94,7 +94,7 @@ constexpr Usage kUsages[] = {
   classify --library DB [--descriptors outline|3d|all|spectral] [--spectral] [--function F[,F...]]
           [--candidates N] [--probes N] [--exact] MESH... [--json]
         the same against a library's shapes (after library learn): the N
-        (default 128) shapes nearest in its signature index, among the lists
+        (default 512) shapes nearest in its signature index, among the lists
         probed, compared exactly; --exact: every shape, streamed; --function:
         only those functions' shapes are read (the query is one of them)
 )"},

@@ -1,6 +1,9 @@
 #include "turnstyle/store/library_index.h"
 
 #include <algorithm>
+#include <cmath>
+#include <future>
+#include <numeric>
 #include <queue>
 
 #include "turnstyle/base/checksum.h"
@@ -21,7 +24,9 @@ Result<std::uint32_t> kept_model_crc(const LibraryStore& store, const LibraryMod
   return bytes ? model_fingerprint(*bytes) : std::uint32_t{0};
 }
 
-constexpr std::size_t kEncodeBatch = 256;  ///< embeddings projected per product when building
+constexpr std::size_t kEncodeBatch = 1024;   ///< embeddings projected per product when building
+constexpr std::size_t kListSample = 64;      ///< codes per list the k-means sees
+constexpr std::size_t kAssignBlock = 16384;  ///< codes filed per product
 
 constexpr MetricSet kMetricSets[] = {MetricSet::kOutline, MetricSet::kDescriptors, MetricSet::kAll, MetricSet::kSpectral};
 
@@ -32,7 +37,7 @@ Result<Eigen::VectorXf> project(const SignatureSpace& space, const Model& metric
     return Status(ErrorCode::kInvalidArgument, "signature index: an embedding of " + std::to_string(e.size()) + " values, the index has " +
                                                    std::to_string(space.mean.size()));
   }
-  return (space.projection * (e - space.mean)).cast<float>().eval();
+  return (space.projection * (e - space.mean).cast<float>()).eval();
 }
 
 }  // namespace
@@ -78,38 +83,61 @@ Result<LibraryIndexSummary> build_library_index(LibraryStore& store, const Libra
   if (space.metric_crc != model_fingerprint(serialize(model))) {
     return Status(ErrorCode::kInvalidArgument, "library index: the model is not the one the library keeps (save_library_model first)");
   }
-  // Pass 2: every shape encoded, then the lists fitted to the codes and each shape filed.
+  // Pass 2: every shape encoded — a batch on a helper thread while the scan reads the next —
+  // then the lists fitted to a sample of the codes and each shape filed.
   std::vector<IndexEntry> entries;
   entries.reserve(ids.size());
-  Eigen::MatrixXd batch(static_cast<Eigen::Index>(kEncodeBatch), space.mean.size());
+  Eigen::MatrixXd filling(static_cast<Eigen::Index>(kEncodeBatch), space.mean.size()), encoding(filling.rows(), filling.cols());
   Eigen::Index filled = 0;
-  auto encode_batch = [&] {  // the last `filled` entries' codes
-    std::vector<SignatureCode> codes = encode_signatures(space, batch.topRows(filled));
-    const std::size_t first = entries.size() - codes.size();
-    for (std::size_t r = 0; r < codes.size(); ++r) entries[first + r].code = std::move(codes[r]);
-    filled = 0;
+  std::future<std::vector<SignatureCode>> pending;
+  std::size_t pending_first = 0;
+  auto collect = [&] {
+    if (!pending.valid()) return;
+    std::vector<SignatureCode> codes = pending.get();
+    for (std::size_t r = 0; r < codes.size(); ++r) entries[pending_first + r].code = std::move(codes[r]);
   };
-  TS_RETURN_IF_ERROR(store.scan({.options = key, .labelled = true}, [&](LibraryShape&& s) -> Status {
+  auto hand_over = [&] {
+    collect();
+    std::swap(filling, encoding);
+    const Eigen::Index rows = filled;
+    pending_first = entries.size() - static_cast<std::size_t>(rows);
+    filled = 0;
+    pending = std::async(std::launch::async, [&space, &encoding, rows] { return encode_signatures(space, encoding.topRows(rows)); });
+  };
+  const Status scanned = store.scan({.options = key, .labelled = true}, [&](LibraryShape&& s) -> Status {
     auto e = signature_embedding(metric, s.features);
     if (!e.ok()) return e.status().with_context("library shape " + std::to_string(s.id) + " (" + s.source + ")");
-    if (e->size() != batch.cols()) return Status(ErrorCode::kInvalidArgument, "library index: shape " + std::to_string(s.id) + "'s embedding has another size");
+    if (e->size() != filling.cols()) return Status(ErrorCode::kInvalidArgument, "library index: shape " + std::to_string(s.id) + "'s embedding has another size");
     entries.push_back({s.id, 0, {}, {}, {}});
-    batch.row(filled++) = e->transpose();
-    if (filled == batch.rows()) encode_batch();
+    filling.row(filled++) = e->transpose();
+    if (filled == filling.rows()) hand_over();
     return Status();
-  }));
-  if (filled > 0) encode_batch();
+  });
+  if (scanned.ok() && filled > 0) hand_over();
+  collect();  // always joined, also after a failed scan
+  TS_RETURN_IF_ERROR(scanned);
   {
+    const std::size_t lists = options.lists > 0 ? options.lists : static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(entries.size()))));
+    std::vector<std::size_t> chosen(entries.size());
+    std::iota(chosen.begin(), chosen.end(), std::size_t{0});
+    Rng rng(options.seed + 1);
+    const std::size_t take = std::min(entries.size(), lists * kListSample);
+    for (std::size_t i = 0; i < take; ++i) std::swap(chosen[i], chosen[i + static_cast<std::size_t>(rng.below(chosen.size() - i))]);
+    chosen.resize(take);
+    std::sort(chosen.begin(), chosen.end());
     std::vector<SignatureCode> codes;
-    codes.reserve(entries.size());
-    for (const IndexEntry& e : entries) codes.push_back(e.code);
-    TS_RETURN_IF_ERROR(fit_lists(space, codes, options.lists, options));
+    codes.reserve(take);
+    for (std::size_t i : chosen) codes.push_back(entries[i].code);
+    TS_RETURN_IF_ERROR(fit_lists(space, codes, lists, options));
+    space.indexed = entries.size();
   }
-  Eigen::MatrixXf points(static_cast<Eigen::Index>(entries.size()), space.dimensions());
-  for (std::size_t i = 0; i < entries.size(); ++i) points.row(static_cast<Eigen::Index>(i)) = decode_signature(space, entries[i].code).transpose();
-  const std::vector<std::int32_t> lists = nearest_lists(space, points);
-  points.resize(0, 0);
-  for (std::size_t i = 0; i < entries.size(); ++i) entries[i].list = lists[i];
+  for (std::size_t first = 0; first < entries.size(); first += kAssignBlock) {
+    const std::size_t rows = std::min(kAssignBlock, entries.size() - first);
+    Eigen::MatrixXf points(static_cast<Eigen::Index>(rows), space.dimensions());
+    for (std::size_t i = 0; i < rows; ++i) points.row(static_cast<Eigen::Index>(i)) = decode_signature(space, entries[first + i].code).transpose();
+    const std::vector<std::int32_t> lists = nearest_lists(space, points);
+    for (std::size_t i = 0; i < rows; ++i) entries[first + i].list = lists[i];
+  }
   const std::string name = library_index_name(metric.metric_set, metric.features);
   TS_RETURN_IF_ERROR(store.put_index(name, serialize(space), entries));
   return LibraryIndexSummary{entries.size(), space.lists(), std::min(ids.size(), options.sample), space.dimensions()};

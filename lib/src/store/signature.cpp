@@ -23,6 +23,7 @@ constexpr Eigen::Index kExactCovariance = 512;  ///< embeddings up to this lengt
 constexpr Eigen::Index kOversample = 16;       ///< of the randomized range finder
 constexpr int kPowerIterations = 3;
 constexpr Eigen::Index kBlockRows = 1024;      ///< points per product in nearest_lists
+constexpr std::size_t kMaxDimensions = 1024;   ///< a stored space's signature length, at most
 
 /// `curve` at kCurveSamples evenly spaced rows, flattened (x, y) and scaled by `w / samples`.
 void append_curve(const Curve& curve, double w, std::vector<double>& out) {
@@ -80,7 +81,9 @@ Result<Eigen::VectorXd> signature_embedding(const Model& metric, const ShapeFeat
 Result<SignatureSpace> principal_space(const Eigen::MatrixXd& sample, const SignatureOptions& options) {
   const Eigen::Index n = sample.rows(), dims = sample.cols();
   if (n < 2 || dims < 1) return Status(ErrorCode::kInvalidArgument, "signature: learning needs two embeddings (" + std::to_string(n) + " given)");
-  if (options.dimensions < 1) return Status(ErrorCode::kInvalidArgument, "signature: at least one dimension");
+  if (options.dimensions < 1 || static_cast<std::size_t>(options.dimensions) > kMaxDimensions) {
+    return Status(ErrorCode::kInvalidArgument, "signature: 1 to " + std::to_string(kMaxDimensions) + " dimensions");
+  }
   SignatureSpace out;
   out.probes = std::max<std::size_t>(options.probes, 1);
   out.mean = sample.colwise().mean().transpose();
@@ -126,15 +129,15 @@ Result<SignatureSpace> principal_space(const Eigen::MatrixXd& sample, const Sign
     }
     directions = std::move(q);
   }
-  out.projection = directions.transpose();
+  out.projection = directions.transpose().cast<float>();
   // One int8 step: the sample's largest |coordinate| over 127 (a zero direction gets 1).
-  const Eigen::MatrixXd projected = centred * directions;
+  const Eigen::MatrixXd projected = centred * out.projection.transpose().cast<double>();
   out.step = (projected.cwiseAbs().colwise().maxCoeff().transpose() / 127.0).unaryExpr([](double s) { return s > 0 ? s : 1.0; });
   return out;
 }
 
 std::vector<SignatureCode> encode_signatures(const SignatureSpace& space, const Eigen::MatrixXd& embeddings) {
-  const Eigen::MatrixXd p = (embeddings.rowwise() - space.mean.transpose()) * space.projection.transpose();
+  const Eigen::MatrixXf p = (embeddings.rowwise() - space.mean.transpose()).cast<float>() * space.projection.transpose();
   std::vector<SignatureCode> out(static_cast<std::size_t>(p.rows()), SignatureCode(static_cast<std::size_t>(p.cols())));
   for (Eigen::Index r = 0; r < p.rows(); ++r) {
     for (Eigen::Index d = 0; d < p.cols(); ++d) {
@@ -171,7 +174,8 @@ std::vector<std::int32_t> nearest_lists(const SignatureSpace& space, const Eigen
   const Eigen::RowVectorXf centroid_norms = space.centroids.rowwise().squaredNorm().transpose();
   for (Eigen::Index first = 0; first < points.rows(); first += kBlockRows) {
     const Eigen::Index rows = std::min(kBlockRows, points.rows() - first);
-    const Eigen::MatrixXf d = (-2.0f * (points.middleRows(first, rows) * space.centroids.transpose())).rowwise() + centroid_norms;
+    const Eigen::MatrixXf d =
+        (-2.0f * (points.block(first, 0, rows, space.centroids.cols()) * space.centroids.transpose())).rowwise() + centroid_norms;
     for (Eigen::Index r = 0; r < rows; ++r) {
       Eigen::Index best = 0;
       d.row(r).minCoeff(&best);
@@ -186,7 +190,7 @@ std::int32_t nearest_list(const SignatureSpace& space, const Eigen::VectorXf& qu
 }
 
 std::vector<std::int32_t> probe_lists(const SignatureSpace& space, const Eigen::VectorXf& query, std::size_t probes) {
-  const Eigen::VectorXf d = (space.centroids.rowwise() - query.transpose()).rowwise().squaredNorm();
+  const Eigen::VectorXf d = (space.centroids.rowwise() - query.head(space.centroids.cols()).transpose()).rowwise().squaredNorm();
   std::vector<std::int32_t> order(static_cast<std::size_t>(d.size()));
   std::iota(order.begin(), order.end(), 0);
   const std::size_t keep = std::min(probes, order.size());
@@ -200,7 +204,7 @@ Status fit_lists(SignatureSpace& space, std::span<const SignatureCode> codes, st
   if (codes.empty()) return Status(ErrorCode::kInvalidArgument, "signature: no codes to fit lists to");
   if (lists == 0) lists = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(codes.size()))));
   lists = std::clamp<std::size_t>(lists, 1, std::min(kMaxLists, codes.size()));
-  const int dims = space.dimensions();
+  const int dims = std::clamp(options.list_dimensions, 1, space.dimensions());  // the lists live in the leading directions
   // A seeded subsample of at most kPerListSample codes per list.
   Rng rng(options.seed);
   std::vector<std::size_t> chosen(codes.size());
@@ -211,8 +215,10 @@ Status fit_lists(SignatureSpace& space, std::span<const SignatureCode> codes, st
   std::sort(chosen.begin(), chosen.end());
   Eigen::MatrixXf points(static_cast<Eigen::Index>(take), dims);
   for (std::size_t i = 0; i < take; ++i) {
-    if (codes[chosen[i]].size() != static_cast<std::size_t>(dims)) return Status(ErrorCode::kInvalidArgument, "signature: a code of the wrong length");
-    points.row(static_cast<Eigen::Index>(i)) = decode_signature(space, codes[chosen[i]]).transpose();
+    if (codes[chosen[i]].size() != static_cast<std::size_t>(space.dimensions())) {
+      return Status(ErrorCode::kInvalidArgument, "signature: a code of the wrong length");
+    }
+    points.row(static_cast<Eigen::Index>(i)) = decode_signature(space, codes[chosen[i]]).head(dims).transpose();
   }
   // k-means++ seeding, then Lloyd's iterations; an emptied list takes the point farthest from its centroid.
   Eigen::MatrixXf centroids(static_cast<Eigen::Index>(lists), dims);
@@ -266,7 +272,7 @@ std::vector<std::uint8_t> serialize(const SignatureSpace& space) {
   w.string(metric_set_name(space.metric_set));
   w.u32(space.metric_crc);
   w.vector(space.mean);
-  w.matrix(space.projection);
+  w.matrix(space.projection.cast<double>());
   w.vector(space.step);
   w.matrix(space.centroids.cast<double>());
   w.u64(space.probes);
@@ -284,14 +290,15 @@ Result<SignatureSpace> deserialize_signature_space(std::span<const std::uint8_t>
   TS_ASSIGN_OR_RETURN(s.metric_crc, r.u32("model checksum"));
   constexpr std::size_t kMaxEmbedding = 1 << 16;
   TS_ASSIGN_OR_RETURN(s.mean, r.vector("mean", kMaxEmbedding));
-  TS_ASSIGN_OR_RETURN(s.projection, r.matrix("projection", 256 * kMaxEmbedding));
-  TS_ASSIGN_OR_RETURN(s.step, r.vector("steps", 256));
-  TS_ASSIGN_OR_RETURN(const Eigen::MatrixXd centroids, r.matrix("centroids", kMaxLists * 256));
+  TS_ASSIGN_OR_RETURN(const Eigen::MatrixXd projection, r.matrix("projection", kMaxDimensions * kMaxEmbedding));
+  s.projection = projection.cast<float>();
+  TS_ASSIGN_OR_RETURN(s.step, r.vector("steps", kMaxDimensions));
+  TS_ASSIGN_OR_RETURN(const Eigen::MatrixXd centroids, r.matrix("centroids", kMaxLists * kMaxDimensions));
   TS_ASSIGN_OR_RETURN(std::uint64_t probes, r.u64("probes"));
   TS_ASSIGN_OR_RETURN(std::uint64_t indexed, r.u64("indexed shapes"));
   TS_RETURN_IF_ERROR(r.finish());
   if (s.projection.cols() != s.mean.size() || s.step.size() != s.projection.rows() || s.projection.rows() < 1 ||
-      (centroids.size() > 0 && centroids.cols() != s.projection.rows()) || (s.step.array() <= 0).any() || !s.step.allFinite()) {
+      (centroids.size() > 0 && centroids.cols() > s.projection.rows()) || (s.step.array() <= 0).any() || !s.step.allFinite()) {
     return Status(ErrorCode::kParseError, "signature index: its parts do not fit together");
   }
   s.centroids = centroids.cast<float>();

@@ -8,8 +8,8 @@
 // vectors has ‖E(a) − E(b)‖₁ = D_f up to the thresholds. Outline metrics (CTIW) have no such
 // form; their block is the curve at 16 evenly spaced samples, scaled likewise (a proxy). The
 // signature is E projected on its leading principal directions (learned from a sample of the
-// library), quantized to int8; the lists are k-means cells of the signatures (an inverted-file
-// index). Candidates found this way are re-ranked with the exact D_f by the queries.
+// library), quantized to int8; the lists are k-means cells of the signatures' leading
+// directions (an inverted-file index). Candidates found this way are re-ranked with the exact D_f by the queries.
 #pragma once
 #include <cstdint>
 #include <span>
@@ -30,7 +30,8 @@ Result<Eigen::VectorXd> signature_embedding(const Model& metric, const ShapeFeat
 
 /// How a signature space is learned.
 struct SignatureOptions {
-  int dimensions = 64;           ///< principal directions kept (fewer when E or the sample is smaller)
+  int dimensions = 256;          ///< principal directions kept (fewer when E or the sample is smaller; at most 1024)
+  int list_dimensions = 64;      ///< the leading directions the coarse lists are fitted in
   std::size_t lists = 0;         ///< coarse lists; 0 = ⌈√n⌉ for n indexed shapes, at most 4096
   std::size_t probes = 16;       ///< lists a query reads by default
   std::size_t sample = 4096;     ///< shapes the principal directions are learned from (at most)
@@ -46,9 +47,9 @@ struct SignatureSpace {
   FeatureOptions features;
   std::uint32_t metric_crc = 0;  ///< CRC-32C of the library model blob it was built under, before the blob's CRC (stale when it differs)
   Eigen::VectorXd mean;          ///< of E over the sample
-  Eigen::MatrixXd projection;    ///< dimensions × |E|: principal directions
+  Eigen::MatrixXf projection;    ///< dimensions × |E|: principal directions (single precision: what encoding 10⁶ shapes costs)
   Eigen::VectorXd step;          ///< per dimension: one int8 step in projected units
-  Eigen::MatrixXf centroids;     ///< lists × dimensions, in projected units
+  Eigen::MatrixXf centroids;     ///< lists × the leading list dimensions, in projected units
   std::size_t probes = 16;
   std::size_t indexed = 0;       ///< shapes indexed when it was built
   int dimensions() const { return static_cast<int>(projection.rows()); }
@@ -58,12 +59,12 @@ struct SignatureSpace {
 /// A shape's signature: E projected and quantized (dimensions int8 codes).
 using SignatureCode = std::vector<std::int8_t>;
 
-/// Learns the space from `sample` embeddings (one per row) and fits `lists` k-means centroids
-/// to `codes_for_lists` (signatures of the shapes to index, or a sample of them): the caller
-/// encodes with the projection first, so learning is two calls.
-/// principal_space: mean, projection, steps from the sample (kInvalidArgument for < 2 rows).
+/// Learning a space is two calls: principal_space from a sample of embeddings (one per row:
+/// mean, projection, steps; kInvalidArgument for fewer than 2 rows), then fit_lists on codes
+/// encoded with it.
 Result<SignatureSpace> principal_space(const Eigen::MatrixXd& sample, const SignatureOptions& options);
-/// The centroids of `codes` (k-means, seeded k-means++ on a bounded subsample) into `space`.
+/// `lists` centroids of `codes` (0: ⌈√n⌉; k-means, seeded k-means++, on a seeded subsample of
+/// at most 64 codes per list) into `space`.
 Status fit_lists(SignatureSpace& space, std::span<const SignatureCode> codes, std::size_t lists, const SignatureOptions& options);
 
 /// The signatures of embeddings, one per row (one product for all).
@@ -74,7 +75,8 @@ SignatureCode encode_signature(const SignatureSpace& space, const Eigen::VectorX
 Eigen::VectorXf decode_signature(const SignatureSpace& space, std::span<const std::int8_t> code);
 /// Squared distance between a query in projected units and a stored code.
 float signature_distance(const SignatureSpace& space, const Eigen::VectorXf& query, std::span<const std::int8_t> code);
-/// The list whose centroid is nearest to each row of `points` (projected units).
+/// The list whose centroid is nearest to each row of `points` (projected units; the lists
+/// read the leading dimensions of their centroids).
 std::vector<std::int32_t> nearest_lists(const SignatureSpace& space, const Eigen::MatrixXf& points);
 /// nearest_lists of one point.
 std::int32_t nearest_list(const SignatureSpace& space, const Eigen::VectorXf& query);
