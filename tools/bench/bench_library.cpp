@@ -267,13 +267,15 @@ bool classify_indexed(const Setup& setup, std::size_t n, const std::filesystem::
       }
     }
   }
+  if (queries > 0) {
   std::printf("    indexed classify over %d queries: recall of the exact top 10 %.3f (worst %.1f), nearest the same %d, style the same %d, "
               "function the same %d; %.1f lists and %.0f entries read, %zu candidates\n",
               queries, recall / queries, worst, first_same, same_style, same_function, static_cast<double>(lists) / queries,
               static_cast<double>(entries) / queries, LibraryQueryOptions{}.candidates);
   std::printf("    second scans of %d stored shapes, right: style %d exact / %d indexed, function %d exact / %d indexed\n", stored_queries,
               right_exact[0], right_indexed[0], right_exact[1], right_indexed[1]);
-  std::printf("    classify  exact %.3f s, indexed %.4f s (warm, mean of %d)\n", exact_time / queries, indexed_time / queries, queries);
+  std::printf("    classify  exact %.3f s, indexed %.4f s (mean of %d, each after its exact scan)\n", exact_time / queries, indexed_time / queries, queries);
+  }
   // A replacement: the patient of `query`, exact and through the index.
   const std::vector<ShapeFeatures> patient = patient_features(setup, styles + 1);
   const std::vector<std::string> functions = patient_functions(setup);
@@ -307,6 +309,14 @@ bool classify_indexed(const Setup& setup, std::size_t n, const std::filesystem::
     const double t = seconds_since(start);
     if (!report(c.status(), "classify (cold)")) return false;
     std::printf("    classify  indexed, cold (page cache dropped, the library opened again): %.3f s\n", t);
+    double warm = 1e300;
+    for (int run = 0; run < 3; ++run) {
+      const auto again = Clock::now();
+      auto w = classify_in_library(*cold->store, cold->model, synth::synthetic_shape_features(styles + 1, 3, setup.options(), 7), {.threads = setup.threads});
+      if (!report(w.status(), "classify (warm)")) return false;
+      warm = std::min(warm, seconds_since(again));
+    }
+    std::printf("    classify  indexed, the same query again (warm): %.4f s (best of 3)\n", warm);
     if (!drop_caches()) return false;
     auto again = open_learned(setup, db);
     if (!again) return false;
@@ -384,7 +394,7 @@ int main(int argc, char** argv) {
     } else if (flag == "--probes") {
       setup.probes = std::stoul(value);
     } else if (flag == "--queries") {
-      setup.queries = std::max(1, std::stoi(value));
+      setup.queries = std::max(0, std::stoi(value));
     } else if (flag == "--threads") {
       setup.threads = static_cast<unsigned>(std::stoul(value));
     } else if (flag == "--descriptors") {
