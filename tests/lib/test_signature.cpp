@@ -134,6 +134,13 @@ TEST_CASE("signature lists: separated clusters get a list each, and nearest_list
     used.insert(*l.begin());
   }
   CHECK(used.size() == 4);
+  // Refusals: no codes, codes of another length.
+  SignatureSpace copy = *space;
+  CHECK(fit_lists(copy, {}, 4, {}).code() == ErrorCode::kInvalidArgument);
+  const std::vector<SignatureCode> short_codes = {SignatureCode(5, 0), SignatureCode(5, 1)};
+  CHECK(fit_lists(copy, short_codes, 2, {}).code() == ErrorCode::kInvalidArgument);
+  CHECK(principal_space(points, {.dimensions = 0}).status().code() == ErrorCode::kInvalidArgument);
+  CHECK(principal_space(points, {.dimensions = 5000}).status().code() == ErrorCode::kInvalidArgument);
   const std::vector<std::int32_t> probed = probe_lists(*space, decoded.row(0).transpose(), 2);
   REQUIRE(probed.size() == 2);
   CHECK(probed[0] == lists[0]);
@@ -266,5 +273,16 @@ TEST_CASE("library index: queries through it against the exact scan, and its upk
   CHECK((*describe_library_indexes(lib.store, std::vector<std::string>{feature_options_key(kOptions)}))[0].stale);
   LibraryIndexer after(lib.store);  // a stale index takes no new entries
   REQUIRE(after.annotate(added).ok());
+  CHECK(added.index_entries.empty());
+  // An index blob that cannot be read: the queries refuse it (a damaged library), an add goes on without it.
+  REQUIRE(build_library_index(lib.store, *relearned).ok());
+  const std::string name = library_index_name(MetricSet::kDescriptors, kOptions);
+  std::vector<std::uint8_t> damaged = **lib.store.get_blob(name);
+  damaged[damaged.size() / 2] ^= 0x55;
+  REQUIRE(lib.store.put_blob(name, damaged).ok());
+  CHECK_FALSE(classify_in_library(lib.store, *relearned, query).ok());
+  CHECK(classify_in_library(lib.store, *relearned, query, {.exact = true}).ok());
+  LibraryIndexer damaged_indexer(lib.store);
+  REQUIRE(damaged_indexer.annotate(added).ok());
   CHECK(added.index_entries.empty());
 }

@@ -126,6 +126,8 @@ TEST_CASE("library: add skips what is stored, and train --library gives train MA
   CHECK(exact["results"][0]["search"]["indexed"] == false);
   CHECK(exact["results"][0]["search"]["note"] == "exact scan asked for");
   CHECK(exact["results"][0]["style"] == by_model["results"][0]["style"]);
+  CHECK(run_shell(kCli + " classify --library " + db + " --descriptors outline --candidates 0 " + queries + " --quiet 2>/dev/null").code == 2);
+  CHECK(run_shell(kCli + " classify --model " + from_manifest + " --exact " + queries + " --quiet 2>/dev/null").code == 2);
   std::ofstream(d / "patient.csv") << "path,style,function\nset03_pawn.glb,,pawn\nset03_rook.glb,,rook\nset03_bishop.glb,,bishop\n";
   const std::string patient = " --patient " + (d / "patient.csv").string() + " --missing king --quiet --json";
   nlohmann::json donors_model = json_of(run("replace --model " + from_manifest + patient));

@@ -222,13 +222,20 @@ Status LibraryIndexer::annotate(LibraryShape& shape) {
   if (it == by_options_.end()) {
     std::vector<Loaded> loaded;
     for (MetricSet set : kMetricSets) {
+      // A model or index this build cannot read (absent, another version, damaged) has no
+      // index a query could use: the shape is stored without its entry, as by an older build.
+      // Only a failing store stops the add.
       auto model = load_library_model(*store_, set, shape.options);
       if (!model.ok()) {
-        if (model.status().code() == ErrorCode::kNotFound) continue;
-        return model.status();
+        if (model.status().code() == ErrorCode::kIoError) return model.status();
+        continue;
       }
-      TS_ASSIGN_OR_RETURN(std::optional<LibraryIndex> index, load_library_index(*store_, *model));
-      if (index) loaded.push_back({index->name, std::move(*model), std::move(index->space)});
+      auto index = load_library_index(*store_, *model);
+      if (!index.ok()) {
+        if (index.status().code() == ErrorCode::kIoError) return index.status();
+        continue;
+      }
+      if (*index) loaded.push_back({(*index)->name, std::move(*model), std::move((*index)->space)});
     }
     it = by_options_.emplace(key, std::move(loaded)).first;
   }

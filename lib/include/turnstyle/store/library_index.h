@@ -66,7 +66,8 @@ Result<std::vector<LibraryIndexReport>> describe_library_indexes(const LibrarySt
 
 /// Fills the index entries of shapes about to be added to `store`, for every index the store
 /// keeps for a shape's options and labels (a shape without both labels gets none). Loads each
-/// model and index once; an index whose model was learned again since is left alone.
+/// model and index once; an index whose model was learned again since, or that this build
+/// cannot read, is left alone (only the store's I/O errors are returned).
 class LibraryIndexer {
  public:
   explicit LibraryIndexer(const LibraryStore& store) : store_(&store) {}
