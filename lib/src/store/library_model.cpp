@@ -71,22 +71,30 @@ Result<Eigen::MatrixX3d> batch_distances(const Model& metric, const ShapeFeature
   return out;
 }
 
+/// The model's signature index a query may read: none when `options.exact`, when none was
+/// built, or when it was built under an earlier model — `search.note` then says which.
+Result<std::optional<LibraryIndex>> usable_index(const LibraryStore& store, const LibraryModel& model, const LibraryQueryOptions& options,
+                                                 LibrarySearch& search) {
+  if (options.exact) {
+    search.note = "exact scan asked for";
+    return std::optional<LibraryIndex>();
+  }
+  bool stale = false;
+  TS_ASSIGN_OR_RETURN(std::optional<LibraryIndex> index, load_library_index(store, model, &stale));
+  if (!index) {
+    search.note = stale ? "the index was built under an earlier model (run turnstyle library learn)" : "no index (run turnstyle library learn)";
+  }
+  return index;
+}
+
 /// Which shapes a query compares: with the model's signature index (and not options.exact),
 /// the candidates it finds go into `filter.ids`; otherwise the filter stays and the search
 /// says why.
 Result<LibrarySearch> search_plan(const LibraryStore& store, const LibraryModel& model, const ShapeFeatures& query,
                                   std::span<const std::string> functions, const LibraryQueryOptions& options, LibraryFilter& filter) {
   LibrarySearch search;
-  if (options.exact) {
-    search.note = "exact scan asked for";
-    return search;
-  }
-  bool stale = false;
-  TS_ASSIGN_OR_RETURN(std::optional<LibraryIndex> index, load_library_index(store, model, &stale));
-  if (!index) {
-    search.note = stale ? "the index was built under an earlier model (run turnstyle library learn)" : "no index (run turnstyle library learn)";
-    return search;
-  }
+  TS_ASSIGN_OR_RETURN(std::optional<LibraryIndex> index, usable_index(store, model, options, search));
+  if (!index) return search;
   TS_ASSIGN_OR_RETURN(std::vector<IndexEntry> found,
                       index_candidates(store, model, *index, query, functions, options.candidates, options.probes, search));
   if (found.empty()) {
@@ -106,16 +114,8 @@ Result<LibrarySearch> search_plan(const LibraryStore& store, const LibraryModel&
 Result<std::vector<std::string>> candidate_styles(const LibraryStore& store, const LibraryModel& model, std::span<const ShapeFeatures> patient,
                                                   std::span<const std::string> patient_functions, const LibraryQueryOptions& options,
                                                   LibrarySearch& search) {
-  if (options.exact) {
-    search.note = "exact scan asked for";
-    return std::vector<std::string>();
-  }
-  bool stale = false;
-  TS_ASSIGN_OR_RETURN(std::optional<LibraryIndex> index, load_library_index(store, model, &stale));
-  if (!index) {
-    search.note = stale ? "the index was built under an earlier model (run turnstyle library learn)" : "no index (run turnstyle library learn)";
-    return std::vector<std::string>();
-  }
+  TS_ASSIGN_OR_RETURN(std::optional<LibraryIndex> index, usable_index(store, model, options, search));
+  if (!index) return std::vector<std::string>();
   std::vector<std::string> styles;
   for (std::size_t q = 0; q < patient.size(); ++q) {
     TS_ASSIGN_OR_RETURN(std::vector<IndexEntry> found, index_candidates(store, model, *index, patient[q], patient_functions.subspan(q, 1),
