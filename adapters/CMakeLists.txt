@@ -33,7 +33,7 @@ set_source_files_properties(src/tinygltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w
 # turnstyle::store — the shape library in SQLite (Debian libsqlite3-dev), apart from turnstyle::io
 # so that a host that reads meshes does not link a database.
 find_package(SQLite3 REQUIRED)
-add_library(turnstyle_store STATIC src/sqlite_library.cpp)
+add_library(turnstyle_store STATIC src/compact_features.cpp src/sqlite_library.cpp)
 add_library(turnstyle::store ALIAS turnstyle_store)
 set_target_properties(turnstyle_store PROPERTIES EXPORT_NAME store)
 target_include_directories(turnstyle_store PUBLIC

@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "turnstyle/base/version.h"
+#include "turnstyle/io/compact_features.h"
 #include "turnstyle/shape/feature_blob.h"
 
 namespace turnstyle::io {
@@ -100,7 +101,7 @@ constexpr const char* kSchemaV1 =
     "  function TEXT NOT NULL,"
     "  options TEXT NOT NULL,"          // feature_options_key of the blob's options
     "  library_version TEXT NOT NULL,"  // turnstyle version that computed the features
-    "  features BLOB NOT NULL,"         // serialize_features (TSFB)
+    "  features BLOB NOT NULL,"         // stored_features: TSFC (compact, schema 4) or TSFB
     "  UNIQUE(sha256, options));"
     "CREATE INDEX shapes_source ON shapes(source);";
 
@@ -125,6 +126,11 @@ constexpr const char* kMigrationV3 =
     "  PRIMARY KEY(number, list, id)) WITHOUT ROWID;"
     "CREATE UNIQUE INDEX index_entries_id ON index_entries(id, number);"  // one entry per shape and index
     "CREATE INDEX shapes_style ON shapes(options, style, function);";  // a replacement's candidate styles
+
+/// Version 3 → 4: a shape's features may be a compact blob (TSFC, compact_features.h), which
+/// builds before version 4 cannot read; the tables are unchanged and earlier blobs stay as
+/// they are.
+constexpr const char* kMigrationV4 = "";
 
 /// True when the file holds something that is not an SQLite database (its first 16 bytes are
 /// not the SQLite header); an empty or missing file is not foreign.
@@ -206,6 +212,7 @@ Result<std::unique_ptr<SqliteLibrary>> SqliteLibrary::open(const std::filesystem
   }
   if (lib->schema_ < 2) TS_RETURN_IF_ERROR(step(kMigrationV2, 2, "migrating to schema version 2:"));
   if (lib->schema_ < 3) TS_RETURN_IF_ERROR(step(kMigrationV3, 3, "migrating to schema version 3:"));
+  if (lib->schema_ < 4) TS_RETURN_IF_ERROR(step(kMigrationV4, 4, "migrating to schema version 4:"));
   return lib;
 }
 
@@ -281,7 +288,7 @@ Result<std::int64_t> SqliteLibrary::insert(const LibraryShape& shape) {
   st.text(4, shape.function);
   st.text(5, feature_options_key(shape.options));
   st.text(6, version_string());
-  st.blob(7, serialize_features(shape.features, shape.options));
+  st.blob(7, stored_features(shape.features, shape.options));
   const int rc = st.step();
   if ((rc & 0xff) == SQLITE_CONSTRAINT) {
     return Status(ErrorCode::kInvalidArgument, "library: " + shape.source + " is stored already (same input and feature options)");
@@ -379,7 +386,7 @@ Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Stat
         s.function = st.column_text(4);
         s.options_key = st.column_text(5);
         if (filter.features) {
-          auto blob = deserialize_features(st.column_blob(6));
+          auto blob = read_stored_features(st.column_blob(6));
           if (!blob.ok()) {
             result = Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source + "): " + blob.status().message());
             break;

@@ -882,6 +882,8 @@ ShapeFeatures synthetic_shape_features(int style, int function, const FeatureOpt
       for (Eigen::Index b = 0; b < d.second.cols(); ++b) d.second(k, b) = std::max(0.0, d.second(k, b) * (1.0 + 0.03 * noise.normal()));
       d.second.row(k) /= d.second.row(k).sum();
     }
+    d.first = round_to_histogram_grid(d.first);  // as compute_descriptors leaves them
+    d.second = round_to_histogram_grid(d.second);
     f.descriptors = d;
   }
   if (options.spectral) {

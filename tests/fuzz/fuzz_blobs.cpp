@@ -1,5 +1,6 @@
 // libFuzzer target: the binary codecs of the core — a model file (TSMD), a feature blob (TSFB)
-// a library's learned model (TSLM) and its signature index's space (TSSX). Each ends in a CRC-32C, which random bytes would
+// a library's learned model (TSLM) and its signature index's space (TSSX) — and the library
+// store's compact feature blob (TSFC, Draco's entropy coder inside). Each ends in a CRC-32C, which random bytes would
 // almost never match, so the input is taken as the body and its CRC appended: the fuzzer
 // reaches the decoders' size and layout checks instead of stopping at the checksum.
 #include <cstddef>
@@ -8,6 +9,7 @@
 
 #include "turnstyle/base/checksum.h"
 #include "turnstyle/decide/model.h"
+#include "turnstyle/io/compact_features.h"
 #include "turnstyle/shape/feature_blob.h"
 #include "turnstyle/store/library_model.h"
 #include "turnstyle/store/signature.h"
@@ -20,5 +22,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)turnstyle::deserialize_features(bytes);
   (void)turnstyle::deserialize_library_model(bytes);
   (void)turnstyle::deserialize_signature_space(bytes);
+  (void)turnstyle::io::decode_compact_features(bytes);
   return 0;
 }

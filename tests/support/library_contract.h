@@ -30,6 +30,10 @@ inline ShapeFeatures synthetic_features(std::uint64_t seed, const FeatureOptions
   d.bins = o.descriptor_bins;
   d.first = Eigen::MatrixXd::NullaryExpr(kDescriptorCount, o.descriptor_bins, [&] { return rng.uniform(); });
   d.second = Eigen::MatrixXd::NullaryExpr(kDescriptorCount, o.descriptor_bins, [&] { return rng.uniform(); });
+  if (seed % 2 == 0) {  // on the histogram grid, as computed histograms are: a store may keep these compactly
+    d.first = round_to_histogram_grid(d.first);
+    d.second = round_to_histogram_grid(d.second);
+  }
   f.descriptors = d;
   f.shape_dna = Eigen::VectorXd::NullaryExpr(o.shape_dna_count, [&] { return rng.uniform(0, 100); });
   f.adf_signature = Eigen::VectorXd::NullaryExpr(kAdfSignatureSize, [&] { return rng.uniform(-3, 3); });

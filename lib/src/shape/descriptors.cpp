@@ -103,6 +103,21 @@ Eigen::VectorXd soft_histogram(std::span<const double> values, double lo, double
   return h;
 }
 
+Eigen::MatrixXd round_to_histogram_grid(const Eigen::MatrixXd& histograms) {
+  return histograms.unaryExpr([](double v) {
+    if (std::isnan(v)) return v;
+    return static_cast<double>(std::lround(std::clamp(v, 0.0, 1.0) * kHistogramGrid)) / kHistogramGrid;
+  });
+}
+
+bool on_histogram_grid(const Eigen::MatrixXd& histograms) {
+  for (Eigen::Index i = 0; i < histograms.size(); ++i) {
+    const double v = histograms.data()[i];
+    if (!(v >= 0.0 && v <= 1.0) || static_cast<double>(std::lround(v * kHistogramGrid)) / kHistogramGrid != v) return false;
+  }
+  return true;
+}
+
 Result<DescriptorSet> compute_descriptors(const Mesh& mesh, const DescriptorOptions& options) {
   TS_RETURN_IF_ERROR(check_mesh(mesh));
   if (options.base_points < 1 || options.bins < 2 || options.bins > 4096 || options.d2_pairs < 1) {
@@ -151,6 +166,7 @@ Result<DescriptorSet> compute_descriptors(const Mesh& mesh, const DescriptorOpti
     }
     const auto [lo, hi] = descriptor_range(kD2Descriptor);
     out.row(kD2Descriptor) = soft_histogram(d2, lo, hi, options.bins, options.sigma_bins).transpose();
+    out = round_to_histogram_grid(out);
   }
   return set;
 }

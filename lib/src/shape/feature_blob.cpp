@@ -6,10 +6,6 @@
 #include "turnstyle/spectral/diffusion.h"
 
 namespace turnstyle {
-namespace {
-
-
-}  // namespace
 
 void write_feature_options(ByteWriter& w, const FeatureOptions& f) {
   w.u32(f.outline), w.u32(f.descriptors), w.u32(f.spectral);
@@ -82,6 +78,7 @@ Result<ShapeFeatures> read_shape_features(ByteReader& r, const FeatureOptions& o
   TS_ASSIGN_OR_RETURN(bool has_outline, r.flag("outline flag"));
   if (has_outline) {
     TS_ASSIGN_OR_RETURN(Eigen::MatrixXd curve, r.matrix("outline", 2 * 65536));
+    if (curve.cols() != 2) return Status(ErrorCode::kParseError, "features: outline points are not 2D");
     f.outline = std::move(curve);
   }
   TS_ASSIGN_OR_RETURN(f.symmetry_score, r.f64("symmetry score"));
@@ -100,6 +97,7 @@ Result<ShapeFeatures> read_shape_features(ByteReader& r, const FeatureOptions& o
   TS_ASSIGN_OR_RETURN(bool has_dna, r.flag("ShapeDNA flag"));
   if (has_dna) {
     TS_ASSIGN_OR_RETURN(Eigen::VectorXd dna, r.vector("ShapeDNA", 4096));
+    if (dna.size() > o.shape_dna_count) return Status(ErrorCode::kParseError, "features: ShapeDNA longer than its option");
     f.shape_dna = std::move(dna);
     TS_ASSIGN_OR_RETURN(Eigen::VectorXd adf, r.vector("ADF signature", kAdfSignatureSize));
     if (adf.size() != 0 && adf.size() != kAdfSignatureSize) return Status(ErrorCode::kParseError, "ADF signature of the wrong length");
@@ -123,12 +121,6 @@ Result<FeatureBlob> deserialize_features(std::span<const std::uint8_t> bytes, co
   TS_RETURN_IF_ERROR(read_format_header(r, kFeatureBlobFormat, blob.options).status());
   TS_ASSIGN_OR_RETURN(blob.features, read_shape_features(r, blob.options));
   TS_RETURN_IF_ERROR(r.finish());
-  const FeatureOptions& o = blob.options;
-  const ShapeFeatures& f = blob.features;
-  if (f.outline && f.outline->cols() != 2) return Status(ErrorCode::kParseError, "feature blob: outline points are not 2D");
-  if (f.shape_dna && f.shape_dna->size() > o.shape_dna_count) {
-    return Status(ErrorCode::kParseError, "feature blob: ShapeDNA longer than its option");
-  }
   return blob;
 }
 

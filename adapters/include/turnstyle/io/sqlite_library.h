@@ -16,7 +16,7 @@ struct sqlite3;
 namespace turnstyle::io {
 
 /// Schema version this build writes (PRAGMA user_version).
-inline constexpr int kLibrarySchemaVersion = 3;
+inline constexpr int kLibrarySchemaVersion = 4;
 /// PRAGMA application_id of a turnstyle library: "TSLB".
 inline constexpr int kLibraryApplicationId = 0x54534C42;
 

@@ -62,6 +62,18 @@ std::pair<double, double> descriptor_range(int i);
 /// the end bins); normalized to sum 1. NaNs are skipped. Empty input gives all zeros.
 Eigen::VectorXd soft_histogram(std::span<const double> values, double lo, double hi, int bins, double sigma_bins = 1.0);
 
+/// The grid of every stored histogram value: compute_descriptors rounds each bin to a multiple
+/// of 1 / kHistogramGrid (a step of 1.5e-5, far below the sampling noise of a bin), so that a
+/// store can keep the histograms as integers, losslessly (issue 39: compact stored features).
+inline constexpr int kHistogramGrid = 65535;
+
+/// `histograms` with every value rounded to the nearest multiple of 1 / kHistogramGrid
+/// (values clamped to [0, 1]; NaN stays NaN). Idempotent.
+Eigen::MatrixXd round_to_histogram_grid(const Eigen::MatrixXd& histograms);
+/// Whether every value of `histograms` is a multiple of 1 / kHistogramGrid in [0, 1], exactly as
+/// round_to_histogram_grid leaves it.
+bool on_histogram_grid(const Eigen::MatrixXd& histograms);
+
 struct DescriptorOptions {
   int base_points = 1000;        ///< per sampling (§7.4.2: two samplings of 1000)
   int bins = 32;
@@ -76,7 +88,8 @@ struct DescriptorOptions {
 struct DescriptorSet {
   static constexpr std::uint32_t kVersion = 2;  ///< 2: patches filled, unresolved radii grown
   int bins = 0;
-  /// kDescriptorCount × bins each; first and second sampling.
+  /// kDescriptorCount × bins each; first and second sampling. compute_descriptors leaves them on
+  /// the histogram grid (round_to_histogram_grid).
   Eigen::MatrixXd first, second;
   /// Per radius, the share of base points (both samplings) whose ball the mesh did not resolve
   /// (fewer than kMinPatchVertices vertices: measured on a larger ball). Describes the scan the
@@ -87,7 +100,7 @@ struct DescriptorSet {
 };
 
 /// Descriptors of a shape (scale-invariant: radii and values are relative to the bounding
-/// sphere). Error for a mesh that cannot be sampled.
+/// sphere), their histograms on the histogram grid. Error for a mesh that cannot be sampled.
 Result<DescriptorSet> compute_descriptors(const Mesh& mesh, const DescriptorOptions& options = {});
 
 /// Measurement error per descriptor and bin: the mean over `training` of |first − second|
