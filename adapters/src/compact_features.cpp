@@ -85,6 +85,14 @@ class BitReader {
  private:
   void fill() {
     if (held_ > 56) return;
+    if (position_ + 8 <= bytes_.size()) {  // eight bytes at once, as many of them taken as fit
+      std::uint64_t next = 0;
+      for (int i = 0; i < 8; ++i) next |= static_cast<std::uint64_t>(bytes_[position_ + static_cast<std::size_t>(i)]) << (8 * i);
+      const int taken = (63 - held_) / 8;
+      window_ |= next << held_;
+      position_ += static_cast<std::size_t>(taken), held_ += 8 * taken;
+      return;
+    }
     while (held_ <= 56 && position_ < bytes_.size()) window_ |= static_cast<std::uint64_t>(bytes_[position_++]) << held_, held_ += 8;
   }
   std::span<const std::uint8_t> bytes_;
@@ -151,10 +159,9 @@ Result<DescriptorSet> read_histogram_codes(ByteReader& r, int bins) {
   const int width = std::bit_width(static_cast<unsigned>(bins));
   const Status off_grid(ErrorCode::kCorrupted, "compact feature blob: a histogram value off the grid");
   BitReader bits(bytes);
-  DescriptorSet set;
-  set.bins = bins;
-  set.first = Eigen::MatrixXd::Zero(kDescriptorCount, bins);
-  set.second = Eigen::MatrixXd::Zero(kDescriptorCount, bins);
+  // Row by row into row-major matrices (the codes' order), copied to the set's layout at the end.
+  using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  Rows first_rows = Rows::Zero(kDescriptorCount, bins), second_rows = Rows::Zero(kDescriptorCount, bins);
   std::vector<std::int64_t> sums(static_cast<std::size_t>(bins));
   for (int k = 0; k < kDescriptorCount; ++k) {
     const int first = static_cast<int>(bits.get(width)), count = static_cast<int>(bits.get(width));
@@ -167,11 +174,15 @@ Result<DescriptorSet> read_histogram_codes(ByteReader& r, int bins) {
       const std::int64_t s = sums[static_cast<std::size_t>(i)], difference = unzigzag(bits.rice(difference_shift));
       const std::int64_t twice_a = s + difference, twice_c = s - difference;  // twice each sampling's value
       if ((twice_a & 1) || twice_a < 0 || twice_c < 0 || twice_a > 2 * kGrid || twice_c > 2 * kGrid) return off_grid;
-      set.first(k, first + i) = static_cast<double>(twice_a / 2) / kGrid;
-      set.second(k, first + i) = static_cast<double>(twice_c / 2) / kGrid;
+      first_rows(k, first + i) = static_cast<double>(twice_a / 2) / kGrid;
+      second_rows(k, first + i) = static_cast<double>(twice_c / 2) / kGrid;
     }
   }
   if (!bits.ok()) return Status(ErrorCode::kCorrupted, "compact feature blob: the histogram codes end early");
+  DescriptorSet set;
+  set.bins = bins;
+  set.first = first_rows;
+  set.second = second_rows;
   return set;
 }
 

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <system_error>
 
+#include "turnstyle/base/parallel.h"
 #include "turnstyle/base/version.h"
 #include "turnstyle/io/compact_features.h"
 #include "turnstyle/shape/feature_blob.h"
@@ -369,6 +370,48 @@ Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Stat
     if (!filter.options.empty()) st.text(1, filter.options);
     for (std::size_t i = 0; i < filter.functions.size(); ++i) st.text(static_cast<int>(i) + 2, filter.functions[i]);
     for (std::size_t i = 0; i < filter.styles.size(); ++i) st.text(static_cast<int>(filter.functions.size() + i) + 2, filter.styles[i]);
+    // Rows are read in chunks; a chunk's feature blobs are decoded on `filter.threads` workers,
+    // then its rows visited in id order. A row that does not decode stops the scan there, its
+    // predecessors visited — what one row at a time would do.
+    constexpr std::size_t kChunk = 64;
+    struct Row {
+      LibraryShape shape;
+      std::vector<std::uint8_t> blob;
+      Status decoded;
+    };
+    std::vector<Row> chunk;
+    std::unique_ptr<WorkerPool> pool;
+    if (filter.features && worker_count(filter.threads, kChunk) > 1) pool = std::make_unique<WorkerPool>(filter.threads);
+    auto decode = [](Row& row) {
+      LibraryShape& s = row.shape;
+      auto blob = read_stored_features(row.blob);
+      if (!blob.ok()) {
+        return Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source + "): " + blob.status().message());
+      }
+      if (feature_options_key(blob->options) != s.options_key) {
+        return Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source +
+                                                 "): its features' options differ from the options recorded beside them");
+      }
+      s.options = blob->options;
+      s.features = std::move(blob->features);
+      row.blob = {};
+      return Status();
+    };
+    auto flush = [&]() {
+      if (filter.features) {
+        auto body = [&](std::size_t i) { return chunk[i].decoded = decode(chunk[i]), Status(); };
+        if (pool) {
+          (void)pool->run(chunk.size(), body);
+        } else {
+          for (std::size_t i = 0; i < chunk.size(); ++i) (void)body(i);
+        }
+      }
+      for (Row& row : chunk) {
+        if (!result.ok()) break;
+        result = row.decoded.ok() ? visit(std::move(row.shape)) : row.decoded;
+      }
+      chunk.clear();
+    };
     // Rows of one execution of the statement (all of them, or the one of an id).
     auto run = [&]() {
       while (result.ok()) {
@@ -378,7 +421,8 @@ Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Stat
           result = db_error(db_, rc, "reading the library");
           break;
         }
-        LibraryShape s;
+        Row& row = chunk.emplace_back();
+        LibraryShape& s = row.shape;
         s.id = st.integer(0);
         s.source = st.column_text(1);
         s.sha256 = st.column_text(2);
@@ -386,20 +430,10 @@ Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Stat
         s.function = st.column_text(4);
         s.options_key = st.column_text(5);
         if (filter.features) {
-          auto blob = read_stored_features(st.column_blob(6));
-          if (!blob.ok()) {
-            result = Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source + "): " + blob.status().message());
-            break;
-          }
-          if (feature_options_key(blob->options) != s.options_key) {
-            result = Status(ErrorCode::kCorrupted, "library: shape " + std::to_string(s.id) + " (" + s.source +
-                                                       "): its features' options differ from the options recorded beside them");
-            break;
-          }
-          s.options = blob->options;
-          s.features = std::move(blob->features);
+          const auto bytes = st.column_blob(6);
+          row.blob.assign(bytes.begin(), bytes.end());
         }
-        result = visit(std::move(s));
+        if (chunk.size() == kChunk) flush();
       }
     };
     if (!filter.ids) {
@@ -411,6 +445,7 @@ Status SqliteLibrary::scan(const LibraryFilter& filter, const std::function<Stat
         run();
       }
     }
+    if (result.ok()) flush();
   }
   (void)exec(db_, "COMMIT", "ending the read");
   return result;

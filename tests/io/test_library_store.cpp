@@ -166,24 +166,47 @@ TEST_CASE("sqlite library: damage is reported, never a crash or a partial answer
   {
     auto store = SqliteLibrary::open(path, LibraryAccess::kCreate);
     REQUIRE(store.ok());
-    for (int i = 0; i < 40; ++i) {
+    for (int i = 0; i < 100; ++i) {
       REQUIRE((*store)->add({0, "s" + std::to_string(i), test::fake_sha256(i), "a", "b", {}, test::synthetic_features(static_cast<std::uint64_t>(i), {})}).ok());
     }
   }
   raw_sql(path, "PRAGMA wal_checkpoint(TRUNCATE);");
-  // A damaged feature blob: the visit stops there and names the shape.
-  raw_sql(path, "UPDATE shapes SET features = substr(features, 1, 100) WHERE id = 7;");
+  // A damaged feature blob: the visit stops there and names the shape, its predecessors
+  // visited with their features as stored, however many workers decode (id 70 lies in the
+  // second chunk of rows that a scan decodes together).
+  raw_sql(path, "UPDATE shapes SET features = substr(features, 1, 100) WHERE id IN (7, 70);");
   {
     auto store = SqliteLibrary::open(path, LibraryAccess::kReadOnly);
     REQUIRE(store.ok());
-    int visited = 0;
-    const Status s = (*store)->for_each([&](const LibraryShape&) { return ++visited, Status(); });
-    CHECK(s.code() == ErrorCode::kCorrupted);
-    CHECK(s.message().find("shape 7 (s6)") != std::string::npos);
-    CHECK(visited == 6);
+    for (unsigned threads : {1u, 2u, 0u}) {
+      CAPTURE(threads);
+      int visited = 0;
+      const Status s = (*store)->scan({.threads = threads}, [&](const LibraryShape&) { return ++visited, Status(); });
+      CHECK(s.code() == ErrorCode::kCorrupted);
+      CHECK(s.message().find("shape 7 (s6)") != std::string::npos);
+      CHECK(visited == 6);
+      std::vector<std::int64_t> ids;
+      const Status later = (*store)->scan({.ids = std::vector<std::int64_t>{9, 30, 8, 69, 70, 71}, .threads = threads}, [&](LibraryShape&& shape) {
+        const ShapeFeatures stored = test::synthetic_features(static_cast<std::uint64_t>(shape.id - 1), {});  // as added: compact or not
+        CHECK(shape.features.descriptors->first == stored.descriptors->first);
+        CHECK(shape.features.descriptors->second == stored.descriptors->second);
+        CHECK(shape.features.shape_dna == stored.shape_dna);
+        return ids.push_back(shape.id), Status();
+      });
+      CHECK(later.code() == ErrorCode::kCorrupted);
+      CHECK(later.message().find("shape 70 (s69)") != std::string::npos);
+      CHECK(ids == std::vector<std::int64_t>{8, 9, 30, 69});
+      ids.clear();  // a visitor's error stops the scan too, with nothing visited after it
+      const Status stopped = (*store)->scan({.ids = std::vector<std::int64_t>{8, 9, 30}, .threads = threads}, [&](LibraryShape&& shape) {
+        ids.push_back(shape.id);
+        return shape.id == 9 ? Status(ErrorCode::kNotFound, "enough") : Status();
+      });
+      CHECK(stopped.code() == ErrorCode::kNotFound);
+      CHECK(ids == std::vector<std::int64_t>{8, 9});
+    }
     auto counts = summarize(**store);  // counts read no blob, so the damage does not stop them
     REQUIRE(counts.ok());
-    CHECK(counts->shapes == 40);
+    CHECK(counts->shapes == 100);
   }
   // Pages overwritten in the middle of the file: refused on open or on reading, with an error.
   raw_sql(path, "PRAGMA wal_checkpoint(TRUNCATE);");

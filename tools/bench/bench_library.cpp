@@ -13,7 +13,7 @@
 // cold query when run as root).
 // Usage: bench_library DIR [--sizes 1000,10000,100000] [--functions 32] [--patient 7]
 //                          [--descriptors outline|3d|all|spectral] [--threads 2] [--reuse 1] [--queries 20] [--probes 0]
-//                          [--phases replace,classify,indexed]
+//                          [--phases replace,classify,indexed] [--settings 16x512,32x1024] [--first-query 0]
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -52,6 +52,10 @@ struct Setup {
   bool reuse = false;  ///< --reuse: a library left by an earlier run is queried again, not rebuilt
   int queries = 20;    ///< --queries: indexed classifications compared with the exact scan
   std::size_t probes = 0;  ///< --probes: lists an indexed query reads (0: the index's default)
+  /// --settings PxC,...: further (probes, candidates) of indexed classification, each measured
+  /// against the same exact scans as the default.
+  std::vector<std::pair<std::size_t, std::size_t>> settings;
+  int first_query = 0;  ///< --first-query: the queries are numbers first_query … first_query + queries − 1
   std::string phases = "replace,classify,indexed";  ///< --phases: the query phases run (each reads the library)
   bool runs(const char* phase) const { return ("," + phases + ",").find("," + std::string(phase) + ",") != std::string::npos; }
   FeatureOptions options() const { return metric_feature_options(metrics, false); }
@@ -221,7 +225,13 @@ bool classify_indexed(const Setup& setup, std::size_t n, const std::filesystem::
   int right_exact[2] = {0, 0}, right_indexed[2] = {0, 0};  // style, function of the stored shapes' second scans
   std::size_t entries = 0, lists = 0;
   const int queries = setup.queries;
-  for (int q = 0; q < queries; ++q) {
+  struct Tally {
+    double recall = 0, worst = 1, time = 0;
+    std::size_t entries = 0;
+    int nearest = 0, style = 0, function = 0;
+  };
+  std::vector<Tally> tallies(setup.settings.size());
+  for (int q = setup.first_query; q < setup.first_query + queries; ++q) {
     const int function = q % setup.functions;
     const bool stored = q % 2 == 0;  // a second scan of a stored shape, or a new style
     const int style = stored ? (q * 7919) % std::max(styles, 1) : styles + 1 + q;
@@ -245,9 +255,12 @@ bool classify_indexed(const Setup& setup, std::size_t n, const std::filesystem::
     for (std::size_t i = 0; i < exact->ids.size(); ++i) ranked.emplace_back(exact->classification.distances(static_cast<Eigen::Index>(i)), exact->ids[i]);
     const std::size_t top = std::min<std::size_t>(10, ranked.size());
     std::partial_sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(top), ranked.end());
-    std::size_t found = 0;
-    for (std::size_t i = 0; i < top; ++i) found += std::find(indexed->ids.begin(), indexed->ids.end(), ranked[i].second) != indexed->ids.end();
-    const double r = static_cast<double>(found) / static_cast<double>(top);
+    auto recall_of = [&](const LibraryClassification& c) {
+      std::size_t found = 0;
+      for (std::size_t i = 0; i < top; ++i) found += std::find(c.ids.begin(), c.ids.end(), ranked[i].second) != c.ids.end();
+      return static_cast<double>(found) / static_cast<double>(top);
+    };
+    const double r = recall_of(*indexed);
     recall += r;
     worst = std::min(worst, r);
     first_same += indexed->nearest_id == exact->nearest_id;
@@ -256,6 +269,18 @@ bool classify_indexed(const Setup& setup, std::size_t n, const std::filesystem::
       const auto& names = style_side ? c.style_names : c.function_names;
       return label < 0 ? std::string("?") : names[static_cast<std::size_t>(label)];
     };
+    for (std::size_t k = 0; k < setup.settings.size(); ++k) {
+      const auto [probes, candidates] = setup.settings[k];
+      const auto at = Clock::now();
+      auto other = classify_in_library(*store, model, query, {.threads = setup.threads, .candidates = candidates, .probes = probes});
+      Tally& t = tallies[k];
+      t.time += seconds_since(at);
+      if (!report(other.status(), "classify (indexed, another setting)")) return false;
+      const double rk = recall_of(*other);
+      t.recall += rk, t.worst = std::min(t.worst, rk), t.entries += other->search.entries;
+      t.nearest += other->nearest_id == exact->nearest_id;
+      t.style += name(*exact, true) == name(*other, true), t.function += name(*exact, false) == name(*other, false);
+    }
     same_style += name(*exact, true) == name(*indexed, true);
     same_function += name(*exact, false) == name(*indexed, false);
     if (stored) {
@@ -275,6 +300,13 @@ bool classify_indexed(const Setup& setup, std::size_t n, const std::filesystem::
   std::printf("    second scans of %d stored shapes, right: style %d exact / %d indexed, function %d exact / %d indexed\n", stored_queries,
               right_exact[0], right_indexed[0], right_exact[1], right_indexed[1]);
   std::printf("    classify  exact %.3f s, indexed %.4f s (mean of %d, each after its exact scan)\n", exact_time / queries, indexed_time / queries, queries);
+  for (std::size_t k = 0; k < setup.settings.size(); ++k) {
+    const Tally& t = tallies[k];
+    std::printf("    setting   %zu probes, %zu candidates: recall %.3f (worst %.1f), nearest the same %d, style the same %d, function the same %d; "
+                "%.0f entries read, %.4f s (mean; warm, after its exact scan)\n",
+                setup.settings[k].first, setup.settings[k].second, t.recall / queries, t.worst, t.nearest, t.style, t.function,
+                static_cast<double>(t.entries) / queries, t.time / queries);
+  }
   }
   // A replacement: the patient of `query`, exact and through the index.
   const std::vector<ShapeFeatures> patient = patient_features(setup, styles + 1);
@@ -371,7 +403,7 @@ bool sampling_error(const Setup& setup, std::size_t n, const std::filesystem::pa
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* usage = "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T] [--queries Q] [--probes P] [--phases replace,classify,indexed]";
+  const char* usage = "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T] [--queries Q] [--probes P] [--phases replace,classify,indexed] [--settings PxC,...] [--first-query K]";
   bench::answer_help(argc, argv, usage);
   const char* dir = bench::positional(argc, argv, 1, nullptr, usage);
   if (dir == nullptr) bench::refuse(usage);
@@ -393,6 +425,15 @@ int main(int argc, char** argv) {
       setup.phases = value;
     } else if (flag == "--probes") {
       setup.probes = std::stoul(value);
+    } else if (flag == "--settings") {
+      std::stringstream ss(value);
+      for (std::string part; std::getline(ss, part, ',');) {
+        const auto x = part.find('x');
+        if (x == std::string::npos) bench::refuse(usage);
+        setup.settings.emplace_back(std::stoul(part.substr(0, x)), std::stoul(part.substr(x + 1)));
+      }
+    } else if (flag == "--first-query") {
+      setup.first_query = std::max(0, std::stoi(value));
     } else if (flag == "--queries") {
       setup.queries = std::max(0, std::stoi(value));
     } else if (flag == "--threads") {

@@ -65,7 +65,7 @@ Result<LibraryIndexSummary> build_library_index(LibraryStore& store, const Libra
     sample.resize(options.sample);
   }
   std::vector<Eigen::VectorXd> embeddings;
-  TS_RETURN_IF_ERROR(store.scan({.ids = sample}, [&](LibraryShape&& s) -> Status {
+  TS_RETURN_IF_ERROR(store.scan({.ids = sample, .threads = 0}, [&](LibraryShape&& s) -> Status {
     auto e = signature_embedding(metric, s.features);
     if (!e.ok()) return e.status().with_context("library shape " + std::to_string(s.id) + " (" + s.source + ")");
     embeddings.push_back(std::move(*e));
@@ -104,7 +104,7 @@ Result<LibraryIndexSummary> build_library_index(LibraryStore& store, const Libra
     filled = 0;
     pending = std::async(std::launch::async, [&space, &encoding, rows] { return encode_signatures(space, encoding.topRows(rows)); });
   };
-  const Status scanned = store.scan({.options = key, .labelled = true}, [&](LibraryShape&& s) -> Status {
+  const Status scanned = store.scan({.options = key, .labelled = true, .threads = 0}, [&](LibraryShape&& s) -> Status {
     auto e = signature_embedding(metric, s.features);
     if (!e.ok()) return e.status().with_context("library shape " + std::to_string(s.id) + " (" + s.source + ")");
     if (e->size() != filling.cols()) return Status(ErrorCode::kInvalidArgument, "library index: shape " + std::to_string(s.id) + "'s embedding has another size");

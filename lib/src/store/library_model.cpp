@@ -195,7 +195,7 @@ Result<LibraryModel> learn_library_model(const LibraryStore& store, const Featur
     out.learning.sampled = true;
   }
   std::vector<TrainingShape> sample;
-  TS_RETURN_IF_ERROR(store.scan({.ids = chosen}, [&](LibraryShape&& s) {
+  TS_RETURN_IF_ERROR(store.scan({.ids = chosen, .threads = 0}, [&](LibraryShape&& s) {
     sample.push_back({s.source, s.style, s.function, std::move(s.features)});
     return Status();
   }));
@@ -299,7 +299,8 @@ Result<LibraryClassification> classify_in_library(const LibraryStore& store, con
   double nearest = std::numeric_limits<double>::infinity();
   LibraryFilter filter{.options = feature_options_key(metric.features),
                        .functions = std::vector<std::string>(functions.begin(), functions.end()),
-                       .labelled = true};
+                       .labelled = true,
+                       .threads = options.threads};
   TS_ASSIGN_OR_RETURN(out.search, search_plan(store, model, query, functions, options, filter));
   TS_RETURN_IF_ERROR(scan_in_batches(store, filter, options.batch, [&](std::span<const LibraryShape> batch) -> Status {
     TS_ASSIGN_OR_RETURN(Eigen::MatrixX3d d, batch_distances(metric, query, batch, options.threads));
@@ -405,7 +406,7 @@ Result<std::vector<LibraryCandidate>> replace_from_library(const LibraryStore& s
   const int missing_id = function_ids.missing;
   const std::vector<int>& functions = function_ids.patient;
   const std::string key = feature_options_key(metric.features);
-  LibraryFilter filter{.options = key, .labelled = true};
+  LibraryFilter filter{.options = key, .labelled = true, .threads = options.threads};
   filter.functions.assign(patient_functions.begin(), patient_functions.end());
   LibrarySearch searched;
   TS_ASSIGN_OR_RETURN(filter.styles, candidate_styles(store, model, patient, patient_functions, options, searched));

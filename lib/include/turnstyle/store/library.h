@@ -62,6 +62,9 @@ struct LibraryFilter {
   /// false: labels and provenance only — `options` and `features` are left default, and no
   /// feature blob is read or decoded (a pass over labels costs what the labels cost).
   bool features = true;
+  /// Workers a store may decode feature blobs on (0 = hardware concurrency); the visits come
+  /// in id order, on the caller's thread, whatever the count.
+  unsigned threads = 1;
 };
 
 /// What a store does. Every call is all or nothing: an error leaves the store as it was.
