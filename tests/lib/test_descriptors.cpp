@@ -385,3 +385,32 @@ TEST_CASE("descriptors: the distances of all descriptors at once equal each desc
   CHECK(descriptor_distances(a, b, error).sum() < descriptor_distances(a, b, {}).sum());  // the error is subtracted
   CHECK(descriptor_distances(a, a, {}).norm() == 0.0);
 }
+
+TEST_CASE("the histogram grid: values rounded to multiples of 1/65535 in [0, 1], idempotent; computed histograms lie on it") {
+  Eigen::MatrixXd m(2, 4);
+  m << 0.0, 1.0, 0.3, -0.2, 1.7, 1.0 / 3.0, 2.0e-6, 1.2e-5;
+  CHECK_FALSE(on_histogram_grid(m));
+  const Eigen::MatrixXd g = round_to_histogram_grid(m);
+  CHECK(on_histogram_grid(g));
+  CHECK(round_to_histogram_grid(g) == g);  // idempotent
+  CHECK(g(0, 0) == 0.0);
+  CHECK(g(0, 1) == 1.0);
+  CHECK(g(0, 3) == 0.0);  // clamped into [0, 1]
+  CHECK(g(1, 0) == 1.0);
+  CHECK(g(1, 2) == 0.0);  // below half a step
+  CHECK(g(1, 3) == 1.0 / kHistogramGrid);  // above half a step
+  CHECK((g - m.cwiseMax(0.0).cwiseMin(1.0)).cwiseAbs().maxCoeff() <= 0.5 / kHistogramGrid + 1e-15);
+  Eigen::MatrixXd with_nan = g;
+  with_nan(0, 2) = std::nan("");
+  CHECK(std::isnan(round_to_histogram_grid(with_nan)(0, 2)));  // NaN stays NaN, and is not on the grid
+  CHECK_FALSE(on_histogram_grid(with_nan));
+  DescriptorOptions o;
+  o.base_points = 60;
+  o.d2_pairs = 500;
+  o.threads = 1;
+  auto set = compute_descriptors(synth::icosphere(2), o);
+  REQUIRE(set.ok());
+  CHECK(on_histogram_grid(set->first));
+  CHECK(on_histogram_grid(set->second));
+  CHECK(set->first.row(kD2Descriptor).sum() == doctest::Approx(1.0).epsilon(1e-3));
+}

@@ -3,7 +3,7 @@
 // [--spectral]` instead of --model: against a library's shapes, streamed, with the weights
 // `library learn` kept (library_model.h); `--function F[,F…]` reads only those functions'
 // shapes (the query is known to be one of them). With the library's signature index (built by
-// `library learn`) a query compares the `--candidates N` (512) shapes nearest in signature
+// `library learn`) a query compares the `--candidates N` (1024) shapes nearest in signature
 // space among `--probes N` lists; `--exact` compares every shape.
 #include <iostream>
 #include <sstream>

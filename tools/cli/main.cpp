@@ -94,7 +94,7 @@ constexpr Usage kUsages[] = {
   classify --library DB [--descriptors outline|3d|all|spectral] [--spectral] [--function F[,F...]]
           [--candidates N] [--probes N] [--exact] MESH... [--json]
         the same against a library's shapes (after library learn): the N
-        (default 512) shapes nearest in its signature index, among the lists
+        (default 1024) shapes nearest in its signature index, among the lists
         probed, compared exactly; --exact: every shape, streamed; --function:
         only those functions' shapes are read (the query is one of them)
 )"},

@@ -350,7 +350,7 @@ void bind_decisions(py::module_& m) {
       py::arg("candidates") = 0, py::arg("probes") = 0,
       "Independent style and function labels with their likelihoods (thesis §7.2.1) of mesh files, against a model file "
       "or a learned library (descriptors/spectral choose the library's learned model; functions= reads only those "
-      "functions' shapes; through its signature index the `candidates` (0: 512) nearest shapes among `probes` lists are "
+      "functions' shapes; through its signature index the `candidates` (0: 1024) nearest shapes among `probes` lists are "
       "compared, every shape with exact=True): what `turnstyle classify --json` prints.");
 }
 

@@ -77,7 +77,7 @@ struct LibraryQueryOptions {
   unsigned threads = 0;  ///< 0 = hardware concurrency
   /// true: compare every shape even when the library has a signature index (library_index.h).
   bool exact = false;
-  std::size_t candidates = 512;  ///< with an index: shapes re-ranked with the exact D_f
+  std::size_t candidates = 1024;  ///< with an index: shapes re-ranked with the exact D_f (1024: docs/benchmarks.md, issue 39 step 2)
   std::size_t probes = 0;        ///< with an index: lists read; 0 = the index's default
   std::size_t neighbours = 32;   ///< with an index, a replacement: per patient shape, the nearest shapes whose styles are ranked
 };
