@@ -17,10 +17,10 @@ std::int64_t unzigzag(std::uint32_t u) { return (u & 1) ? -static_cast<std::int6
 
 // Each histogram row's residuals in a Rice code (Golomb with a power of two): the value's high
 // part in unary (that many 0 bits, then a 1), its low `shift` bits as they are, least significant
-// bit first. The residuals of a smooth histogram are near-geometric, where a Rice code with the
-// best shift per row comes within a few per cent of their entropy, and it decodes with a bit count
-// and a mask per value (several times faster than an adaptive entropy coder, which the
-// library's every scan would pay for each shape it reads).
+// bit first. The residuals of a smooth histogram are near-geometric, which a Rice code with the
+// best shift per row suits: measured against Draco's rANS coder, smaller on real crowns (whose
+// zero tails cost nothing here), 3 % larger on synthesized histograms, and twice as fast to
+// decode — which every scan pays for each shape it reads (docs/library.md).
 constexpr int kMaxShift = 31;
 constexpr std::uint32_t kEscape = 32;  ///< a high part this large: 32 zero bits, then the value in 32 bits
 
