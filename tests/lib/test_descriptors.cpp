@@ -386,7 +386,7 @@ TEST_CASE("descriptors: the distances of all descriptors at once equal each desc
   CHECK(descriptor_distances(a, a, {}).norm() == 0.0);
 }
 
-TEST_CASE("the histogram grid: values rounded to multiples of 1/65535 in [0, 1], idempotent; computed histograms lie on it") {
+TEST_CASE("the histogram grid: values rounded to multiples of 1/65535 in [0, 1], idempotent, and computed histograms lie on it") {
   Eigen::MatrixXd m(2, 4);
   m << 0.0, 1.0, 0.3, -0.2, 1.7, 1.0 / 3.0, 2.0e-6, 1.2e-5;
   CHECK_FALSE(on_histogram_grid(m));
