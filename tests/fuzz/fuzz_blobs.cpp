@@ -1,6 +1,6 @@
 // libFuzzer target: the binary codecs of the core — a model file (TSMD), a feature blob (TSFB)
 // a library's learned model (TSLM) and its signature index's space (TSSX) — and the library
-// store's compact feature blob (TSFC, Draco's entropy coder inside). Each ends in a CRC-32C, which random bytes would
+// store's compact feature blob (TSFC, its histograms Rice-coded). Each ends in a CRC-32C, which random bytes would
 // almost never match, so the input is taken as the body and its CRC appended: the fuzzer
 // reaches the decoders' size and layout checks instead of stopping at the checksum.
 #include <cstddef>

@@ -1,9 +1,9 @@
 // A shape's features as a library stores them (issue 39, compact stored features): "TSFC", the
-// feature blob's body with its descriptor histograms entropy-coded. The histograms lie on the
+// feature blob's body with its descriptor histograms Rice-coded. The histograms lie on the
 // histogram grid (descriptors.h: multiples of 1 / kHistogramGrid), so they are kept as integers,
 // without loss: per descriptor and bin, the sum of the two samplings' values (coded as its
 // difference from the previous bin's) and their difference (the sampling noise), each row in a
-// Rice code with its own shift. About 3.6–4.8 KB a 3D shape, against 29 KB for the feature blob
+// Rice code with its own shift. 3.0 KB a real crown, 5.0 KB a synthesized 3D shape, against 29 KB for the feature blob
 // (serialize_features), which stays the format that processes hand each other.
 #pragma once
 #include <cstdint>
@@ -21,9 +21,9 @@ inline constexpr std::uint32_t kCompactFeatureVersion = 1;
 inline constexpr FormatVersions kCompactFeatureFormat{"TSFC", "compact feature blob", kCompactFeatureVersion, 1, 1};
 
 /// "TSFC", version, feature options, the features without their histograms (as in the
-/// feature blob), a flag, the histogram codes (length-prefixed: per descriptor the two shifts
-/// in 5 bits each, then its bins' sum residuals and differences, zigzagged, least significant
-/// bit first), CRC-32C. kInvalidArgument when a histogram value is off the histogram grid (features not
+/// feature blob), a flag, the histogram codes (length-prefixed: per descriptor its range of
+/// non-zero bins and two shifts in 5 bits each, then the range's sum residuals and differences,
+/// zigzagged, least significant bit first), CRC-32C. kInvalidArgument when a histogram value is off the histogram grid (features not
 /// made by compute_descriptors, or by a build before the grid): store the feature blob then.
 Result<std::vector<std::uint8_t>> encode_compact_features(const ShapeFeatures& features, const FeatureOptions& options);
 /// Reads a compact blob: the feature blob's checks (magic, version, CRC, option ranges, array
