@@ -65,6 +65,7 @@ set(turnstyle_store_sources
   src/store/library.cpp
   src/store/library_index.cpp
   src/store/library_model.cpp
+  src/store/library_neighbourhood.cpp
   src/store/signature.cpp
 )
 set(turnstyle_pipeline_sources

@@ -20,9 +20,10 @@
 #include "turnstyle/io/model_file.h"
 #include "turnstyle/io/sqlite_library.h"
 #include "turnstyle/store/library_model.h"
+#include "turnstyle/store/library_neighbourhood.h"
 
 struct turnstyle_model {
-  std::shared_ptr<const turnstyle::Model> model;
+  std::shared_ptr<const turnstyle::ModelSource> source;  // a model held whole, or a library's neighbourhoods
 };
 
 struct turnstyle_session {
@@ -62,7 +63,7 @@ struct turnstyle_session {
     }
   }
   std::vector<std::string> decide(const turnstyle::bridge::SessionGroup& g) const {
-    return turnstyle::bridge::group_decision_lines(g, *processor->model(), decisions);
+    return turnstyle::bridge::group_decision_lines(g, *processor->source(), decisions);
   }
 };
 
@@ -102,7 +103,7 @@ int guarded(F&& body, char* error = nullptr, std::size_t capacity = 0) noexcept 
 }
 
 std::shared_ptr<const turnstyle::Processor> processor_for(const turnstyle_session_options& o) {
-  if (o.model && o.model->model) return std::make_shared<const turnstyle::Processor>(o.model->model);
+  if (o.model && o.model->source) return std::make_shared<const turnstyle::Processor>(o.model->source);
   return std::make_shared<const turnstyle::Processor>(turnstyle::FeatureOptions{});
 }
 
@@ -124,7 +125,7 @@ turnstyle::Result<turnstyle::bridge::GroupDecisions> decisions_for(const turnsty
   TS_ASSIGN_OR_RETURN(d.strategy, turnstyle::parse_strategy(o.group_strategy ? o.group_strategy : "weighted"));
   d.top = o.group_top;
   d.threads = std::max(1u, o.workers);
-  TS_RETURN_IF_ERROR(turnstyle::bridge::check_group_decisions(d, o.model ? o.model->model.get() : nullptr));
+  TS_RETURN_IF_ERROR(turnstyle::bridge::check_group_decisions(d, o.model && o.model->source ? &o.model->source->metric() : nullptr));
   return d;
 }
 
@@ -161,7 +162,7 @@ int turnstyle_model_load(const char* path, turnstyle_model** out, char* error, s
       [&]() -> int {
         auto model = turnstyle::io::read_model_file(path);
         if (!model.ok()) return report(model.status(), error, error_capacity);
-        *out = new turnstyle_model{std::make_shared<const turnstyle::Model>(std::move(*model))};
+        *out = new turnstyle_model{std::make_shared<const turnstyle::HeldModel>(std::make_shared<const turnstyle::Model>(std::move(*model)))};
         return report(Status(), error, error_capacity);
       },
       error, error_capacity);
@@ -181,9 +182,10 @@ int turnstyle_model_load_library(const char* path, const char* descriptors, int 
         if (!store.ok()) return report(store.status(), error, error_capacity);
         auto learned = turnstyle::load_library_model(**store, *set, turnstyle::metric_feature_options(*set, spectral == 1));
         if (!learned.ok()) return report(learned.status().with_context(path), error, error_capacity);
-        auto model = turnstyle::library_as_model(**store, *learned, max_pairs ? max_pairs : turnstyle::LibraryLearningOptions{}.max_pairs);
-        if (!model.ok()) return report(model.status().with_context(path), error, error_capacity);
-        *out = new turnstyle_model{std::make_shared<const turnstyle::Model>(std::move(*model))};
+        auto source = turnstyle::library_model_source(std::shared_ptr<const turnstyle::LibraryStore>(std::move(*store)), std::move(*learned),
+                                                      max_pairs ? max_pairs : turnstyle::LibraryLearningOptions{}.max_pairs);
+        if (!source.ok()) return report(source.status().with_context(path), error, error_capacity);
+        *out = new turnstyle_model{std::move(*source)};
         return report(Status(), error, error_capacity);
       },
       error, error_capacity);
@@ -238,8 +240,10 @@ int turnstyle_session_open_usb(uint16_t vendor, uint16_t product, const char* jo
           lo.decide = [raw](const turnstyle::bridge::SessionGroup& g) { return raw->decide(g); };
           lo.on_decision = [raw](std::uint64_t group, const std::string& json) { raw->deliver_decision(group, json); };
           if (session->decisions.multistep) {
-            auto model = o.model->model;
-            lo.member_distance = [model](const turnstyle::GroupMember& a, const turnstyle::GroupMember& b) { return turnstyle::member_distance(*model, a, b); };
+            auto source = o.model->source;
+            lo.member_distance = [source](const turnstyle::GroupMember& a, const turnstyle::GroupMember& b) {
+              return turnstyle::member_distance(source->metric(), a, b);
+            };
           }
         }
         auto processor = session->processor;

@@ -138,6 +138,37 @@ std::vector<std::string> group_decision_lines(const SessionGroup& g, const Model
   return lines;
 }
 
+std::vector<std::string> group_decision_lines(const SessionGroup& g, const ModelSource& source, const GroupDecisions& d,
+                                              const std::map<std::uint64_t, std::string>* sources) {
+  if (!d.any()) return {};
+  std::vector<ShapeFeatures> features;
+  for (const GroupMember& m : g.members) features.push_back(m.features);
+  Result<std::shared_ptr<const Model>> model = source.model_for(features, d.multistep);
+  Status failed = model.status();
+  SessionGroup against;
+  if (model.ok()) {
+    against = g;
+    for (GroupMember& m : against.members) {
+      if (m.model == *model) continue;
+      auto c = classify(**model, m.features);
+      if (!c.ok()) {
+        failed = c.status();
+        break;
+      }
+      m.classification = std::move(*c);
+      m.model = *model;
+    }
+  }
+  if (failed.ok()) return group_decision_lines(against, **model, d, sources);
+  std::vector<std::string> lines;
+  const std::string error = ",\"error\":" + json_quote(failed.to_string()) + failed_json(g) + "}";
+  if (d.sort) lines.push_back(head("group_sort", g) + ",\"multistep\":" + (d.multistep ? "true" : "false") + error);
+  for (const std::string& missing : d.replace) {
+    lines.push_back(head("group_replace", g) + ",\"missing\":" + json_quote(missing) + ",\"strategy\":\"" + strategy_name(d.strategy) + "\"" + error);
+  }
+  return lines;
+}
+
 SessionGroup journal_group(const JournalContents& contents, const JournalGroupEnd& end, std::vector<std::optional<GroupMember>>& processed,
                            const std::vector<std::string>& errors) {
   SessionGroup g;

@@ -129,7 +129,7 @@ ProcessedScan process_scan(const JournalRecord& scan, const Processor& processor
                     ",\"describe\":" + json_number(t.describe) + ",\"verdict\":" + json_number(t.verdict) +
                     ",\"decide\":" + json_number(t.decide) + "}" +
                     ",\"verdict\":" + verdict_json(result->verdict, result->features);
-  const Model* model = processor.model().get();
+  const Model* model = result->model.get();
   ProcessedScan processed;
   if (model && result->classification) {
     const Classification& c = *result->classification;
@@ -139,7 +139,7 @@ ProcessedScan process_scan(const JournalRecord& scan, const Processor& processor
     out += ",\"style\":" + json_quote(name(model->style_names, c.style)) + ",\"function\":" +
            json_quote(name(model->function_names, c.function)) + ",\"style_by\":\"" + label_source(c.likelihoods.style_by_neighbour) +
            "\",\"function_by\":\"" + label_source(c.likelihoods.function_by_neighbour) + "\",\"evidence\":" + evidence_json(c, *model);
-    processed.member = GroupMember{std::move(result->features), c, std::move(result->verdict)};
+    processed.member = GroupMember{std::move(result->features), c, std::move(result->verdict), result->model};
   }
   processed.json = out + "}";
   return processed;

@@ -15,6 +15,7 @@
 
 #include <doctest/doctest.h>
 
+#include "support/synthetic_library.h"
 #include "support/temp_path.h"
 
 #include "turnstyle/base/random.h"
@@ -23,6 +24,8 @@
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/session.h"
 #include "turnstyle/bridge/session_loop.h"
+#include "turnstyle/store/library_index.h"
+#include "turnstyle/store/library_neighbourhood.h"
 
 using namespace turnstyle;
 using namespace turnstyle::bridge;
@@ -407,4 +410,54 @@ TEST_CASE("groups: a decision request is checked before a session starts — the
   const Status unknown = check_group_decisions({.replace = {"queen"}}, &model);
   CHECK(unknown.message() == "missing function 'queen' is not one of the model's functions (pawn, king)");
   CHECK_FALSE(check_group_decisions({.replace = {"king"}, .top = 0}, &model).ok());
+}
+
+TEST_CASE("groups: decided against a library source, the lines are those of the library held whole, and a source that fails puts its error in each") {
+  auto lib = std::make_shared<test::SyntheticLibrary>();
+  test::fill_synthetic_library(*lib, 12, 6);
+  REQUIRE(build_library_index(lib->store, lib->model).ok());
+  const std::shared_ptr<const LibraryStore> store(lib, &lib->store);
+  auto whole = library_as_model(*store, lib->model, 1u << 20, 2);
+  REQUIRE(whole.ok());
+  // A patient of a style the library does not hold, without f2; its members carry no model,
+  // so the source's decision classifies them against its neighbourhood.
+  SessionGroup g;
+  g.end = {7, "patient", 5, 0};
+  for (int f : {0, 1, 3, 4, 5}) {
+    const ShapeFeatures features = synth::synthetic_shape_features(30, f, test::kSyntheticLibraryOptions, 7, 1);
+    auto c = classify(*whole, features);
+    REQUIRE(c.ok());
+    g.scan_ids.push_back(static_cast<std::uint64_t>(100 + f));
+    g.members.push_back({features, std::move(*c), {}});
+  }
+  const GroupDecisions d{.sort = true, .replace = {"f2"}, .top = 3};
+  const std::vector<std::string> held = group_decision_lines(g, *whole, d);
+  REQUIRE(held.size() == 2);
+  CHECK_MESSAGE(held[0].find("\"error\"") == std::string::npos, held[0]);
+  CHECK(held[1].find("\"error\"") == std::string::npos);
+  auto every_style = library_model_source(store, lib->model, 1000, {.styles = 100});
+  REQUIRE(every_style.ok());
+  REQUIRE(dynamic_cast<const LibrarySource*>(every_style->get()) != nullptr);
+  CHECK(group_decision_lines(g, **every_style, d) == held);
+  // Three styles near the patient: the same first donor.
+  auto near = library_model_source(store, lib->model, 1000, {.styles = 3});
+  REQUIRE(near.ok());
+  const std::vector<std::string> near_lines = group_decision_lines(g, **near, d);
+  REQUIRE(near_lines.size() == 2);
+  const auto first_donor = [](const std::string& line) {
+    const std::size_t at = line.find("\"candidates\":[{");
+    return at == std::string::npos ? std::string() : line.substr(at, line.find('}', at) - at);
+  };
+  CHECK_FALSE(first_donor(held[1]).empty());
+  CHECK(first_donor(near_lines[1]) == first_donor(held[1]));
+  // A source that cannot give a model: every line asked for, with its error and the group's head.
+  auto tiny = library_model_source(store, lib->model, 1000, {.styles = 3, .max_shapes = 4});
+  REQUIRE(tiny.ok());
+  const std::vector<std::string> failed = group_decision_lines(g, **tiny, d);
+  REQUIRE(failed.size() == 2);
+  for (const std::string& line : failed) {
+    CHECK(line.find("\"group\":7") != std::string::npos);
+    CHECK(line.find("limit_exceeded") != std::string::npos);
+  }
+  CHECK(failed[1].find("\"missing\":\"f2\"") != std::string::npos);
 }

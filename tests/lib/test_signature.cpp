@@ -9,6 +9,8 @@
 
 #include <doctest/doctest.h>
 
+#include "support/synthetic_library.h"
+
 #include "turnstyle/base/random.h"
 #include "turnstyle/store/library_index.h"
 #include "turnstyle/store/library_model.h"
@@ -19,38 +21,10 @@ using namespace turnstyle;
 
 namespace {
 
-const FeatureOptions kOptions = metric_feature_options(MetricSet::kDescriptors, false);
-
-std::string sha_of(int i) {
-  char buf[65];
-  std::snprintf(buf, sizeof buf, "%064x", i + 1);
-  return buf;
-}
-
-/// A library of `styles` × `functions` synthesized shapes (no meshes), learned from every pair.
-struct SyntheticLibrary {
-  MemoryLibrary store;
-  LibraryModel model;
-};
-SyntheticLibrary synthetic_library(int styles, int functions) {
-  SyntheticLibrary out;
-  std::vector<LibraryShape> shapes;
-  for (int s = 0; s < styles; ++s) {
-    for (int f = 0; f < functions; ++f) {
-      shapes.push_back({0, "syn/" + std::to_string(s) + "_" + std::to_string(f), sha_of(s * functions + f), "s" + std::to_string(s),
-                        "f" + std::to_string(f), kOptions, synth::synthetic_shape_features(s, f, kOptions, 7)});
-    }
-  }
-  REQUIRE(out.store.add_all(shapes).ok());
-  LibraryLearningOptions lo;
-  lo.model.metrics = MetricSet::kDescriptors;
-  lo.model.threads = 2;
-  auto model = learn_library_model(out.store, kOptions, lo);
-  REQUIRE_MESSAGE(model.ok(), model.status().to_string());
-  REQUIRE(save_library_model(out.store, *model).ok());
-  out.model = std::move(*model);
-  return out;
-}
+const FeatureOptions& kOptions = test::kSyntheticLibraryOptions;
+using test::synthetic_library;
+using test::SyntheticLibrary;
+std::string sha_of(int i) { return test::synthetic_sha(i); }
 
 }  // namespace
 

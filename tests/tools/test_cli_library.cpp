@@ -199,8 +199,16 @@ TEST_CASE("library: add skips what is stored, and train --library gives train MA
   CHECK(replayed(library_model) == by_file);
   turnstyle_model_free(file_model);
   turnstyle_model_free(library_model);
+  // With its signature index a library is not held whole: the pair bound is the multi-step
+  // models' (test_library_neighbourhood). Without an index it is held, within the bound.
   turnstyle_model* refused = nullptr;
-  CHECK(turnstyle_model_load_library(db.c_str(), "outline", 0, 100, &refused, error, sizeof error) == TURNSTYLE_E_LIMIT_EXCEEDED);
+  REQUIRE_MESSAGE(turnstyle_model_load_library(db.c_str(), "outline", 0, 100, &refused, error, sizeof error) == TURNSTYLE_OK, error);
+  turnstyle_model_free(refused);
+  refused = nullptr;
+  const std::string unindexed = (d / "unindexed.db").string();
+  REQUIRE(run("library merge " + unindexed + " " + db + " --json").code == 0);
+  REQUIRE(run("library learn " + unindexed + " --descriptors outline --no-index --json").code == 0);
+  CHECK(turnstyle_model_load_library(unindexed.c_str(), "outline", 0, 100, &refused, error, sizeof error) == TURNSTYLE_E_LIMIT_EXCEEDED);
   CHECK(refused == nullptr);
   CHECK(std::string(error).find("105 pairs") != std::string::npos);
   CHECK(turnstyle_model_load_library(db.c_str(), "3d", 0, 0, &refused, error, sizeof error) == TURNSTYLE_E_NOT_FOUND);

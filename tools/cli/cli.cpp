@@ -16,6 +16,7 @@
 
 #include "turnstyle/base/parallel.h"
 #include "turnstyle/io/mesh_io.h"
+#include "turnstyle/store/library_neighbourhood.h"
 #include "turnstyle/synth/synthetic.h"
 
 namespace turnstyle::cli {
@@ -205,6 +206,24 @@ Result<std::shared_ptr<const Model>> held_model(const Args& args, unsigned threa
   auto model = library_as_model(*library.store, library.model, static_cast<std::size_t>(max_pairs), threads);
   if (!model.ok()) return model.status().with_context(*path);
   return std::make_shared<const Model>(std::move(*model));
+}
+
+Result<std::shared_ptr<const ModelSource>> model_source(const Args& args, unsigned threads) {
+  if (!args.value("--library")) {
+    TS_ASSIGN_OR_RETURN(std::shared_ptr<const Model> held, held_model(args, threads));
+    if (!held) return std::shared_ptr<const ModelSource>();
+    return std::shared_ptr<const ModelSource>(std::make_shared<const HeldModel>(std::move(held)));
+  }
+  if (args.value("--model")) return Status(ErrorCode::kInvalidArgument, "--model and --library exclude each other");
+  const std::string path = *args.value("--library");
+  TS_ASSIGN_OR_RETURN(const long max_pairs, count_flag(args, "--max-pairs", 1, 1L << 40, static_cast<long>(LibraryLearningOptions{}.max_pairs)));
+  TS_ASSIGN_OR_RETURN(LearnedLibrary library, open_learned_library(path, args));
+  NeighbourhoodOptions near;
+  near.query.threads = threads;
+  auto source = library_model_source(std::shared_ptr<const LibraryStore>(std::move(library.store)), std::move(library.model),
+                                     static_cast<std::size_t>(max_pairs), near, threads);
+  if (!source.ok()) return source.status().with_context(path);
+  return std::move(*source);
 }
 
 Result<QueryTarget> load_query_target(const Args& args) {

@@ -16,6 +16,7 @@
 #include "turnstyle/io/format.h"
 #include "turnstyle/io/manifest.h"
 #include "turnstyle/io/sqlite_library.h"
+#include "turnstyle/decide/model_source.h"
 #include "turnstyle/store/library_model.h"
 
 namespace turnstyle::cli {
@@ -103,6 +104,11 @@ Result<LearnedLibrary> open_learned_library(const std::string& path, const Args&
 /// (library_as_model, at most N pairs, default 100 000). nullptr when neither is given.
 inline const std::vector<std::string> kHeldModelFlags = {"--model", "--library", "--descriptors", "--max-pairs"};
 Result<std::shared_ptr<const Model>> held_model(const Args& args, unsigned threads);
+/// The same flags for what classifies scans and decides on groups — serve, replay: a model
+/// file held whole, or a library: through its signature index, each scan and each group
+/// against the library's shapes near it (library_neighbourhood.h, multi-step within N pairs);
+/// without an index, held whole as above. nullptr when neither is given.
+Result<std::shared_ptr<const ModelSource>> model_source(const Args& args, unsigned threads);
 /// What a query runs against: the model file of --model, or the learned library of --library
 /// (exactly one is set).
 struct QueryTarget {

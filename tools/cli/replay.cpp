@@ -30,10 +30,10 @@ int cmd_replay(const std::vector<std::string>& argv) {
   auto journal = bridge::read_journal(args->positional[0]);
   if (!journal.ok()) return fail(journal.status());
   for (const std::string& p : journal->problems) std::cerr << "turnstyle: " << args->positional[0] << ": " << p << '\n';
-  auto held = held_model(*args, *threads);
+  auto held = model_source(*args, *threads);
   if (!held.ok()) return fail(held.status());
-  const std::shared_ptr<const Model> model = *held;
-  auto decisions = group_decisions_flags(*args, model.get());
+  const std::shared_ptr<const ModelSource> model = *held;
+  auto decisions = group_decisions_flags(*args, model ? &model->metric() : nullptr);
   if (!decisions.ok()) return usage_error(decisions.status().message());
   decisions->threads = *threads;
   const Processor processor = model ? Processor(model) : Processor(FeatureOptions{});

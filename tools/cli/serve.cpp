@@ -129,7 +129,7 @@ Result<std::unique_ptr<Simulation>> simulation(const std::vector<std::string>& f
 /// kExitScansFailed when the session ran but a scan failed (or processing did not finish), 1
 /// when the session itself failed (the journal refused or stopped storing).
 int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bridge::ScanProcessor process, bool print_results,
-             const std::string& program, const Model* model = nullptr, const bridge::GroupDecisions& decisions = {}) {
+             const std::string& program, std::shared_ptr<const ModelSource> model = nullptr, const bridge::GroupDecisions& decisions = {}) {
   // What only reads comes first (an inherited socket, a wire capture), then the journal, then
   // the device: a file that is not ours is refused before anything is created or claimed.
   std::unique_ptr<bridge::SocketLink> socket;
@@ -197,7 +197,7 @@ int run_live(const LiveOptions& o, const std::vector<std::string>& simulate, bri
     const std::map<std::uint64_t, std::string>* sources = sim ? &sim->sources : nullptr;
     lo.decide = [model, decisions, sources](const bridge::SessionGroup& g) { return bridge::group_decision_lines(g, *model, decisions, sources); };
     if (decisions.multistep) {
-      lo.member_distance = [model](const GroupMember& a, const GroupMember& b) { return member_distance(*model, a, b); };
+      lo.member_distance = [model](const GroupMember& a, const GroupMember& b) { return member_distance(model->metric(), a, b); };
     }
     lo.on_decision = [&](std::uint64_t, const std::string& json) {
       failed_decisions += nlohmann::json::parse(json, nullptr, false).contains("error");
@@ -290,16 +290,16 @@ int cmd_serve(const std::vector<std::string>& argv) {
   if (!args.ok()) return usage_error(args.status().message());
   auto o = live_options(*args, "turnstyle-session.journal");
   if (!o.ok()) return usage_error(o.status().message());
-  auto held = held_model(*args, o->workers);
+  auto held = model_source(*args, o->workers);
   if (!held.ok()) return fail(held.status());
-  const std::shared_ptr<const Model> model = *held;
-  auto decisions = group_decisions_flags(*args, model.get());
+  const std::shared_ptr<const ModelSource> model = *held;
+  auto decisions = group_decisions_flags(*args, model ? &model->metric() : nullptr);
   if (!decisions.ok()) return usage_error(decisions.status().message());
   decisions->threads = o->workers;
-  if (model) std::cerr << "turnstyle serve: " << json::label_metric_line(model->label_metric) << '\n';
+  if (model) std::cerr << "turnstyle serve: " << json::label_metric_line(model->metric().label_metric) << '\n';
   auto processor = std::make_shared<const Processor>(model ? Processor(model) : Processor(FeatureOptions{}));
   return run_live(*o, args->positional, [processor](const bridge::JournalRecord& scan) { return bridge::process_scan(scan, *processor); }, true,
-                  "serve", model.get(), *decisions);
+                  "serve", model, *decisions);
 }
 
 int cmd_record(const std::vector<std::string>& argv) {

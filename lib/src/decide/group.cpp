@@ -33,6 +33,9 @@ struct GroupMatrices {
 Result<GroupMatrices> group_matrices(const Model& model, std::span<const GroupMember> members, const Eigen::MatrixXd& known, unsigned threads) {
   const auto n = static_cast<Eigen::Index>(model.size()), q = static_cast<Eigen::Index>(members.size());
   const LabelMetric& label = model.label_metric;
+  if (model.combined.rows() != n || model.combined.cols() != n) {
+    return Status(ErrorCode::kInvalidArgument, "multi-step sorting needs D_f between the model's shapes, and this model holds none (a query model)");
+  }
   auto block = [&](const Eigen::MatrixXd& training, const Eigen::VectorXd Classification::*row) -> Result<Eigen::MatrixXd> {
     Eigen::MatrixXd d(n + q, n + q);
     d.topLeftCorner(n, n) = training;

@@ -261,18 +261,51 @@ Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOption
   return m;
 }
 
-Result<Model> model_with_metric(std::vector<TrainingShape> shapes, const Model& metric, unsigned threads) {
+namespace {
+
+/// The shapes with `metric`'s feature options, metric set, measurement error, weights and label
+/// metric; nothing computed between them yet. `what` names the caller in errors.
+Result<Model> shapes_under_metric(std::vector<TrainingShape> shapes, const Model& metric, unsigned threads, const char* what) {
   TS_ASSIGN_OR_RETURN(Model m, prepare_model(std::move(shapes), metric.features,
                                                    {.metrics = metric.metric_set, .threads = threads, .outline = metric.outline_metrics}));
-  if (m.metric_names != metric.metric_names) return Status(ErrorCode::kInvalidArgument, "model_with_metric: the metric's names are not the shapes'");
+  if (m.metric_names != metric.metric_names) return Status(ErrorCode::kInvalidArgument, std::string(what) + ": the metric's names are not the shapes'");
   if (metric.descriptor_error.size() > 0) {
     if (metric.descriptor_error.rows() != m.descriptor_error.rows() || metric.descriptor_error.cols() != m.descriptor_error.cols()) {
-      return Status(ErrorCode::kInvalidArgument, "model_with_metric: the metric's measurement error has another shape");
+      return Status(ErrorCode::kInvalidArgument, std::string(what) + ": the metric's measurement error has another shape");
     }
     m.descriptor_error = metric.descriptor_error;
   }
   m.weights = metric.weights;
   m.label_metric = metric.label_metric;
+  return m;
+}
+
+}  // namespace
+
+Result<Model> query_model(std::vector<TrainingShape> shapes, const Model& metric) {
+  TS_ASSIGN_OR_RETURN(Model m, shapes_under_metric(std::move(shapes), metric, 1, "query_model"));
+  // The metric's consistency, re-indexed by name (NaN for a pair it did not learn).
+  const auto functions = static_cast<Eigen::Index>(m.function_names.size());
+  m.function_consistency = Eigen::MatrixXd::Constant(functions, functions, std::numeric_limits<double>::quiet_NaN());
+  std::vector<Eigen::Index> in_metric;
+  for (const std::string& name : m.function_names) {
+    const auto at = std::find(metric.function_names.begin(), metric.function_names.end(), name);
+    in_metric.push_back(at == metric.function_names.end() ? -1 : static_cast<Eigen::Index>(at - metric.function_names.begin()));
+  }
+  const Eigen::Index learned = metric.function_consistency.rows();
+  for (Eigen::Index a = 0; a < functions; ++a) {
+    for (Eigen::Index b = 0; b < functions; ++b) {
+      const Eigen::Index i = in_metric[static_cast<std::size_t>(a)], j = in_metric[static_cast<std::size_t>(b)];
+      if (i >= 0 && j >= 0 && i < learned && j < learned && metric.function_consistency.cols() == learned) {
+        m.function_consistency(a, b) = metric.function_consistency(i, j);
+      }
+    }
+  }
+  return m;
+}
+
+Result<Model> model_with_metric(std::vector<TrainingShape> shapes, const Model& metric, unsigned threads) {
+  TS_ASSIGN_OR_RETURN(Model m, shapes_under_metric(std::move(shapes), metric, threads, "model_with_metric"));
   TS_ASSIGN_OR_RETURN(std::vector<Eigen::MatrixXd> metrics, training_metrics(m, threads));
   TS_ASSIGN_OR_RETURN(m.combined, combine_metrics(metrics, m.weights));
   m.function_consistency = function_consistency(m.combined, m.labels, static_cast<int>(m.function_names.size()));

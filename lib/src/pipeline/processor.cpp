@@ -5,6 +5,7 @@
 
 #include "turnstyle/base/parallel.h"
 #include "turnstyle/decide/model.h"
+#include "turnstyle/decide/model_source.h"
 #include "turnstyle/mesh/normalize.h"
 #include "turnstyle/mesh/repair.h"
 #include "turnstyle/mesh/topology.h"
@@ -106,8 +107,11 @@ Result<Mesh> prepare_mesh(const Mesh& mesh, std::vector<std::string>* actions) {
 
 Processor::Processor(FeatureOptions options) : options_(options) {}
 
-Processor::Processor(std::shared_ptr<const Model> model) : model_(std::move(model)) {
-  if (model_) options_ = model_->features;
+Processor::Processor(std::shared_ptr<const Model> model)
+    : Processor(model ? std::make_shared<const HeldModel>(std::move(model)) : std::shared_ptr<const ModelSource>()) {}
+
+Processor::Processor(std::shared_ptr<const ModelSource> source) : source_(std::move(source)) {
+  if (source_) options_ = source_->metric().features;
 }
 
 Result<ShapeFeatures> Processor::features(const Mesh& mesh) const {
@@ -130,9 +134,10 @@ Result<ProcessResult> Processor::process(const Mesh& mesh) const {
   result.verdict = feature_verdict(mesh, prepared, outline ? &*outline : nullptr,
                                    result.features.descriptors ? &*result.features.descriptors : nullptr);
   result.timings.verdict = elapsed_ms(start);
-  if (model_) {
+  if (source_) {
     start = Clock::now();
-    TS_ASSIGN_OR_RETURN(Classification c, classify(*model_, result.features));
+    TS_ASSIGN_OR_RETURN(result.model, source_->model_for(std::span<const ShapeFeatures>(&result.features, 1), false));
+    TS_ASSIGN_OR_RETURN(Classification c, classify(*result.model, result.features));
     result.classification = std::make_shared<const Classification>(std::move(c));
     result.timings.decide = elapsed_ms(start);
   }

@@ -176,6 +176,7 @@ Result<std::vector<IndexEntry>> index_candidates(const LibraryStore& store, cons
                                                std::to_string(e.code.size()) + " values, not " + std::to_string(index.space.dimensions()));
     }
     const std::pair<float, std::int64_t> item{signature_distance(index.space, q, e.code), e.id};
+    e.query_distance = item.first;
     if (nearest.size() < count) {
       nearest.push(item);
       kept.emplace(e.id, std::move(e));

@@ -14,6 +14,7 @@
 
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/decide/group.h"
+#include "turnstyle/decide/model_source.h"
 
 namespace turnstyle::bridge {
 
@@ -53,6 +54,12 @@ struct SessionGroup {
 /// function); a decision that cannot be made is a line with "error". `sources` names scans
 /// where the host knows their source (a simulated scanner's files).
 std::vector<std::string> group_decision_lines(const SessionGroup& group, const Model& model, const GroupDecisions& decisions,
+                                              const std::map<std::uint64_t, std::string>* sources = nullptr);
+/// The same against the model `source` gives for the group's members (model_source.h): a
+/// library's shapes near them, with D_f between those shapes for multi-step sorting. A member
+/// classified against another model is classified against that one first. When the source
+/// gives no model, every line carries its error.
+std::vector<std::string> group_decision_lines(const SessionGroup& group, const ModelSource& source, const GroupDecisions& decisions,
                                               const std::map<std::uint64_t, std::string>* sources = nullptr);
 
 /// One group of a journal: the scans stored in it before its end, classified ones moved out

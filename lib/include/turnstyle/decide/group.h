@@ -5,6 +5,7 @@
 // missing functions (§7.3.2, §7.5.3). Nothing per scan is recomputed; only multi-step sorting
 // adds the distances between the group's own scans.
 #pragma once
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -20,6 +21,9 @@ struct GroupMember {
   ShapeFeatures features;
   Classification classification;
   FeatureVerdict verdict;
+  /// The model `classification` was computed against, when known: a decision against another
+  /// model (a library's shapes near the whole group) classifies the member again.
+  std::shared_ptr<const Model> model = {};
 };
 
 struct GroupSortOptions {

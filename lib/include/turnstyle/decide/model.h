@@ -109,6 +109,13 @@ Result<Model> train_model(std::vector<TrainingShape> shapes, const FeatureOption
 /// same shapes it is train_model's model. What a learned library becomes for sort and serve.
 Result<Model> model_with_metric(std::vector<TrainingShape> shapes, const Model& metric, unsigned threads = 0);
 
+/// A model of `shapes` under `metric` for queries only: the metric's weights, label metric,
+/// measurement error and function consistency (by function name; NaN where it has none), and
+/// no D_f between the shapes. What classify, single-step group sorting and replacement read
+/// (not multi-step sorting, which needs model_with_metric); it costs the shapes, nothing more.
+/// A library's shapes near a group of scans become one (library_neighbourhood.h).
+Result<Model> query_model(std::vector<TrainingShape> shapes, const Model& metric);
+
 /// Learning from a sample of a large library's shapes (library_model.h): the weights of eq.
 /// 7.5 with TCF_k from every same-function pair of different styles in `sample` and σ_k from
 /// `sigma_pairs` pairs drawn uniformly (every pair when there are fewer), the measurement error

@@ -20,6 +20,7 @@ namespace turnstyle {
 
 struct Model;
 struct Classification;
+class ModelSource;
 
 /// Wall time of each stage of one process() call, milliseconds. Spectral, outline and describe
 /// run concurrently when the options allow threads, so their sum exceeds the call's wall time.
@@ -37,6 +38,7 @@ struct ProcessResult {
   FeatureVerdict verdict;                ///< whether the outline and descriptors can be trusted (verdict.h)
   std::shared_ptr<const Eigenbasis> eigenbasis;  ///< when the spectral stage ran
   std::shared_ptr<const Classification> classification;  ///< when a model is loaded
+  std::shared_ptr<const Model> model;  ///< what `classification` refers to (its shapes and names)
   StageTimings timings;
 };
 
@@ -49,13 +51,16 @@ Result<Mesh> prepare_mesh(const Mesh& mesh, std::vector<std::string>* actions = 
 
 class Processor {
  public:
-  /// A processor computing `options`' features; with a model, its feature options are used
-  /// instead and every scan is classified against it.
+  /// A processor computing `options`' features; with a model (or a source of models,
+  /// model_source.h), its feature options are used instead and every scan is classified
+  /// against it (against the model the source gives for that scan).
   explicit Processor(FeatureOptions options = {});
   explicit Processor(std::shared_ptr<const Model> model);
+  explicit Processor(std::shared_ptr<const ModelSource> source);
 
   const FeatureOptions& options() const { return options_; }
-  const std::shared_ptr<const Model>& model() const { return model_; }
+  /// What scans are classified against; nullptr without a model.
+  const std::shared_ptr<const ModelSource>& source() const { return source_; }
 
   /// Features of one mesh (prepare, spectral, outline, describe). Thread-safe.
   Result<ShapeFeatures> features(const Mesh& mesh) const;
@@ -64,7 +69,7 @@ class Processor {
 
  private:
   FeatureOptions options_;
-  std::shared_ptr<const Model> model_;
+  std::shared_ptr<const ModelSource> source_;
 };
 
 }  // namespace turnstyle

@@ -25,6 +25,7 @@ struct IndexEntry {
   std::int32_t list = 0;
   std::string style, function;
   std::vector<std::int8_t> code;
+  float query_distance = 0;  ///< to the query in signature space, as index_candidates found it (stores leave 0)
 };
 
 /// One shape of a library.

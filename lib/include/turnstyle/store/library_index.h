@@ -48,7 +48,8 @@ Result<std::optional<LibraryIndex>> load_library_index(const LibraryStore& store
 
 /// The entries of the `count` indexed shapes nearest to `query` in signature space among the
 /// entries of the `probes` nearest lists (0: the index's default), restricted to `functions`
-/// when given; ascending by id. `search` counts what was read (added to what it holds).
+/// when given; ascending by id, each with its `query_distance`. `search` counts what was read
+/// (added to what it holds).
 Result<std::vector<IndexEntry>> index_candidates(const LibraryStore& store, const LibraryModel& model, const LibraryIndex& index,
                                                    const ShapeFeatures& query, std::span<const std::string> functions, std::size_t count,
                                                    std::size_t probes, LibrarySearch& search);

@@ -1,0 +1,37 @@
+// What scans are classified against and group decisions are made with (issue 39): a model
+// held whole, or — for a library too large to hold — a model of the library's shapes near the
+// scans, one per call (library_neighbourhood.h). Every model a source gives shares one metric,
+// so D_f between two scans (member_distance) does not depend on which model they met.
+#pragma once
+#include <memory>
+#include <span>
+#include <utility>
+
+#include "turnstyle/base/status.h"
+#include "turnstyle/decide/model.h"
+
+namespace turnstyle {
+
+class ModelSource {
+ public:
+  virtual ~ModelSource() = default;
+  /// The metric every model given shares: feature options, metric names, weights, label
+  /// metric and the label names it knows (its shapes may be absent).
+  virtual const Model& metric() const = 0;
+  /// A model holding the shapes `scans` are to be compared with; with `pairwise`, also D_f
+  /// between those shapes (what multi-step sorting needs). Thread-safe.
+  virtual Result<std::shared_ptr<const Model>> model_for(std::span<const ShapeFeatures> scans, bool pairwise) const = 0;
+};
+
+/// A model held whole: every call gives that model.
+class HeldModel final : public ModelSource {
+ public:
+  explicit HeldModel(std::shared_ptr<const Model> model) : model_(std::move(model)) {}
+  const Model& metric() const override { return *model_; }
+  Result<std::shared_ptr<const Model>> model_for(std::span<const ShapeFeatures>, bool) const override { return model_; }
+
+ private:
+  std::shared_ptr<const Model> model_;
+};
+
+}  // namespace turnstyle
