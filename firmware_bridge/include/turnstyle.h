@@ -55,11 +55,14 @@ typedef struct turnstyle_session turnstyle_session;
 
 /* Loads and validates a model file (`turnstyle train`). On error *out is NULL. */
 int turnstyle_model_load(const char* path, turnstyle_model** out, char* error, size_t error_capacity);
-/* Opens a shape library (`turnstyle library`, SQLite) and holds its labelled shapes with the
- * metric `turnstyle library learn` kept for `descriptors` ("outline", "3d", "all" or "spectral"; NULL: "all")
- * and `spectral` (0 or 1) as a model, as `serve --library` does: the library as it is now, at
- * most `max_pairs` shape pairs (0: 100000; more is TURNSTYLE_E_LIMIT_EXCEEDED). Nothing learned
- * for those options is TURNSTYLE_E_NOT_FOUND. On error *out is NULL. */
+/* Opens a shape library (`turnstyle library`, SQLite) with the metric `turnstyle library learn`
+ * kept for `descriptors` ("outline", "3d", "all" or "spectral"; NULL: "all") and `spectral`
+ * (0 or 1), as `serve --library` does. With the signature index `library learn` built, each scan
+ * and each group is classified and decided against the library's styles nearest to it
+ * (docs/library.md), a multi-step sort within `max_pairs` pairs (0: 100000); the file is then
+ * read while the model lives. Without an index its labelled shapes are held as a
+ * model as it is now, at most `max_pairs` pairs (more is TURNSTYLE_E_LIMIT_EXCEEDED). Nothing
+ * learned for those options is TURNSTYLE_E_NOT_FOUND. On error *out is NULL. */
 int turnstyle_model_load_library(const char* path, const char* descriptors, int spectral, uint64_t max_pairs, turnstyle_model** out,
                                  char* error, size_t error_capacity);
 void turnstyle_model_free(turnstyle_model* model);

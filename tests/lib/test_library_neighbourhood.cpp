@@ -205,8 +205,17 @@ TEST_CASE("library source: each call gives its scans' neighbourhood, the same fr
   auto pairwise = (*source)->model_for(scans, true);
   REQUIRE(pairwise.ok());
   CHECK((*pairwise)->combined.rows() == static_cast<Eigen::Index>((*pairwise)->size()));
+  // A tighter bound keeps the nearest styles that fit (2 styles are 120 pairs, 1 is 28), and
+  // refuses when not even the nearest fits; a query model is not bounded by pairs.
   auto tight = library_model_source(store, lib->model, 100, {.styles = 3});
   REQUIRE(tight.ok());
-  CHECK((*tight)->model_for(scans, true).status().code() == ErrorCode::kLimitExceeded);
-  CHECK((*tight)->model_for(scans, false).ok());
+  auto one_style = (*tight)->model_for(scans, true);
+  REQUIRE(one_style.ok());
+  CHECK((*one_style)->size() == 8);
+  const auto& three = (*pairwise)->style_names;
+  CHECK(std::count(three.begin(), three.end(), (*one_style)->style_names.front()) == 1);
+  auto tightest = library_model_source(store, lib->model, 20, {.styles = 3});
+  REQUIRE(tightest.ok());
+  CHECK((*tightest)->model_for(scans, true).status().code() == ErrorCode::kLimitExceeded);
+  CHECK((*tightest)->model_for(scans, false).ok());
 }

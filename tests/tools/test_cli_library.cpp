@@ -142,15 +142,23 @@ TEST_CASE("library: add skips what is stored, and train --library gives train MA
     CHECK(fs::path(donors_library["candidates"][i]["path"].get<std::string>()).filename() ==
           fs::path(donors_model["candidates"][i]["path"].get<std::string>()).filename());
   }
-  // sort, serve and replay --library hold the library as a model: the model file's answers.
+  // sort, serve and replay --library: through the index, with every set near enough, the model file's answers.
   std::ofstream(d / "sort.csv") << "path,style,function\nset02_pawn.glb,newset,\nset02_rook.glb,,\nset02_king.glb,,\n";
   const std::string sort_manifest = (d / "sort.csv").string();
   const nlohmann::json sorted_model = json_of(run("sort --model " + from_manifest + " " + sort_manifest + " --multistep --quiet --json"));
   CHECK(sorted_model["assignments"][1]["style"] == "newset");
   CHECK(json_of(run("sort --library " + db + " --descriptors outline " + sort_manifest + " --multistep --quiet --json")) == sorted_model);
-  const Run too_many = run_shell(kCli + " sort --library " + db + " --descriptors outline --max-pairs 100 " + sort_manifest + " --quiet 2>&1");
+  // Through the index the batch sorts against the styles nearest to it that fit in the bound (2
+  // sets of 5 are 45 pairs); a library without an index is held whole, and 15 shapes are 105 pairs.
+  const nlohmann::json nearest_two = json_of(run("sort --library " + db + " --descriptors outline --max-pairs 100 " + sort_manifest + " --quiet --json"));
+  CHECK(nearest_two["assignments"].size() == 3);
+  CHECK(nearest_two["assignments"][0]["style"] == "newset");
+  const std::string unindexed = (d / "unindexed.db").string();
+  REQUIRE(run("library merge " + unindexed + " " + db + " --json").code == 0);
+  REQUIRE(run("library learn " + unindexed + " --descriptors outline --no-index --json").code == 0);
+  const Run too_many = run_shell(kCli + " sort --library " + unindexed + " --descriptors outline --max-pairs 100 " + sort_manifest + " --quiet 2>&1");
   CHECK(too_many.code == 1);
-  CHECK(too_many.out.find("limit_exceeded") != std::string::npos);  // 15 shapes are 105 pairs
+  CHECK(too_many.out.find("limit_exceeded") != std::string::npos);
   auto scan_lines = [&](const std::string& target, const std::string& journal) {
     const Run served = run("serve --simulate " + queries + " " + target + " --journal " + (d / journal).string());
     REQUIRE(served.code == 0);
@@ -205,9 +213,6 @@ TEST_CASE("library: add skips what is stored, and train --library gives train MA
   REQUIRE_MESSAGE(turnstyle_model_load_library(db.c_str(), "outline", 0, 100, &refused, error, sizeof error) == TURNSTYLE_OK, error);
   turnstyle_model_free(refused);
   refused = nullptr;
-  const std::string unindexed = (d / "unindexed.db").string();
-  REQUIRE(run("library merge " + unindexed + " " + db + " --json").code == 0);
-  REQUIRE(run("library learn " + unindexed + " --descriptors outline --no-index --json").code == 0);
   CHECK(turnstyle_model_load_library(unindexed.c_str(), "outline", 0, 100, &refused, error, sizeof error) == TURNSTYLE_E_LIMIT_EXCEEDED);
   CHECK(refused == nullptr);
   CHECK(std::string(error).find("105 pairs") != std::string::npos);

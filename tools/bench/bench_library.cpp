@@ -10,10 +10,11 @@
 // of 10⁴ shapes is 5·10⁷).
 // With each library's model its signature index is built (library_index.h), and classification
 // through it is compared with the exact scan (recall of the exact top 10, labels, times; one
-// cold query when run as root).
+// cold query when run as root). The group phase decides on new patients through the library's
+// neighbourhoods (library_neighbourhood.h), against the exact decision up to 20 000 shapes.
 // Usage: bench_library DIR [--sizes 1000,10000,100000] [--functions 32] [--patient 7]
 //                          [--descriptors outline|3d|all|spectral] [--threads 2] [--reuse 1] [--queries 20] [--probes 0]
-//                          [--phases replace,classify,indexed] [--settings 16x512,32x1024] [--first-query 0]
+//                          [--phases replace,classify,indexed,group] [--settings 16x512,32x1024] [--first-query 0]
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -33,7 +34,9 @@
 #include "turnstyle/io/sqlite_library.h"
 #include "turnstyle/shape/feature_blob.h"
 #include "turnstyle/store/library_index.h"
+#include "turnstyle/decide/group.h"
 #include "turnstyle/store/library_model.h"
+#include "turnstyle/store/library_neighbourhood.h"
 #include "turnstyle/synth/synthetic.h"
 
 #include "bench_usage.h"
@@ -362,6 +365,132 @@ bool classify_indexed(const Setup& setup, std::size_t n, const std::filesystem::
   return true;
 }
 
+/// A group's decisions through the library's neighbourhoods (library_neighbourhood.h), as a
+/// session makes them: `groups` new patients (styles the library lacks), each of every function
+/// but f0; per scan its neighbourhood and classification, then the group's neighbourhood, every
+/// scan classified against it, the single-step sort as a new style with f0 unavailable and the
+/// donors of f0. Against the exact decision (every labelled shape as one query model) where the
+/// library has at most 20 000 shapes; then one cold group (page cache dropped, as root).
+bool group_decisions(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
+  auto opened = open_learned(setup, db);
+  if (!opened) return false;
+  const std::shared_ptr<const LibraryStore> store(std::move(opened->store));
+  const LibraryModel model = std::move(opened->model);
+  const int styles = static_cast<int>(n / static_cast<std::size_t>(setup.functions));
+  NeighbourhoodOptions near;
+  near.query.threads = setup.threads;
+  struct Decision {
+    std::vector<int> functions;  ///< per scan, in the model's numbering
+    std::string donor;           ///< the first donor of f0
+    double seconds = 0;
+  };
+  // The decision of `source`'s model for the whole group.
+  auto decide = [&](const ModelSource& source, const std::vector<ShapeFeatures>& scans) -> Result<Decision> {
+    const auto start = Clock::now();
+    TS_ASSIGN_OR_RETURN(std::shared_ptr<const Model> m, source.model_for(scans, false));
+    std::vector<GroupMember> members;
+    for (const ShapeFeatures& f : scans) {
+      TS_ASSIGN_OR_RETURN(Classification c, classify(*m, f));
+      members.push_back({f, std::move(c), {}});
+    }
+    GroupSortOptions o;
+    o.style = "patient";
+    TS_ASSIGN_OR_RETURN(const int f0, m->function_id("f0"));
+    o.unavailable_functions = {f0};
+    TS_ASSIGN_OR_RETURN(GroupSort sorted, sort_group(*m, members, o));
+    Decision d;
+    for (const ShapeLabel& l : sorted.labels) d.functions.push_back(l.function);
+    const std::vector<int> missing = {f0};
+    TS_ASSIGN_OR_RETURN(std::vector<GroupReplacement> donors, replace_for_group(*m, members, d.functions, missing, ReplacementStrategy::kWeighted));
+    d.donor = m->paths[static_cast<std::size_t>(donors.front().candidates.front().library_index)];
+    for (int& f : d.functions) f = static_cast<int>(std::find(model.metric.function_names.begin(), model.metric.function_names.end(),
+                                                              m->function_names[static_cast<std::size_t>(f)]) - model.metric.function_names.begin());
+    d.seconds = seconds_since(start);
+    return d;
+  };
+  const auto opening = Clock::now();
+  auto source = library_model_source(store, model, LibraryLearningOptions{}.max_pairs, near, setup.threads);
+  if (!report(source.status(), "library source")) return false;
+  const double open_time = seconds_since(opening);
+  std::optional<std::shared_ptr<const ModelSource>> exact;
+  if (n <= 20000) {
+    NeighbourhoodOptions every = near;
+    every.query.exact = true;
+    every.max_shapes = n;
+    auto all = LibrarySource::open(store, model, every, 0);
+    if (!report(all.status(), "exact source")) return false;
+    exact = std::move(*all);
+  }
+  const int groups = 3;
+  double scan_time = 0, group_time = 0, exact_time = 0;
+  int scans_seen = 0, scan_right = 0, scan_same = 0, right = 0, right_exact = 0, same_functions = 0, same_donor = 0;
+  std::size_t shapes = 0;
+  for (int g = 0; g < groups; ++g) {
+    std::vector<ShapeFeatures> scans;
+    std::vector<int> truth;
+    for (int f = 1; f < setup.functions; ++f) {
+      scans.push_back(synth::synthetic_shape_features(styles + 1 + g, f, setup.options(), 7));
+      truth.push_back(static_cast<int>(std::find(model.metric.function_names.begin(), model.metric.function_names.end(), "f" + std::to_string(f)) -
+                                       model.metric.function_names.begin()));
+    }
+    for (std::size_t i = 0; i < scans.size(); ++i) {  // what each scan costs as it arrives, and its own label
+      const ShapeFeatures& f = scans[i];
+      const auto start = Clock::now();
+      auto m = (*source)->model_for(std::span<const ShapeFeatures>(&f, 1), false);
+      if (!report(m.status(), "scan neighbourhood")) return false;
+      auto c = classify(**m, f);
+      if (!report(c.status(), "scan classify")) return false;
+      scan_time += seconds_since(start);
+      shapes += (*m)->size();
+      ++scans_seen;
+      const std::string& function = (*m)->function_names[static_cast<std::size_t>(c->function)];
+      scan_right += function == "f" + std::to_string(i + 1);
+      if (exact) {
+        auto x = (*exact)->model_for(std::span<const ShapeFeatures>(&f, 1), false);
+        if (!report(x.status(), "exact scan")) return false;
+        auto xc = classify(**x, f);
+        if (!report(xc.status(), "exact scan classify")) return false;
+        scan_same += (*x)->function_names[static_cast<std::size_t>(xc->function)] == function;
+      }
+    }
+    auto d = decide(**source, scans);
+    if (!report(d.status(), "group decision")) return false;
+    group_time += d->seconds;
+    for (std::size_t i = 0; i < truth.size(); ++i) right += d->functions[i] == truth[i];
+    if (exact) {
+      auto x = decide(**exact, scans);
+      if (!report(x.status(), "exact group decision")) return false;
+      exact_time += x->seconds;
+      for (std::size_t i = 0; i < truth.size(); ++i) right_exact += x->functions[i] == truth[i], same_functions += x->functions[i] == d->functions[i];
+      same_donor += x->donor == d->donor;
+    }
+  }
+  const int members = groups * (setup.functions - 1);
+  std::printf("    group     source opened in %.3f s; per scan %.3f s (%.0f shapes in its neighbourhood), its function right %d/%d%s; "
+              "per group of %d %.3f s, functions right %d/%d\n",
+              open_time, scan_time / scans_seen, static_cast<double>(shapes) / scans_seen, scan_right, scans_seen,
+              exact ? (", the exact scan's " + std::to_string(scan_same) + "/" + std::to_string(scans_seen)).c_str() : "", setup.functions - 1,
+              group_time / groups, right, members);
+  if (exact) {
+    std::printf("    group     exact (every shape): per group %.3f s, functions right %d/%d; the same function %d/%d, the same first donor %d/%d\n",
+                exact_time / groups, right_exact, members, same_functions, members, same_donor, groups);
+  }
+  if (drop_caches()) {
+    auto cold = open_learned(setup, db);
+    if (!cold) return false;
+    const auto start = Clock::now();
+    const std::shared_ptr<const LibraryStore> cold_store(std::move(cold->store));
+    auto s2 = library_model_source(cold_store, cold->model, LibraryLearningOptions{}.max_pairs, near, setup.threads);
+    if (!report(s2.status(), "library source (cold)")) return false;
+    std::vector<ShapeFeatures> scans;
+    for (int f = 1; f < setup.functions; ++f) scans.push_back(synth::synthetic_shape_features(styles + 9, f, setup.options(), 7));
+    auto d = decide(**s2, scans);
+    if (!report(d.status(), "group decision (cold)")) return false;
+    std::printf("    group     cold (page cache dropped, the library opened again): %.3f s\n", seconds_since(start));
+  }
+  return true;
+}
+
 /// Sampled against every pair at one size: weight error per metric, top-10 overlap.
 bool sampling_error(const Setup& setup, std::size_t n, const std::filesystem::path& db) {
   auto store = io::SqliteLibrary::open(db, io::LibraryAccess::kReadOnly);
@@ -403,7 +532,7 @@ bool sampling_error(const Setup& setup, std::size_t n, const std::filesystem::pa
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* usage = "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T] [--queries Q] [--probes P] [--phases replace,classify,indexed] [--settings PxC,...] [--first-query K]";
+  const char* usage = "usage: bench_library DIR [--sizes N,N,...] [--functions F] [--patient P] [--descriptors outline|3d|all|spectral] [--threads T] [--queries Q] [--probes P] [--phases replace,classify,indexed,group] [--settings PxC,...] [--first-query K]";
   bench::answer_help(argc, argv, usage);
   const char* dir = bench::positional(argc, argv, 1, nullptr, usage);
   if (dir == nullptr) bench::refuse(usage);
@@ -476,6 +605,7 @@ int main(int argc, char** argv) {
     if (setup.runs("replace") && !in_child("replace", [&] { return query(setup, n, db); })) return 1;
     if (setup.runs("classify") && !in_child("classify", [&] { return classify_one(setup, n, db); })) return 1;
     if (setup.runs("indexed") && !in_child("indexed", [&] { return classify_indexed(setup, n, db); })) return 1;
+    if (setup.runs("group") && !in_child("group", [&] { return group_decisions(setup, n, db); })) return 1;
     if (n == setup.sizes.front() && n <= 2000 && !in_child("sampling", [&] { return sampling_error(setup, n, db); })) return 1;
   }
   return 0;

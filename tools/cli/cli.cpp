@@ -193,36 +193,21 @@ Result<LearnedLibrary> open_learned_library(const std::string& path, const Args&
   return out;
 }
 
-Result<std::shared_ptr<const Model>> held_model(const Args& args, unsigned threads) {
+Result<std::shared_ptr<const ModelSource>> model_source(const Args& args, unsigned threads) {
   if (args.value("--model") && args.value("--library")) return Status(ErrorCode::kInvalidArgument, "--model and --library exclude each other");
   if (auto path = args.value("--model")) {
     TS_ASSIGN_OR_RETURN(Model m, load_model(*path));
-    return std::make_shared<const Model>(std::move(m));
+    return std::shared_ptr<const ModelSource>(std::make_shared<const HeldModel>(std::make_shared<const Model>(std::move(m))));
   }
   const auto path = args.value("--library");
-  if (!path) return std::shared_ptr<const Model>();
+  if (!path) return std::shared_ptr<const ModelSource>();
   TS_ASSIGN_OR_RETURN(const long max_pairs, count_flag(args, "--max-pairs", 1, 1L << 40, static_cast<long>(LibraryLearningOptions{}.max_pairs)));
   TS_ASSIGN_OR_RETURN(LearnedLibrary library, open_learned_library(*path, args));
-  auto model = library_as_model(*library.store, library.model, static_cast<std::size_t>(max_pairs), threads);
-  if (!model.ok()) return model.status().with_context(*path);
-  return std::make_shared<const Model>(std::move(*model));
-}
-
-Result<std::shared_ptr<const ModelSource>> model_source(const Args& args, unsigned threads) {
-  if (!args.value("--library")) {
-    TS_ASSIGN_OR_RETURN(std::shared_ptr<const Model> held, held_model(args, threads));
-    if (!held) return std::shared_ptr<const ModelSource>();
-    return std::shared_ptr<const ModelSource>(std::make_shared<const HeldModel>(std::move(held)));
-  }
-  if (args.value("--model")) return Status(ErrorCode::kInvalidArgument, "--model and --library exclude each other");
-  const std::string path = *args.value("--library");
-  TS_ASSIGN_OR_RETURN(const long max_pairs, count_flag(args, "--max-pairs", 1, 1L << 40, static_cast<long>(LibraryLearningOptions{}.max_pairs)));
-  TS_ASSIGN_OR_RETURN(LearnedLibrary library, open_learned_library(path, args));
   NeighbourhoodOptions near;
   near.query.threads = threads;
   auto source = library_model_source(std::shared_ptr<const LibraryStore>(std::move(library.store)), std::move(library.model),
                                      static_cast<std::size_t>(max_pairs), near, threads);
-  if (!source.ok()) return source.status().with_context(path);
+  if (!source.ok()) return source.status().with_context(*path);
   return std::move(*source);
 }
 

@@ -100,14 +100,11 @@ struct LearnedLibrary {
 };
 Result<LearnedLibrary> open_learned_library(const std::string& path, const Args& args);
 /// The flags of the commands that hold a model — sort, serve, replay: --model MODEL, or
-/// --library DB [--descriptors D] [--spectral] [--max-pairs N] held as a model
-/// (library_as_model, at most N pairs, default 100 000). nullptr when neither is given.
+/// --library DB [--descriptors D] [--spectral] [--max-pairs N]: with the library's signature
+/// index, each scan, group or batch against the library's styles nearest to it
+/// (library_neighbourhood.h; D_f between its shapes within N pairs, default 100 000); without
+/// one, the library held whole (library_as_model, at most N pairs). nullptr when neither is given.
 inline const std::vector<std::string> kHeldModelFlags = {"--model", "--library", "--descriptors", "--max-pairs"};
-Result<std::shared_ptr<const Model>> held_model(const Args& args, unsigned threads);
-/// The same flags for what classifies scans and decides on groups — serve, replay: a model
-/// file held whole, or a library: through its signature index, each scan and each group
-/// against the library's shapes near it (library_neighbourhood.h, multi-step within N pairs);
-/// without an index, held whole as above. nullptr when neither is given.
 Result<std::shared_ptr<const ModelSource>> model_source(const Args& args, unsigned threads);
 /// What a query runs against: the model file of --model, or the learned library of --library
 /// (exactly one is set).

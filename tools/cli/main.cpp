@@ -101,8 +101,10 @@ constexpr Usage kUsages[] = {
     {"sort", R"(  sort --model MODEL MANIFEST [--multistep] [--json]
         labels under the uniqueness constraint (assignment), optionally multi-step
   sort --library DB [--descriptors outline|3d|all|spectral] [--spectral] [--max-pairs N] MANIFEST ...
-        the same with a library's labelled shapes and learned metric held as the
-        model (D_f between every shape: at most N pairs, default 100000)
+        the same against a library with its learned metric: through its signature
+        index the library's sets nearest to the batch, as many as fit in N pairs
+        (D_f between every shape, default 100000); without an index every labelled
+        shape held as the model (at most N pairs)
 )"},
     {"replace", R"(  replace --model MODEL --patient MANIFEST --missing FUNCTION
           [--strategy average|weighted|best] [--top N] [--json]
@@ -157,7 +159,9 @@ constexpr Usage kUsages[] = {
         while the next arrives and answered; one JSON result line per scan on
         stdout (the same lines replay prints), and a group's decision lines when
         the scanner ends it; stops on SIGINT/SIGTERM; --library DB [--descriptors D]
-        [--spectral] [--max-pairs N]: a library held as the model, as sort holds it
+        [--spectral] [--max-pairs N]: with its signature index each scan and each
+        group against the library's styles nearest to it (multi-step within N
+        pairs); without one the library held as the model, as sort holds it
 )"},
     {"serve replay", R"(  GROUP DECISIONS (serve, replay; need --model): --sort [--multistep]
         each group's scans labelled under the uniqueness constraint (a group

@@ -1,5 +1,6 @@
 // `turnstyle sort --model MODEL|--library DB MANIFEST [--multistep] [--threads N] [--quiet] [--json]`:
-// labels under the uniqueness constraint (§7.2.2), the model's shapes as the training set.
+// labels under the uniqueness constraint (§7.2.2), the model's shapes as the training set (an
+// indexed library's: those of its styles nearest to the batch, library_neighbourhood.h).
 // A label given in the manifest restricts that shape; a row with both labels joins the
 // training set.
 #include <iostream>
@@ -19,19 +20,24 @@ int cmd_sort(const std::vector<std::string>& argv) {
   }
   auto threads = threads_flag(*args);
   if (!threads.ok()) return fail(threads.status());
-  auto model = held_model(*args, *threads);
-  if (!model.ok()) return fail(model.status());
+  auto source = model_source(*args, *threads);
+  if (!source.ok()) return fail(source.status());
+  const Model& metric = (*source)->metric();
   auto entries = io::read_manifest(args->positional[0]);
   if (!entries.ok()) return fail(entries.status());
   std::vector<std::string> styles, functions;
   for (const io::ManifestEntry& e : *entries) {
     // Checked here for the line number (sort_with_model names the query).
-    if (auto f = (*model)->function_id(e.function); !f.ok()) return fail(f.status().with_context("manifest line " + std::to_string(e.line)));
+    if (auto f = metric.function_id(e.function); !f.ok()) return fail(f.status().with_context("manifest line " + std::to_string(e.line)));
     styles.push_back(e.style);
     functions.push_back(e.function);
   }
-  auto features = manifest_features(*entries, (*model)->features, *threads, args->has("--quiet"));
+  auto features = manifest_features(*entries, metric.features, *threads, args->has("--quiet"));
   if (!features.ok()) return fail(features.status());
+  // The batch sorts with D_f between every shape: a model file or a library held whole, or an
+  // indexed library's styles nearest to the batch that fit in --max-pairs pairs.
+  auto model = (*source)->model_for(*features, true);
+  if (!model.ok()) return fail(model.status());
   auto sorted = sort_with_model(**model, *features, styles, functions, args->has("--multistep"), *threads);
   if (!sorted.ok()) return fail(sorted.status());
   std::vector<std::string> paths;

@@ -7,7 +7,7 @@
 namespace turnstyle {
 namespace {
 
-/// The styles nearest to the scans as a group, at most `count`: ascending by the sum over the
+/// The styles nearest to the scans as a group, at most `options.styles`, nearest first: by the sum over the
 /// scans of the signature distance to the style's nearest shape among the scan's neighbours —
 /// the scan's farthest neighbour's where the style has none — ties by name.
 Result<std::vector<std::string>> nearest_styles(const LibraryStore& store, const LibraryModel& model, const LibraryIndex& index,
@@ -37,9 +37,10 @@ Result<std::vector<std::string>> nearest_styles(const LibraryStore& store, const
   std::sort(ranked.begin(), ranked.end());
   std::vector<std::string> styles;
   for (std::size_t i = 0; i < std::min(options.styles, ranked.size()); ++i) styles.push_back(std::move(ranked[i].second));
-  std::sort(styles.begin(), styles.end());
   return styles;
 }
+
+std::size_t pairs_of(std::size_t n) { return n < 2 ? 0 : n * (n - 1) / 2; }
 
 }  // namespace
 
@@ -47,16 +48,17 @@ Result<LibraryNeighbourhood> library_neighbourhood(const LibraryStore& store, co
                                                    std::span<const ShapeFeatures> scans, const NeighbourhoodOptions& options) {
   if (scans.empty()) return Status(ErrorCode::kInvalidArgument, "library neighbourhood: no scan");
   LibraryNeighbourhood out;
+  std::vector<std::string> ranked;  // the styles chosen, nearest first (empty: every shape)
   LibraryFilter filter{.options = feature_options_key(model.metric.features), .labelled = true, .threads = options.query.threads};
   if (options.query.exact) {
     out.search.note = "exact scan asked for";
   } else if (!index) {
     out.search.note = "no index (run turnstyle library learn)";
   } else {
-    TS_ASSIGN_OR_RETURN(out.styles, nearest_styles(store, model, *index, scans, options, out.search));
-    out.search.indexed = !out.styles.empty();
-    if (out.styles.empty()) out.search.note = "the index found no candidate in the lists it read";
-    filter.styles = out.styles;
+    TS_ASSIGN_OR_RETURN(ranked, nearest_styles(store, model, *index, scans, options, out.search));
+    out.search.indexed = !ranked.empty();
+    if (ranked.empty()) out.search.note = "the index found no candidate in the lists it read";
+    filter.styles = ranked;
   }
   std::vector<TrainingShape> shapes;
   TS_RETURN_IF_ERROR(store.scan(filter, [&](LibraryShape&& s) -> Status {
@@ -68,15 +70,30 @@ Result<LibraryNeighbourhood> library_neighbourhood(const LibraryStore& store, co
     return Status();
   }));
   if (shapes.empty()) return Status(ErrorCode::kInvalidArgument, "library neighbourhood: no labelled shape computed with " + filter.options);
+  if (options.max_pairs > 0 && !ranked.empty()) {
+    // With pairs: the nearest styles that fit in the bound.
+    std::map<std::string, std::size_t> per_style;
+    for (const TrainingShape& t : shapes) ++per_style[t.style];
+    std::size_t kept = 0, n = 0;
+    while (kept < ranked.size() && pairs_of(n + per_style[ranked[kept]]) <= options.max_pairs) n += per_style[ranked[kept++]];
+    if (kept == 0) {
+      return Status(ErrorCode::kLimitExceeded, "library neighbourhood: the nearest style's " + std::to_string(per_style[ranked[0]]) +
+                                                   " shapes have more than the " + std::to_string(options.max_pairs) + " pairs allowed");
+    }
+    ranked.resize(kept);
+    std::erase_if(shapes, [&](const TrainingShape& t) { return std::find(ranked.begin(), ranked.end(), t.style) == ranked.end(); });
+  }
+  out.styles = ranked;
+  std::sort(out.styles.begin(), out.styles.end());
   const std::size_t n = shapes.size();
   out.search.candidates = n;
   if (options.max_pairs == 0) {
     TS_ASSIGN_OR_RETURN(out.model, query_model(std::move(shapes), model.metric));
     return out;
   }
-  if (n * (n - 1) / 2 > options.max_pairs) {
-    return Status(ErrorCode::kLimitExceeded, "library neighbourhood: " + std::to_string(n) + " shapes have " + std::to_string(n * (n - 1) / 2) +
-                                                 " pairs, more than the " + std::to_string(options.max_pairs) + " allowed (fewer styles)");
+  if (pairs_of(n) > options.max_pairs) {
+    return Status(ErrorCode::kLimitExceeded, "library neighbourhood: " + std::to_string(n) + " shapes have " + std::to_string(pairs_of(n)) +
+                                                 " pairs, more than the " + std::to_string(options.max_pairs) + " allowed");
   }
   TS_ASSIGN_OR_RETURN(out.model, model_with_metric(std::move(shapes), model.metric, options.query.threads));
   return out;

@@ -26,13 +26,15 @@ struct NeighbourhoodOptions {
   std::size_t styles = 32;        ///< at most: those nearest to the scans as a group (library_neighbourhood)
   std::size_t max_shapes = 8192;  ///< kLimitExceeded beyond: memory is each shape's features
   /// 0: a model for queries only (query_model); otherwise D_f between its shapes too
-  /// (model_with_metric, for multi-step sorting), kLimitExceeded beyond this many pairs.
+  /// (model_with_metric, for multi-step sorting) — of the nearest styles as many as fit in this
+  /// many pairs (kLimitExceeded when not even the nearest one does, or when every shape is taken
+  /// and they do not fit).
   std::size_t max_pairs = 0;
 };
 
 struct LibraryNeighbourhood {
   Model model;                      ///< the shapes chosen, in id order
-  std::vector<std::string> styles;  ///< the styles chosen (empty: every shape was taken)
+  std::vector<std::string> styles;  ///< the styles chosen, by name (empty: every shape was taken)
   LibrarySearch search;             ///< how: `indexed`, the entries read, `candidates` = the model's shapes
 };
 
