@@ -143,7 +143,7 @@ std::vector<std::string> group_decision_lines(const SessionGroup& g, const Model
   if (!d.any()) return {};
   std::vector<ShapeFeatures> features;
   for (const GroupMember& m : g.members) features.push_back(m.features);
-  Result<std::shared_ptr<const Model>> model = source.model_for(features, d.multistep);
+  Result<std::shared_ptr<const Model>> model = source.model_for(features, d.multistep ? ModelUse::kPairwise : ModelUse::kGroup);
   Status failed = model.status();
   SessionGroup against;
   if (model.ok()) {

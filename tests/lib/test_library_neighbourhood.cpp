@@ -186,7 +186,7 @@ TEST_CASE("library source: each call gives its scans' neighbourhood, the same fr
   std::vector<std::shared_ptr<const Model>> models(8);
   const std::vector<ShapeFeatures> scans = group_scans(20, 8);
   REQUIRE(parallel_for(models.size(), 2, [&](std::size_t i) -> Status {
-            TS_ASSIGN_OR_RETURN(models[i], (*source)->model_for(std::span<const ShapeFeatures>(&scans[i], 1), false));
+            TS_ASSIGN_OR_RETURN(models[i], (*source)->model_for(std::span<const ShapeFeatures>(&scans[i], 1), ModelUse::kGroup));
             return Status();
           }).ok());
   for (std::size_t i = 0; i < models.size(); ++i) {
@@ -197,25 +197,62 @@ TEST_CASE("library source: each call gives its scans' neighbourhood, the same fr
     CHECK(models[i]->paths[static_cast<std::size_t>(here->nearest)] == whole->paths[static_cast<std::size_t>(there->nearest)]);
     CHECK(here->distances.minCoeff() == there->distances.minCoeff());
     CHECK(models[i]->size() <= 3 * 8);
-    auto again = (*source)->model_for(std::span<const ShapeFeatures>(&scans[i], 1), false);
+    auto again = (*source)->model_for(std::span<const ShapeFeatures>(&scans[i], 1), ModelUse::kGroup);
     REQUIRE(again.ok());
     CHECK((*again)->paths == models[i]->paths);
   }
   // Pairwise for multi-step sorting, within the source's bound (3 styles × 8 = 24 shapes: 276 pairs).
-  auto pairwise = (*source)->model_for(scans, true);
+  auto pairwise = (*source)->model_for(scans, ModelUse::kPairwise);
   REQUIRE(pairwise.ok());
   CHECK((*pairwise)->combined.rows() == static_cast<Eigen::Index>((*pairwise)->size()));
   // A tighter bound keeps the nearest styles that fit (2 styles are 120 pairs, 1 is 28), and
   // refuses when not even the nearest fits; a query model is not bounded by pairs.
   auto tight = library_model_source(store, lib->model, 100, {.styles = 3});
   REQUIRE(tight.ok());
-  auto one_style = (*tight)->model_for(scans, true);
+  auto one_style = (*tight)->model_for(scans, ModelUse::kPairwise);
   REQUIRE(one_style.ok());
   CHECK((*one_style)->size() == 8);
   const auto& three = (*pairwise)->style_names;
   CHECK(std::count(three.begin(), three.end(), (*one_style)->style_names.front()) == 1);
   auto tightest = library_model_source(store, lib->model, 20, {.styles = 3});
   REQUIRE(tightest.ok());
-  CHECK((*tightest)->model_for(scans, true).status().code() == ErrorCode::kLimitExceeded);
-  CHECK((*tightest)->model_for(scans, false).ok());
+  CHECK((*tightest)->model_for(scans, ModelUse::kPairwise).status().code() == ErrorCode::kLimitExceeded);
+  CHECK((*tightest)->model_for(scans, ModelUse::kGroup).ok());
+}
+
+TEST_CASE("library source: a scan classified on its own compares the shapes classify_in_library does, and gets its labels") {
+  auto lib = std::make_shared<test::SyntheticLibrary>();
+  test::fill_synthetic_library(*lib, 40, 8);
+  const std::shared_ptr<const LibraryStore> store(lib, &lib->store);
+  REQUIRE(build_library_index(lib->store, lib->model).ok());
+  // 40 candidates of 320 shapes: fewer than the 3 whole styles a group would get (24) would not
+  // tell the two apart, more than one style's 8 would.
+  const LibraryQueryOptions query{.candidates = 40};
+  auto source = library_model_source(store, lib->model, 1000, {.query = query, .styles = 3});
+  REQUIRE(source.ok());
+  for (const ShapeFeatures& scan : group_scans(20, 8)) {
+    auto model = (*source)->model_for(std::span<const ShapeFeatures>(&scan, 1), ModelUse::kClassify);
+    REQUIRE(model.ok());
+    CHECK((*model)->size() == 40);
+    auto here = classify(**model, scan);
+    auto there = classify_in_library(lib->store, lib->model, scan, query);
+    REQUIRE(here.ok());
+    REQUIRE(there.ok());
+    REQUIRE(there->search.indexed);
+    CHECK((*model)->function_names[static_cast<std::size_t>(here->function)] ==
+          there->function_names[static_cast<std::size_t>(there->classification.function)]);
+    CHECK((*model)->style_names[static_cast<std::size_t>(here->style)] ==
+          there->style_names[static_cast<std::size_t>(there->classification.style)]);
+    std::vector<double> a(here->distances.begin(), here->distances.end());
+    std::vector<double> b(there->classification.distances.begin(), there->classification.distances.end());
+    std::sort(a.begin(), a.end());
+    std::sort(b.begin(), b.end());
+    // The same D_f to the same shapes, to rounding: the two sum the weighted metrics in different orders.
+    REQUIRE(a.size() == b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i] == doctest::Approx(b[i]).epsilon(1e-12));
+    // A group's model for the same scan takes whole styles instead: a different set of shapes.
+    auto group = (*source)->model_for(std::span<const ShapeFeatures>(&scan, 1), ModelUse::kGroup);
+    REQUIRE(group.ok());
+    CHECK((*group)->size() == 3 * 8);
+  }
 }

@@ -387,7 +387,7 @@ bool group_decisions(const Setup& setup, std::size_t n, const std::filesystem::p
   // The decision of `source`'s model for the whole group.
   auto decide = [&](const ModelSource& source, const std::vector<ShapeFeatures>& scans) -> Result<Decision> {
     const auto start = Clock::now();
-    TS_ASSIGN_OR_RETURN(std::shared_ptr<const Model> m, source.model_for(scans, false));
+    TS_ASSIGN_OR_RETURN(std::shared_ptr<const Model> m, source.model_for(scans, ModelUse::kGroup));
     std::vector<GroupMember> members;
     for (const ShapeFeatures& f : scans) {
       TS_ASSIGN_OR_RETURN(Classification c, classify(*m, f));
@@ -422,7 +422,7 @@ bool group_decisions(const Setup& setup, std::size_t n, const std::filesystem::p
     exact = std::move(*all);
   }
   const int groups = 3;
-  double scan_time = 0, group_time = 0, exact_time = 0;
+  double scan_time = 0, scan_model_time = 0, group_time = 0, exact_time = 0;
   int scans_seen = 0, scan_right = 0, scan_same = 0, right = 0, right_exact = 0, same_functions = 0, same_donor = 0;
   std::size_t shapes = 0;
   for (int g = 0; g < groups; ++g) {
@@ -433,11 +433,13 @@ bool group_decisions(const Setup& setup, std::size_t n, const std::filesystem::p
       truth.push_back(static_cast<int>(std::find(model.metric.function_names.begin(), model.metric.function_names.end(), "f" + std::to_string(f)) -
                                        model.metric.function_names.begin()));
     }
+    std::vector<std::string> scan_functions;
     for (std::size_t i = 0; i < scans.size(); ++i) {  // what each scan costs as it arrives, and its own label
       const ShapeFeatures& f = scans[i];
       const auto start = Clock::now();
-      auto m = (*source)->model_for(std::span<const ShapeFeatures>(&f, 1), false);
+      auto m = (*source)->model_for(std::span<const ShapeFeatures>(&f, 1), ModelUse::kClassify);
       if (!report(m.status(), "scan neighbourhood")) return false;
+      scan_model_time += seconds_since(start);
       auto c = classify(**m, f);
       if (!report(c.status(), "scan classify")) return false;
       scan_time += seconds_since(start);
@@ -445,13 +447,15 @@ bool group_decisions(const Setup& setup, std::size_t n, const std::filesystem::p
       ++scans_seen;
       const std::string& function = (*m)->function_names[static_cast<std::size_t>(c->function)];
       scan_right += function == "f" + std::to_string(i + 1);
-      if (exact) {
-        auto x = (*exact)->model_for(std::span<const ShapeFeatures>(&f, 1), false);
-        if (!report(x.status(), "exact scan")) return false;
-        auto xc = classify(**x, f);
-        if (!report(xc.status(), "exact scan classify")) return false;
-        scan_same += (*x)->function_names[static_cast<std::size_t>(xc->function)] == function;
-      }
+      scan_functions.push_back(function);
+    }
+    // Against every shape, after the scans' own timings (its models hold the whole library).
+    for (std::size_t i = 0; exact && i < scans.size(); ++i) {
+      auto x = (*exact)->model_for(std::span<const ShapeFeatures>(&scans[i], 1), ModelUse::kClassify);
+      if (!report(x.status(), "exact scan")) return false;
+      auto xc = classify(**x, scans[i]);
+      if (!report(xc.status(), "exact scan classify")) return false;
+      scan_same += (*x)->function_names[static_cast<std::size_t>(xc->function)] == scan_functions[i];
     }
     auto d = decide(**source, scans);
     if (!report(d.status(), "group decision")) return false;
@@ -466,9 +470,9 @@ bool group_decisions(const Setup& setup, std::size_t n, const std::filesystem::p
     }
   }
   const int members = groups * (setup.functions - 1);
-  std::printf("    group     source opened in %.3f s; per scan %.3f s (%.0f shapes in its neighbourhood), its function right %d/%d%s; "
+  std::printf("    group     source opened in %.3f s; per scan %.3f s (its model %.3f s: %.0f shapes), its function right %d/%d%s; "
               "per group of %d %.3f s, functions right %d/%d\n",
-              open_time, scan_time / scans_seen, static_cast<double>(shapes) / scans_seen, scan_right, scans_seen,
+              open_time, scan_time / scans_seen, scan_model_time / scans_seen, static_cast<double>(shapes) / scans_seen, scan_right, scans_seen,
               exact ? (", the exact scan's " + std::to_string(scan_same) + "/" + std::to_string(scans_seen)).c_str() : "", setup.functions - 1,
               group_time / groups, right, members);
   if (exact) {

@@ -36,7 +36,7 @@ int cmd_sort(const std::vector<std::string>& argv) {
   if (!features.ok()) return fail(features.status());
   // The batch sorts with D_f between every shape: a model file or a library held whole, or an
   // indexed library's styles nearest to the batch that fit in --max-pairs pairs.
-  auto model = (*source)->model_for(*features, true);
+  auto model = (*source)->model_for(*features, ModelUse::kPairwise);
   if (!model.ok()) return fail(model.status());
   auto sorted = sort_with_model(**model, *features, styles, functions, args->has("--multistep"), *threads);
   if (!sorted.ok()) return fail(sorted.status());

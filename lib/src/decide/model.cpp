@@ -221,28 +221,37 @@ Result<ModelSort> sort_with_model(const Model& model, std::span<const ShapeFeatu
 namespace {
 
 /// A model's shapes, labels and measurement error, validated: everything of training but the
-/// metrics between the shapes.
-Result<Model> prepare_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options) {
+/// metrics between the shapes. `error`, when given and not empty: the measurement error to use
+/// (a learned metric's) instead of the one of these shapes.
+Result<Model> prepare_model(std::vector<TrainingShape> shapes, const FeatureOptions& features, const ModelOptions& options,
+                            const Eigen::MatrixXd* error = nullptr) {
   if (shapes.size() < 2) return Status(ErrorCode::kInvalidArgument, "training needs at least two shapes");
   Model m;
   m.features = features;
   m.metric_set = options.metrics;
   m.outline_metrics = options.outline;
   m.metric_names = metric_names(options.metrics, features, options.outline);
-  for (const TrainingShape& s : shapes) {
+  std::set<std::pair<int, int>> seen;  // a label given twice
+  for (TrainingShape& s : shapes) {
     if (s.style.empty() || s.function.empty()) {
       return Status(ErrorCode::kInvalidArgument, "training shape '" + s.path + "' lacks a style or function label");
     }
     TS_RETURN_IF_ERROR(check_features(s.features, options.metrics, features, "training shape '" + s.path + "'"));
     const ShapeLabel label{intern(m.style_names, s.style), intern(m.function_names, s.function)};
-    if (std::find(m.labels.begin(), m.labels.end(), label) != m.labels.end()) {
+    if (!seen.emplace(label.style, label.function).second) {
       return Status(ErrorCode::kInvalidArgument, "training shapes share the label (" + s.style + ", " + s.function + "): '" + s.path + "'");
     }
     m.labels.push_back(label);
     m.paths.push_back(s.path);
     m.shapes.push_back(std::move(s.features));
   }
-  if (uses_descriptors(options.metrics)) {
+  if (uses_descriptors(options.metrics) && error != nullptr && error->size() > 0) {
+    const DescriptorSet& first = *m.shapes.front().descriptors;
+    if (error->rows() != first.first.rows() || error->cols() != first.bins) {
+      return Status(ErrorCode::kInvalidArgument, "the metric's measurement error has another shape than the shapes' descriptors");
+    }
+    m.descriptor_error = *error;
+  } else if (uses_descriptors(options.metrics)) {
     std::vector<DescriptorSet> sets;
     for (const ShapeFeatures& f : m.shapes) sets.push_back(*f.descriptors);
     TS_ASSIGN_OR_RETURN(m.descriptor_error, measurement_error(sets));
@@ -266,15 +275,11 @@ namespace {
 /// The shapes with `metric`'s feature options, metric set, measurement error, weights and label
 /// metric; nothing computed between them yet. `what` names the caller in errors.
 Result<Model> shapes_under_metric(std::vector<TrainingShape> shapes, const Model& metric, unsigned threads, const char* what) {
-  TS_ASSIGN_OR_RETURN(Model m, prepare_model(std::move(shapes), metric.features,
-                                                   {.metrics = metric.metric_set, .threads = threads, .outline = metric.outline_metrics}));
+  Result<Model> prepared = prepare_model(std::move(shapes), metric.features,
+                                         {.metrics = metric.metric_set, .threads = threads, .outline = metric.outline_metrics}, &metric.descriptor_error);
+  if (!prepared.ok()) return prepared.status().with_context(what);
+  Model m = std::move(*prepared);
   if (m.metric_names != metric.metric_names) return Status(ErrorCode::kInvalidArgument, std::string(what) + ": the metric's names are not the shapes'");
-  if (metric.descriptor_error.size() > 0) {
-    if (metric.descriptor_error.rows() != m.descriptor_error.rows() || metric.descriptor_error.cols() != m.descriptor_error.cols()) {
-      return Status(ErrorCode::kInvalidArgument, std::string(what) + ": the metric's measurement error has another shape");
-    }
-    m.descriptor_error = metric.descriptor_error;
-  }
   m.weights = metric.weights;
   m.label_metric = metric.label_metric;
   return m;

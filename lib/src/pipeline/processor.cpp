@@ -136,7 +136,7 @@ Result<ProcessResult> Processor::process(const Mesh& mesh) const {
   result.timings.verdict = elapsed_ms(start);
   if (source_) {
     start = Clock::now();
-    TS_ASSIGN_OR_RETURN(result.model, source_->model_for(std::span<const ShapeFeatures>(&result.features, 1), false));
+    TS_ASSIGN_OR_RETURN(result.model, source_->model_for(std::span<const ShapeFeatures>(&result.features, 1), ModelUse::kClassify));
     TS_ASSIGN_OR_RETURN(Classification c, classify(*result.model, result.features));
     result.classification = std::make_shared<const Classification>(std::move(c));
     result.timings.decide = elapsed_ms(start);

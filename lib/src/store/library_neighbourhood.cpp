@@ -54,6 +54,21 @@ Result<LibraryNeighbourhood> library_neighbourhood(const LibraryStore& store, co
     out.search.note = "exact scan asked for";
   } else if (!index) {
     out.search.note = "no index (run turnstyle library learn)";
+  } else if (!options.whole_styles) {
+    std::vector<std::int64_t> ids;
+    for (const ShapeFeatures& scan : scans) {
+      TS_ASSIGN_OR_RETURN(std::vector<IndexEntry> found,
+                          index_candidates(store, model, *index, scan, {}, options.query.candidates, options.query.probes, out.search));
+      for (const IndexEntry& e : found) ids.push_back(e.id);
+    }
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    if (ids.empty()) {
+      out.search.indexed = false;
+      out.search.note = "the index found no candidate in the lists it read";
+    } else {
+      filter.ids = std::move(ids);
+    }
   } else {
     TS_ASSIGN_OR_RETURN(ranked, nearest_styles(store, model, *index, scans, options, out.search));
     out.search.indexed = !ranked.empty();
@@ -119,9 +134,10 @@ Result<std::shared_ptr<const LibrarySource>> LibrarySource::open(std::shared_ptr
       new LibrarySource(std::move(store), std::move(model), std::move(index), options, multistep_pairs, std::move(note)));
 }
 
-Result<std::shared_ptr<const Model>> LibrarySource::model_for(std::span<const ShapeFeatures> scans, bool pairwise) const {
+Result<std::shared_ptr<const Model>> LibrarySource::model_for(std::span<const ShapeFeatures> scans, ModelUse use) const {
   NeighbourhoodOptions o = options_;
-  o.max_pairs = pairwise ? std::max<std::size_t>(multistep_pairs_, 1) : 0;
+  o.whole_styles = use != ModelUse::kClassify;
+  o.max_pairs = use == ModelUse::kPairwise ? std::max<std::size_t>(multistep_pairs_, 1) : 0;
   const std::lock_guard<std::mutex> lock(store_mutex_);
   TS_ASSIGN_OR_RETURN(LibraryNeighbourhood near, library_neighbourhood(*store_, model_, index_, scans, o));
   return std::make_shared<const Model>(std::move(near.model));

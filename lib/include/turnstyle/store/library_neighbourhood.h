@@ -23,6 +23,9 @@ struct NeighbourhoodOptions {
   /// `neighbours`: per scan, the nearest indexed shapes (of any function) whose styles are
   /// taken; `probes`, `threads` as for a query. `exact` or no index: every labelled shape.
   LibraryQueryOptions query = {};
+  /// false: each scan's `query.candidates` nearest indexed shapes alone, the shapes
+  /// classify_in_library compares (a scan's classification); true: whole styles, as below.
+  bool whole_styles = true;
   std::size_t styles = 32;        ///< at most: those nearest to the scans as a group (library_neighbourhood)
   std::size_t max_shapes = 8192;  ///< kLimitExceeded beyond: memory is each shape's features
   /// 0: a model for queries only (query_model); otherwise D_f between its shapes too
@@ -43,7 +46,8 @@ struct LibraryNeighbourhood {
 /// their shapes: ascending by the sum over the scans of the signature distance to the style's
 /// nearest shape among the scan's `options.query.neighbours` nearest (the farthest of those
 /// where the style has none); otherwise every labelled shape (`search.note` says why).
-/// kInvalidArgument for no scan or no shape found.
+/// With `whole_styles` false, the union of each scan's `options.query.candidates` nearest indexed
+/// shapes instead. kInvalidArgument for no scan or no shape found.
 Result<LibraryNeighbourhood> library_neighbourhood(const LibraryStore& store, const LibraryModel& model, const std::optional<LibraryIndex>& index,
                                                    std::span<const ShapeFeatures> scans, const NeighbourhoodOptions& options = {});
 
@@ -58,7 +62,9 @@ class LibrarySource final : public ModelSource {
                                                            const NeighbourhoodOptions& options, std::size_t multistep_pairs);
 
   const Model& metric() const override { return model_.metric; }
-  Result<std::shared_ptr<const Model>> model_for(std::span<const ShapeFeatures> scans, bool pairwise) const override;
+  /// kClassify: each scan's nearest shapes (whole_styles false); kGroup: whole styles;
+  /// kPairwise: whole styles within the multi-step bound, with D_f between them.
+  Result<std::shared_ptr<const Model>> model_for(std::span<const ShapeFeatures> scans, ModelUse use) const override;
   /// Whether the library's index is used, and if not, why ("" when it is).
   bool indexed() const { return index_.has_value(); }
   const std::string& note() const { return note_; }
