@@ -11,6 +11,7 @@
 #include "turnstyle/base/checksum.h"
 #include "turnstyle/base/limits.h"
 #include "turnstyle/decide/model.h"
+#include "turnstyle/decide/model_source.h"
 #include "turnstyle/io/manifest.h"
 #include "turnstyle/io/mesh_features.h"
 #include "turnstyle/io/mesh_io.h"
@@ -20,6 +21,7 @@
 #include "turnstyle/store/library.h"
 #include "turnstyle/store/library_index.h"
 #include "turnstyle/store/library_model.h"
+#include "turnstyle/store/library_neighbourhood.h"
 
 namespace turnstyle::python {
 namespace {
@@ -361,10 +363,19 @@ void bind_assignments(py::module_& m) {
       [](const fs::path& manifest, std::optional<fs::path> model, std::optional<fs::path> library, const std::string& descriptors,
          bool spectral, std::size_t max_pairs, bool multistep, unsigned threads) {
         one_of_model_or_library(model, library, "sort");
-        std::optional<LearnedLibrary> l;
-        if (library) l = open_learned(*library, metric_choice(descriptors, spectral));
-        const Model m = model ? value_of(without_gil([&] { return io::read_model_file(*model); }))
-                              : value_of(without_gil([&] { return library_as_model(*l->store, l->model, max_pairs, threads); }));
+        // As `turnstyle sort`: a model file, or a library seen from the batch (its index's styles
+        // nearest to it that fit in max_pairs pairs; without an index held whole, within them).
+        std::shared_ptr<const ModelSource> source;
+        if (model) {
+          source = std::make_shared<const HeldModel>(std::make_shared<const Model>(value_of(without_gil([&] { return io::read_model_file(*model); }))));
+        } else {
+          LearnedLibrary l = open_learned(*library, metric_choice(descriptors, spectral));
+          NeighbourhoodOptions near;
+          near.query.threads = threads;
+          source = value_of(without_gil([&] {
+            return library_model_source(std::shared_ptr<const LibraryStore>(std::move(l.store)), std::move(l.model), max_pairs, near, threads);
+          }));
+        }
         const std::vector<io::ManifestEntry> entries = value_of(io::read_manifest(manifest));
         std::vector<std::string> paths, styles, functions;
         for (const io::ManifestEntry& e : entries) {
@@ -372,7 +383,9 @@ void bind_assignments(py::module_& m) {
           styles.push_back(e.style);
           functions.push_back(e.function);
         }
-        const std::vector<ShapeFeatures> features = file_features(paths_of(entries), m.features, threads);
+        const std::vector<ShapeFeatures> features = file_features(paths_of(entries), source->metric().features, threads);
+        const std::shared_ptr<const Model> held = value_of(without_gil([&] { return source->model_for(features, ModelUse::kPairwise); }));
+        const Model& m = *held;
         const ModelSort sorted = value_of(without_gil([&] { return sort_with_model(m, features, styles, functions, multistep, threads); }));
         nlohmann::json result = json::sort_result(paths, m.size(), sorted.sorted, sorted.given, sorted.style_names, m.function_names, multistep);
         result["label_metric"] = json::label_metric(m.label_metric);
@@ -381,8 +394,8 @@ void bind_assignments(py::module_& m) {
       py::arg("manifest"), py::kw_only(), py::arg("model") = py::none(), py::arg("library") = py::none(), py::arg("descriptors") = "all",
       py::arg("spectral") = false, py::arg("max_pairs") = 100000, py::arg("multistep") = false, py::arg("threads") = 0,
       "Labels of a manifest's shapes under the uniqueness constraint (thesis §7.2.2; multistep: §7.2.2.1), the model's "
-      "shapes as the training set — or a learned library's, held as a model of at most max_pairs pairs: what "
-      "`turnstyle sort --json` prints.");
+      "shapes as the training set — or a learned library's: through its signature index the styles nearest to the "
+      "batch that fit in max_pairs pairs, without one every labelled shape within them: what `turnstyle sort --json` prints.");
   m.def(
       "replace",
       [](const fs::path& patient, const std::string& missing, std::optional<fs::path> model, std::optional<fs::path> library,

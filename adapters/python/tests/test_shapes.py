@@ -130,8 +130,16 @@ def test_a_learned_library_answers_as_the_cli(chess, tmp_path):
     manifest.write_text(f"path,style,function\n{chess / 'set02_pawn.glb'},newset,\n{chess / 'set02_rook.glb'},,\n")
     assert turnstyle.sort(str(manifest), library=str(db), descriptors="outline", multistep=True) == run_cli(
         "sort", "--library", db, *OUTLINE, manifest, "--multistep", "--quiet", "--json")
+    # 15 shapes have 105 pairs: through the index, the styles nearest to the batch that fit in 50
+    # (as the CLI sorts); without an index, the library held whole, which does not fit.
+    assert turnstyle.sort(str(manifest), library=str(db), descriptors="outline", max_pairs=50) == run_cli(
+        "sort", "--library", db, *OUTLINE, manifest, "--max-pairs", 50, "--quiet", "--json")
+    unindexed = tmp_path / "unindexed.db"
+    run_cli("library", "add", unindexed, chess / "manifest.csv", *OUTLINE, "--quiet")
+    with turnstyle.Library(str(unindexed)) as lib:
+        lib.learn(descriptors="outline", index=False)
     with pytest.raises(turnstyle.Error) as e:
-        turnstyle.sort(str(manifest), library=str(db), descriptors="outline", max_pairs=50)  # 15 shapes: 105 pairs
+        turnstyle.sort(str(manifest), library=str(unindexed), descriptors="outline", max_pairs=50)
     assert e.value.code == "limit_exceeded"
     patient = tmp_path / "patient.csv"
     patient.write_text("path,style,function\n" + "".join(f"{chess / f'set01_{f}.glb'},,{f}\n" for f in ("pawn", "queen")))
