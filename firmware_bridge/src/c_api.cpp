@@ -17,6 +17,7 @@
 #include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/bridge/usb.h"
 #include "turnstyle/decide/model.h"
+#include "turnstyle/io/draco.h"
 #include "turnstyle/io/model_file.h"
 #include "turnstyle/io/sqlite_library.h"
 #include "turnstyle/store/library_model.h"
@@ -28,6 +29,8 @@ struct turnstyle_model {
 
 struct turnstyle_session {
   std::shared_ptr<const turnstyle::Processor> processor;
+  // One Draco decoder process for the session's scans (io::DracoWorker).
+  std::shared_ptr<turnstyle::io::DracoWorker> draco = std::make_shared<turnstyle::io::DracoWorker>();
   // Live: the link, the journal and the loop (declared in the order they must be built).
   std::unique_ptr<turnstyle::bridge::UsbLink> usb;
   std::unique_ptr<turnstyle::bridge::Journal> journal;
@@ -247,9 +250,12 @@ int turnstyle_session_open_usb(uint16_t vendor, uint16_t product, const char* jo
           }
         }
         auto processor = session->processor;
+        auto draco = session->draco;
         session->loop = std::make_unique<turnstyle::bridge::SessionLoop>(
             *session->journal, *session->usb,
-            [processor](const turnstyle::bridge::JournalRecord& scan) { return turnstyle::bridge::process_scan(scan, *processor); },
+            [processor, draco](const turnstyle::bridge::JournalRecord& scan) {
+              return turnstyle::bridge::process_scan(scan, *processor, draco->read_options());
+            },
             [raw](std::uint64_t id, const std::string& json) { raw->deliver(id, json); }, lo);
         *out = session.release();
         return report(Status(), error, error_capacity);
@@ -340,7 +346,8 @@ int turnstyle_session_poll(turnstyle_session* s, int timeout_ms) {
       }
       if (s->next_record < rec.records.size()) {
         const std::size_t i = s->next_record++;
-        turnstyle::bridge::ProcessedScan out = turnstyle::bridge::process_scan(rec.records[i], *s->processor);
+        turnstyle::bridge::ProcessedScan out =
+            turnstyle::bridge::process_scan(rec.records[i], *s->processor, s->draco->read_options());
         if (rec.records[i].group != 0 && s->decisions.any()) {  // kept for its group's decision
           s->members[i] = std::move(out.member);
           s->errors[i] = out.error;

@@ -111,11 +111,11 @@ std::string error_result_json(std::uint64_t scan_id, std::string_view message) {
   return head_json(scan_id) + ",\"error\":" + json_quote(message) + "}";
 }
 
-ProcessedScan process_scan(const JournalRecord& scan, const Processor& processor) {
+ProcessedScan process_scan(const JournalRecord& scan, const Processor& processor, const io::ReadOptions& read) {
   std::string head = head_json(scan.scan_id);
   if (scan.group != 0) head += ",\"group\":" + std::to_string(scan.group);
   head += ",\"bytes\":" + std::to_string(scan.payload.size());
-  auto mesh = io::decode_mesh(scan.payload);
+  auto mesh = io::decode_mesh(scan.payload, io::MeshFormat::kUnknown, read);
   auto result = mesh.ok() ? processor.process(mesh->mesh) : Result<ProcessResult>(mesh.status());
   if (!result.ok()) {
     ProcessedScan failed(head + ",\"error\":" + json_quote(result.status().to_string()) + "}");
@@ -145,6 +145,8 @@ ProcessedScan process_scan(const JournalRecord& scan, const Processor& processor
   return processed;
 }
 
-std::string scan_result_json(const JournalRecord& scan, const Processor& processor) { return process_scan(scan, processor).json; }
+std::string scan_result_json(const JournalRecord& scan, const Processor& processor, const io::ReadOptions& read) {
+  return process_scan(scan, processor, read).json;
+}
 
 }  // namespace turnstyle::bridge

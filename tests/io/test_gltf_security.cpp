@@ -5,6 +5,8 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <thread>
+#include <vector>
 
 #include "turnstyle/io/draco.h"
 #include "turnstyle/io/gltf.h"
@@ -12,7 +14,9 @@
 #include "turnstyle/synth/synthetic.h"
 
 #if defined(__unix__)
+#include <poll.h>
 #include <sys/resource.h>
+#include <unistd.h>
 #endif
 
 using namespace turnstyle;
@@ -138,6 +142,90 @@ TEST_CASE("a Draco decode runs under a hard memory bound and a deadline") {
     CHECK((a->mesh.positions - b->mesh.positions).cwiseAbs().maxCoeff() == 0.0);
   }
   CHECK(children_peak_rss_kib() < 256 * 1024);
+}
+
+TEST_CASE("a kept Draco worker: one process for many decodes, the same bounds, a fresh process after any failure") {
+  auto drc = io::read_file_bytes(fs::path(TURNSTYLE_FIXTURES_DIR) / "draco" / "bunny_gltf.drc", 1 << 20);
+  REQUIRE(drc.ok());
+  io::ReadOptions here;
+  here.draco_isolation = io::DracoIsolation::kInProcess;
+  auto truth = io::decode_draco(*drc, here);
+  REQUIRE(truth.ok());
+  io::DracoWorker worker;
+  io::ReadOptions kept;
+  kept.draco_worker = &worker;
+  auto same_as_truth = [&](const Result<io::DracoMesh>& r) {
+    REQUIRE_MESSAGE(r.ok(), r.status().to_string());
+    CHECK(r->mesh.triangles == truth->mesh.triangles);
+    CHECK((r->mesh.positions - truth->mesh.positions).cwiseAbs().maxCoeff() == 0.0);
+    CHECK(r->points == truth->points);
+  };
+#if defined(__unix__)
+  // A pipe open while the worker is forked: closing our end must reach its reader, so the
+  // worker does not hold the session's descriptors.
+  int p[2];
+  REQUIRE(::pipe(p) == 0);
+#endif
+  CHECK(worker.started() == 0);
+  for (int i = 0; i < 3; ++i) same_as_truth(io::decode_draco(*drc, kept));
+  CHECK(worker.started() == 1);
+#if defined(__unix__)
+  ::close(p[1]);
+  pollfd pfd{p[0], POLLIN, 0};
+  REQUIRE(::poll(&pfd, 1, 2000) == 1);
+  char c = 0;
+  CHECK(::read(p[0], &c, 1) == 0);  // end of file: no other writer holds the pipe
+  ::close(p[0]);
+#endif
+  // Concurrent callers are served one at a time by the same process.
+  std::vector<Result<io::DracoMesh>> both(2, Status(ErrorCode::kInternal, "not run"));
+  {
+    std::thread a([&] { both[0] = worker.decode(*drc, {}); });
+    std::thread b([&] { both[1] = worker.decode(*drc, {}); });
+    a.join();
+    b.join();
+  }
+  for (const auto& r : both) same_as_truth(r);
+  CHECK(worker.started() == 1);
+  // Each failure ends the process; the next decode gets a fresh one and decodes right. The
+  // memory bound, in a new worker (a warm one may also reuse the ≤ 32 MiB of free heap it holds).
+  {
+    io::DracoWorker fresh;
+    io::ReadOptions small = fresh.read_options();
+    small.limits.max_decode_memory_bytes = std::size_t{1} << 20;
+    auto bounded = io::decode_draco(*drc, small);
+    REQUIRE_FALSE(bounded.ok());
+    CHECK(bounded.status().code() == ErrorCode::kLimitExceeded);
+    same_as_truth(io::decode_draco(*drc, fresh.read_options()));
+    CHECK(fresh.started() == 2);
+  }
+  io::ReadOptions late = kept;
+  late.limits.decode_timeout_ms = 0;
+  auto timed_out = io::decode_draco(*drc, late);
+  REQUIRE_FALSE(timed_out.ok());
+  CHECK(timed_out.status().code() == ErrorCode::kTimeout);
+  same_as_truth(io::decode_draco(*drc, kept));
+  CHECK(worker.started() == 2);
+  const std::vector<std::uint8_t> truncated(drc->begin(), drc->begin() + static_cast<std::ptrdiff_t>(drc->size() / 2));
+  auto broken = io::decode_draco(truncated, kept);
+  REQUIRE_FALSE(broken.ok());
+  io::ReadOptions few = kept;
+  few.limits.max_faces = 1000;
+  auto too_many = io::decode_draco(*drc, few);
+  REQUIRE_FALSE(too_many.ok());
+  CHECK(too_many.status().code() == ErrorCode::kLimitExceeded);
+  same_as_truth(io::decode_draco(*drc, kept));
+  CHECK(worker.started() == 4);
+  // A Draco-compressed GLB decodes its primitive through the same options.
+  auto glb = io::encode_mesh(truth->mesh, io::MeshFormat::kGlb, {.draco = true});
+  REQUIRE(glb.ok());
+  auto via_worker = io::decode_mesh(*glb, io::MeshFormat::kGlb, kept);
+  auto in_process = io::decode_mesh(*glb, io::MeshFormat::kGlb, here);
+  REQUIRE(via_worker.ok());
+  REQUIRE(in_process.ok());
+  CHECK(via_worker->mesh.triangles == in_process->mesh.triangles);
+  CHECK(via_worker->mesh.positions == in_process->mesh.positions);
+  CHECK(worker.started() == 4);
 }
 
 TEST_CASE("size fields are checked against Limits before allocation") {

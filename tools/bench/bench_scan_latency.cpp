@@ -53,8 +53,27 @@ int main(int argc, char** argv) {
     if (!io::decode_mesh(*drc).ok()) return 1;
   }
   const double decode_ms = 1000 * std::chrono::duration<double>(Clock::now() - t0).count() / scans;
-  std::printf("stages (ms, mean of %d): decode %.0f | prepare %.0f, spectral %.0f, outline %.0f, describe %.0f, verdict %.0f\n", scans,
-              decode_ms, stages.prepare, stages.spectral, stages.outline, stages.describe, stages.verdict);
+  io::ReadOptions in_process;
+  in_process.draco_isolation = io::DracoIsolation::kInProcess;
+  t0 = Clock::now();
+  for (int i = 0; i < scans; ++i) {
+    if (!io::decode_mesh(*drc, io::MeshFormat::kUnknown, in_process).ok()) return 1;
+  }
+  const double in_process_ms = 1000 * std::chrono::duration<double>(Clock::now() - t0).count() / scans;
+  double kept_ms = 0;
+  {
+    io::DracoWorker worker;  // started by a first decode, then timed
+    io::ReadOptions kept;
+    kept.draco_worker = &worker;
+    if (!io::decode_mesh(*drc, io::MeshFormat::kUnknown, kept).ok()) return 1;
+    t0 = Clock::now();
+    for (int i = 0; i < scans; ++i) {
+      if (!io::decode_mesh(*drc, io::MeshFormat::kUnknown, kept).ok()) return 1;
+    }
+    kept_ms = 1000 * std::chrono::duration<double>(Clock::now() - t0).count() / scans;
+  }
+  std::printf("stages (ms, mean of %d): decode %.0f in a kept worker (forked per decode %.0f, in process %.0f) | prepare %.0f, spectral %.0f, outline %.0f, describe %.0f, verdict %.0f\n", scans,
+              kept_ms, decode_ms, in_process_ms, stages.prepare, stages.spectral, stages.outline, stages.describe, stages.verdict);
 
   const auto journal_path = dir / "bench_scan_latency.journal";
   std::filesystem::remove(journal_path);
@@ -68,7 +87,9 @@ int main(int argc, char** argv) {
   std::vector<Clock::time_point> stored_at(static_cast<std::size_t>(scans)), result_at(static_cast<std::size_t>(scans));
   SessionLoopOptions lo;
   lo.workers = 1;
-  SessionLoop loop(*journal, link.host(), [&](const JournalRecord& r) { return scan_result_json(r, processor); }, {}, lo);
+  io::DracoWorker draco;  // as serve: one decoder process for the session
+  SessionLoop loop(*journal, link.host(), [&](const JournalRecord& r) { return scan_result_json(r, processor, draco.read_options()); },
+                   {}, lo);
   std::uint64_t stored = 0;
   std::size_t results = 0;
   t0 = Clock::now();

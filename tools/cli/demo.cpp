@@ -22,6 +22,7 @@
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/session.h"
 #include "turnstyle/bridge/session_loop.h"
+#include "turnstyle/io/draco.h"
 #include "turnstyle/io/mesh_io.h"
 
 namespace turnstyle::cli {
@@ -127,8 +128,9 @@ Result<LiveGroup> live_group(const std::filesystem::path& journal_path, std::sha
     g.decisions.push_back(json);
     g.decision_ms = 1000 * seconds_since(last_result);
   };
+  io::DracoWorker draco;  // as serve: one decoder process for the session
   bridge::SessionLoop loop(
-      journal, link.host(), [&](const bridge::JournalRecord& r) { return bridge::process_scan(r, processor); },
+      journal, link.host(), [&](const bridge::JournalRecord& r) { return bridge::process_scan(r, processor, draco.read_options()); },
       [&](std::uint64_t id, const std::string& json) {
         lines[id] = json;
         last_result = std::chrono::steady_clock::now();

@@ -12,6 +12,7 @@
 #include "turnstyle/base/parallel.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/scan_result.h"
+#include "turnstyle/io/draco.h"
 
 namespace turnstyle::cli {
 
@@ -41,8 +42,9 @@ int cmd_replay(const std::vector<std::string>& argv) {
   // The same text a live session sends (bridge/scan_result.h).
   std::vector<std::string> lines(records.size()), errors(records.size());
   std::vector<std::optional<GroupMember>> members(records.size());
+  io::DracoWorker draco;  // one decoder process for the recording, as a live session has
   Status s = parallel_for(records.size(), *threads, [&](std::size_t i) -> Status {
-    bridge::ProcessedScan out = bridge::process_scan(records[i], processor);
+    bridge::ProcessedScan out = bridge::process_scan(records[i], processor, draco.read_options());
     lines[i] = std::move(out.json);
     errors[i] = std::move(out.error);
     members[i] = std::move(out.member);

@@ -22,6 +22,7 @@
 #include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/bridge/usb.h"
 #include "turnstyle/bridge/wire_recording.h"
+#include "turnstyle/io/draco.h"
 
 namespace turnstyle::cli {
 namespace {
@@ -298,7 +299,13 @@ int cmd_serve(const std::vector<std::string>& argv) {
   decisions->threads = o->workers;
   if (model) std::cerr << "turnstyle serve: " << json::label_metric_line(model->metric().label_metric) << '\n';
   auto processor = std::make_shared<const Processor>(model ? Processor(model) : Processor(FeatureOptions{}));
-  return run_live(*o, args->positional, [processor](const bridge::JournalRecord& scan) { return bridge::process_scan(scan, *processor); }, true,
+  // One Draco decoder process for the session's scans (a crash or a bound still ends only it).
+  auto draco = std::make_shared<io::DracoWorker>();
+  return run_live(*o, args->positional,
+                  [processor, draco](const bridge::JournalRecord& scan) {
+                    return bridge::process_scan(scan, *processor, draco->read_options());
+                  },
+                  true,
                   "serve", model, *decisions);
 }
 

@@ -28,9 +28,14 @@ MeshFormat detect_format(std::span<const std::uint8_t> bytes, std::string_view n
 /// input, so by default the decode runs in a forked worker under RLIMIT_AS and a deadline.
 enum class DracoIsolation { kWorkerProcess, kInProcess };
 
+class DracoWorker;  // draco.h
+
 struct ReadOptions {
   Limits limits;
   DracoIsolation draco_isolation = DracoIsolation::kWorkerProcess;
+  /// With kWorkerProcess: a decoder process kept across decodes (draco.h), or nullptr for one
+  /// forked per decode. Not owned; it must outlive the reads that use it.
+  DracoWorker* draco_worker = nullptr;
 };
 
 /// What a reader found besides the mesh.

@@ -9,6 +9,7 @@
 
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/decide/group.h"
+#include "turnstyle/io/format.h"
 #include "turnstyle/pipeline/processor.h"
 
 namespace turnstyle::bridge {
@@ -33,10 +34,11 @@ struct ProcessedScan {
 ///  "evidence":{…}} (labels, how each was reached and the evidence — the top likelihoods, the
 /// nearest model shape, the metrics that made its distance — only with a model; "group" only
 /// for a scan of a group), or {"version":2,"type":"scan","scan_id":…,"bytes":…,"error":"…"}.
-/// One line, no trailing newline.
-ProcessedScan process_scan(const JournalRecord& scan, const Processor& processor);
+/// One line, no trailing newline. `read`: how the payload is decoded (a session passes its kept
+/// Draco worker, io::DracoWorker).
+ProcessedScan process_scan(const JournalRecord& scan, const Processor& processor, const io::ReadOptions& read = {});
 /// process_scan's JSON line.
-std::string scan_result_json(const JournalRecord& scan, const Processor& processor);
+std::string scan_result_json(const JournalRecord& scan, const Processor& processor, const io::ReadOptions& read = {});
 
 /// {"version":2,"type":"scan","scan_id":…,"error":"…"}.
 std::string error_result_json(std::uint64_t scan_id, std::string_view message);
