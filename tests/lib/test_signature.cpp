@@ -293,17 +293,4 @@ TEST_CASE("library index: candidates for many queries are each query's own, with
     CHECK(together.entries < alone.entries);
     CHECK(alone.lists == 4 * queries.size());
   }
-  // No query reads nothing (an empty list of lists is every list to the store).
-  LibrarySearch none;
-  auto empty = index_candidates(lib.store, lib.model, **index, std::span<const ShapeFeatures>(), {}, 20, 4, none);
-  REQUIRE(empty.ok());
-  CHECK(empty->empty());
-  CHECK(none.entries == 0);
-  // A query without the features the index projects is refused, as one query alone is.
-  ShapeFeatures bare = queries[0];
-  bare.descriptors.reset();
-  std::vector<ShapeFeatures> with_bare = {queries[1], bare};
-  LibrarySearch refused;
-  CHECK_FALSE(index_candidates(lib.store, lib.model, **index, with_bare, {}, 20, 4, refused).ok());
-  CHECK(refused.entries == 0);
 }

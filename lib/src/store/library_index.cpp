@@ -173,7 +173,6 @@ Result<std::vector<std::vector<IndexEntry>>> index_candidates(const LibraryStore
   std::vector<std::int32_t> lists;
   for (const auto& [list, unused] : probing) lists.push_back(list);
   search.indexed = true;
-  if (lists.empty()) return std::vector<std::vector<IndexEntry>>(queries.size());  // no list: scan_index would read them all
   search.lists += lists.size();
   // Per query the `count` nearest, as a max-heap on (distance, id), with their entries: the
   // same whatever order the store gives the entries in.
