@@ -260,37 +260,3 @@ TEST_CASE("library index: queries through it against the exact scan, and its upk
   REQUIRE(damaged_indexer.annotate(added).ok());
   CHECK(added.index_entries.empty());
 }
-
-TEST_CASE("library index: candidates for many queries are each query's own, with their shared lists read once") {
-  SyntheticLibrary lib = synthetic_library(40, 8);  // 320 shapes: 18 lists
-  REQUIRE(build_library_index(lib.store, lib.model).ok());
-  auto index = load_library_index(lib.store, lib.model);
-  REQUIRE(index.ok());
-  REQUIRE(index->has_value());
-  std::vector<ShapeFeatures> queries;
-  for (int f = 0; f < 6; ++f) queries.push_back(synth::synthetic_shape_features(7, f, kOptions, 7, 1));
-  queries.push_back(synth::synthetic_shape_features(33, 2, kOptions, 7, 1));
-  const std::vector<std::string> some = {"f1", "f2", "f3"};
-  for (const std::vector<std::string>& functions : {std::vector<std::string>{}, some}) {
-    LibrarySearch together, alone;
-    auto each = index_candidates(lib.store, lib.model, **index, queries, functions, 20, 4, together);
-    REQUIRE(each.ok());
-    REQUIRE(each->size() == queries.size());
-    for (std::size_t q = 0; q < queries.size(); ++q) {
-      auto one = index_candidates(lib.store, lib.model, **index, queries[q], functions, 20, 4, alone);
-      REQUIRE(one.ok());
-      REQUIRE((*each)[q].size() == one->size());
-      for (std::size_t k = 0; k < one->size(); ++k) {
-        CHECK((*each)[q][k].id == (*one)[k].id);
-        CHECK((*each)[q][k].query_distance == (*one)[k].query_distance);
-        CHECK((*each)[q][k].style == (*one)[k].style);
-      }
-      if (functions.empty()) CHECK(one->size() == 20);
-      for (const IndexEntry& e : (*each)[q]) CHECK((functions.empty() || std::count(some.begin(), some.end(), e.function) == 1));
-    }
-    // One style's scans share lists: fewer read together than one query at a time.
-    CHECK(together.lists < alone.lists);
-    CHECK(together.entries < alone.entries);
-    CHECK(alone.lists == 4 * queries.size());
-  }
-}

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <future>
-#include <map>
 #include <numeric>
 #include <queue>
 
@@ -159,25 +158,16 @@ Result<std::optional<LibraryIndex>> load_library_index(const LibraryStore& store
   return std::optional<LibraryIndex>(LibraryIndex{name, std::move(*space)});
 }
 
-Result<std::vector<std::vector<IndexEntry>>> index_candidates(const LibraryStore& store, const LibraryModel& model, const LibraryIndex& index,
-                                                                std::span<const ShapeFeatures> queries, std::span<const std::string> functions,
-                                                                std::size_t count, std::size_t probes, LibrarySearch& search) {
-  // Each query's lists; the union is read once, each entry measured for the queries that probe its list.
-  std::vector<Eigen::VectorXf> projected;
-  std::map<std::int32_t, std::vector<std::size_t>> probing;  // list → the queries that probe it
-  for (std::size_t q = 0; q < queries.size(); ++q) {
-    TS_ASSIGN_OR_RETURN(Eigen::VectorXf v, project(index.space, model.metric, queries[q]));
-    for (std::int32_t list : probe_lists(index.space, v, probes == 0 ? index.space.probes : probes)) probing[list].push_back(q);
-    projected.push_back(std::move(v));
-  }
-  std::vector<std::int32_t> lists;
-  for (const auto& [list, unused] : probing) lists.push_back(list);
+Result<std::vector<IndexEntry>> index_candidates(const LibraryStore& store, const LibraryModel& model, const LibraryIndex& index,
+                                                   const ShapeFeatures& query, std::span<const std::string> functions, std::size_t count,
+                                                   std::size_t probes, LibrarySearch& search) {
+  TS_ASSIGN_OR_RETURN(const Eigen::VectorXf q, project(index.space, model.metric, query));
+  const std::vector<std::int32_t> lists = probe_lists(index.space, q, probes == 0 ? index.space.probes : probes);
   search.indexed = true;
   search.lists += lists.size();
-  // Per query the `count` nearest, as a max-heap on (distance, id), with their entries: the
-  // same whatever order the store gives the entries in.
-  std::vector<std::priority_queue<std::pair<float, std::int64_t>>> nearest(queries.size());
-  std::vector<std::map<std::int64_t, IndexEntry>> kept(queries.size());
+  // The `count` nearest, as a max-heap on (distance, id), with their entries.
+  std::priority_queue<std::pair<float, std::int64_t>> nearest;
+  std::map<std::int64_t, IndexEntry> kept;
   TS_RETURN_IF_ERROR(store.scan_index(index.name, lists, [&](IndexEntry&& e) -> Status {
     ++search.entries;
     if (!functions.empty() && std::find(functions.begin(), functions.end(), e.function) == functions.end()) return Status();
@@ -185,39 +175,22 @@ Result<std::vector<std::vector<IndexEntry>>> index_candidates(const LibraryStore
       return Status(ErrorCode::kCorrupted, "library " + index.name + ": the entry of shape " + std::to_string(e.id) + " has " +
                                                std::to_string(e.code.size()) + " values, not " + std::to_string(index.space.dimensions()));
     }
-    const auto at = probing.find(e.list);
-    if (at == probing.end()) return Status();
-    for (std::size_t q : at->second) {
-      const std::pair<float, std::int64_t> item{signature_distance(index.space, projected[q], e.code), e.id};
-      auto& heap = nearest[q];
-      if (heap.size() < count) {
-        heap.push(item);
-      } else if (count > 0 && item < heap.top()) {
-        kept[q].erase(heap.top().second);
-        heap.pop();
-        heap.push(item);
-      } else {
-        continue;
-      }
-      IndexEntry copy = e;
-      copy.query_distance = item.first;
-      kept[q].emplace(e.id, std::move(copy));
+    const std::pair<float, std::int64_t> item{signature_distance(index.space, q, e.code), e.id};
+    e.query_distance = item.first;
+    if (nearest.size() < count) {
+      nearest.push(item);
+      kept.emplace(e.id, std::move(e));
+    } else if (count > 0 && item < nearest.top()) {
+      kept.erase(nearest.top().second);
+      nearest.pop();
+      nearest.push(item);
+      kept.emplace(e.id, std::move(e));
     }
     return Status();
   }));
-  std::vector<std::vector<IndexEntry>> out(queries.size());
-  for (std::size_t q = 0; q < queries.size(); ++q) {
-    for (auto& [id, e] : kept[q]) out[q].push_back(std::move(e));
-  }
+  std::vector<IndexEntry> out;
+  for (auto& [id, e] : kept) out.push_back(std::move(e));
   return out;
-}
-
-Result<std::vector<IndexEntry>> index_candidates(const LibraryStore& store, const LibraryModel& model, const LibraryIndex& index,
-                                                   const ShapeFeatures& query, std::span<const std::string> functions, std::size_t count,
-                                                   std::size_t probes, LibrarySearch& search) {
-  TS_ASSIGN_OR_RETURN(std::vector<std::vector<IndexEntry>> each,
-                      index_candidates(store, model, index, std::span<const ShapeFeatures>(&query, 1), functions, count, probes, search));
-  return std::move(each.front());
 }
 
 Result<std::vector<LibraryIndexReport>> describe_library_indexes(const LibraryStore& store, std::span<const std::string> option_keys) {

@@ -15,10 +15,10 @@ Result<std::vector<std::string>> nearest_styles(const LibraryStore& store, const
   std::vector<std::map<std::string, double>> best(scans.size());
   std::vector<double> farthest(scans.size(), 0.0);
   std::map<std::string, double> score;
-  TS_ASSIGN_OR_RETURN(const std::vector<std::vector<IndexEntry>> each,
-                      index_candidates(store, model, index, scans, {}, options.query.neighbours, options.query.probes, search));
   for (std::size_t q = 0; q < scans.size(); ++q) {
-    for (const IndexEntry& e : each[q]) {
+    TS_ASSIGN_OR_RETURN(std::vector<IndexEntry> found,
+                        index_candidates(store, model, index, scans[q], {}, options.query.neighbours, options.query.probes, search));
+    for (const IndexEntry& e : found) {
       const auto [at, inserted] = best[q].emplace(e.style, e.query_distance);
       if (!inserted) at->second = std::min<double>(at->second, e.query_distance);
       farthest[q] = std::max<double>(farthest[q], e.query_distance);
@@ -56,9 +56,9 @@ Result<LibraryNeighbourhood> library_neighbourhood(const LibraryStore& store, co
     out.search.note = "no index (run turnstyle library learn)";
   } else if (!options.whole_styles) {
     std::vector<std::int64_t> ids;
-    TS_ASSIGN_OR_RETURN(const std::vector<std::vector<IndexEntry>> each,
-                        index_candidates(store, model, *index, scans, {}, options.query.candidates, options.query.probes, out.search));
-    for (const std::vector<IndexEntry>& found : each) {
+    for (const ShapeFeatures& scan : scans) {
+      TS_ASSIGN_OR_RETURN(std::vector<IndexEntry> found,
+                          index_candidates(store, model, *index, scan, {}, options.query.candidates, options.query.probes, out.search));
       for (const IndexEntry& e : found) ids.push_back(e.id);
     }
     std::sort(ids.begin(), ids.end());

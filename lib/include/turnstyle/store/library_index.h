@@ -54,12 +54,6 @@ Result<std::vector<IndexEntry>> index_candidates(const LibraryStore& store, cons
                                                    const ShapeFeatures& query, std::span<const std::string> functions, std::size_t count,
                                                    std::size_t probes, LibrarySearch& search);
 
-/// index_candidates for each of `queries` (the same entries as one call per query), reading the
-/// union of their lists once: a group's scans share most of their lists.
-Result<std::vector<std::vector<IndexEntry>>> index_candidates(const LibraryStore& store, const LibraryModel& model, const LibraryIndex& index,
-                                                                std::span<const ShapeFeatures> queries, std::span<const std::string> functions,
-                                                                std::size_t count, std::size_t probes, LibrarySearch& search);
-
 /// One kept index, as `library info` reports it.
 struct LibraryIndexReport {
   std::string name;
