@@ -473,6 +473,7 @@ void release_free_memory() {
     std::vector<std::uint8_t> bytes(request.bytes);
     if (!receive_all(fd, bytes.data(), bytes.size())) ::_exit(0);
     const std::size_t bound = draco_memory_bound(bytes.size(), request.limits);
+    release_free_memory();  // before the bound is set: trimming shrinks the address space
 #if !defined(TURNSTYLE_SANITIZED)
     const std::size_t base = current_address_space();
     if (limited && base > 0) {
@@ -483,7 +484,6 @@ void release_free_memory() {
 #else
     (void)bound;
 #endif
-    release_free_memory();
     const bool measured = reset_peak();
     const std::size_t before = resident_bytes(0);
     Result<DracoMesh> r = decode_here(bytes, request.limits, static_cast<int>(request.position_id));
