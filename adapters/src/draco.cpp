@@ -442,13 +442,16 @@ void close_other_descriptors(int keep) {
 /// scan on a host with costly page faults, docs/benchmarks.md).
 constexpr std::size_t kKeptFreeHeap = std::size_t{32} << 20;
 
-/// Returns the free heap's pages to the system when more than kKeptFreeHeap is held (glibc;
-/// elsewhere a no-op).
-void release_free_memory() {
-#if defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))
-  if (::mallinfo2().fordblks > kKeptFreeHeap) ::malloc_trim(0);
-#elif defined(__GLIBC__)
-  ::malloc_trim(0);
+/// Returns the free heap's pages to the system when the worker, between decodes, holds more
+/// than kKeptFreeHeap resident beyond `base` (its resident bytes when it started; glibc,
+/// elsewhere a no-op). Resident bytes, not the allocator's free total: the parent's heap at fork
+/// time stays free in the worker's books after its pages were given back, and counting it made
+/// every decode trim (~35 ms on a 100k-vertex scan).
+void release_free_memory(std::size_t base) {
+#if defined(__GLIBC__)
+  if (resident_bytes(0) > base + kKeptFreeHeap) ::malloc_trim(0);
+#else
+  (void)base;
 #endif
 }
 
@@ -461,7 +464,12 @@ void release_free_memory() {
   close_other_descriptors(fd);
 #if defined(__GLIBC__)
   ::malloc_trim(0);  // the parent's free heap is not this worker's to reuse
+  // Its own thresholds, whatever the parent chose (bridge/freed_memory.h): blocks beyond
+  // kKeptFreeHeap are mapped on their own and a free heap top beyond it is trimmed.
+  ::mallopt(M_MMAP_THRESHOLD, static_cast<int>(kKeptFreeHeap));
+  ::mallopt(M_TRIM_THRESHOLD, static_cast<int>(kKeptFreeHeap));
 #endif
+  const std::size_t started_resident = resident_bytes(0);
 #if !defined(TURNSTYLE_SANITIZED)
   rlimit open{};
   const bool limited = ::getrlimit(RLIMIT_AS, &open) == 0;
@@ -473,7 +481,7 @@ void release_free_memory() {
     std::vector<std::uint8_t> bytes(request.bytes);
     if (!receive_all(fd, bytes.data(), bytes.size())) ::_exit(0);
     const std::size_t bound = draco_memory_bound(bytes.size(), request.limits);
-    release_free_memory();  // before the bound is set: trimming shrinks the address space
+    release_free_memory(started_resident);  // before the bound is set: trimming shrinks the address space
 #if !defined(TURNSTYLE_SANITIZED)
     const std::size_t base = current_address_space();
     if (limited && base > 0) {
@@ -547,6 +555,15 @@ DracoWorker::~DracoWorker() {
   const std::lock_guard<std::mutex> lock(state_->mutex);
   state_->stop();
 #endif
+}
+
+Status DracoWorker::start() {
+#if TURNSTYLE_HAVE_FORK
+  if (!fork_is_safe()) return Status();  // decodes run in process then
+  const std::lock_guard<std::mutex> lock(state_->mutex);
+  if (state_->pid < 0) return state_->start();
+#endif
+  return Status();
 }
 
 std::size_t DracoWorker::started() const {

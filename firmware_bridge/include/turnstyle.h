@@ -46,6 +46,12 @@ enum {
 const char* turnstyle_strerror(int code);
 /* "MAJOR.MINOR.PATCH". */
 const char* turnstyle_version(void);
+/* Opt-in, process-wide: makes the allocator keep freed memory for the next scans (glibc's
+ * M_MMAP_THRESHOLD 32 MiB and M_TRIM_THRESHOLD 256 MiB) instead of returning each scan's arrays
+ * to the system, which then faults them in again (a third of a 100k-vertex scan on some hosts).
+ * The library never does this itself; call it once, before starting threads, if the process
+ * is yours to tune. TURNSTYLE_E_UNSUPPORTED where the allocator has no such setting. */
+int turnstyle_keep_freed_memory(void);
 
 typedef struct turnstyle_model turnstyle_model;
 typedef struct turnstyle_session turnstyle_session;

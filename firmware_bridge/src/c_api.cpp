@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "turnstyle/base/version.h"
+#include "turnstyle/bridge/freed_memory.h"
 #include "turnstyle/bridge/group_decision.h"
 #include "turnstyle/bridge/scan_result.h"
 #include "turnstyle/bridge/session_loop.h"
@@ -157,6 +158,8 @@ const char* turnstyle_strerror(int c) {
 
 const char* turnstyle_version(void) { return turnstyle::version_string(); }
 
+int turnstyle_keep_freed_memory(void) { return turnstyle::bridge::keep_freed_memory() ? TURNSTYLE_OK : TURNSTYLE_E_UNSUPPORTED; }
+
 int turnstyle_model_load(const char* path, turnstyle_model** out, char* error, size_t error_capacity) {
   if (!out) return report(Status(ErrorCode::kInvalidArgument, "out is NULL"), error, error_capacity);
   *out = nullptr;
@@ -224,6 +227,7 @@ int turnstyle_session_open_usb(uint16_t vendor, uint16_t product, const char* jo
         auto session = std::make_unique<turnstyle_session>();
         session->processor = processor_for(o);
         session->decisions = std::move(*decisions);
+        (void)session->draco->start();  // before the first scan; a failed fork is reported again by the first decode
         // The journal first: a file that is not ours is refused before the device is opened.
         auto journal = turnstyle::bridge::Journal::open(journal_path, {}, std::string("turnstyle ") + turnstyle::version_string() + " C API");
         if (!journal.ok()) return report(journal.status(), error, error_capacity);
@@ -278,6 +282,7 @@ int turnstyle_session_open_recording(const char* recording_path, const turnstyle
         auto session = std::make_unique<turnstyle_session>();
         session->processor = processor_for(o);
         session->decisions = std::move(*decisions);
+        (void)session->draco->start();  // before the first scan; a failed fork is reported again by the first decode
         session->recording = std::move(*contents);
         session->members.resize(session->recording.records.size());
         session->errors.resize(session->recording.records.size());

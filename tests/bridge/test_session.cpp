@@ -3,6 +3,9 @@
 // journal's recovery from torn and damaged records; the threaded session loop with its bounded
 // queue and back-pressure.
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include <algorithm>
 #include <atomic>
@@ -18,6 +21,7 @@
 #include "support/temp_path.h"
 
 #include "turnstyle/base/random.h"
+#include "turnstyle/bridge/freed_memory.h"
 #include "turnstyle/bridge/journal.h"
 #include "turnstyle/bridge/link.h"
 #include "turnstyle/bridge/session.h"
@@ -493,3 +497,25 @@ TEST_CASE("session loop: a wire playback waits for queue room — the recorded s
   play(false);
   fs::remove(capture);
 }
+
+// glibc's own allocator only: the sanitizers replace it (and ignore mallopt).
+#if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+TEST_CASE("keep_freed_memory: a scan-sized block comes from the heap, not a mapping of its own") {
+  // glibc's default maps a block this large on its own (from 128 KiB, rising only after such
+  // blocks are freed), so it would be unmapped, and faulted in again, scan after scan.
+  CHECK_FALSE(keep_freed_memory({.separate_block_bytes = std::size_t{1} << 40, .kept_free_bytes = 1}));
+  REQUIRE(keep_freed_memory());
+  const std::size_t mapped = ::mallinfo2().hblkhd;
+  constexpr std::size_t kBlock = std::size_t{8} << 20;
+  auto* block = static_cast<char*>(std::malloc(kBlock));
+  REQUIRE(block != nullptr);
+  block[0] = block[kBlock - 1] = 1;
+  CHECK(::mallinfo2().hblkhd < mapped + kBlock);
+  std::free(block);
+  // Beyond the threshold a block is still a mapping of its own, returned when freed.
+  auto* huge = static_cast<char*>(std::malloc(std::size_t{48} << 20));
+  REQUIRE(huge != nullptr);
+  CHECK(::mallinfo2().hblkhd >= mapped + (std::size_t{48} << 20));
+  std::free(huge);
+}
+#endif

@@ -226,6 +226,17 @@ TEST_CASE("a kept Draco worker: one process for many decodes, the same bounds, a
   CHECK(via_worker->mesh.triangles == in_process->mesh.triangles);
   CHECK(via_worker->mesh.positions == in_process->mesh.positions);
   CHECK(worker.started() == 4);
+  // start() forks only when no worker runs; a session calls it before its first scan.
+  REQUIRE(worker.start().ok());
+  CHECK(worker.started() == 4);
+  io::DracoWorker early;
+  REQUIRE(early.start().ok());
+  CHECK(early.started() == 1);
+  REQUIRE(early.start().ok());
+  io::ReadOptions early_options = kept;
+  early_options.draco_worker = &early;
+  same_as_truth(io::decode_draco(*drc, early_options));
+  CHECK(early.started() == 1);
 }
 
 TEST_CASE("size fields are checked against Limits before allocation") {

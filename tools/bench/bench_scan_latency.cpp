@@ -3,7 +3,7 @@
 // host storing it (SCAN_END verified, journaled, synced, ACKed) to its RESULT arriving at the
 // scanner. The reference in the same run is the Processor alone on the decoded mesh, so the
 // ratio is the session's overhead on top of the work itself.
-// Usage: bench_scan_latency [SCANS] [JOURNAL_DIR]
+// Usage: bench_scan_latency [SCANS] [JOURNAL_DIR] [--return-freed]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "turnstyle/bridge/freed_memory.h"
 #include "turnstyle/bridge/scan_result.h"
 #include "turnstyle/bridge/session_loop.h"
 #include "turnstyle/io/draco.h"
@@ -24,10 +25,17 @@ using namespace turnstyle::bridge;
 using Clock = std::chrono::steady_clock;
 
 int main(int argc, char** argv) {
-  const char* usage = "usage: bench_scan_latency [SCANS (3)] [DIR (the temporary folder)]";
+  const char* usage = "usage: bench_scan_latency [SCANS (3)] [DIR (the temporary folder)] [--return-freed]";
   bench::answer_help(argc, argv, usage);
+  // As serve: freed memory kept for the next scan (--return-freed: glibc's own thresholds).
+  const bool keep = !bench::take_flag(argc, argv, "--return-freed");
+  if (keep && !keep_freed_memory()) std::fprintf(stderr, "note: this allocator has no freed-memory setting\n");
   const int scans = std::atoi(bench::positional(argc, argv, 1, "3", usage));
   const std::filesystem::path dir = argc > 2 ? bench::positional(argc, argv, 2, "", usage) : std::filesystem::temp_directory_path().c_str();
+  // As serve: one decoder process for the session, forked when the session starts (before the
+  // heap holds any scan's freed arrays).
+  io::DracoWorker draco;
+  if (!draco.start().ok()) return 1;
   const Mesh piece = synth::revolution_surface(synth::chess_profile(synth::ChessPiece::kQueen, synth::random_chess_style(3)), 250, 400);
   auto drc = io::encode_draco(piece);
   if (!drc.ok()) return std::fprintf(stderr, "%s\n", drc.status().to_string().c_str()), 1;
@@ -87,7 +95,6 @@ int main(int argc, char** argv) {
   std::vector<Clock::time_point> stored_at(static_cast<std::size_t>(scans)), result_at(static_cast<std::size_t>(scans));
   SessionLoopOptions lo;
   lo.workers = 1;
-  io::DracoWorker draco;  // as serve: one decoder process for the session
   SessionLoop loop(*journal, link.host(), [&](const JournalRecord& r) { return scan_result_json(r, processor, draco.read_options()); },
                    {}, lo);
   std::uint64_t stored = 0;
@@ -115,9 +122,12 @@ int main(int argc, char** argv) {
     sum_ms += ms;
     worst_ms = std::max(worst_ms, ms);
   }
-  std::printf("%d scans of %lld vertices (Draco %.0f KB): stored → RESULT mean %.0f ms, worst %.0f ms; Processor alone %.0f ms; "
-              "ratio latency/processor %.2f; session %.2f s in all (%.2f s per scan)\n",
-              scans, static_cast<long long>(decoded->mesh.num_vertices()), drc->size() / 1024.0, sum_ms / scans, worst_ms,
+  // A session's first scan also grows its worker's allocator arena; the later ones reuse it.
+  const double first_ms = 1000 * std::chrono::duration<double>(result_at[0] - stored_at[0]).count();
+  const double later_ms = scans > 1 ? (sum_ms - first_ms) / (scans - 1) : first_ms;
+  std::printf("%d scans of %lld vertices (Draco %.0f KB): stored → RESULT mean %.0f ms (first %.0f, later ones %.0f), worst %.0f ms; "
+              "Processor alone %.0f ms; ratio latency/processor %.2f; session %.2f s in all (%.2f s per scan)\n",
+              scans, static_cast<long long>(decoded->mesh.num_vertices()), drc->size() / 1024.0, sum_ms / scans, first_ms, later_ms, worst_ms,
               reference_ms, sum_ms / scans / reference_ms, total_s, total_s / scans);
   std::filesystem::remove(journal_path);
   return 0;

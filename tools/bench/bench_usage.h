@@ -33,4 +33,16 @@ inline const char* positional(int argc, char** argv, int i, const char* fallback
   return argv[i];
 }
 
+/// Whether `name` is among the arguments; it is taken out of them, so the positional ones keep
+/// their places.
+inline bool take_flag(int& argc, char** argv, const char* name) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], name) != 0) continue;
+    for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
+    --argc;
+    return true;
+  }
+  return false;
+}
+
 }  // namespace turnstyle::bench

@@ -154,20 +154,32 @@ Result<std::vector<ShapeFeatures>> features_of(std::size_t count, const std::fun
   return out;
 }
 
+/// `draco`, or a decoder process of this batch's own, started before its first shape.
+io::DracoWorker& batch_worker(io::DracoWorker* draco, std::optional<io::DracoWorker>& own) {
+  if (draco) return *draco;
+  own.emplace();
+  (void)own->start();  // a failed fork is reported again by the first decode
+  return *own;
+}
+
 }  // namespace
 
 Result<std::vector<ShapeFeatures>> manifest_features(const std::vector<io::ManifestEntry>& entries, const FeatureOptions& options,
-                                                     unsigned threads, bool quiet, std::vector<FeatureVerdict>* verdicts) {
+                                                     unsigned threads, bool quiet, std::vector<FeatureVerdict>* verdicts, io::DracoWorker* draco) {
+  std::optional<io::DracoWorker> own;
+  const io::ReadOptions reading = batch_worker(draco, own).read_options();
   return features_of(
-      entries.size(), [&](std::size_t i) { return io::read_mesh(entries[i].file); },
+      entries.size(), [&](std::size_t i) { return io::read_mesh(entries[i].file, reading); },
       [&](std::size_t i) { return entries[i].path + " (manifest line " + std::to_string(entries[i].line) + ")"; }, options, threads, quiet,
       verdicts);
 }
 
 Result<std::vector<ShapeFeatures>> payload_features(const std::vector<std::string>& names, const std::vector<std::vector<std::uint8_t>>& payloads,
-                                                    const FeatureOptions& options, unsigned threads, bool quiet) {
+                                                    const FeatureOptions& options, unsigned threads, bool quiet, io::DracoWorker* draco) {
+  std::optional<io::DracoWorker> own;
+  const io::ReadOptions reading = batch_worker(draco, own).read_options();
   return features_of(
-      payloads.size(), [&](std::size_t i) { return io::decode_mesh(payloads[i]); }, [&](std::size_t i) { return names[i]; }, options, threads,
+      payloads.size(), [&](std::size_t i) { return io::decode_mesh(payloads[i], io::MeshFormat::kUnknown, reading); }, [&](std::size_t i) { return names[i]; }, options, threads,
       quiet);
 }
 

@@ -13,6 +13,7 @@
 #include "turnstyle/base/status.h"
 #include "turnstyle/bridge/group_decision.h"
 #include "turnstyle/decide/model.h"
+#include "turnstyle/io/draco.h"
 #include "turnstyle/io/format.h"
 #include "turnstyle/io/manifest.h"
 #include "turnstyle/io/sqlite_library.h"
@@ -64,12 +65,14 @@ class Progress {
 
 /// Features of every manifest entry: files read and decoded, then the Processor's stages, on
 /// `threads` shapes at a time. The first failing entry's error names its path and line. With
-/// `verdicts`, each entry's verdict (verdict.h) too.
+/// `verdicts`, each entry's verdict (verdict.h) too. Draco payloads are decoded in `draco`, or
+/// in a decoder process kept for this batch.
 Result<std::vector<ShapeFeatures>> manifest_features(const std::vector<io::ManifestEntry>& entries, const FeatureOptions& options,
-                                                     unsigned threads, bool quiet, std::vector<FeatureVerdict>* verdicts = nullptr);
+                                                     unsigned threads, bool quiet, std::vector<FeatureVerdict>* verdicts = nullptr,
+                                                     io::DracoWorker* draco = nullptr);
 /// Features of scans given as payload bytes (what arrived over the link), as above.
 Result<std::vector<ShapeFeatures>> payload_features(const std::vector<std::string>& names, const std::vector<std::vector<std::uint8_t>>& payloads,
-                                                    const FeatureOptions& options, unsigned threads, bool quiet);
+                                                    const FeatureOptions& options, unsigned threads, bool quiet, io::DracoWorker* draco = nullptr);
 /// Reads and validates a model file.
 Result<Model> load_model(const std::string& path);
 /// Upper bound of --samples (points per outline curve) for analyze and outline.

@@ -89,8 +89,9 @@ Result<Transfer> transfer_dataset(const std::filesystem::path& manifest, const s
 }
 
 /// Features of the transferred scans, attached to their labelled shapes.
-Result<std::vector<TrainingShape>> transferred_features(Transfer& t, const FeatureOptions& options, unsigned threads, bool quiet) {
-  TS_ASSIGN_OR_RETURN(std::vector<ShapeFeatures> features, payload_features(t.names, t.payloads, options, threads, quiet));
+Result<std::vector<TrainingShape>> transferred_features(Transfer& t, const FeatureOptions& options, unsigned threads, bool quiet,
+                                                        io::DracoWorker& draco) {
+  TS_ASSIGN_OR_RETURN(std::vector<ShapeFeatures> features, payload_features(t.names, t.payloads, options, threads, quiet, &draco));
   for (std::size_t i = 0; i < features.size(); ++i) t.shapes[i].features = std::move(features[i]);
   return std::move(t.shapes);
 }
@@ -107,7 +108,7 @@ std::string label_in_name(const std::string& name) {
 /// decided with `decisions` when it ends.
 Result<LiveGroup> live_group(const std::filesystem::path& journal_path, std::shared_ptr<const Model> model, const Transfer& t,
                              const std::vector<std::size_t>& scans, const std::string& name, const bridge::GroupDecisions& decisions,
-                             std::string title) {
+                             std::string title, io::DracoWorker& draco) {
   LiveGroup g;
   g.title = std::move(title);
   TS_ASSIGN_OR_RETURN(bridge::Journal journal, bridge::Journal::open(journal_path));
@@ -128,7 +129,6 @@ Result<LiveGroup> live_group(const std::filesystem::path& journal_path, std::sha
     g.decisions.push_back(json);
     g.decision_ms = 1000 * seconds_since(last_result);
   };
-  io::DracoWorker draco;  // as serve: one decoder process for the session
   bridge::SessionLoop loop(
       journal, link.host(), [&](const bridge::JournalRecord& r) { return bridge::process_scan(r, processor, draco.read_options()); },
       [&](std::uint64_t id, const std::string& json) {
@@ -192,7 +192,7 @@ std::vector<TrainingShape> restricted(const std::vector<TrainingShape>& shapes, 
 /// 6M and 1I) whose missing crowns are replaced from a library of the other mouths.
 Result<std::vector<LiveGroup>> live_session(const std::filesystem::path& dir, const std::vector<TrainingShape>& chess, const Transfer& chess_link,
                                             const std::vector<TrainingShape>& teeth, const Transfer& teeth_link, const FeatureOptions& teeth_options,
-                                            unsigned threads) {
+                                            unsigned threads, io::DracoWorker& draco) {
   std::vector<LiveGroup> out;
   FeatureOptions outline_only = FeatureOptions{};
   outline_only.descriptors = false;
@@ -204,7 +204,8 @@ Result<std::vector<LiveGroup>> live_session(const std::filesystem::path& dir, co
   TS_ASSIGN_OR_RETURN(LiveGroup sorted, live_group(dir / "live_chess.journal", std::make_shared<const Model>(std::move(chess_model)), chess_link, queries,
                                                    "", {.sort = true},
                                                    std::to_string(queries.size()) + " chess pieces of unknown sets, trained on " +
-                                                       chess.front().style + " and every pawn (outline curves)"));
+                                                       chess.front().style + " and every pawn (outline curves)",
+                                                   draco));
   out.push_back(std::move(sorted));
   std::vector<std::size_t> library, patient;
   for (std::size_t i = 0; i < teeth.size(); ++i) {
@@ -215,7 +216,8 @@ Result<std::vector<LiveGroup>> live_session(const std::filesystem::path& dir, co
   TS_ASSIGN_OR_RETURN(LiveGroup replaced, live_group(dir / "live_teeth.journal", std::make_shared<const Model>(std::move(teeth_model)), teeth_link, patient,
                                                      "A", {.replace = {"6M", "1I"}, .top = 3},
                                                      "patient A's " + std::to_string(patient.size()) + " crowns (6M and 1I missing) against a library of the " +
-                                                         std::to_string(library.size()) + " crowns of the other mouths (3D descriptors)"));
+                                                         std::to_string(library.size()) + " crowns of the other mouths (3D descriptors)",
+                                                     draco));
   out.push_back(std::move(replaced));
   return out;
 }
@@ -234,6 +236,10 @@ int cmd_demo(const std::vector<std::string>& argv) {
   const auto start = std::chrono::steady_clock::now();
   DemoReport report;
   report.command = std::string("turnstyle demo") + (quick ? " --quick" : "");
+  // As serve: one Draco decoder process for every scan, forked before the heap holds any
+  // scan's freed arrays (io::DracoWorker::start).
+  io::DracoWorker draco;
+  (void)draco.start();  // a failed fork is reported again by the first decode
 
   auto t = std::chrono::steady_clock::now();
   const int sets = quick ? 5 : 9;
@@ -262,17 +268,17 @@ int cmd_demo(const std::vector<std::string>& argv) {
   FeatureOptions chess_options;
   FeatureOptions teeth_options = teeth_features();
   if (quick) chess_options.descriptor_base_points = teeth_options.descriptor_base_points = 300;
-  auto chess = transferred_features(*chess_link, chess_options, *threads, quiet);
+  auto chess = transferred_features(*chess_link, chess_options, *threads, quiet, draco);
   if (!chess.ok()) return fail(chess.status());
   report.timings.emplace_back("chess: decode + prepare + outline + descriptors", seconds_since(t));
   t = std::chrono::steady_clock::now();
-  auto teeth = transferred_features(*teeth_link, teeth_options, *threads, quiet);
+  auto teeth = transferred_features(*teeth_link, teeth_options, *threads, quiet, draco);
   if (!teeth.ok()) return fail(teeth.status());
   report.timings.emplace_back("teeth: decode + prepare + descriptors", seconds_since(t));
 
   // The live session with groups: scans streamed into the session loop, decided per group.
   t = std::chrono::steady_clock::now();
-  auto live = live_session(data.path, *chess, *chess_link, *teeth, *teeth_link, teeth_options, *threads);
+  auto live = live_session(data.path, *chess, *chess_link, *teeth, *teeth_link, teeth_options, *threads, draco);
   if (!live.ok()) return fail(live.status());
   report.live = std::move(*live);
   report.timings.emplace_back("live session: " + std::to_string(report.live[0].names.size() + report.live[1].names.size()) +

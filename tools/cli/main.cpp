@@ -9,6 +9,7 @@
 #include "cli.h"
 #include "experiments.h"
 #include "turnstyle/base/version.h"
+#include "turnstyle/bridge/freed_memory.h"
 #include "turnstyle/bridge/usb.h"
 
 namespace {
@@ -240,6 +241,8 @@ int main(int argc, char** argv) {
   }
   const std::string command = args[0];
   const std::vector<std::string> rest(args.begin() + 1, args.end());
+  // Every command but info runs meshes back to back: keep their freed arrays for the next one.
+  turnstyle::bridge::keep_freed_memory();
   try {
     if (command == "info") return turnstyle::cli::cmd_info(rest);
     if (command == "synth") return turnstyle::cli::cmd_synth(rest);

@@ -43,6 +43,7 @@ int cmd_replay(const std::vector<std::string>& argv) {
   std::vector<std::string> lines(records.size()), errors(records.size());
   std::vector<std::optional<GroupMember>> members(records.size());
   io::DracoWorker draco;  // one decoder process for the recording, as a live session has
+  (void)draco.start();     // before the first scan; a failed fork is reported again by the first decode
   Status s = parallel_for(records.size(), *threads, [&](std::size_t i) -> Status {
     bridge::ProcessedScan out = bridge::process_scan(records[i], processor, draco.read_options());
     lines[i] = std::move(out.json);

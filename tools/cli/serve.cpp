@@ -301,6 +301,7 @@ int cmd_serve(const std::vector<std::string>& argv) {
   auto processor = std::make_shared<const Processor>(model ? Processor(model) : Processor(FeatureOptions{}));
   // One Draco decoder process for the session's scans (a crash or a bound still ends only it).
   auto draco = std::make_shared<io::DracoWorker>();
+  (void)draco->start();  // now, before scans: a failed fork is reported again by the first decode
   return run_live(*o, args->positional,
                   [processor, draco](const bridge::JournalRecord& scan) {
                     return bridge::process_scan(scan, *processor, draco->read_options());

@@ -47,6 +47,10 @@ class DracoWorker {
 
   /// decode_draco's answer for `bytes` under `limits`, from the kept worker.
   Result<DracoMesh> decode(std::span<const std::uint8_t> bytes, const Limits& limits, int position_attribute_id = -1);
+  /// Forks the worker now unless one is running (a decode otherwise forks it). A session calls
+  /// it before its first scan: a worker forked later shares the session's retained heap
+  /// copy-on-write, and the session's next scan then faults on every page of it it writes.
+  Status start();
   /// Worker processes started so far (1 while every decode succeeds).
   std::size_t started() const;
   /// Read options (default limits) that decode Draco payloads, raw or in glTF, in this worker.
