@@ -351,6 +351,55 @@ TEST_CASE("surface samples lie on the face std::upper_bound picks from the cumul
   }
 }
 
+TEST_CASE("a surface sampler's draws are sample_surface's, any seed and count, from one face table") {
+  for (const Mesh& mesh : {synth::icosphere(3), test_flat_triangle_and(synth::icosphere(1))}) {
+    auto sampler = SurfaceSampler::build(mesh);
+    REQUIRE(sampler.ok());
+    for (std::uint64_t seed : {1u, 7u, 1234u}) {
+      for (std::int64_t count : {0, 7, 5000}) {
+        const SurfaceSamples drawn = sampler->sample(count, seed);
+        auto truth = sample_surface(mesh, count, seed);
+        REQUIRE(truth.ok());
+        CHECK(drawn.faces == truth->faces);
+        CHECK(drawn.positions == truth->positions);
+        CHECK(drawn.normals == truth->normals);
+      }
+    }
+  }
+  CHECK(SurfaceSampler::build(test_flat_triangle()).status().code() == ErrorCode::kDegenerateInput);
+}
+
+TEST_CASE("a patch with room for every hit holds exactly the dense samples within its radius, in their order") {
+  // One level (the dense sampling is under 4 × target_points), max_points above every hit: the
+  // patch is the samples within r, ascending, as brute force finds them. 2 000 and 100 000
+  // samples: indices of two and of three bytes.
+  const Mesh sphere = synth::icosphere(3);
+  struct Case {
+    NeighborhoodOptions options;
+    double r;
+  };
+  for (const Case& c : {Case{{2000, 600, 4000, 3}, 1.4}, Case{{100000, 30000, 60000, 4}, 1.0}}) {
+    auto nb = SurfaceNeighborhoods::build(sphere, c.options);
+    REQUIRE(nb.ok());
+    auto dense = sample_surface(sphere, c.options.dense_samples, c.options.seed);
+    REQUIRE(dense.ok());
+    const Eigen::Vector3d centre = sphere.positions.row(5).transpose();
+    std::vector<Eigen::Index> inside;
+    for (Eigen::Index i = 0; i < dense->positions.rows(); ++i) {
+      if ((dense->positions.row(i).transpose() - centre).squaredNorm() <= c.r * c.r) inside.push_back(i);
+    }
+    REQUIRE(static_cast<int>(inside.size()) >= c.options.target_points / 2);
+    const Patch patch = nb->patch(centre, c.r, 11);
+    REQUIRE(patch.points.rows() == static_cast<Eigen::Index>(inside.size()));
+    int differ = 0;
+    for (std::size_t k = 0; k < inside.size(); ++k) {
+      differ += patch.points.row(static_cast<Eigen::Index>(k)) != dense->positions.row(inside[k]);
+      differ += patch.normals.row(static_cast<Eigen::Index>(k)) != dense->normals.row(inside[k]);
+    }
+    CHECK(differ == 0);
+  }
+}
+
 TEST_CASE("sampling and neighbourhoods refuse bad input") {
   CHECK(sample_surface(synth::icosphere(1), -1, 1).status().code() == ErrorCode::kInvalidArgument);
   const Mesh flat = test_flat_triangle();

@@ -10,6 +10,27 @@
 
 namespace turnstyle {
 
+namespace {
+
+/// Sorts `v` (values in [0, bound)) ascending: an LSD radix sort by bytes for the hundreds of
+/// hits of a patch, where std::sort's comparisons mispredict; std::sort for a few.
+void sort_indices(std::vector<std::int32_t>& v, std::int64_t bound) {
+  if (v.size() < 64) {
+    std::sort(v.begin(), v.end());
+    return;
+  }
+  std::vector<std::int32_t> scratch(v.size());
+  for (int shift = 0; shift < 32 && (bound - 1) >> shift > 0; shift += 8) {
+    std::size_t start[257] = {};
+    for (std::int32_t x : v) ++start[((static_cast<std::uint32_t>(x) >> shift) & 0xff) + 1];
+    for (int b = 0; b < 256; ++b) start[b + 1] += start[b];
+    for (std::int32_t x : v) scratch[start[(static_cast<std::uint32_t>(x) >> shift) & 0xff]++] = x;
+    v.swap(scratch);
+  }
+}
+
+}  // namespace
+
 struct PointIndex::Entry {
   double x[3];
   std::int32_t index;
@@ -98,6 +119,11 @@ int PointIndex::count_within(const Eigen::Vector3d& q, double r, int limit) cons
 }
 
 Result<SurfaceNeighborhoods> SurfaceNeighborhoods::build(const Mesh& mesh, const NeighborhoodOptions& options) {
+  TS_ASSIGN_OR_RETURN(SurfaceSampler sampler, SurfaceSampler::build(mesh));
+  return build(mesh, sampler, options);
+}
+
+Result<SurfaceNeighborhoods> SurfaceNeighborhoods::build(const Mesh& mesh, const SurfaceSampler& sampler, const NeighborhoodOptions& options) {
   if (options.target_points < 4 || options.max_points < options.target_points || options.dense_samples < 64) {
     return Status(ErrorCode::kInvalidArgument, "neighborhoods: need target_points ≥ 4, max_points ≥ target, ≥ 64 samples");
   }
@@ -107,7 +133,7 @@ Result<SurfaceNeighborhoods> SurfaceNeighborhoods::build(const Mesh& mesh, const
   // Two independent halves, concurrently when threads allow: the dense sampling with its
   // prefix trees, and the face data with the centroid and vertex trees.
   auto sampled = [&]() -> Status {
-    TS_ASSIGN_OR_RETURN(n.dense_, sample_surface(mesh, options.dense_samples, options.seed));
+    n.dense_ = sampler.sample(options.dense_samples, options.seed);
     // Prefix lengths: the full set, then halving down to 4 × target (the full set always, also
     // when it is smaller than that).
     for (std::int64_t size = options.dense_samples; size == options.dense_samples || size >= 4 * options.target_points; size /= 2) {
@@ -155,7 +181,7 @@ Patch SurfaceNeighborhoods::patch(const Eigen::Vector3d& centre, double r, std::
   for (double x : {centre.x(), centre.y(), centre.z(), r}) seed = (seed ^ std::bit_cast<std::uint64_t>(x)) * 0x100000001b3ULL;
   Rng rng(seed);
   if (static_cast<int>(hits.size()) >= options_.target_points / 2) {
-    std::sort(hits.begin(), hits.end());  // the tree's order is not part of the contract
+    sort_indices(hits, level_sizes_[level]);  // the tree's order is not part of the contract
     // A uniform subset of at most max_points (partial Fisher–Yates).
     const std::size_t count = std::min<std::size_t>(hits.size(), static_cast<std::size_t>(options_.max_points));
     for (std::size_t i = 0; i < count && count < hits.size(); ++i) std::swap(hits[i], hits[i + rng.below(hits.size() - i)]);

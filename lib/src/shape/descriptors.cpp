@@ -5,9 +5,11 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <thread>
 
 #include "turnstyle/base/checksum.h"
+#include "turnstyle/base/parallel.h"
 #include "turnstyle/base/random.h"
 #include "turnstyle/mesh/normalize.h"
 #include "turnstyle/mesh/sampling.h"
@@ -123,17 +125,28 @@ Result<DescriptorSet> compute_descriptors(const Mesh& mesh, const DescriptorOpti
   if (options.base_points < 1 || options.bins < 2 || options.bins > 4096 || options.d2_pairs < 1) {
     return Status(ErrorCode::kInvalidArgument, "descriptors: need base_points ≥ 1, 2 ≤ bins ≤ 4096, d2_pairs ≥ 1");
   }
-  const double R = bounding_sphere(mesh).radius;
+  // The bounding radius and the face table every sampling draws from, concurrently.
+  double R = 0.0;
+  std::optional<SurfaceSampler> sampler;
+  TS_RETURN_IF_ERROR(parallel_for(2, options.threads, [&](std::size_t task) -> Status {
+    if (task == 0) {
+      R = bounding_sphere(mesh).radius;
+      return Status();
+    }
+    TS_ASSIGN_OR_RETURN(SurfaceSampler built, SurfaceSampler::build(mesh));
+    sampler.emplace(std::move(built));
+    return Status();
+  }));
   if (!(R > 0)) return Status(ErrorCode::kDegenerateInput, "descriptors: zero bounding-sphere radius");
   NeighborhoodOptions no = options.neighborhoods;
   no.threads = options.threads;
-  TS_ASSIGN_OR_RETURN(SurfaceNeighborhoods neighborhoods, SurfaceNeighborhoods::build(mesh, no));
+  TS_ASSIGN_OR_RETURN(SurfaceNeighborhoods neighborhoods, SurfaceNeighborhoods::build(mesh, *sampler, no));
   DescriptorSet set;
   set.bins = options.bins;
   set.first.resize(kDescriptorCount, options.bins);
   set.second.resize(kDescriptorCount, options.bins);
   for (int sampling = 0; sampling < 2; ++sampling) {
-    TS_ASSIGN_OR_RETURN(SurfaceSamples base, sample_surface(mesh, options.base_points, options.seed + 101 * sampling));
+    const SurfaceSamples base = sampler->sample(options.base_points, options.seed + 101 * sampling);
     Eigen::MatrixXd values(kLocalDescriptors, options.base_points);
     std::atomic<int> next{0};
     std::array<std::atomic<int>, kDescriptorRadii.size()> unresolved{};
@@ -152,20 +165,29 @@ Result<DescriptorSet> compute_descriptors(const Mesh& mesh, const DescriptorOpti
     for (auto& t : pool) t.join();
     for (std::size_t ri = 0; ri < unresolved.size(); ++ri) set.unresolved_share[ri] += unresolved[ri] / (2.0 * options.base_points);
     Eigen::MatrixXd& out = sampling == 0 ? set.first : set.second;
-    std::vector<double> row(static_cast<std::size_t>(options.base_points));
-    for (int k = 0; k < kLocalDescriptors; ++k) {
-      for (int p = 0; p < options.base_points; ++p) row[static_cast<std::size_t>(p)] = values(k, p);
-      const auto [lo, hi] = descriptor_range(k);
-      out.row(k) = soft_histogram(row, lo, hi, options.bins, options.sigma_bins).transpose();
-    }
-    // D2: distances between random surface point pairs, relative to the bounding radius.
-    TS_ASSIGN_OR_RETURN(SurfaceSamples pairs, sample_surface(mesh, 2 * options.d2_pairs, options.seed + 7 + 101 * sampling));
-    std::vector<double> d2(static_cast<std::size_t>(options.d2_pairs));
-    for (std::int64_t i = 0; i < options.d2_pairs; ++i) {
-      d2[static_cast<std::size_t>(i)] = (pairs.positions.row(2 * i) - pairs.positions.row(2 * i + 1)).norm() / R;
-    }
-    const auto [lo, hi] = descriptor_range(kD2Descriptor);
-    out.row(kD2Descriptor) = soft_histogram(d2, lo, hi, options.bins, options.sigma_bins).transpose();
+    // The local descriptors' histograms, and D2 (distances between random surface point pairs,
+    // relative to the bounding radius), concurrently: each writes its own rows.
+    auto local_histograms = [&] {
+      std::vector<double> row(static_cast<std::size_t>(options.base_points));
+      for (int k = 0; k < kLocalDescriptors; ++k) {
+        for (int p = 0; p < options.base_points; ++p) row[static_cast<std::size_t>(p)] = values(k, p);
+        const auto [lo, hi] = descriptor_range(k);
+        out.row(k) = soft_histogram(row, lo, hi, options.bins, options.sigma_bins).transpose();
+      }
+    };
+    auto d2_histogram = [&] {
+      const SurfaceSamples pairs = sampler->sample(2 * options.d2_pairs, options.seed + 7 + 101 * sampling);
+      std::vector<double> d2(static_cast<std::size_t>(options.d2_pairs));
+      for (std::int64_t i = 0; i < options.d2_pairs; ++i) {
+        d2[static_cast<std::size_t>(i)] = (pairs.positions.row(2 * i) - pairs.positions.row(2 * i + 1)).norm() / R;
+      }
+      const auto [lo, hi] = descriptor_range(kD2Descriptor);
+      out.row(kD2Descriptor) = soft_histogram(d2, lo, hi, options.bins, options.sigma_bins).transpose();
+    };
+    TS_RETURN_IF_ERROR(parallel_for(2, options.threads, [&](std::size_t task) {
+      task == 0 ? local_histograms() : d2_histogram();
+      return Status();
+    }));
     out = round_to_histogram_grid(out);
   }
   return set;

@@ -93,6 +93,8 @@ struct NeighborhoodOptions {
 class SurfaceNeighborhoods {
  public:
   static Result<SurfaceNeighborhoods> build(const Mesh& mesh, const NeighborhoodOptions& options = {});
+  /// The same, its dense sampling drawn by `sampler` (of the same mesh).
+  static Result<SurfaceNeighborhoods> build(const Mesh& mesh, const SurfaceSampler& sampler, const NeighborhoodOptions& options = {});
 
   /// Surface points within distance r of `centre` (at most max_points), deterministic for
   /// a given (centre, r, salt).
