@@ -35,6 +35,14 @@ std::vector<std::int32_t> weld_representatives(const Positions& p, double tol) {
   std::size_t slots = 16;
   while (slots < 2 * static_cast<std::size_t>(n)) slots *= 2;
   std::vector<Cell> table(slots);
+  // One bit per slot, set once it holds a cell: a key whose first slot is empty is absent (the
+  // table is probed linearly and never loses a cell), which the bits say without touching the
+  // table, most of a vertex's 27 neighbour cells being empty.
+  std::vector<std::uint64_t> occupied(slots / 64 + 1, 0);
+  auto maybe_present = [&](const std::array<std::int64_t, 3>& key) {
+    const std::size_t s = cell_hash(key) & (slots - 1);
+    return (occupied[s >> 6] >> (s & 63) & 1) != 0;
+  };
   std::vector<std::int32_t> next(static_cast<std::size_t>(n), -1);  // the chain's next vertex
   // The slot of `key`: its cell, or the empty slot where it would go.
   auto slot_of = [&](const std::array<std::int64_t, 3>& key) -> Cell& {
@@ -55,7 +63,9 @@ std::vector<std::int32_t> weld_representatives(const Positions& p, double tol) {
     for (int dx = -reach; dx <= reach && !found; ++dx) {
       for (int dy = -reach; dy <= reach && !found; ++dy) {
         for (int dz = -reach; dz <= reach && !found; ++dz) {
-          const Cell& c = slot_of({key[0] + dx, key[1] + dy, key[2] + dz});
+          const std::array<std::int64_t, 3> near{key[0] + dx, key[1] + dy, key[2] + dz};
+          if (!maybe_present(near)) continue;
+          const Cell& c = slot_of(near);
           for (std::int32_t j = c.head; j >= 0; j = next[static_cast<std::size_t>(j)]) {
             const bool close = tol > 0.0 ? (p.row(j) - p.row(i)).norm() <= tol
                                          : (p.row(j).array() == p.row(i).array()).all();
@@ -73,6 +83,8 @@ std::vector<std::int32_t> weld_representatives(const Positions& p, double tol) {
     if (c.head < 0) {
       c.key = key;
       c.head = static_cast<std::int32_t>(i);
+      const auto s = static_cast<std::size_t>(&c - table.data());
+      occupied[s >> 6] |= std::uint64_t{1} << (s & 63);
     } else {
       next[static_cast<std::size_t>(c.tail)] = static_cast<std::int32_t>(i);
     }

@@ -27,12 +27,21 @@ double elapsed_ms(Clock::time_point since) {
 /// bishop's tip 0.2 %).
 constexpr double kMinPartArea = 1e-3;
 
+/// What the verdict needs of the meshes, taken by run_feature_stages: the raw mesh, and where
+/// its measures go.
+struct VerdictWork {
+  const Mesh& raw;
+  VerdictMeasures& measures;
+};
+
 /// The stages after prepare, on a prepared mesh; fills `result`, and `axis` with the outline's
 /// axis when the outline stage ran. The three stages are independent: they run concurrently
 /// on up to `o.threads` workers (each stage's timing is its own wall time), and the answer does
 /// not depend on the schedule; an error is the first stage's in the order spectral, outline,
-/// descriptors.
-Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResult& result, std::optional<Outline>* axis = nullptr) {
+/// descriptors. With `verdict`, its measures are taken after the outline, on the outline's
+/// worker (timings.verdict).
+Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResult& result, std::optional<Outline>* axis = nullptr,
+                          const VerdictWork* verdict = nullptr) {
   auto spectral = [&]() -> Status {
     if (!o.spectral) return Status();
     // One zero eigenvalue per connected part (a CAD piece's separate head or cross): the
@@ -62,6 +71,11 @@ Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResu
     result.features.outline = std::move(out.curve);
     return Status();
   };
+  auto verdict_stage = [&]() -> Status {
+    if (verdict == nullptr) return Status();
+    verdict->measures = verdict_measures(verdict->raw, mesh, axis != nullptr && axis->has_value() ? &**axis : nullptr);
+    return Status();
+  };
   auto describe = [&]() -> Status {
     if (!o.descriptors) return Status();
     DescriptorOptions d;
@@ -83,9 +97,14 @@ Status run_feature_stages(const Mesh& mesh, const FeatureOptions& o, ProcessResu
   // Each stage's status kept apart: the error is the stage's own, without a task index.
   std::array<Status, 3> status;
   TS_RETURN_IF_ERROR(parallel_for(status.size(), o.threads, [&](std::size_t stage) {
-    status[stage] = stage == 0   ? timed(result.timings.spectral, spectral)
-                    : stage == 1 ? timed(result.timings.outline, outline_stage)
-                                 : timed(result.timings.describe, describe);
+    if (stage == 0) {
+      status[stage] = timed(result.timings.spectral, spectral);
+    } else if (stage == 1) {
+      status[stage] = timed(result.timings.outline, outline_stage);
+      if (status[stage].ok()) status[stage] = timed(result.timings.verdict, verdict_stage);
+    } else {
+      status[stage] = timed(result.timings.describe, describe);
+    }
     return Status();
   }));
   for (const Status& s : status) TS_RETURN_IF_ERROR(s);
@@ -129,11 +148,12 @@ Result<ProcessResult> Processor::process(const Mesh& mesh) const {
   result.faces = static_cast<std::int64_t>(prepared.num_faces());
   result.timings.prepare = elapsed_ms(start);
   std::optional<Outline> outline;
-  TS_RETURN_IF_ERROR(run_feature_stages(prepared, options_, result, &outline));
+  VerdictMeasures measures;
+  const VerdictWork verdict{mesh, measures};
+  TS_RETURN_IF_ERROR(run_feature_stages(prepared, options_, result, &outline, &verdict));
   start = Clock::now();
-  result.verdict = feature_verdict(mesh, prepared, outline ? &*outline : nullptr,
-                                   result.features.descriptors ? &*result.features.descriptors : nullptr);
-  result.timings.verdict = elapsed_ms(start);
+  result.verdict = feature_verdict(measures, outline ? &*outline : nullptr, result.features.descriptors ? &*result.features.descriptors : nullptr);
+  result.timings.verdict += elapsed_ms(start);
   if (source_) {
     start = Clock::now();
     TS_ASSIGN_OR_RETURN(result.model, source_->model_for(std::span<const ShapeFeatures>(&result.features, 1), ModelUse::kClassify));

@@ -84,10 +84,23 @@ double area_inside_outline(const Mesh& mesh, const Outline& outline, double tole
   return total > 0 ? inside / total : 0.0;
 }
 
+VerdictMeasures verdict_measures(const Mesh& raw, const Mesh& prepared, const Outline* outline, const VerdictOptions& options) {
+  VerdictMeasures m;
+  m.components_as_it_came = component_count(raw);
+  m.components_welded = component_count(prepared);
+  if (outline != nullptr) m.inner_area_share = area_inside_outline(prepared, *outline, options.outline_tolerance);
+  return m;
+}
+
 FeatureVerdict feature_verdict(const Mesh& raw, const Mesh& prepared, const Outline* outline, const DescriptorSet* descriptors,
                                const VerdictOptions& options) {
+  return feature_verdict(verdict_measures(raw, prepared, outline, options), outline, descriptors, options);
+}
+
+FeatureVerdict feature_verdict(const VerdictMeasures& measures, const Outline* outline, const DescriptorSet* descriptors,
+                               const VerdictOptions& options) {
   FeatureVerdict v;
-  const std::int32_t before = component_count(raw), after = component_count(prepared);
+  const std::int32_t before = measures.components_as_it_came, after = measures.components_welded;
   if (before > after) {
     v.notes.push_back("welded by position: " + std::to_string(before) + " components as it came, " + std::to_string(after) + " once welded");
   }
@@ -100,7 +113,7 @@ FeatureVerdict feature_verdict(const Mesh& raw, const Mesh& prepared, const Outl
                     score);
       v.notes.emplace_back(text);
     }
-    const double inner = area_inside_outline(prepared, *outline, options.outline_tolerance);
+    const double inner = measures.inner_area_share;
     if (inner > options.inner_area_share) {
       v.notes.push_back(percent(inner) + " of the surface lies inside the outline, unseen by it (an inner wall, a cavity, a hidden part)");
     }

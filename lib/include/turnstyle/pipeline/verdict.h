@@ -36,6 +36,19 @@ struct VerdictOptions {
 FeatureVerdict feature_verdict(const Mesh& raw, const Mesh& prepared, const Outline* outline, const DescriptorSet* descriptors,
                                const VerdictOptions& options = {});
 
+/// What the verdict measures on the meshes themselves. The Processor takes them on the
+/// outline's worker, beside the descriptors, then judges them with the features.
+struct VerdictMeasures {
+  std::int32_t components_as_it_came = 0;  ///< of the raw mesh (its faces with indices in range)
+  std::int32_t components_welded = 0;      ///< of the prepared mesh
+  double inner_area_share = 0.0;           ///< area_inside_outline; 0 without an outline
+};
+/// The measures of `raw`, `prepared` and `outline` (null: none) under `options`.
+VerdictMeasures verdict_measures(const Mesh& raw, const Mesh& prepared, const Outline* outline, const VerdictOptions& options = {});
+/// feature_verdict from measures already taken.
+FeatureVerdict feature_verdict(const VerdictMeasures& measures, const Outline* outline, const DescriptorSet* descriptors,
+                               const VerdictOptions& options = {});
+
 /// The share of `mesh`'s surface area that lies inside `outline`, farther than `tolerance`
 /// (unit height) from it: an inner wall of a hollow shell, a part hidden inside another, a
 /// cavity such as a rook's well — surface the outline does not see (outline_curve traces the
