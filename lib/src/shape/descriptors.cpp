@@ -5,7 +5,6 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
-#include <optional>
 #include <thread>
 
 #include "turnstyle/base/checksum.h"
@@ -127,17 +126,17 @@ Result<DescriptorSet> compute_descriptors(const Mesh& mesh, const DescriptorOpti
   }
   // The bounding radius and the face table every sampling draws from, concurrently.
   double R = 0.0;
-  std::optional<SurfaceSampler> sampler;
-  TS_RETURN_IF_ERROR(parallel_for(2, options.threads, [&](std::size_t task) -> Status {
+  Result<SurfaceSampler> sampler = Status(ErrorCode::kInternal, "descriptors: no face table");
+  TS_RETURN_IF_ERROR(parallel_for(2, options.threads, [&](std::size_t task) {
     if (task == 0) {
       R = bounding_sphere(mesh).radius;
-      return Status();
+    } else {
+      sampler = SurfaceSampler::build(mesh);
     }
-    TS_ASSIGN_OR_RETURN(SurfaceSampler built, SurfaceSampler::build(mesh));
-    sampler.emplace(std::move(built));
     return Status();
   }));
   if (!(R > 0)) return Status(ErrorCode::kDegenerateInput, "descriptors: zero bounding-sphere radius");
+  TS_RETURN_IF_ERROR(sampler.status());
   NeighborhoodOptions no = options.neighborhoods;
   no.threads = options.threads;
   TS_ASSIGN_OR_RETURN(SurfaceNeighborhoods neighborhoods, SurfaceNeighborhoods::build(mesh, *sampler, no));
