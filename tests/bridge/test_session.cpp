@@ -498,8 +498,16 @@ TEST_CASE("session loop: a wire playback waits for queue room — the recorded s
   fs::remove(capture);
 }
 
-// glibc's own allocator only: the sanitizers replace it (and ignore mallopt).
-#if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+// glibc's own allocator only: the sanitizers replace it (and ignore mallopt). g++ says so by
+// __SANITIZE_ADDRESS__, clang by __has_feature.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define TS_TEST_REPLACED_ALLOCATOR 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define TS_TEST_REPLACED_ALLOCATOR 1
+#endif
+#endif
+#if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33) && !defined(TS_TEST_REPLACED_ALLOCATOR)
 TEST_CASE("keep_freed_memory: a scan-sized block comes from the heap, not a mapping of its own") {
   // glibc's default maps a block this large on its own (from 128 KiB, rising only after such
   // blocks are freed), so it would be unmapped, and faulted in again, scan after scan.

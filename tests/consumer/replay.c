@@ -30,11 +30,13 @@ int main(int argc, char** argv) {
   turnstyle_session* session = NULL;
   printf("turnstyle %s\n", turnstyle_version());
   /* A host that runs scans back to back keeps its freed memory for the next ones (opt-in). */
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
-  if (turnstyle_keep_freed_memory() != TURNSTYLE_OK) return 1;
-#else /* another allocator, or a sanitizer's (which ignores mallopt) */
-  if (turnstyle_keep_freed_memory() != TURNSTYLE_OK && turnstyle_keep_freed_memory() != TURNSTYLE_E_UNSUPPORTED) return 1;
-#endif
+  {
+    /* OK, or UNSUPPORTED under an allocator without the setting (a sanitizer's, musl's);
+     * test_session checks what it does. */
+    const int kept = turnstyle_keep_freed_memory();
+    if (kept != TURNSTYLE_OK && kept != TURNSTYLE_E_UNSUPPORTED) return 1;
+    printf("freed memory kept: %s\n", turnstyle_strerror(kept));
+  }
 
   /* Bad input is an error code and a message, never a crash. */
   if (turnstyle_session_open_recording(NULL, NULL, &session, error, sizeof error) != TURNSTYLE_E_INVALID_ARGUMENT) return 1;
