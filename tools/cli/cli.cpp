@@ -144,43 +144,38 @@ void Progress::draw(bool final) {
 
 namespace {
 
-/// Features of `count` shapes whose mesh `load(i)` returns, in parallel, with a progress bar.
-Result<std::vector<ShapeFeatures>> features_of(std::size_t count, const std::function<Result<io::ImportedMesh>(std::size_t)>& load,
+/// Features of `count` shapes whose mesh `load(i, reading)` returns, in parallel, with a
+/// progress bar. `reading` decodes Draco payloads in `draco`, or in a decoder process of this
+/// batch's own, started before its first shape.
+Result<std::vector<ShapeFeatures>> features_of(std::size_t count,
+                                               const std::function<Result<io::ImportedMesh>(std::size_t, const io::ReadOptions&)>& load,
                                                const std::function<std::string(std::size_t)>& name, const FeatureOptions& options,
-                                               unsigned threads, bool quiet, std::vector<FeatureVerdict>* verdicts = nullptr) {
+                                               unsigned threads, bool quiet, std::vector<FeatureVerdict>* verdicts, io::DracoWorker* draco) {
+  io::DracoWorker own;
+  if (draco == nullptr) (void)own.start();  // a failed fork is reported again by the first decode
+  const io::ReadOptions reading = (draco ? *draco : own).read_options();
   Progress progress("features", count, quiet);
-  auto out = io::features_of_meshes(count, load, name, options, threads, [&] { progress.tick(); }, verdicts);
+  auto out = io::features_of_meshes(count, [&](std::size_t i) { return load(i, reading); }, name, options, threads, [&] { progress.tick(); }, verdicts);
   progress.done();
   return out;
-}
-
-/// `draco`, or a decoder process of this batch's own, started before its first shape.
-io::DracoWorker& batch_worker(io::DracoWorker* draco, std::optional<io::DracoWorker>& own) {
-  if (draco) return *draco;
-  own.emplace();
-  (void)own->start();  // a failed fork is reported again by the first decode
-  return *own;
 }
 
 }  // namespace
 
 Result<std::vector<ShapeFeatures>> manifest_features(const std::vector<io::ManifestEntry>& entries, const FeatureOptions& options,
                                                      unsigned threads, bool quiet, std::vector<FeatureVerdict>* verdicts, io::DracoWorker* draco) {
-  std::optional<io::DracoWorker> own;
-  const io::ReadOptions reading = batch_worker(draco, own).read_options();
   return features_of(
-      entries.size(), [&](std::size_t i) { return io::read_mesh(entries[i].file, reading); },
+      entries.size(), [&](std::size_t i, const io::ReadOptions& reading) { return io::read_mesh(entries[i].file, reading); },
       [&](std::size_t i) { return entries[i].path + " (manifest line " + std::to_string(entries[i].line) + ")"; }, options, threads, quiet,
-      verdicts);
+      verdicts, draco);
 }
 
 Result<std::vector<ShapeFeatures>> payload_features(const std::vector<std::string>& names, const std::vector<std::vector<std::uint8_t>>& payloads,
                                                     const FeatureOptions& options, unsigned threads, bool quiet, io::DracoWorker* draco) {
-  std::optional<io::DracoWorker> own;
-  const io::ReadOptions reading = batch_worker(draco, own).read_options();
   return features_of(
-      payloads.size(), [&](std::size_t i) { return io::decode_mesh(payloads[i], io::MeshFormat::kUnknown, reading); }, [&](std::size_t i) { return names[i]; }, options, threads,
-      quiet);
+      payloads.size(),
+      [&](std::size_t i, const io::ReadOptions& reading) { return io::decode_mesh(payloads[i], io::MeshFormat::kUnknown, reading); },
+      [&](std::size_t i) { return names[i]; }, options, threads, quiet, nullptr, draco);
 }
 
 Result<Model> load_model(const std::string& path) { return io::read_model_file(path); }
