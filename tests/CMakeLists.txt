@@ -193,6 +193,10 @@ if(TARGET turnstyle_cli)
                    experiment chess --data /nonexistent --folds 3 --weights all)
   cli_expect_error(cli_experiment_report_without_folds 2 "--report draws the protocol's runs on the whole data, so it takes no --folds \\(see turnstyle --help\\)"
                    experiment chess --data /nonexistent --folds 3 --report /nonexistent/report)
+  cli_expect_error(cli_experiment_folds_without_prior 2 "--folds learns its metrics on the other folds' sets, so it takes no --prior \\(see turnstyle --help\\)"
+                   experiment chess --data /nonexistent --folds 3 --prior /nonexistent/model.tsm)
+  cli_expect_error(cli_experiment_prior_not_all_labels 2 "--prior carries a metric learned elsewhere into each run; --weights all learns from every label \\(see turnstyle --help\\)"
+                   experiment chess --data /nonexistent --weights all --prior /nonexistent/model.tsm)
   cli_expect_error(cli_experiment_one_fold 2 "--folds needs a count 2..64 \\(see turnstyle --help\\)"
                    experiment chess --data /nonexistent --folds 1)
   cli_expect_error(cli_experiment_bad_weights 2 "--weights is all or training, not 'bogus' \\(see turnstyle --help\\)"
@@ -314,6 +318,19 @@ if(TARGET turnstyle_cli)
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_folds.py $<TARGET_FILE:turnstyle_cli> ${realnine}
                 all 3 "0.195,0.16,0.08/0.175,0.14,0.08" "0.13,0.10,0.07/0.12,0.10,0.065")
       set_tests_properties(realdata_nine_outline realdata_nine_all realdata_nine_folds_all PROPERTIES FIXTURES_REQUIRED realnine TIMEOUT 600)
+      # A lab's labelled library (issue 37, step 3): the function and style metrics learned on
+      # the four Debian sets (`train`) carried into every run of the protocol on the five others
+      # (`experiment chess --prior`), which no method was chosen on. Bounds: the levels of
+      # 2026-12-25 (docs/results.md) plus 0.4 mismatch per run; without the prior the same runs
+      # give 6.68 / 5.84 / 1.52 single-step, over the function bound.
+      add_test(NAME realdata_prior_train
+        COMMAND turnstyle_cli train ${realchess}/manifest.csv -o ${CMAKE_CURRENT_BINARY_DIR}/prior-debian4.tsm --quiet)
+      set_tests_properties(realdata_prior_train PROPERTIES FIXTURES_REQUIRED realchess FIXTURES_SETUP realprior)
+      add_test(NAME realdata_five_prior_all
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli>
+                ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/real/chess all default "5.2,4.65,1.2/5.55,5.1,0.96"
+                ${CMAKE_CURRENT_BINARY_DIR}/prior-debian4.tsm ${realchess})
+      set_tests_properties(realdata_five_prior_all PROPERTIES FIXTURES_REQUIRED "realchess;realprior" TIMEOUT 600)
       # One patient's 28 real crowns (sjtu-0, MIT, in tests/fixtures/real/teeth): a model of one
       # side sorts the other side's tooth types and ranks the mirror crown as a replacement
       # (docs/results.md, "Real crowns"). Unsanitized only (~40 s).

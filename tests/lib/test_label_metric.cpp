@@ -171,6 +171,55 @@ TEST_CASE("label metric: one set plus one function known compare against one ref
   CHECK(allowed->style.learned);
 }
 
+TEST_CASE("carried label metric: a corpus's sides in σ units on new shapes, whatever each metric's scale there, and D_f where it learned nothing") {
+  const std::vector<ShapeLabel> labels = grid();
+  const std::vector<Eigen::MatrixXd> corpus = three_metrics(labels);
+  auto corpus_df = consistency_weights(corpus, labels, kFunctions);
+  REQUIRE(corpus_df.ok());
+  auto prior = learn_label_metric(corpus, labels, *corpus_df);
+  REQUIRE(prior.ok());
+  REQUIRE(prior->function.learned);
+  REQUIRE(prior->style.learned);
+  // Carried to the corpus itself, each side is what was learned there.
+  auto same = carry_label_metric(*prior, corpus_df->sigma, corpus, *corpus_df);
+  REQUIRE(same.ok());
+  CHECK(same->function.learned);
+  CHECK(same->style.learned);
+  CHECK((same->function.weight - prior->function.weight).norm() <= 1e-12 * prior->function.weight.norm());
+  CHECK((same->style.weight - prior->style.weight).norm() <= 1e-12 * prior->style.weight.norm());
+  // New shapes whose metrics come in other units (×10, ×1, ×0.1): σ's follow, and each
+  // side's distances are the corpus side's. Reading the corpus's weights as they are fails this.
+  const std::vector<double> unit = {10.0, 1.0, 0.1};
+  std::vector<Eigen::MatrixXd> scaled;
+  for (std::size_t k = 0; k < corpus.size(); ++k) scaled.push_back(unit[k] * corpus[k]);
+  auto here = consistency_weights(scaled, std::vector<ShapeLabel>(labels.size()), kFunctions);
+  REQUIRE(here.ok());
+  auto carried = carry_label_metric(*prior, corpus_df->sigma, scaled, *here);
+  REQUIRE(carried.ok());
+  auto scale_of = [](const Eigen::MatrixXd& d) { return d.maxCoeff(); };
+  for (auto [from, to] : {std::pair{&prior->function, &carried->function}, std::pair{&prior->style, &carried->style}}) {
+    auto a = side_distances(corpus, *from), b = side_distances(scaled, *to);
+    REQUIRE(a.ok());
+    REQUIRE(b.ok());
+    // Equal up to one factor (each is scaled to its own D_f's median): compare normalized.
+    CHECK(((*a / scale_of(*a)) - (*b / scale_of(*b))).cwiseAbs().maxCoeff() < 1e-12);
+  }
+  // A side the corpus did not learn reads D_f here, and is not called learned.
+  LabelMetric half = *prior;
+  half.style = SideMetric{false, corpus_df->weight};
+  auto partial = carry_label_metric(half, corpus_df->sigma, scaled, *here);
+  REQUIRE(partial.ok());
+  CHECK(partial->function.learned);
+  CHECK_FALSE(partial->style.learned);
+  CHECK(partial->style.weight == here->weight);
+  // A prior of other metrics is refused.
+  std::vector<Eigen::MatrixXd> two(scaled.begin(), scaled.begin() + 2);
+  ConsistencyWeights here_two = *here;
+  here_two.weight.conservativeResize(2);
+  here_two.sigma.conservativeResize(2);
+  CHECK(carry_label_metric(*prior, corpus_df->sigma, two, here_two).status().code() == ErrorCode::kInvalidArgument);
+}
+
 TEST_CASE("likelihoods and sorting with a distance per side: one matrix twice is the one-distance call, and each side reads only its own") {
   const std::vector<ShapeLabel> labels = grid();
   const std::vector<Eigen::MatrixXd> metrics = three_metrics(labels);

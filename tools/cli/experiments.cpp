@@ -71,7 +71,7 @@ Result<std::vector<RunMismatch>> chess_protocol(const RunMatrices& distances, co
 
 Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vector<Eigen::MatrixXd>& metrics, std::span<const int> families,
                                                                  const std::vector<ShapeLabel>& truth, int styles, int functions,
-                                                                 bool multistep, unsigned threads) {
+                                                                 bool multistep, unsigned threads, const Model* prior) {
   const RunDistances learned = [&](const std::vector<ShapeLabel>& known) -> Result<RunMatrices> {
     TS_ASSIGN_OR_RETURN(ConsistencyWeights w, consistency_weights(metrics, known, functions, families));
     TS_ASSIGN_OR_RETURN(Eigen::MatrixXd d, combine_metrics(metrics, w));
@@ -84,6 +84,11 @@ Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vect
     std::vector<Eigen::MatrixXd> sub;
     for (const Eigen::MatrixXd& m : metrics) sub.push_back(m(keep, keep));
     TS_ASSIGN_OR_RETURN(LabelMetric label, learn_label_metric(sub, labels, w));
+    if (prior != nullptr && !(label.function.learned && label.style.learned)) {
+      TS_ASSIGN_OR_RETURN(const LabelMetric carried, carry_label_metric(prior->label_metric, prior->weights.sigma, metrics, w));
+      if (!label.function.learned) label.function = carried.function;
+      if (!label.style.learned) label.style = carried.style;
+    }
     if (!label.learned()) return RunMatrices{std::move(d), {}};
     RunMatrices out;
     TS_ASSIGN_OR_RETURN(out.function, side_distances(metrics, label.function));
@@ -244,10 +249,22 @@ Result<std::vector<TrainingShape>> labelled_features(const std::string& manifest
 }
 
 Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, MetricSet metrics,
-                                         unsigned threads, ChessWeights weights, OutlineMetrics outline) {
+                                         unsigned threads, ChessWeights weights, OutlineMetrics outline, const Model* prior) {
   ChessExperiment e;
   e.weights = weights;
   TS_ASSIGN_OR_RETURN(e.model, train_model(std::move(shapes), features, {.metrics = metrics, .threads = threads, .outline = outline}, &e.metrics));
+  if (prior != nullptr) {
+    if (weights == ChessWeights::kAllLabels) return Status(ErrorCode::kInvalidArgument, "a prior metric is for the training setting, not --weights all");
+    if (prior->metric_names != e.model.metric_names) {
+      return Status(ErrorCode::kInvalidArgument, "the prior model's metrics are not the experiment's (" + std::to_string(prior->metric_names.size()) +
+                                                     " against " + std::to_string(e.model.metric_names.size()) + "): train it with the same --descriptors and --outline");
+    }
+    for (const std::string& set : prior->style_names) {
+      if (std::find(e.model.style_names.begin(), e.model.style_names.end(), set) != e.model.style_names.end()) {
+        return Status(ErrorCode::kInvalidArgument, "the prior model was trained on set '" + set + "', which the data holds: its figures would be measured on what it learned from");
+      }
+    }
+  }
   const int styles = static_cast<int>(e.model.style_names.size()), functions = static_cast<int>(e.model.function_names.size());
   if (static_cast<std::size_t>(styles) * static_cast<std::size_t>(functions) != e.model.size()) {
     return Status(ErrorCode::kInvalidArgument, "the chess protocol needs every style × function exactly once (" + std::to_string(styles) + " × " +
@@ -259,17 +276,17 @@ Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, cons
     return e;
   }
   const std::vector<int> families = metric_families(e.model.metric_names);
-  TS_ASSIGN_OR_RETURN(e.single, chess_protocol_training_weights(e.metrics, families, e.model.labels, styles, functions, false, threads));
-  TS_ASSIGN_OR_RETURN(e.multistep, chess_protocol_training_weights(e.metrics, families, e.model.labels, styles, functions, true, threads));
+  TS_ASSIGN_OR_RETURN(e.single, chess_protocol_training_weights(e.metrics, families, e.model.labels, styles, functions, false, threads, prior));
+  TS_ASSIGN_OR_RETURN(e.multistep, chess_protocol_training_weights(e.metrics, families, e.model.labels, styles, functions, true, threads, prior));
   return e;
 }
 
 Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet,
-                                             ChessWeights weights, OutlineMetrics outline) {
+                                             ChessWeights weights, OutlineMetrics outline, const Model* prior) {
   const FeatureOptions options = metric_feature_options(metrics, false);
   std::vector<FeatureVerdict> verdicts;
   TS_ASSIGN_OR_RETURN(std::vector<TrainingShape> shapes, labelled_features(manifest, options, threads, quiet, &verdicts));
-  TS_ASSIGN_OR_RETURN(ChessExperiment e, chess_experiment(std::move(shapes), options, metrics, threads, weights, outline));
+  TS_ASSIGN_OR_RETURN(ChessExperiment e, chess_experiment(std::move(shapes), options, metrics, threads, weights, outline, prior));
   e.verdicts = std::move(verdicts);
   return e;
 }
@@ -354,7 +371,8 @@ int chess_folds(const std::string& manifest, MetricSet set, OutlineMetrics outli
 }  // namespace
 
 int cmd_experiment(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"--data", "--descriptors", "--outline", "--threads", "--weights", "--folds", "--report"}, {"--quiet", "--json"});
+  auto args = parse_args(argv, {"--data", "--descriptors", "--outline", "--threads", "--weights", "--folds", "--report", "--prior"},
+                         {"--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != 1 || !args->value("--data")) return usage_error("experiment needs chess|teeth and --data DIR");
   auto threads = threads_flag(*args);
@@ -362,7 +380,7 @@ int cmd_experiment(const std::vector<std::string>& argv) {
   const std::string manifest = (std::filesystem::path(*args->value("--data")) / "manifest.csv").string();
   if (args->positional[0] == "teeth") {
     // The teeth protocol has one setting (3D descriptors, weights from every label, §7.5.2).
-    for (const char* flag : {"--descriptors", "--outline", "--weights", "--folds"}) {
+    for (const char* flag : {"--descriptors", "--outline", "--weights", "--folds", "--prior"}) {
       if (args->value(flag)) return usage_error(std::string("experiment teeth takes no ") + flag + " (its metrics are the 3D descriptors)");
     }
     std::optional<TeethReportPlace> report;
@@ -385,11 +403,20 @@ int cmd_experiment(const std::vector<std::string>& argv) {
   if (args->value("--folds")) {
     if (args->value("--weights")) return usage_error("--folds learns the weights on the other folds' sets, so it takes no --weights");
     if (args->value("--report")) return usage_error("--report draws the protocol's runs on the whole data, so it takes no --folds");
+    if (args->value("--prior")) return usage_error("--folds learns its metrics on the other folds' sets, so it takes no --prior");
     const auto folds = count_flag(*args, "--folds", 2, 64, 3);
     if (!folds.ok()) return usage_error(folds.status().message());
     return chess_folds(manifest, *set, *outline, static_cast<int>(*folds), *threads, args->has("--quiet"), args->has("--json"));
   }
-  auto e = run_chess_experiment(manifest, *set, *threads, args->has("--quiet"), weights, *outline);
+  std::optional<Model> prior;
+  if (auto path = args->value("--prior")) {
+    if (weights == ChessWeights::kAllLabels) return usage_error("--prior carries a metric learned elsewhere into each run; --weights all learns from every label");
+    auto m = load_model(*path);
+    if (!m.ok()) return fail(m.status().with_context(*path));
+    if (!m->label_metric.learned()) return fail(Status(ErrorCode::kInvalidArgument, *path + ": the prior model learned no function or style metric"));
+    prior = std::move(*m);
+  }
+  auto e = run_chess_experiment(manifest, *set, *threads, args->has("--quiet"), weights, *outline, prior ? &*prior : nullptr);
   if (!e.ok()) return fail(e.status());
   if (auto dir = args->value("--report")) {
     ChessReport report{.experiment = &*e, .distances = e->model.combined, .data = *args->value("--data"), .command = "turnstyle experiment"};
@@ -423,12 +450,24 @@ int cmd_experiment(const std::vector<std::string>& argv) {
                           {"multistep", mismatch_json(e->multistep, styles, functions)}};
     // The D_f of every label is the §7.5.6 setting's alone: no run of the training setting sorts with it.
     if (weights == ChessWeights::kAllLabels) doc["distances"] = distances;
+    if (prior) {
+      doc["prior"] = {{"path", *args->value("--prior")}, {"learned_on", prior->style_names},
+                      {"function_metric", prior->label_metric.function.learned}, {"style_metric", prior->label_metric.style.learned}};
+    }
     print_json(doc);
     return 0;
   }
   std::cout << "chess sorting, descriptors: " << metric_set_name(*set) << ", consistency weights from "
             << (weights == ChessWeights::kAllLabels ? "every label (§7.5.6)" : "each run's training labels") << ", " << e->model.size() << " pieces, "
-            << e->single.size() << " runs (one training style and one training function each)\n\n"
+            << e->single.size() << " runs (one training style and one training function each)\n";
+  if (prior) {
+    std::string sets;
+    for (const std::string& name : prior->style_names) sets += (sets.empty() ? "" : ", ") + name;
+    const LabelMetric& m = prior->label_metric;
+    std::cout << (m.function.learned && m.style.learned ? "function and style metrics" : m.function.learned ? "function metric" : "style metric")
+              << " carried from " << *args->value("--prior") << " (learned on " << sets << ")\n";
+  }
+  std::cout << "\n"
             << "single-step assignment (Table 7.3 form)\n" << mismatch_table(e->single, styles, functions) << '\n'
             << "multi-step assignment (Table 7.4 form)\n" << mismatch_table(e->multistep, styles, functions);
   return 0;

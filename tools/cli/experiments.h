@@ -50,10 +50,12 @@ Result<std::vector<RunMismatch>> chess_protocol(const RunMatrices& distances, co
 /// on the known shapes; `metrics` are the per-metric matrices, `families` their metric_families),
 /// so that no label of an unknown shape reaches the weights, and the function and style metrics
 /// `train` on the known shapes would learn (none: one set and one function known give each side
-/// a single reference group, label_metric.h).
+/// a single reference group, label_metric.h). With a `prior` (a model trained on other labelled
+/// sets), a side the run does not learn reads the prior's learned side carried to the run's
+/// shapes (carry_label_metric, with the run's σ's and scale): a lab's labelled library.
 Result<std::vector<RunMismatch>> chess_protocol_training_weights(const std::vector<Eigen::MatrixXd>& metrics, std::span<const int> families,
                                                                  const std::vector<ShapeLabel>& truth, int styles, int functions,
-                                                                 bool multistep, unsigned threads);
+                                                                 bool multistep, unsigned threads, const Model* prior = nullptr);
 
 /// Where the chess experiment's consistency weights come from: every label (the thesis's
 /// §7.5.6) or each run's training labels.
@@ -79,12 +81,16 @@ struct ChessExperiment {
   ChessWeights weights = ChessWeights::kAllLabels;
   std::vector<FeatureVerdict> verdicts;  ///< per model shape (run_chess_experiment)
 };
+/// With a `prior` (training weights only), its label metric is carried to each run as
+/// chess_protocol_training_weights describes; an error when its metrics are not the
+/// experiment's, or when it was trained on a set of the data (a figure measured on what it
+/// learned from).
 Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, const FeatureOptions& features, MetricSet metrics,
                                          unsigned threads, ChessWeights weights = ChessWeights::kAllLabels,
-                                         OutlineMetrics outline = OutlineMetrics::kHeightAndWidth);
+                                         OutlineMetrics outline = OutlineMetrics::kHeightAndWidth, const Model* prior = nullptr);
 Result<ChessExperiment> run_chess_experiment(const std::string& manifest, MetricSet metrics, unsigned threads, bool quiet,
                                              ChessWeights weights = ChessWeights::kAllLabels,
-                                             OutlineMetrics outline = OutlineMetrics::kHeightAndWidth);
+                                             OutlineMetrics outline = OutlineMetrics::kHeightAndWidth, const Model* prior = nullptr);
 /// What the report of a chess experiment shows as its distance heatmap: D_f of every label in
 /// the §7.5.6 setting; in the training setting, which learns nothing from labels beyond each
 /// run's, the equal-family-weight sum of the metrics with σ's from every pair (no label read);

@@ -129,14 +129,17 @@ constexpr Usage kUsages[] = {
         mirror copy (--mirror-copies: exact mirror images); mouth F repeats D
         with another tessellation
 )"},
-    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all|spectral] [--outline height|height+width] [--weights training|all] [--folds K | --report OUT] [--json]
+    {"experiment", R"(  experiment chess --data DIR [--descriptors outline|3d|all|spectral] [--outline height|height+width] [--weights training|all] [--prior MODEL] [--folds K | --report OUT] [--json]
         the sorting protocol of §7.5.1: every choice of one training style and
         one training function, single and multi-step assignment (Tables 7.3/7.4);
         consistency weights from each run's training labels (the default) or
         from every label, the unknowns' included (all: the thesis's §7.5.6);
         --folds K: leave sets out, the weights learned with every label of the
         other folds' sets and the protocol run on each fold's sets, and the
-        function and style metrics learned there; --report OUT: OUT/index.html
+        function and style metrics learned there; --prior MODEL: the function
+        and style metrics of a model trained on other sets (a lab's labelled
+        library; refused when it learned on a set of DIR) read by every run
+        whose own labels learn none; --report OUT: OUT/index.html
         with the outlines (sets × functions), the distance heatmap, the function
         confusion and mismatch tables and every scan's verdict; --outline as for
         train (height: the thesis's tables)

@@ -229,6 +229,57 @@ LabelMetric fallback_label_metric(const ConsistencyWeights& fallback) {
   return m;
 }
 
+namespace {
+
+/// The distances of every metric between a and b, read from the n × n matrices.
+PairMetrics matrix_pairs(std::span<const Eigen::MatrixXd> metrics) {
+  return [metrics](int a, int b) -> Result<Eigen::VectorXd> {
+    Eigen::VectorXd out(static_cast<Eigen::Index>(metrics.size()));
+    for (std::size_t k = 0; k < metrics.size(); ++k) out(static_cast<Eigen::Index>(k)) = metrics[k](a, b);
+    return out;
+  };
+}
+
+}  // namespace
+
+Result<LabelMetric> carry_label_metric(const LabelMetric& prior, const Eigen::VectorXd& prior_sigma, std::span<const Eigen::MatrixXd> metrics,
+                                       const ConsistencyWeights& here) {
+  const auto k = static_cast<Eigen::Index>(metrics.size());
+  if (k == 0) return Status(ErrorCode::kInvalidArgument, "label metric: no metric");
+  for (const Eigen::VectorXd* v : {&prior.function.weight, &prior.style.weight, &prior_sigma, &here.weight, &here.sigma}) {
+    if (v->size() != k) {
+      return Status(ErrorCode::kInvalidArgument, "carried label metric: " + std::to_string(v->size()) + " weights or scales for " +
+                                                     std::to_string(k) + " metrics (learned with other descriptors?)");
+    }
+  }
+  const Eigen::Index n = metrics[0].rows();
+  for (const Eigen::MatrixXd& m : metrics) {
+    if (m.rows() != n || m.cols() != n) return Status(ErrorCode::kInvalidArgument, "carried label metric: a metric is not one distance per pair");
+    if (!m.allFinite()) return Status(ErrorCode::kInvalidArgument, "carried label metric: non-finite distance");
+  }
+  LabelMetric out = fallback_label_metric(here);
+  const PairMetrics pair = matrix_pairs(metrics);
+  if (!prior.learned()) return out;
+  TS_ASSIGN_OR_RETURN(const double target, median_distance(pair, here.weight, n, 3));
+  for (auto [from, to] : {std::pair{&prior.function, &out.function}, std::pair{&prior.style, &out.style}}) {
+    if (!from->learned) continue;
+    Eigen::VectorXd weight = Eigen::VectorXd::Zero(k);
+    for (Eigen::Index m = 0; m < k; ++m) {
+      if (prior_sigma(m) > 0 && here.sigma(m) > 0) weight(m) = from->weight(m) * prior_sigma(m) / here.sigma(m);
+    }
+    if (!(weight.maxCoeff() > 0)) continue;
+    TS_ASSIGN_OR_RETURN(const double median, median_distance(pair, weight, n, 3));
+    if (median > 0 && target > 0) weight *= target / median;
+    to->weight = std::move(weight);
+    to->learned = true;
+    to->triples = from->triples;
+    to->references = from->references;
+    to->rate = from->rate;
+    to->fallback_rate = from->fallback_rate;
+  }
+  return out;
+}
+
 Result<LabelMetric> learn_label_metric(std::span<const Eigen::MatrixXd> metrics, std::span<const ShapeLabel> labels,
                                        const ConsistencyWeights& fallback, const LabelMetricOptions& options) {
   const auto n = static_cast<Eigen::Index>(labels.size());
@@ -237,12 +288,7 @@ Result<LabelMetric> learn_label_metric(std::span<const Eigen::MatrixXd> metrics,
     if (m.rows() != n || m.cols() != n) return Status(ErrorCode::kInvalidArgument, "label metric: a metric is not one distance per pair of shapes");
     if (!m.allFinite()) return Status(ErrorCode::kInvalidArgument, "label metric: non-finite distance");
   }
-  const PairMetrics pair = [&](int a, int b) -> Result<Eigen::VectorXd> {
-    Eigen::VectorXd out(static_cast<Eigen::Index>(metrics.size()));
-    for (std::size_t k = 0; k < metrics.size(); ++k) out(static_cast<Eigen::Index>(k)) = metrics[k](a, b);
-    return out;
-  };
-  return learn_label_metric(pair, metrics.size(), labels, fallback, options);
+  return learn_label_metric(matrix_pairs(metrics), metrics.size(), labels, fallback, options);
 }
 
 Result<LabelMetric> learn_label_metric(const PairMetrics& pair, std::size_t metrics, std::span<const ShapeLabel> labels,

@@ -77,4 +77,14 @@ Result<Eigen::MatrixXd> side_distances(std::span<const Eigen::MatrixXd> metrics,
 /// The label metric that learned nothing: both sides are `fallback`'s D_f.
 LabelMetric fallback_label_metric(const ConsistencyWeights& fallback);
 
+/// A label metric learned on other shapes (a labelled corpus of earlier sets or patients,
+/// `prior` with that corpus's σ_k in `prior_sigma`) carried to these shapes, whose metrics
+/// (n × n each) and D_f are `metrics` and `here`: each side the corpus learned keeps its
+/// weights in σ units, u_k = weight_k · σ_k(corpus), and reads u_k / σ_k(here), scaled so
+/// that its median distance over these shapes is D_f's (as learn_label_metric scales); a side
+/// the corpus did not learn, or a metric without a scale on either side, is D_f's. No label
+/// of these shapes is read. Error when the sizes disagree.
+Result<LabelMetric> carry_label_metric(const LabelMetric& prior, const Eigen::VectorXd& prior_sigma, std::span<const Eigen::MatrixXd> metrics,
+                                       const ConsistencyWeights& here);
+
 }  // namespace turnstyle
