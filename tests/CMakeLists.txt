@@ -330,7 +330,12 @@ if(TARGET turnstyle_cli)
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_chess.py $<TARGET_FILE:turnstyle_cli>
                 ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/real/chess all default "5.2,4.65,1.2/5.55,5.1,0.96"
                 ${CMAKE_CURRENT_BINARY_DIR}/prior-debian4.tsm ${realchess})
-      set_tests_properties(realdata_five_prior_all PROPERTIES FIXTURES_REQUIRED "realchess;realprior" TIMEOUT 600)
+      # The same prior through train --prior and sort, run for run equal to the experiment's.
+      add_test(NAME realdata_train_prior_sort
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/realdata/check_train_prior.py $<TARGET_FILE:turnstyle_cli>
+                ${CMAKE_CURRENT_BINARY_DIR}/prior-debian4.tsm ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/real/chess ${CMAKE_CURRENT_BINARY_DIR}/train-prior
+                FreeCAD_nicoguaro pawn SceneVR_chess rook)
+      set_tests_properties(realdata_five_prior_all realdata_train_prior_sort PROPERTIES FIXTURES_REQUIRED "realchess;realprior" TIMEOUT 600)
       # One patient's 28 real crowns (sjtu-0, MIT, in tests/fixtures/real/teeth): a model of one
       # side sorts the other side's tooth types and ranks the mirror crown as a replacement
       # (docs/results.md, "Real crowns"). Unsanitized only (~40 s).

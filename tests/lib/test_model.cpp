@@ -327,6 +327,46 @@ TEST_CASE("model: a group's multi-step sort reads the learned function and style
   CHECK(group->steps == batch->sorted.steps);
 }
 
+TEST_CASE("model: one set plus one function known learn no label metric, and a prior model's is carried to both sides") {
+  // The chess protocol's training set of the toy sets: the first set whole, the first
+  // function of the others — one reference group per side, so nothing is learned from it.
+  std::vector<TrainingShape> shapes;
+  for (int s = 0; s < 3; ++s) {
+    for (int f = 0; f < 3; ++f) {
+      if (s != 0 && f != 0) continue;
+      shapes.push_back({std::string(kStyles[s]) + "/" + kFunctions[f] + ".glb", kStyles[s], kFunctions[f],
+                        toy_features(true)[static_cast<std::size_t>(3 * s + f)]});
+    }
+  }
+  std::vector<Eigen::MatrixXd> metrics;
+  auto model = train_model(shapes, quick_features(), {.metrics = MetricSet::kAll, .threads = 2}, &metrics);
+  REQUIRE(model.ok());
+  REQUIRE_FALSE(model->label_metric.learned());
+  const Model prior = toy_model(MetricSet::kAll);
+  REQUIRE(prior.label_metric.function.learned);
+  REQUIRE(prior.label_metric.style.learned);
+  Model carried = *model;
+  REQUIRE(carry_model_label_metric(carried, metrics, prior).ok());
+  auto expected = carry_label_metric(prior.label_metric, prior.weights.sigma, metrics, model->weights);
+  REQUIRE(expected.ok());
+  CHECK(carried.label_metric.function.learned);
+  CHECK(carried.label_metric.style.learned);
+  CHECK(carried.label_metric.function.weight == expected->function.weight);
+  CHECK(carried.label_metric.style.weight == expected->style.weight);
+  CHECK(carried.function_combined == side_distances(metrics, expected->function).value());
+  CHECK(carried.style_combined == side_distances(metrics, expected->style).value());
+  CHECK(carried.function_combined != model->function_combined);
+  // Saved and loaded, the model keeps the carried metric.
+  auto loaded = deserialize_model(serialize(carried));
+  REQUIRE(loaded.ok());
+  CHECK(loaded->label_metric.function.weight == carried.label_metric.function.weight);
+  // A prior of other metrics, or one that learned nothing, is refused and changes nothing.
+  Model refused = *model;
+  CHECK(carry_model_label_metric(refused, metrics, toy_model(MetricSet::kOutline)).code() == ErrorCode::kInvalidArgument);
+  CHECK(carry_model_label_metric(refused, metrics, *model).code() == ErrorCode::kInvalidArgument);
+  CHECK_FALSE(refused.label_metric.learned());
+}
+
 TEST_CASE("model file: corrupted, truncated, wrong-version and wrong-magic files are refused with a message") {
   const Model model = toy_model(MetricSet::kOutline);
   const std::vector<std::uint8_t> good = serialize(model);

@@ -54,13 +54,15 @@ constexpr Usage kUsages[] = {
         256): rows of ten meshes, or with a manifest a grid of its styles (rows)
         and functions (columns)
 )"},
-    {"train", R"(  train MANIFEST -o MODEL [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--threads N]
+    {"train", R"(  train MANIFEST -o MODEL [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--prior MODEL] [--threads N]
         every shape's outline curve and 3D descriptors, all dissimilarities and
         the consistency weights (TCF), stored as a model file; --outline height
         compares outlines at unit height only (the thesis), the default adds
         their CTIW at unit width (the pieces' proportions); --spectral adds
         ShapeDNA and the ADF signature to the 3D descriptors, --descriptors
-        spectral uses those two alone (isometry-invariant: one body's poses)
+        spectral uses those two alone (isometry-invariant: one body's poses);
+        --prior MODEL: where the labels learn no function or style metric (one
+        set plus one function known), that of a model trained on other sets
 )"},
     {"train", R"(  train --library DB -o MODEL [--descriptors outline|3d|all|spectral] [--spectral]
         the same from a library's labelled shapes computed with those options

@@ -1,9 +1,10 @@
 // `turnstyle train MANIFEST -o MODEL [--descriptors outline|3d|all|spectral] [--spectral] [--outline height|height+width] [--threads N]
-// [--quiet] [--json]`: every shape's features, all dissimilarities, TCF weights (§7.3.1);
+// [--prior MODEL] [--quiet] [--json]`: every shape's features, all dissimilarities, TCF weights (§7.3.1);
 // `train --library DB -o MODEL ...` the same from a library's stored features.
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <optional>
 
 #include "cli.h"
 #include "results_json.h"
@@ -32,7 +33,7 @@ Result<std::vector<TrainingShape>> training_set(const Args& args, const FeatureO
 }  // namespace
 
 int cmd_train(const std::vector<std::string>& argv) {
-  auto args = parse_args(argv, {"-o", "--descriptors", "--outline", "--threads", "--library"}, {"--spectral", "--quiet", "--json"});
+  auto args = parse_args(argv, {"-o", "--descriptors", "--outline", "--threads", "--library", "--prior"}, {"--spectral", "--quiet", "--json"});
   if (!args.ok()) return usage_error(args.status().message());
   if (args->positional.size() != (args->value("--library") ? 0u : 1u) || !args->value("-o")) {
     return usage_error("train needs MANIFEST (or --library DB) and -o MODEL");
@@ -41,22 +42,52 @@ int cmd_train(const std::vector<std::string>& argv) {
   if (!choice.ok()) return fail(choice.status());
   auto threads = threads_flag(*args);
   if (!threads.ok()) return fail(threads.status());
+  std::optional<Model> prior;
+  if (auto path = args->value("--prior")) {
+    auto m = load_model(*path);
+    if (!m.ok()) return fail(m.status().with_context(*path));
+    prior = std::move(*m);
+  }
   auto training = training_set(*args, choice->options, *threads);
   if (!training.ok()) return fail(training.status());
   std::vector<TrainingShape> shapes = std::move(*training);
-  auto model = train_model(std::move(shapes), choice->options, {.metrics = choice->set, .threads = *threads, .outline = choice->outline});
+  std::vector<Eigen::MatrixXd> metrics;
+  auto model = train_model(std::move(shapes), choice->options, {.metrics = choice->set, .threads = *threads, .outline = choice->outline},
+                           prior ? &metrics : nullptr);
   if (!model.ok()) return fail(model.status());
+  // A side the training labels learn nothing for (one set plus one function known) reads the
+  // prior's, learned on a lab's other sets.
+  const bool carried_function = prior && !model->label_metric.function.learned, carried_style = prior && !model->label_metric.style.learned;
+  if (prior) {
+    if (Status s = carry_model_label_metric(*model, metrics, *prior); !s.ok()) return fail(s.with_context(*args->value("--prior")));
+  }
   const std::vector<std::uint8_t> bytes = serialize(*model);
   if (Status s = io::write_file_bytes(*args->value("-o"), bytes); !s.ok()) return fail(s);
 
+  std::string carried;
+  if (carried_function && model->label_metric.function.learned) carried = "function";
+  if (carried_style && model->label_metric.style.learned) carried += carried.empty() ? "style" : " and style";
   if (args->has("--json")) {
-    print_json(json::training(*args->value("-o"), *model, bytes.size()));
+    nlohmann::json doc = json::training(*args->value("-o"), *model, bytes.size());
+    if (prior) {
+      doc["prior"] = {{"path", *args->value("--prior")}, {"learned_on", prior->style_names},
+                      {"carried_function", carried_function && model->label_metric.function.learned},
+                      {"carried_style", carried_style && model->label_metric.style.learned}};
+    }
+    print_json(doc);
     return 0;
   }
   std::cout << "trained " << *args->value("-o") << ": " << model->size() << " shapes, " << model->style_names.size() << " styles, "
             << model->function_names.size() << " functions, " << model->metric_names.size() << " metrics ("
             << metric_set_name(model->metric_set) << "), " << bytes.size() << " bytes\n"
             << json::label_metric_line(model->label_metric) << '\n';
+  if (prior) {
+    std::string sets;
+    for (const std::string& name : prior->style_names) sets += (sets.empty() ? "" : ", ") + name;
+    std::cout << (carried.empty() ? std::string("nothing carried from the prior: the training labels learned both metrics")
+                                  : carried + " metric carried from " + *args->value("--prior") + " (learned on " + sets + ")")
+              << '\n';
+  }
   if (!model->weights.consistency_defined) {
     std::cout << "consistency weights: not defined (needs two functions sharing two style pairs); metrics weighted equally\n";
     return 0;
