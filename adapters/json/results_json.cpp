@@ -105,6 +105,10 @@ nlohmann::json metrics(const Model& m) {
   return out;
 }
 
+nlohmann::json prior(const std::string& prior_path, const Model& prior, const CarriedSides& carried) {
+  return {{"path", prior_path}, {"learned_on", prior.style_names}, {"carried_function", carried.function}, {"carried_style", carried.style}};
+}
+
 nlohmann::json label_metric(const LabelMetric& metric) {
   auto side = [](const SideMetric& s, const char* name) {
     return nlohmann::json{{"learned", s.learned}, {"triples", s.triples}, {"references", s.references}, {"rate", s.rate},

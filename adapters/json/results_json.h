@@ -47,6 +47,9 @@ nlohmann::json training(const std::string& model_path, const Model& model, std::
 /// "rate", "fallback_rate", "reads"}, "style": {…}} ("reads": "function metric" / "style
 /// metric" when learned, else "D_f").
 nlohmann::json label_metric(const LabelMetric& metric);
+/// What training with a prior model carried (`train --prior`): {"path", "learned_on": the prior's
+/// sets, "carried_function", "carried_style"}.
+nlohmann::json prior(const std::string& prior_path, const Model& prior, const CarriedSides& carried);
 /// One line saying what label_metric says (for text outputs).
 std::string label_metric_line(const LabelMetric& metric);
 

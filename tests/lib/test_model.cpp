@@ -346,7 +346,10 @@ TEST_CASE("model: one set plus one function known learn no label metric, and a p
   REQUIRE(prior.label_metric.function.learned);
   REQUIRE(prior.label_metric.style.learned);
   Model carried = *model;
-  REQUIRE(carry_model_label_metric(carried, metrics, prior).ok());
+  auto sides = carry_model_label_metric(carried, metrics, prior);
+  REQUIRE(sides.ok());
+  CHECK(sides->function);
+  CHECK(sides->style);
   auto expected = carry_label_metric(prior.label_metric, prior.weights.sigma, metrics, model->weights);
   REQUIRE(expected.ok());
   CHECK(carried.label_metric.function.learned);
@@ -362,8 +365,8 @@ TEST_CASE("model: one set plus one function known learn no label metric, and a p
   CHECK(loaded->label_metric.function.weight == carried.label_metric.function.weight);
   // A prior of other metrics, or one that learned nothing, is refused and changes nothing.
   Model refused = *model;
-  CHECK(carry_model_label_metric(refused, metrics, toy_model(MetricSet::kOutline)).code() == ErrorCode::kInvalidArgument);
-  CHECK(carry_model_label_metric(refused, metrics, *model).code() == ErrorCode::kInvalidArgument);
+  CHECK(carry_model_label_metric(refused, metrics, toy_model(MetricSet::kOutline)).status().code() == ErrorCode::kInvalidArgument);
+  CHECK(carry_model_label_metric(refused, metrics, *model).status().code() == ErrorCode::kInvalidArgument);
   CHECK_FALSE(refused.label_metric.learned());
 }
 

@@ -57,23 +57,18 @@ int cmd_train(const std::vector<std::string>& argv) {
   if (!model.ok()) return fail(model.status());
   // A side the training labels learn nothing for (one set plus one function known) reads the
   // prior's, learned on a lab's other sets.
-  const bool carried_function = prior && !model->label_metric.function.learned, carried_style = prior && !model->label_metric.style.learned;
+  CarriedSides carried;
   if (prior) {
-    if (Status s = carry_model_label_metric(*model, metrics, *prior); !s.ok()) return fail(s.with_context(*args->value("--prior")));
+    auto sides = carry_model_label_metric(*model, metrics, *prior);
+    if (!sides.ok()) return fail(sides.status().with_context(*args->value("--prior")));
+    carried = *sides;
   }
   const std::vector<std::uint8_t> bytes = serialize(*model);
   if (Status s = io::write_file_bytes(*args->value("-o"), bytes); !s.ok()) return fail(s);
 
-  std::string carried;
-  if (carried_function && model->label_metric.function.learned) carried = "function";
-  if (carried_style && model->label_metric.style.learned) carried += carried.empty() ? "style" : " and style";
   if (args->has("--json")) {
     nlohmann::json doc = json::training(*args->value("-o"), *model, bytes.size());
-    if (prior) {
-      doc["prior"] = {{"path", *args->value("--prior")}, {"learned_on", prior->style_names},
-                      {"carried_function", carried_function && model->label_metric.function.learned},
-                      {"carried_style", carried_style && model->label_metric.style.learned}};
-    }
+    if (prior) doc["prior"] = json::prior(*args->value("--prior"), *prior, carried);
     print_json(doc);
     return 0;
   }
@@ -84,8 +79,9 @@ int cmd_train(const std::vector<std::string>& argv) {
   if (prior) {
     std::string sets;
     for (const std::string& name : prior->style_names) sets += (sets.empty() ? "" : ", ") + name;
-    std::cout << (carried.empty() ? std::string("nothing carried from the prior: the training labels learned both metrics")
-                                  : carried + " metric carried from " + *args->value("--prior") + " (learned on " + sets + ")")
+    const char* sides = carried.function && carried.style ? "function and style metrics" : carried.function ? "function metric" : "style metric";
+    std::cout << (!carried.function && !carried.style ? std::string("nothing carried from the prior: the training labels learned both metrics")
+                                                      : std::string(sides) + " carried from " + *args->value("--prior") + " (learned on " + sets + ")")
               << '\n';
   }
   if (!model->weights.consistency_defined) {

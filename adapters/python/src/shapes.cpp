@@ -286,7 +286,7 @@ void bind_decisions(py::module_& m) {
   m.def(
       "train",
       [](const fs::path& output, std::optional<fs::path> manifest, std::optional<fs::path> library, const std::string& descriptors,
-         bool spectral, unsigned threads, const std::string& outline_name) {
+         bool spectral, unsigned threads, const std::string& outline_name, std::optional<fs::path> prior_path) {
         if (manifest.has_value() == library.has_value()) {
           raise_status(Status(ErrorCode::kInvalidArgument, "train needs manifest= or library= (one of them)"));
         }
@@ -303,16 +303,29 @@ void bind_decisions(py::module_& m) {
           std::vector<ShapeFeatures> features = file_features(paths_of(entries), choice.options, threads);
           for (std::size_t i = 0; i < entries.size(); ++i) shapes.push_back({entries[i].path, entries[i].style, entries[i].function, std::move(features[i])});
         }
-        const Model model = value_of(without_gil([&] { return train_model(std::move(shapes), choice.options, {.metrics = choice.set, .threads = threads, .outline = outline}); }));
+        std::optional<Model> prior;
+        if (prior_path) prior = value_of(without_gil([&] { return io::read_model_file(*prior_path); }));
+        CarriedSides carried;
+        const Model model = value_of(without_gil([&]() -> Result<Model> {
+          std::vector<Eigen::MatrixXd> metrics;
+          TS_ASSIGN_OR_RETURN(Model m, train_model(std::move(shapes), choice.options, {.metrics = choice.set, .threads = threads, .outline = outline},
+                                                   prior ? &metrics : nullptr));
+          if (!prior) return m;
+          TS_ASSIGN_OR_RETURN(carried, carry_model_label_metric(m, metrics, *prior));
+          return m;
+        }));
         const std::vector<std::uint8_t> bytes = serialize(model);
         check(io::write_file_bytes(output, bytes));
-        return to_python(json::training(output.string(), model, bytes.size()));
+        nlohmann::json doc = json::training(output.string(), model, bytes.size());
+        if (prior) doc["prior"] = json::prior(prior_path->string(), *prior, carried);
+        return to_python(doc);
       },
       py::arg("output"), py::kw_only(), py::arg("manifest") = py::none(), py::arg("library") = py::none(), py::arg("descriptors") = "all",
-      py::arg("spectral") = false, py::arg("threads") = 0, py::arg("outline") = "height+width",
+      py::arg("spectral") = false, py::arg("threads") = 0, py::arg("outline") = "height+width", py::arg("prior") = py::none(),
       "Trains a model (thesis §7.3.1) from a manifest's files or a library's labelled shapes and writes it to `output`; "
-      "outline='height' compares outlines at unit height only (the thesis), the default adds their CTIW at unit width. "
-      "Returns what `turnstyle train --json` prints.");
+      "outline='height' compares outlines at unit height only (the thesis), the default adds their CTIW at unit width; "
+      "prior=MODEL: where the labels learn no function or style metric, the prior model's carried to these shapes "
+      "(`turnstyle train --prior`). Returns what `turnstyle train --json` prints.");
   m.def(
       "classify",
       [](const std::vector<fs::path>& mesh_paths, std::optional<fs::path> model, std::optional<fs::path> library,

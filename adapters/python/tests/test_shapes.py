@@ -39,6 +39,28 @@ def test_train_outline_metrics_as_the_cli(chess, model, tmp_path):
         turnstyle.train(tmp_path / "bad.model", manifest=str(chess / "manifest.csv"), descriptors="outline", outline="width")
 
 
+def test_train_with_a_prior_carries_its_metrics_as_the_cli(chess, model, tmp_path):
+    """One set plus one function known learn no label metric; prior= carries the prior model's."""
+    prior, _ = model
+    lines = (chess / "manifest.csv").read_text().splitlines()
+    header, rows = lines[0], [r.split(",") for r in lines[1:]]
+    first_set, first_function = rows[0][1], rows[0][2]
+    known = [r for r in rows if r[1] == first_set or r[2] == first_function]
+    (chess / "known.csv").write_text("\n".join([header] + [",".join(r) for r in known]) + "\n")
+    alone = turnstyle.train(tmp_path / "alone.model", manifest=str(chess / "known.csv"), descriptors="outline")
+    assert not alone["label_metric"]["function"]["learned"] and "prior" not in alone
+    mine = turnstyle.train(tmp_path / "py.model", manifest=str(chess / "known.csv"), descriptors="outline", prior=str(prior))
+    cli = run_cli("train", chess / "known.csv", "-o", tmp_path / "cli.model", *OUTLINE, "--prior", prior, "--quiet", "--json")
+    assert mine["prior"] == {"path": str(prior), "learned_on": sorted({r[1] for r in rows}, key=[r[1] for r in rows].index),
+                             "carried_function": True, "carried_style": True}
+    assert mine["label_metric"]["function"]["learned"] and mine["label_metric"]["style"]["learned"]
+    assert (tmp_path / "py.model").read_bytes() == (tmp_path / "cli.model").read_bytes()
+    mine.pop("model"), cli.pop("model")
+    assert mine == cli
+    with pytest.raises(turnstyle.Error):
+        turnstyle.train(tmp_path / "bad.model", manifest=str(chess / "known.csv"), descriptors="3d", prior=str(prior))
+
+
 def test_classify_sort_and_replace_give_the_clis_json(chess, model, tmp_path):
     path, _ = model
     queries = [str(chess / "set01_rook.glb"), str(chess / "set03_queen.glb")]

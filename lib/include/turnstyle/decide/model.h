@@ -132,9 +132,12 @@ Status learn_model_label_metric(Model& model, std::span<const Eigen::MatrixXd> m
 /// For each side `model`'s own labels did not learn, the label metric of a model trained on
 /// other shapes (`prior`, a lab's labelled library) carried to `model` (carry_label_metric
 /// with the model's σ's), then D_function and D_style between its shapes from its training
-/// matrices `metrics`. Error when the prior was computed with other feature options or
-/// metrics, or learned neither side.
-Status carry_model_label_metric(Model& model, std::span<const Eigen::MatrixXd> metrics, const Model& prior);
+/// matrices `metrics`. Returns which sides now read the prior's metric. Error when the prior
+/// was computed with other feature options or metrics, or learned neither side.
+struct CarriedSides {
+  bool function = false, style = false;
+};
+Result<CarriedSides> carry_model_label_metric(Model& model, std::span<const Eigen::MatrixXd> metrics, const Model& prior);
 
 /// Each metric between every pair of the model's shapes (metric_names order), n × n each:
 /// what D_f was combined from, recomputed (models store D_f only).
