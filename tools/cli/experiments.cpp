@@ -451,8 +451,7 @@ int cmd_experiment(const std::vector<std::string>& argv) {
     // The D_f of every label is the §7.5.6 setting's alone: no run of the training setting sorts with it.
     if (weights == ChessWeights::kAllLabels) doc["distances"] = distances;
     if (prior) {
-      doc["prior"] = {{"path", *args->value("--prior")}, {"learned_on", prior->style_names},
-                      {"function_metric", prior->label_metric.function.learned}, {"style_metric", prior->label_metric.style.learned}};
+      doc["prior"] = json::prior(*args->value("--prior"), *prior, {prior->label_metric.function.learned, prior->label_metric.style.learned});
     }
     print_json(doc);
     return 0;
