@@ -197,6 +197,10 @@ if(TARGET turnstyle_cli)
                    experiment chess --data /nonexistent --folds 3 --prior /nonexistent/model.tsm)
   cli_expect_error(cli_experiment_prior_not_all_labels 2 "--prior carries a metric learned elsewhere into each run; --weights all learns from every label \\(see turnstyle --help\\)"
                    experiment chess --data /nonexistent --weights all --prior /nonexistent/model.tsm)
+  cli_expect_error(cli_train_missing_prior 1 "not_found: '/nonexistent/model.tsm' is not a readable file"
+                   train /nonexistent/manifest.csv -o /nonexistent/out.tsm --prior /nonexistent/model.tsm)
+  cli_expect_error(cli_experiment_missing_prior 1 "not_found: '/nonexistent/model.tsm' is not a readable file"
+                   experiment chess --data /nonexistent --prior /nonexistent/model.tsm)
   cli_expect_error(cli_experiment_one_fold 2 "--folds needs a count 2..64 \\(see turnstyle --help\\)"
                    experiment chess --data /nonexistent --folds 1)
   cli_expect_error(cli_experiment_bad_weights 2 "--weights is all or training, not 'bogus' \\(see turnstyle --help\\)"

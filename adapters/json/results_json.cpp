@@ -109,6 +109,14 @@ nlohmann::json prior(const std::string& prior_path, const Model& prior, const Ca
   return {{"path", prior_path}, {"learned_on", prior.style_names}, {"carried_function", carried.function}, {"carried_style", carried.style}};
 }
 
+std::string prior_line(const std::string& prior_path, const Model& prior, const CarriedSides& carried) {
+  if (!carried.function && !carried.style) return "nothing carried from " + prior_path + ": the training labels learned both metrics";
+  std::string sets;
+  for (const std::string& name : prior.style_names) sets += (sets.empty() ? "" : ", ") + name;
+  const char* sides = carried.function && carried.style ? "function and style metrics" : carried.function ? "function metric" : "style metric";
+  return std::string(sides) + " carried from " + prior_path + " (learned on " + sets + ")";
+}
+
 nlohmann::json label_metric(const LabelMetric& metric) {
   auto side = [](const SideMetric& s, const char* name) {
     return nlohmann::json{{"learned", s.learned}, {"triples", s.triples}, {"references", s.references}, {"rate", s.rate},

@@ -50,6 +50,8 @@ nlohmann::json label_metric(const LabelMetric& metric);
 /// What training with a prior model carried (`train --prior`): {"path", "learned_on": the prior's
 /// sets, "carried_function", "carried_style"}.
 nlohmann::json prior(const std::string& prior_path, const Model& prior, const CarriedSides& carried);
+/// The same in one line: which metrics were carried from where (learned on which sets).
+std::string prior_line(const std::string& prior_path, const Model& prior, const CarriedSides& carried);
 /// One line saying what label_metric says (for text outputs).
 std::string label_metric_line(const LabelMetric& metric);
 

@@ -255,10 +255,7 @@ Result<ChessExperiment> chess_experiment(std::vector<TrainingShape> shapes, cons
   TS_ASSIGN_OR_RETURN(e.model, train_model(std::move(shapes), features, {.metrics = metrics, .threads = threads, .outline = outline}, &e.metrics));
   if (prior != nullptr) {
     if (weights == ChessWeights::kAllLabels) return Status(ErrorCode::kInvalidArgument, "a prior metric is for the training setting, not --weights all");
-    if (prior->metric_names != e.model.metric_names) {
-      return Status(ErrorCode::kInvalidArgument, "the prior model's metrics are not the experiment's (" + std::to_string(prior->metric_names.size()) +
-                                                     " against " + std::to_string(e.model.metric_names.size()) + "): train it with the same --descriptors and --outline");
-    }
+    TS_RETURN_IF_ERROR(check_prior(e.model, *prior));
     for (const std::string& set : prior->style_names) {
       if (std::find(e.model.style_names.begin(), e.model.style_names.end(), set) != e.model.style_names.end()) {
         return Status(ErrorCode::kInvalidArgument, "the prior model was trained on set '" + set + "', which the data holds: its figures would be measured on what it learned from");
@@ -412,12 +409,13 @@ int cmd_experiment(const std::vector<std::string>& argv) {
   if (auto path = args->value("--prior")) {
     if (weights == ChessWeights::kAllLabels) return usage_error("--prior carries a metric learned elsewhere into each run; --weights all learns from every label");
     auto m = load_model(*path);
-    if (!m.ok()) return fail(m.status().with_context(*path));
-    if (!m->label_metric.learned()) return fail(Status(ErrorCode::kInvalidArgument, *path + ": the prior model learned no function or style metric"));
+    if (!m.ok()) return fail(m.status());
     prior = std::move(*m);
   }
   auto e = run_chess_experiment(manifest, *set, *threads, args->has("--quiet"), weights, *outline, prior ? &*prior : nullptr);
   if (!e.ok()) return fail(e.status());
+  // The runs learn no side of their own (one set plus one function known): each reads the prior's learned sides.
+  const CarriedSides carried = prior ? CarriedSides{prior->label_metric.function.learned, prior->label_metric.style.learned} : CarriedSides{};
   if (auto dir = args->value("--report")) {
     ChessReport report{.experiment = &*e, .distances = e->model.combined, .data = *args->value("--data"), .command = "turnstyle experiment"};
     for (const std::string& a : argv) report.command += " " + a;
@@ -450,22 +448,14 @@ int cmd_experiment(const std::vector<std::string>& argv) {
                           {"multistep", mismatch_json(e->multistep, styles, functions)}};
     // The D_f of every label is the §7.5.6 setting's alone: no run of the training setting sorts with it.
     if (weights == ChessWeights::kAllLabels) doc["distances"] = distances;
-    if (prior) {
-      doc["prior"] = json::prior(*args->value("--prior"), *prior, {prior->label_metric.function.learned, prior->label_metric.style.learned});
-    }
+    if (prior) doc["prior"] = json::prior(*args->value("--prior"), *prior, carried);
     print_json(doc);
     return 0;
   }
   std::cout << "chess sorting, descriptors: " << metric_set_name(*set) << ", consistency weights from "
             << (weights == ChessWeights::kAllLabels ? "every label (§7.5.6)" : "each run's training labels") << ", " << e->model.size() << " pieces, "
             << e->single.size() << " runs (one training style and one training function each)\n";
-  if (prior) {
-    std::string sets;
-    for (const std::string& name : prior->style_names) sets += (sets.empty() ? "" : ", ") + name;
-    const LabelMetric& m = prior->label_metric;
-    std::cout << (m.function.learned && m.style.learned ? "function and style metrics" : m.function.learned ? "function metric" : "style metric")
-              << " carried from " << *args->value("--prior") << " (learned on " << sets << ")\n";
-  }
+  if (prior) std::cout << json::prior_line(*args->value("--prior"), *prior, carried) << '\n';
   std::cout << "\n"
             << "single-step assignment (Table 7.3 form)\n" << mismatch_table(e->single, styles, functions) << '\n'
             << "multi-step assignment (Table 7.4 form)\n" << mismatch_table(e->multistep, styles, functions);

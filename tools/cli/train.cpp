@@ -45,7 +45,7 @@ int cmd_train(const std::vector<std::string>& argv) {
   std::optional<Model> prior;
   if (auto path = args->value("--prior")) {
     auto m = load_model(*path);
-    if (!m.ok()) return fail(m.status().with_context(*path));
+    if (!m.ok()) return fail(m.status());
     prior = std::move(*m);
   }
   auto training = training_set(*args, choice->options, *threads);
@@ -76,14 +76,7 @@ int cmd_train(const std::vector<std::string>& argv) {
             << model->function_names.size() << " functions, " << model->metric_names.size() << " metrics ("
             << metric_set_name(model->metric_set) << "), " << bytes.size() << " bytes\n"
             << json::label_metric_line(model->label_metric) << '\n';
-  if (prior) {
-    std::string sets;
-    for (const std::string& name : prior->style_names) sets += (sets.empty() ? "" : ", ") + name;
-    const char* sides = carried.function && carried.style ? "function and style metrics" : carried.function ? "function metric" : "style metric";
-    std::cout << (!carried.function && !carried.style ? std::string("nothing carried from the prior: the training labels learned both metrics")
-                                                      : std::string(sides) + " carried from " + *args->value("--prior") + " (learned on " + sets + ")")
-              << '\n';
-  }
+  if (prior) std::cout << json::prior_line(*args->value("--prior"), *prior, carried) << '\n';
   if (!model->weights.consistency_defined) {
     std::cout << "consistency weights: not defined (needs two functions sharing two style pairs); metrics weighted equally\n";
     return 0;

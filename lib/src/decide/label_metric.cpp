@@ -258,8 +258,8 @@ Result<LabelMetric> carry_label_metric(const LabelMetric& prior, const Eigen::Ve
     if (!m.allFinite()) return Status(ErrorCode::kInvalidArgument, "carried label metric: non-finite distance");
   }
   LabelMetric out = fallback_label_metric(here);
-  const PairMetrics pair = matrix_pairs(metrics);
   if (!prior.learned()) return out;
+  const PairMetrics pair = matrix_pairs(metrics);
   TS_ASSIGN_OR_RETURN(const double target, median_distance(pair, here.weight, n, 3));
   for (auto [from, to] : {std::pair{&prior.function, &out.function}, std::pair{&prior.style, &out.style}}) {
     if (!from->learned) continue;

@@ -132,12 +132,17 @@ Status learn_model_label_metric(Model& m, std::span<const Eigen::MatrixXd> metri
   return label_matrices(m, metrics);
 }
 
-Result<CarriedSides> carry_model_label_metric(Model& m, std::span<const Eigen::MatrixXd> metrics, const Model& prior) {
+Status check_prior(const Model& m, const Model& prior) {
   if (!(prior.features == m.features) || prior.metric_names != m.metric_names) {
     return Status(ErrorCode::kInvalidArgument, "the prior model's features or metrics are not this model's (" + std::to_string(prior.metric_names.size()) +
                                                    " metrics against " + std::to_string(m.metric_names.size()) + "): train both with the same descriptor options");
   }
   if (!prior.label_metric.learned()) return Status(ErrorCode::kInvalidArgument, "the prior model learned no function or style metric");
+  return Status();
+}
+
+Result<CarriedSides> carry_model_label_metric(Model& m, std::span<const Eigen::MatrixXd> metrics, const Model& prior) {
+  TS_RETURN_IF_ERROR(check_prior(m, prior));
   TS_ASSIGN_OR_RETURN(const LabelMetric carried, carry_label_metric(prior.label_metric, prior.weights.sigma, metrics, m.weights));
   CarriedSides sides;
   if (!m.label_metric.function.learned && carried.function.learned) m.label_metric.function = carried.function, sides.function = true;

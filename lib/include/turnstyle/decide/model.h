@@ -129,11 +129,14 @@ Result<Model> learn_from_sample(std::vector<TrainingShape> sample, const Feature
 /// matrices, with D_function and D_style between its shapes: what training does after eq. 7.5.
 Status learn_model_label_metric(Model& model, std::span<const Eigen::MatrixXd> metrics);
 
+/// Whether `prior` can lend its label metric to `model`: the same feature options and metrics,
+/// and at least one side learned; otherwise an error saying which.
+Status check_prior(const Model& model, const Model& prior);
+
 /// For each side `model`'s own labels did not learn, the label metric of a model trained on
 /// other shapes (`prior`, a lab's labelled library) carried to `model` (carry_label_metric
 /// with the model's σ's), then D_function and D_style between its shapes from its training
-/// matrices `metrics`. Returns which sides now read the prior's metric. Error when the prior
-/// was computed with other feature options or metrics, or learned neither side.
+/// matrices `metrics`. Returns which sides now read the prior's metric. Error as check_prior.
 struct CarriedSides {
   bool function = false, style = false;
 };
