@@ -119,7 +119,7 @@ std::string prior_line(const std::string& prior_path, const Model& prior, const 
 
 nlohmann::json label_metric(const LabelMetric& metric) {
   auto side = [](const SideMetric& s, const char* name) {
-    return nlohmann::json{{"learned", s.learned}, {"triples", s.triples}, {"references", s.references}, {"rate", s.rate},
+    return nlohmann::json{{"learned", s.learned}, {"carried", s.carried}, {"triples", s.triples}, {"references", s.references}, {"rate", s.rate},
                           {"fallback_rate", s.fallback_rate}, {"reads", s.learned ? name : "D_f"}};
   };
   return {{"function", side(metric.function, "function metric")}, {"style", side(metric.style, "style metric")}};
@@ -134,6 +134,11 @@ std::string label_metric_line(const LabelMetric& metric) {
     char rates[96];
     std::snprintf(rates, sizeof rates, " (%zu triples, diagonal property %.1f %% against D_f's %.1f %%)", s.triples, 100 * s.rate,
                   100 * s.fallback_rate);
+    if (s.carried) {
+      std::snprintf(rates, sizeof rates, " (%zu triples there, diagonal property %.1f %% against D_f's %.1f %%)", s.triples, 100 * s.rate,
+                    100 * s.fallback_rate);
+      return std::string(name) + ": carried from a prior model" + rates;
+    }
     return std::string(name) + ": learned" + rates;
   };
   return side(metric.function, "function metric") + "; " + side(metric.style, "style metric");

@@ -354,6 +354,9 @@ TEST_CASE("model: one set plus one function known learn no label metric, and a p
   REQUIRE(expected.ok());
   CHECK(carried.label_metric.function.learned);
   CHECK(carried.label_metric.style.learned);
+  CHECK(carried.label_metric.function.carried);
+  CHECK(carried.label_metric.style.carried);
+  CHECK_FALSE(prior.label_metric.function.carried);
   CHECK(carried.label_metric.function.weight == expected->function.weight);
   CHECK(carried.label_metric.style.weight == expected->style.weight);
   CHECK(carried.function_combined == side_distances(metrics, expected->function).value());
@@ -363,6 +366,15 @@ TEST_CASE("model: one set plus one function known learn no label metric, and a p
   auto loaded = deserialize_model(serialize(carried));
   REQUIRE(loaded.ok());
   CHECK(loaded->label_metric.function.weight == carried.label_metric.function.weight);
+  CHECK(loaded->label_metric.function.carried);
+  CHECK(loaded->label_metric.style.carried);
+  auto plain = deserialize_model(serialize(prior));
+  REQUIRE(plain.ok());
+  CHECK(plain->label_metric.function.learned);
+  CHECK_FALSE(plain->label_metric.function.carried);
+  // Version 5 had no carried sides: such a file claiming them is refused.
+  CHECK(deserialize_model(test::with_version(serialize(carried), 5)).status().code() == ErrorCode::kParseError);
+  CHECK(deserialize_model(test::with_version(serialize(prior), 5)).ok());
   // A prior of other metrics, or one that learned nothing, is refused and changes nothing.
   Model refused = *model;
   CHECK(carry_model_label_metric(refused, metrics, toy_model(MetricSet::kOutline)).status().code() == ErrorCode::kInvalidArgument);

@@ -272,6 +272,7 @@ Result<LabelMetric> carry_label_metric(const LabelMetric& prior, const Eigen::Ve
     if (median > 0 && target > 0) weight *= target / median;
     to->weight = std::move(weight);
     to->learned = true;
+    to->carried = true;
     to->triples = from->triples;
     to->references = from->references;
     to->rate = from->rate;

@@ -528,7 +528,9 @@ void write_consistency_weights(ByteWriter& w, const ConsistencyWeights& weights)
 
 void write_label_metric(ByteWriter& w, const LabelMetric& metric, std::array<const Eigen::MatrixXd*, 2> training) {
   const std::array<const SideMetric*, 2> sides = {&metric.function, &metric.style};
-  w.u32((metric.function.learned ? 1u : 0u) | (metric.style.learned ? 2u : 0u));
+  // Bits 0 and 1: the function and style sides are learned; bits 2 and 3: carried (SideMetric::carried).
+  w.u32((metric.function.learned ? 1u : 0u) | (metric.style.learned ? 2u : 0u) | (metric.function.learned && metric.function.carried ? 4u : 0u) |
+        (metric.style.learned && metric.style.carried ? 8u : 0u));
   for (std::size_t i = 0; i < sides.size(); ++i) {
     if (!sides[i]->learned) continue;
     w.vector(sides[i]->weight);
@@ -539,9 +541,12 @@ void write_label_metric(ByteWriter& w, const LabelMetric& metric, std::array<con
   }
 }
 
-Status read_label_metric(ByteReader& r, std::size_t metrics, std::size_t shapes, LabelMetric& metric, std::array<Eigen::MatrixXd*, 2> training) {
-  TS_ASSIGN_OR_RETURN(const std::uint32_t learned, r.u32("label metric sides"));
-  if (learned > 3) return Status(ErrorCode::kParseError, "label metric: unknown sides");
+Status read_label_metric(ByteReader& r, std::size_t metrics, std::size_t shapes, LabelMetric& metric, std::array<Eigen::MatrixXd*, 2> training,
+                         bool carried_flags) {
+  TS_ASSIGN_OR_RETURN(const std::uint32_t flags, r.u32("label metric sides"));
+  const std::uint32_t learned = flags & 3u, carried = flags >> 2;
+  if (flags > (carried_flags ? 15u : 3u)) return Status(ErrorCode::kParseError, "label metric: unknown sides");
+  if ((carried & ~learned) != 0) return Status(ErrorCode::kParseError, "label metric: a side carried but not learned");
   const std::array<SideMetric*, 2> sides = {&metric.function, &metric.style};
   const char* names[2] = {"function metric", "style metric"};
   for (std::size_t i = 0; i < sides.size(); ++i) {
@@ -558,6 +563,7 @@ Status read_label_metric(ByteReader& r, std::size_t metrics, std::size_t shapes,
     TS_ASSIGN_OR_RETURN(const std::uint64_t references, r.u64("reference groups"));
     side.references = static_cast<std::size_t>(references);
     side.learned = true;
+    side.carried = (carried & (1u << i)) != 0;
     if (training[i] == nullptr) continue;
     TS_ASSIGN_OR_RETURN(*training[i], r.matrix(names[i], shapes * shapes));
     if (static_cast<std::size_t>(training[i]->rows()) != shapes || static_cast<std::size_t>(training[i]->cols()) != shapes ||
@@ -659,7 +665,9 @@ Result<Model> deserialize_model(std::span<const std::uint8_t> bytes, const Limit
   }
   m.label_metric = fallback_label_metric(m.weights);
   m.function_combined = m.style_combined = m.combined;
-  if (version >= 5) TS_RETURN_IF_ERROR(read_label_metric(r, metrics, n, m.label_metric, {&m.function_combined, &m.style_combined}));
+  if (version >= 5) {
+    TS_RETURN_IF_ERROR(read_label_metric(r, metrics, n, m.label_metric, {&m.function_combined, &m.style_combined}, version >= 6));
+  }
   TS_RETURN_IF_ERROR(r.finish());
   if (uses_descriptors(m.metric_set) && (m.descriptor_error.rows() != kDescriptorCount || m.descriptor_error.cols() != f.descriptor_bins)) {
     return Status(ErrorCode::kParseError, "model: measurement error of the wrong shape");

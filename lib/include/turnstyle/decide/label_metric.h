@@ -25,6 +25,9 @@ struct SideMetric {
   /// The styles (function side) or functions (style side) the triples' positives and negatives
   /// come from: with one, every triple compares against the same set, and nothing is learned.
   std::size_t references = 0;
+  /// Learned on another corpus and carried to these shapes (carry_label_metric): `triples`,
+  /// `references` and the rates are the corpus's.
+  bool carried = false;
 };
 
 struct LabelMetric {

@@ -70,7 +70,8 @@ struct Model {
   /// descriptors of DescriptorSet version 2 (older files are read only without descriptors).
   /// 4: the ADF signature in the spectral block (older files are read only without it).
   /// 5: the label metric (older files are read with none learned: both sides D_f).
-  static constexpr std::uint32_t kVersion = 5;
+  /// 6: the label metric says which learned sides were carried from a prior (SideMetric::carried).
+  static constexpr std::uint32_t kVersion = 6;
   static constexpr FormatVersions kFormat{"TSMD", "model", kVersion, 3, 4};  ///< read_format_header's gate
   FeatureOptions features;  ///< what every query's features must be computed with
   MetricSet metric_set = MetricSet::kAll;
@@ -215,7 +216,9 @@ void write_metric_header(ByteWriter& w, const Model& model);
 /// sides were learned, and for each its weights, rates, triple count and, where `training`
 /// holds a matrix, the training distances (shapes × shapes).
 void write_label_metric(ByteWriter& w, const LabelMetric& metric, std::array<const Eigen::MatrixXd*, 2> training);
-Status read_label_metric(ByteReader& r, std::size_t metrics, std::size_t shapes, LabelMetric& metric, std::array<Eigen::MatrixXd*, 2> training);
+/// `carried_flags`: the file may mark learned sides as carried (model files from version 6).
+Status read_label_metric(ByteReader& r, std::size_t metrics, std::size_t shapes, LabelMetric& metric, std::array<Eigen::MatrixXd*, 2> training,
+                         bool carried_flags = false);
 Status read_metric_header(ByteReader& r, std::uint32_t version, const std::string& what, Model& model);
 
 std::vector<std::uint8_t> serialize(const Model& model);
